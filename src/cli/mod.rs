@@ -1,0 +1,54 @@
+//! Subcommands of the `whole_body_servo` binary. Each lives in its own file;
+//! this file only declares them and maps errors to exit codes
+//! (0 ok, 1 failure or check failed, 2 bad arguments / bad input).
+
+mod kinematics;
+#[cfg(feature = "kdl")]
+mod parity;
+mod q_arg;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Real-time whole-body (arm + base) Cartesian velocity controller.
+#[derive(Debug, Parser)]
+#[command(name = "whole_body_servo", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Forward kinematics and Jacobian of a chain at one configuration, as JSON.
+    Kinematics(kinematics::Args),
+    /// Compare FK and Jacobians against orocos KDL on random configurations.
+    #[cfg(feature = "kdl")]
+    Parity(parity::Args),
+}
+
+/// An error that is the user's input: reported with exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub(crate) struct UsageError(pub String);
+
+pub(crate) fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Kinematics(args) => kinematics::run(args),
+        #[cfg(feature = "kdl")]
+        Command::Parity(args) => parity::run(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            if err.chain().any(|e| e.is::<UsageError>()) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}

@@ -1,0 +1,47 @@
+//! Forward kinematics: the tip pose of a chain in its root frame.
+
+use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Unit, Vector3};
+
+use super::{ChainWorkspace, KinematicsError};
+use crate::model::{Chain, JointKind};
+
+/// The transform a joint's own motion adds: a rotation of `q` rad about `axis`
+/// (revolute, continuous) or a translation of `q` m along it (prismatic).
+pub fn joint_motion(kind: JointKind, axis: &Unit<Vector3<f64>>, q: f64) -> IsometryMatrix3<f64> {
+    match kind {
+        JointKind::Revolute | JointKind::Continuous => {
+            IsometryMatrix3::from_parts(Translation3::identity(), Rotation3::from_axis_angle(axis, q))
+        }
+        JointKind::Prismatic => IsometryMatrix3::from_parts(
+            Translation3::from(axis.into_inner() * q),
+            Rotation3::identity(),
+        ),
+    }
+}
+
+/// Walks the chain at `q`, filling the joint frames, world axes and tip pose.
+pub(crate) fn update_frames(chain: &Chain, ws: &mut ChainWorkspace, q: &[f64]) {
+    let mut frame = IsometryMatrix3::identity();
+    for (i, (joint, &qi)) in chain.joints().iter().zip(q).enumerate() {
+        frame *= joint.placement();
+        ws.joint_frames[i] = frame;
+        ws.world_axes[i] = frame.rotation * joint.axis().into_inner();
+        frame *= joint_motion(joint.kind(), joint.axis(), qi);
+    }
+    ws.root_t_tip = frame * chain.tip_placement();
+}
+
+/// Computes `root_T_tip(q)`: the tip link's pose in the chain's root frame
+/// (metres, unit rotation). Allocates nothing.
+///
+/// Errors when `q` does not have one finite value per joint (radians or metres)
+/// or the workspace belongs to another chain.
+pub fn compute_forward_kinematics<'w>(
+    chain: &Chain,
+    ws: &'w mut ChainWorkspace,
+    q: &[f64],
+) -> Result<&'w IsometryMatrix3<f64>, KinematicsError> {
+    ws.check(chain, q)?;
+    update_frames(chain, ws, q);
+    Ok(&ws.root_t_tip)
+}

@@ -1,0 +1,17 @@
+//! # whole_body_servo
+//!
+//! A real-time, optimisation-based Cartesian velocity controller for mobile
+//! manipulators: each tick one small convex program moves the arm and the base
+//! together so the end effector reaches a target pose.
+//!
+//! The core knows nothing of ROS:
+//! * [`model`]: URDF → immutable [`model::Chain`], limits, named configurations;
+//! * [`kinematics`]: FK, geometric and whole-body Jacobians into a pre-allocated workspace.
+//!
+//! Units follow REP 103: metres, radians, seconds, right-handed frames;
+//! 6-D vectors are `[linear; angular]`.
+
+#![warn(missing_docs)]
+
+pub mod kinematics;
+pub mod model;

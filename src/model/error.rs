@@ -1,0 +1,109 @@
+//! Errors raised while loading a robot model or extracting a chain from it.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong between a URDF text and a [`crate::model::Chain`].
+///
+/// Each variant names the offending file, link or joint so that the message
+/// alone tells a user what to fix.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ModelError {
+    /// The URDF (or robot config) file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file that was asked for.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The text is not well-formed XML, or not a URDF `<robot>`.
+    #[error("malformed URDF: {0}")]
+    Malformed(String),
+    /// A link name that the model does not contain.
+    #[error("unknown link '{link}' (the model has: {available})")]
+    UnknownLink {
+        /// The name that was asked for.
+        link: String,
+        /// A comma-separated list of the model's links (shortened when long).
+        available: String,
+    },
+    /// `tip` is not a descendant of `root` in the kinematic tree.
+    #[error("link '{tip}' is not below link '{root}' in the kinematic tree")]
+    TipNotBelowRoot {
+        /// Requested chain root.
+        root: String,
+        /// Requested chain tip.
+        tip: String,
+    },
+    /// A link is the child of more than one joint (the URDF is not a tree).
+    #[error("link '{link}' is the child of two joints ('{first}' and '{second}')")]
+    TwoParents {
+        /// The link.
+        link: String,
+        /// One joint naming it as child.
+        first: String,
+        /// The other one.
+        second: String,
+    },
+    /// A joint names a parent or child link that does not exist.
+    #[error("joint '{joint}' refers to link '{link}', which the model does not define")]
+    DanglingJoint {
+        /// The joint.
+        joint: String,
+        /// The missing link.
+        link: String,
+    },
+    /// A movable joint has a zero, non-finite or non-unit axis.
+    #[error("joint '{joint}': axis [{x} {y} {z}] {reason}")]
+    InvalidAxis {
+        /// The joint.
+        joint: String,
+        /// Axis x component as written.
+        x: f64,
+        /// Axis y component as written.
+        y: f64,
+        /// Axis z component as written.
+        z: f64,
+        /// Why it was rejected.
+        reason: &'static str,
+    },
+    /// A revolute or prismatic joint without a `<limit>` element (urdfdom rejects these too).
+    #[error("joint '{joint}' is {kind} but has no <limit> element (URDF requires one)")]
+    MissingLimit {
+        /// The joint.
+        joint: String,
+        /// "revolute" or "prismatic".
+        kind: &'static str,
+    },
+    /// Limits that cannot be used (lower > upper, negative velocity, NaN).
+    #[error("joint '{joint}': invalid limit: {reason}")]
+    InvalidLimit {
+        /// The joint.
+        joint: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A non-finite number in a joint origin.
+    #[error("joint '{joint}': origin contains a non-finite number")]
+    NonFiniteOrigin {
+        /// The joint.
+        joint: String,
+    },
+    /// A joint type the chain cannot represent (floating, planar, spherical).
+    #[error("joint '{joint}' has type {kind}, which a serial chain cannot represent")]
+    UnsupportedJoint {
+        /// The joint.
+        joint: String,
+        /// Its URDF type.
+        kind: String,
+    },
+    /// A robot config (YAML) file that cannot be used.
+    #[error("robot config {path}: {reason}")]
+    Config {
+        /// The config file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
+}

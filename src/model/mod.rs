@@ -1,0 +1,17 @@
+//! The immutable robot model: URDF parsing, serial chains, joint limits and
+//! named configurations. Nothing here changes after loading; per-call data lives
+//! in [`crate::kinematics::ChainWorkspace`].
+
+mod base;
+mod chain;
+mod error;
+mod joint;
+mod robot_config;
+mod urdf;
+
+pub use base::BaseKind;
+pub use chain::Chain;
+pub use error::ModelError;
+pub use joint::{Joint, JointKind, PositionLimits};
+pub use robot_config::RobotConfig;
+pub use urdf::RobotModel;

@@ -1,0 +1,117 @@
+//! Robot config files (`robots/*.yaml`): which URDF, which chain, which base,
+//! and named arm configurations such as MBot's `candle` and `pregrasp`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::base::BaseKind;
+use super::chain::Chain;
+use super::error::ModelError;
+use super::urdf::RobotModel;
+
+/// A robot config file, as written.
+///
+/// ```yaml
+/// robot: mbot
+/// urdf: mbot.urdf                      # relative to this file
+/// base_link: base_link                 # chain root: the frame goals are given in
+/// tip_link: left_arm_virtual_endeffector
+/// base: omnidirectional                # none | omnidirectional | differential
+/// configurations:
+///   candle: {left_arm_joint0: 1.05, ...}   # radians / metres, every chain joint
+/// ```
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    /// Robot name (informative).
+    pub robot: String,
+    /// URDF path; relative paths are resolved against the config file's folder on load.
+    pub urdf: PathBuf,
+    /// Chain root link (the base frame).
+    pub base_link: String,
+    /// Chain tip link (the end effector).
+    pub tip_link: String,
+    /// The mobile base kind.
+    #[serde(default)]
+    pub base: BaseKind,
+    /// Named joint configurations: joint name → position (rad or m).
+    #[serde(default)]
+    pub configurations: BTreeMap<String, BTreeMap<String, f64>>,
+}
+
+impl RobotConfig {
+    /// Reads a robot config YAML file; `urdf` comes back resolved against the file's folder.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ModelError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut cfg: RobotConfig = serde_norway::from_str(&text).map_err(|e| ModelError::Config {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        if cfg.urdf.is_relative() {
+            if let Some(dir) = path.parent() {
+                cfg.urdf = dir.join(&cfg.urdf);
+            }
+        }
+        Ok(cfg)
+    }
+
+    /// Loads the URDF and extracts the `base_link → tip_link` chain.
+    pub fn load_chain(&self) -> Result<(RobotModel, Chain), ModelError> {
+        let model = RobotModel::from_urdf_file(&self.urdf)?;
+        let chain = model.chain(&self.base_link, &self.tip_link)?;
+        Ok((model, chain))
+    }
+
+    /// The named configuration as a vector in `chain`'s joint order.
+    ///
+    /// Every chain joint must be listed, no unknown joint may be, and values must
+    /// be finite and inside the joint limits.
+    pub fn configuration(&self, name: &str, chain: &Chain) -> Result<Vec<f64>, ModelError> {
+        let err = |reason: String| ModelError::Config {
+            path: self.urdf.clone(),
+            reason,
+        };
+        let values = self.configurations.get(name).ok_or_else(|| {
+            err(format!(
+                "no configuration named '{name}' (have: {})",
+                self.configurations.keys().cloned().collect::<Vec<_>>().join(", ")
+            ))
+        })?;
+        if let Some(unknown) = values.keys().find(|k| chain.joint_index(k).is_none()) {
+            return Err(err(format!(
+                "configuration '{name}' names joint '{unknown}', which is not in the chain {} → {}",
+                chain.root(),
+                chain.tip()
+            )));
+        }
+        chain
+            .joints()
+            .iter()
+            .map(|j| {
+                let q = *values
+                    .get(j.name())
+                    .ok_or_else(|| err(format!("configuration '{name}' lacks joint '{}'", j.name())))?;
+                if !q.is_finite() {
+                    return Err(err(format!("configuration '{name}': joint '{}' is {q}", j.name())));
+                }
+                if let Some(l) = j.position_limits() {
+                    if !l.contains(q) {
+                        return Err(err(format!(
+                            "configuration '{name}': joint '{}' = {q} is outside [{}, {}]",
+                            j.name(),
+                            l.lower,
+                            l.upper
+                        )));
+                    }
+                }
+                Ok(q)
+            })
+            .collect()
+    }
+}

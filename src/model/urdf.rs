@@ -1,0 +1,269 @@
+//! URDF text → [`RobotModel`] → [`Chain`].
+//!
+//! Parsing is `urdf-rs`; one extra pass with `roxmltree` checks what `urdf-rs`
+//! silently defaults: whether a revolute/prismatic joint has a `<limit>` element
+//! at all (urdfdom rejects such joints, and so do we). Only the `<joint>`
+//! elements directly under `<robot>` count: the `<joint>` references inside
+//! `<transmission>` are not kinematic joints.
+
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+
+use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Unit, Vector3};
+
+use super::chain::Chain;
+use super::error::ModelError;
+use super::joint::{Joint, JointKind, PositionLimits};
+
+/// How far an axis's norm may be from 1 and still be normalised silently
+/// (axes written with four decimals, such as `0.7071 0.7071 0`, are accepted).
+const AXIS_NORM_TOLERANCE: f64 = 1e-3;
+
+/// The kinematic tree of a URDF robot: links and the joints connecting them.
+#[derive(Debug, Clone)]
+pub struct RobotModel {
+    name: String,
+    links: Vec<String>,
+    joints: Vec<urdf_rs::Joint>,
+    /// Joint index by child link name.
+    parent_joint: HashMap<String, usize>,
+    /// Names of revolute/prismatic joints that have a `<limit>` element.
+    limited: HashSet<String>,
+}
+
+impl RobotModel {
+    /// Reads and parses a URDF file.
+    pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Self, ModelError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_urdf_str(&text)
+    }
+
+    /// Parses a URDF document held in a string (e.g. ROS's `/robot_description`).
+    pub fn from_urdf_str(text: &str) -> Result<Self, ModelError> {
+        let doc = roxmltree::Document::parse(text).map_err(|e| ModelError::Malformed(e.to_string()))?;
+        let root = doc.root_element();
+        if root.tag_name().name() != "robot" {
+            return Err(ModelError::Malformed(format!(
+                "the root element is <{}>, expected <robot>",
+                root.tag_name().name()
+            )));
+        }
+        let limited: HashSet<String> = root
+            .children()
+            .filter(|n| n.has_tag_name("joint"))
+            .filter(|n| n.children().any(|c| c.has_tag_name("limit")))
+            .filter_map(|n| n.attribute("name").map(str::to_owned))
+            .collect();
+
+        let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Malformed(e.to_string()))?;
+        let links: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
+        let link_set: HashSet<&str> = links.iter().map(String::as_str).collect();
+        let mut parent_joint = HashMap::new();
+        for (i, j) in robot.joints.iter().enumerate() {
+            for link in [&j.parent.link, &j.child.link] {
+                if !link_set.contains(link.as_str()) {
+                    return Err(ModelError::DanglingJoint {
+                        joint: j.name.clone(),
+                        link: link.clone(),
+                    });
+                }
+            }
+            if let Some(&first) = parent_joint.get(&j.child.link) {
+                let first: &urdf_rs::Joint = &robot.joints[first];
+                return Err(ModelError::TwoParents {
+                    link: j.child.link.clone(),
+                    first: first.name.clone(),
+                    second: j.name.clone(),
+                });
+            }
+            parent_joint.insert(j.child.link.clone(), i);
+        }
+        Ok(Self {
+            name: robot.name,
+            links,
+            joints: robot.joints,
+            parent_joint,
+            limited,
+        })
+    }
+
+    /// The `<robot name>`.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// All link names, in document order.
+    pub fn link_names(&self) -> &[String] {
+        &self.links
+    }
+
+    /// Whether the model has a link of that name.
+    pub fn has_link(&self, link: &str) -> bool {
+        self.links.iter().any(|l| l == link)
+    }
+
+    /// Position limits of any revolute/prismatic joint by name (rad or m).
+    pub fn joint_position_limits(&self, joint: &str) -> Option<PositionLimits> {
+        let j = self.joints.iter().find(|j| j.name == joint)?;
+        matches!(
+            j.joint_type,
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
+        )
+        .then_some(PositionLimits {
+            lower: j.limit.lower,
+            upper: j.limit.upper,
+        })
+    }
+
+    fn check_link(&self, link: &str) -> Result<(), ModelError> {
+        if self.has_link(link) {
+            return Ok(());
+        }
+        const SHOWN: usize = 12;
+        let mut available = self.links.iter().take(SHOWN).cloned().collect::<Vec<_>>().join(", ");
+        if self.links.len() > SHOWN {
+            available.push_str(&format!(", … ({} links)", self.links.len()));
+        }
+        Err(ModelError::UnknownLink {
+            link: link.to_owned(),
+            available,
+        })
+    }
+
+    /// The serial chain from `root` down to `tip`.
+    ///
+    /// `root` need not be the URDF's root link; `tip` must be below it.
+    pub fn chain(&self, root: &str, tip: &str) -> Result<Chain, ModelError> {
+        self.check_link(root)?;
+        self.check_link(tip)?;
+        // Walk up from the tip to the root.
+        let mut path = Vec::new();
+        let mut link = tip;
+        while link != root {
+            match self.parent_joint.get(link) {
+                Some(&j) => {
+                    path.push(j);
+                    link = &self.joints[j].parent.link;
+                }
+                None => {
+                    return Err(ModelError::TipNotBelowRoot {
+                        root: root.to_owned(),
+                        tip: tip.to_owned(),
+                    });
+                }
+            }
+            if path.len() > self.joints.len() {
+                return Err(ModelError::Malformed(format!("the joints above link '{tip}' form a cycle")));
+            }
+        }
+        path.reverse();
+
+        let mut joints = Vec::new();
+        let mut pending = IsometryMatrix3::identity();
+        for &j in &path {
+            let uj = &self.joints[j];
+            let origin = origin_of(uj)?;
+            pending *= origin;
+            let kind = match uj.joint_type {
+                urdf_rs::JointType::Fixed => continue,
+                urdf_rs::JointType::Revolute => JointKind::Revolute,
+                urdf_rs::JointType::Continuous => JointKind::Continuous,
+                urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+                ref other => {
+                    return Err(ModelError::UnsupportedJoint {
+                        joint: uj.name.clone(),
+                        kind: format!("{other:?}").to_lowercase(),
+                    });
+                }
+            };
+            joints.push(self.movable_joint(uj, kind, pending)?);
+            pending = IsometryMatrix3::identity();
+        }
+        Ok(Chain::new(root.to_owned(), tip.to_owned(), joints, pending, path.len()))
+    }
+
+    fn movable_joint(
+        &self,
+        uj: &urdf_rs::Joint,
+        kind: JointKind,
+        placement: IsometryMatrix3<f64>,
+    ) -> Result<Joint, ModelError> {
+        let axis = unit_axis(&uj.name, uj.axis.xyz.0)?;
+        let invalid = |reason: String| ModelError::InvalidLimit {
+            joint: uj.name.clone(),
+            reason,
+        };
+        let position_limits = match kind {
+            JointKind::Continuous => None,
+            JointKind::Revolute | JointKind::Prismatic => {
+                if !self.limited.contains(&uj.name) {
+                    return Err(ModelError::MissingLimit {
+                        joint: uj.name.clone(),
+                        kind: kind.as_str(),
+                    });
+                }
+                let (lower, upper) = (uj.limit.lower, uj.limit.upper);
+                if lower.is_nan() || upper.is_nan() {
+                    return Err(invalid("lower or upper is NaN".into()));
+                }
+                if lower > upper {
+                    return Err(invalid(format!("lower {lower} is above upper {upper}")));
+                }
+                Some(PositionLimits { lower, upper })
+            }
+        };
+        let velocity = uj.limit.velocity;
+        if velocity.is_nan() || velocity < 0.0 {
+            return Err(invalid(format!("velocity {velocity} must be a non-negative number")));
+        }
+        let effort = uj.limit.effort;
+        Ok(Joint {
+            name: uj.name.clone(),
+            kind,
+            axis,
+            placement,
+            position_limits,
+            velocity_limit: (velocity > 0.0 && velocity.is_finite()).then_some(velocity),
+            effort_limit: (effort > 0.0 && effort.is_finite()).then_some(effort),
+        })
+    }
+}
+
+fn origin_of(j: &urdf_rs::Joint) -> Result<IsometryMatrix3<f64>, ModelError> {
+    let [x, y, z] = j.origin.xyz.0;
+    let [roll, pitch, yaw] = j.origin.rpy.0;
+    if ![x, y, z, roll, pitch, yaw].iter().all(|v| v.is_finite()) {
+        return Err(ModelError::NonFiniteOrigin { joint: j.name.clone() });
+    }
+    Ok(IsometryMatrix3::from_parts(
+        Translation3::new(x, y, z),
+        // URDF rpy: fixed-axis roll about x, then pitch about y, then yaw about z.
+        Rotation3::from_euler_angles(roll, pitch, yaw),
+    ))
+}
+
+fn unit_axis(joint: &str, [x, y, z]: [f64; 3]) -> Result<Unit<Vector3<f64>>, ModelError> {
+    let err = |reason| ModelError::InvalidAxis {
+        joint: joint.to_owned(),
+        x,
+        y,
+        z,
+        reason,
+    };
+    let v = Vector3::new(x, y, z);
+    if !v.iter().all(|c| c.is_finite()) {
+        return Err(err("has a non-finite component"));
+    }
+    let norm = v.norm();
+    if norm < 1e-9 {
+        return Err(err("is zero"));
+    }
+    if (norm - 1.0).abs() > AXIS_NORM_TOLERANCE {
+        return Err(err("is not a unit vector (write the normalised axis)"));
+    }
+    Ok(Unit::new_normalize(v))
+}
