@@ -41,7 +41,11 @@ impl ExtendedJacobian {
                 matrix[(5, arm_dof + 1)] = 1.0;
             }
         }
-        Self { base, arm_dof, matrix }
+        Self {
+            base,
+            arm_dof,
+            matrix,
+        }
     }
 
     /// The base kind the columns were laid out for.
@@ -63,7 +67,9 @@ impl ExtendedJacobian {
                 required: self.arm_dof,
             });
         }
-        self.matrix.columns_mut(0, self.arm_dof).copy_from(arm_jacobian);
+        self.matrix
+            .columns_mut(0, self.arm_dof)
+            .copy_from(arm_jacobian);
         let yaw_col = match self.base {
             BaseKind::None => return Ok(&self.matrix),
             BaseKind::Omnidirectional => self.arm_dof + 2,

@@ -9,9 +9,10 @@ use crate::model::{Chain, JointKind};
 /// (revolute, continuous) or a translation of `q` m along it (prismatic).
 pub fn joint_motion(kind: JointKind, axis: &Unit<Vector3<f64>>, q: f64) -> IsometryMatrix3<f64> {
     match kind {
-        JointKind::Revolute | JointKind::Continuous => {
-            IsometryMatrix3::from_parts(Translation3::identity(), Rotation3::from_axis_angle(axis, q))
-        }
+        JointKind::Revolute | JointKind::Continuous => IsometryMatrix3::from_parts(
+            Translation3::identity(),
+            Rotation3::from_axis_angle(axis, q),
+        ),
         JointKind::Prismatic => IsometryMatrix3::from_parts(
             Translation3::from(axis.into_inner() * q),
             Rotation3::identity(),

@@ -49,10 +49,11 @@ impl RobotConfig {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut cfg: RobotConfig = serde_norway::from_str(&text).map_err(|e| ModelError::Config {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
+        let mut cfg: RobotConfig =
+            serde_norway::from_str(&text).map_err(|e| ModelError::Config {
+                path: path.to_path_buf(),
+                reason: e.to_string(),
+            })?;
         if cfg.urdf.is_relative() {
             if let Some(dir) = path.parent() {
                 cfg.urdf = dir.join(&cfg.urdf);
@@ -80,7 +81,11 @@ impl RobotConfig {
         let values = self.configurations.get(name).ok_or_else(|| {
             err(format!(
                 "no configuration named '{name}' (have: {})",
-                self.configurations.keys().cloned().collect::<Vec<_>>().join(", ")
+                self.configurations
+                    .keys()
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ))
         })?;
         if let Some(unknown) = values.keys().find(|k| chain.joint_index(k).is_none()) {
@@ -94,11 +99,14 @@ impl RobotConfig {
             .joints()
             .iter()
             .map(|j| {
-                let q = *values
-                    .get(j.name())
-                    .ok_or_else(|| err(format!("configuration '{name}' lacks joint '{}'", j.name())))?;
+                let q = *values.get(j.name()).ok_or_else(|| {
+                    err(format!("configuration '{name}' lacks joint '{}'", j.name()))
+                })?;
                 if !q.is_finite() {
-                    return Err(err(format!("configuration '{name}': joint '{}' is {q}", j.name())));
+                    return Err(err(format!(
+                        "configuration '{name}': joint '{}' is {q}",
+                        j.name()
+                    )));
                 }
                 if let Some(l) = j.position_limits() {
                     if !l.contains(q) {

@@ -44,7 +44,8 @@ impl RobotModel {
 
     /// Parses a URDF document held in a string (e.g. ROS's `/robot_description`).
     pub fn from_urdf_str(text: &str) -> Result<Self, ModelError> {
-        let doc = roxmltree::Document::parse(text).map_err(|e| ModelError::Malformed(e.to_string()))?;
+        let doc =
+            roxmltree::Document::parse(text).map_err(|e| ModelError::Malformed(e.to_string()))?;
         let root = doc.root_element();
         if root.tag_name().name() != "robot" {
             return Err(ModelError::Malformed(format!(
@@ -59,7 +60,8 @@ impl RobotModel {
             .filter_map(|n| n.attribute("name").map(str::to_owned))
             .collect();
 
-        let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Malformed(e.to_string()))?;
+        let robot =
+            urdf_rs::read_from_string(text).map_err(|e| ModelError::Malformed(e.to_string()))?;
         let links: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
         let link_set: HashSet<&str> = links.iter().map(String::as_str).collect();
         let mut parent_joint = HashMap::new();
@@ -124,7 +126,13 @@ impl RobotModel {
             return Ok(());
         }
         const SHOWN: usize = 12;
-        let mut available = self.links.iter().take(SHOWN).cloned().collect::<Vec<_>>().join(", ");
+        let mut available = self
+            .links
+            .iter()
+            .take(SHOWN)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join(", ");
         if self.links.len() > SHOWN {
             available.push_str(&format!(", … ({} links)", self.links.len()));
         }
@@ -157,7 +165,9 @@ impl RobotModel {
                 }
             }
             if path.len() > self.joints.len() {
-                return Err(ModelError::Malformed(format!("the joints above link '{tip}' form a cycle")));
+                return Err(ModelError::Malformed(format!(
+                    "the joints above link '{tip}' form a cycle"
+                )));
             }
         }
         path.reverse();
@@ -183,7 +193,13 @@ impl RobotModel {
             joints.push(self.movable_joint(uj, kind, pending)?);
             pending = IsometryMatrix3::identity();
         }
-        Ok(Chain::new(root.to_owned(), tip.to_owned(), joints, pending, path.len()))
+        Ok(Chain::new(
+            root.to_owned(),
+            tip.to_owned(),
+            joints,
+            pending,
+            path.len(),
+        ))
     }
 
     fn movable_joint(
@@ -218,7 +234,9 @@ impl RobotModel {
         };
         let velocity = uj.limit.velocity;
         if velocity.is_nan() || velocity < 0.0 {
-            return Err(invalid(format!("velocity {velocity} must be a non-negative number")));
+            return Err(invalid(format!(
+                "velocity {velocity} must be a non-negative number"
+            )));
         }
         let effort = uj.limit.effort;
         Ok(Joint {
@@ -237,7 +255,9 @@ fn origin_of(j: &urdf_rs::Joint) -> Result<IsometryMatrix3<f64>, ModelError> {
     let [x, y, z] = j.origin.xyz.0;
     let [roll, pitch, yaw] = j.origin.rpy.0;
     if ![x, y, z, roll, pitch, yaw].iter().all(|v| v.is_finite()) {
-        return Err(ModelError::NonFiniteOrigin { joint: j.name.clone() });
+        return Err(ModelError::NonFiniteOrigin {
+            joint: j.name.clone(),
+        });
     }
     Ok(IsometryMatrix3::from_parts(
         Translation3::new(x, y, z),
