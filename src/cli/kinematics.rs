@@ -30,12 +30,19 @@ pub(crate) struct Args {
 
 pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     let model = RobotModel::from_urdf_file(&args.urdf).map_err(|e| UsageError(e.to_string()))?;
-    let chain = model.chain(&args.root, &args.tip).map_err(|e| UsageError(e.to_string()))?;
+    let chain = model
+        .chain(&args.root, &args.tip)
+        .map_err(|e| UsageError(e.to_string()))?;
     let q = parse_exact(
         "--q",
         &args.q,
         chain.dof(),
-        &format!("the chain {} → {} ({} joints)", args.root, args.tip, chain.dof()),
+        &format!(
+            "the chain {} → {} ({} joints)",
+            args.root,
+            args.tip,
+            chain.dof()
+        ),
     )?;
     let mut ws = ChainWorkspace::new(&chain);
     let (pose, jac) = compute_jacobian(&chain, &mut ws, &q).context("kinematics")?;

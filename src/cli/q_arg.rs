@@ -12,20 +12,28 @@ pub(crate) fn parse_list(flag: &str, text: &str) -> Result<Vec<f64>, UsageError>
         .enumerate()
         .map(|(i, item)| {
             let item = item.trim();
-            let v: f64 = item
-                .parse()
-                .map_err(|_| UsageError(format!("{flag}: item {} ('{item}') is not a number", i + 1)))?;
+            let v: f64 = item.parse().map_err(|_| {
+                UsageError(format!("{flag}: item {} ('{item}') is not a number", i + 1))
+            })?;
             if v.is_finite() {
                 Ok(v)
             } else {
-                Err(UsageError(format!("{flag}: item {} is {v}, expected a finite number", i + 1)))
+                Err(UsageError(format!(
+                    "{flag}: item {} is {v}, expected a finite number",
+                    i + 1
+                )))
             }
         })
         .collect()
 }
 
 /// Parses a list that must have exactly `expected` values.
-pub(crate) fn parse_exact(flag: &str, text: &str, expected: usize, what: &str) -> Result<Vec<f64>, UsageError> {
+pub(crate) fn parse_exact(
+    flag: &str,
+    text: &str,
+    expected: usize,
+    what: &str,
+) -> Result<Vec<f64>, UsageError> {
     let v = parse_list(flag, text)?;
     if v.len() != expected {
         return Err(UsageError(format!(
