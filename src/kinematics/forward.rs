@@ -46,3 +46,16 @@ pub fn compute_forward_kinematics<'w>(
     update_frames(chain, ws, q);
     Ok(&ws.root_t_tip)
 }
+
+/// Computes the tip pose and every joint's frame `root_T_joint_i` (before the
+/// joint's own motion: its axis passes through the frame's origin), in the root
+/// frame. Used for geometry along the arm (e.g. line-of-sight tests).
+pub fn compute_joint_frames<'w>(
+    chain: &Chain,
+    ws: &'w mut ChainWorkspace,
+    q: &[f64],
+) -> Result<(&'w IsometryMatrix3<f64>, &'w [IsometryMatrix3<f64>]), KinematicsError> {
+    ws.check(chain, q)?;
+    update_frames(chain, ws, q);
+    Ok((&ws.root_t_tip, &ws.joint_frames))
+}

@@ -26,6 +26,6 @@ mod workspace;
 
 pub use error::KinematicsError;
 pub use extended_jacobian::ExtendedJacobian;
-pub use forward::{compute_forward_kinematics, joint_motion};
+pub use forward::{compute_forward_kinematics, compute_joint_frames, joint_motion};
 pub use jacobian::compute_jacobian;
 pub use workspace::ChainWorkspace;

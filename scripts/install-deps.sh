@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs the Debian packages the full test suite needs (KDL, PyKDL, ROS 1 tools).
+# Uses sudo when not root. Skips apt entirely when everything is already installed.
+set -euo pipefail
+
+PACKAGES=(
+  # C++ shim over orocos KDL (cargo feature `kdl`)
+  pkg-config g++ liborocos-kdl-dev libkdl-parser-dev libeigen3-dev
+  # the original implementation's kinematics library, for the PyKDL fixture
+  python3-pykdl
+  # a TrueType font for the PNG plots of `experiment --out`
+  fonts-dejavu-core
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} Debian packages present"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "install-deps: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+  SUDO="sudo"
+fi
+echo "install-deps: installing ${missing[*]}"
+$SUDO env DEBIAN_FRONTEND=noninteractive apt-get update -q
+$SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,294 @@
+//! Runs scenarios: draws the goals (seeded per trial, so results do not depend
+//! on thread scheduling), runs the trials in parallel with rayon and summarises
+//! them as the paper's table.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::goal_sampling::{OrientationRule, sample_goal};
+use super::ik::{IkSettings, IkSolver};
+use super::scenario::{OrientationSpec, Scenario};
+use super::trial::{FailureCause, TrialResult, TrialSpec, run_trial};
+use crate::control::{ControlConfig, ControlError, ControlParams, Mode};
+use crate::kinematics::{ChainWorkspace, compute_forward_kinematics};
+use crate::model::{BaseKind, Chain, ModelError, RobotConfig};
+
+/// What can stop an experiment before it runs.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExperimentError {
+    /// The robot config or its URDF.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The controller parameter file.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    /// A scenario name that does not exist.
+    #[error("unknown scenario '{0}' (known: {1})")]
+    UnknownScenario(String, String),
+    /// No reachable goal could be drawn.
+    #[error("scenario {scenario}: no reachable goal found in {attempts} draws")]
+    NoReachableGoal {
+        /// The scenario.
+        scenario: String,
+        /// How many goals were tried.
+        attempts: usize,
+    },
+}
+
+/// The robot and controller set-up shared by all trials.
+#[derive(Debug, Clone)]
+pub struct ExperimentSetup {
+    /// Robot config (start configurations).
+    pub robot: RobotConfig,
+    /// The controller's chain, `base_link → end effector`.
+    pub chain: Chain,
+    /// The head camera chain, `base_link → optical frame`, for perception faults.
+    pub camera: Option<Chain>,
+    /// Controller parameters from the config file (mode, tolerances and timeout are set per scenario).
+    pub params: ControlParams,
+    /// The nominal grasp orientation: the end effector's orientation at `pregrasp`
+    /// (approach axis, −z of the end-effector frame, along base +x).
+    pub nominal_orientation: UnitQuaternion<f64>,
+}
+
+/// The camera frame the simulator looks through.
+pub const CAMERA_FRAME: &str = "head_camera_optical_frame";
+
+impl ExperimentSetup {
+    /// Loads the robot config (`robots/mbot.yaml`) and the controller parameters (`config/mbot.yaml`).
+    pub fn load(robot_config: impl Into<PathBuf>, control_config: impl Into<PathBuf>) -> Result<Self, ExperimentError> {
+        let robot = RobotConfig::from_file(robot_config.into())?;
+        let (model, chain) = robot.load_chain()?;
+        let camera = model.chain(&robot.base_link, CAMERA_FRAME).ok();
+        let params = ControlConfig::from_yaml_file(control_config.into())?.params(&chain)?;
+        let pregrasp = robot.configuration("pregrasp", &chain)?;
+        let mut ws = ChainWorkspace::new(&chain);
+        let pose = compute_forward_kinematics(&chain, &mut ws, &pregrasp)
+            .map_err(|e| ModelError::Malformed(e.to_string()))?;
+        let nominal_orientation = UnitQuaternion::from_rotation_matrix(&pose.rotation);
+        Ok(Self {
+            robot,
+            chain,
+            camera,
+            params,
+            nominal_orientation,
+        })
+    }
+
+    fn orientation_rule(&self, spec: OrientationSpec) -> OrientationRule {
+        match spec {
+            OrientationSpec::Random => OrientationRule::Random,
+            OrientationSpec::Realistic => OrientationRule::paper_realistic(self.nominal_orientation),
+            OrientationSpec::Fixed => OrientationRule::Fixed(self.nominal_orientation),
+        }
+    }
+}
+
+/// Options of a run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Trials per scenario; `None`: each scenario's default.
+    pub trials: Option<usize>,
+    /// Master seed.
+    pub seed: u64,
+    /// Trials per scenario whose per-tick trace is kept (for plots).
+    pub traced_trials: usize,
+}
+
+/// The summary of one scenario (the JSON and table row).
+#[derive(Debug, Clone, Serialize)]
+pub struct ScenarioSummary {
+    /// Scenario name.
+    pub name: String,
+    /// Trials run.
+    pub trials: usize,
+    /// Successful trials.
+    pub successes: usize,
+    /// `successes / trials`.
+    pub success_rate: f64,
+    /// The paper's rate, if any.
+    pub paper_success_rate: Option<f64>,
+    /// Median time to goal over the successes (s), `null` without success.
+    pub median_time_s: Option<f64>,
+    /// 95th percentile of the time to goal over the successes (s).
+    pub p95_time_s: Option<f64>,
+    /// Failure cause → count.
+    pub failures: BTreeMap<String, usize>,
+}
+
+/// A scenario's results: its summary and the traces kept.
+#[derive(Debug, Clone)]
+pub struct ScenarioOutcome {
+    /// The scenario as run.
+    pub scenario: Scenario,
+    /// Table row.
+    pub summary: ScenarioSummary,
+    /// Every trial's result, in trial order (traces only for the first few).
+    pub results: Vec<TrialResult>,
+}
+
+/// Looks up scenarios by name (`all` for every one).
+pub fn select_scenarios(all: Vec<Scenario>, names: &[String]) -> Result<Vec<Scenario>, ExperimentError> {
+    if names.is_empty() || names.iter().any(|n| n == "all") {
+        return Ok(all);
+    }
+    let known = all.iter().map(|s| s.name).collect::<Vec<_>>().join(", ");
+    names
+        .iter()
+        .map(|n| {
+            all.iter()
+                .find(|s| s.name == n)
+                .cloned()
+                .ok_or_else(|| ExperimentError::UnknownScenario(n.clone(), known.clone()))
+        })
+        .collect()
+}
+
+/// A seed for trial `index` of scenario `name`, independent of the order trials run in.
+pub fn trial_seed(master: u64, name: &str, index: usize) -> u64 {
+    // FNV-1a over the name, mixed with the master seed and the index (splitmix64 finaliser).
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in name.bytes() {
+        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+    }
+    let mut z = h ^ master.rotate_left(17) ^ (index as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+const MAX_GOAL_DRAWS: usize = 2000;
+
+/// Draws trial `index`'s goal (in the start base frame).
+pub fn draw_goal(
+    setup: &ExperimentSetup,
+    scenario: &Scenario,
+    start: &[f64],
+    seed: u64,
+) -> Result<Isometry3<f64>, ExperimentError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let rule = setup.orientation_rule(scenario.orientation);
+    let mut ik = scenario
+        .require_reachable
+        .then(|| IkSolver::new(&setup.chain, IkSettings::default()));
+    for _ in 0..MAX_GOAL_DRAWS {
+        let goal = sample_goal(&scenario.boxes, &rule, &mut rng);
+        match ik.as_mut() {
+            None => return Ok(goal),
+            Some(ik) => {
+                if ik.solve(&goal, start, &mut rng).is_some() {
+                    return Ok(goal);
+                }
+            }
+        }
+    }
+    Err(ExperimentError::NoReachableGoal {
+        scenario: scenario.name.to_owned(),
+        attempts: MAX_GOAL_DRAWS,
+    })
+}
+
+/// The trial specification of trial `index`.
+pub fn trial_spec(
+    setup: &ExperimentSetup,
+    scenario: &Scenario,
+    index: usize,
+    options: &RunOptions,
+) -> Result<TrialSpec, ExperimentError> {
+    let seed = trial_seed(options.seed, scenario.name, index);
+    let start = setup.robot.configuration(scenario.start, &setup.chain)?;
+    let goal = draw_goal(setup, scenario, &start, seed)?;
+    let mut params = setup.params.clone();
+    params.mode = scenario.mode;
+    if scenario.mode == Mode::ArmBase && params.base_kind == BaseKind::None {
+        params.base_kind = setup.robot.base;
+    }
+    params.position_tolerance = scenario.position_tolerance;
+    params.orientation_tolerance = scenario.orientation_tolerance;
+    params.timeout = scenario.timeout;
+    Ok(TrialSpec {
+        start,
+        goal,
+        goal_velocity: Vector3::zeros(),
+        params,
+        faults: scenario.faults,
+        ee_source: scenario.ee_source,
+        goal_hold_timeout: scenario.goal_hold_timeout,
+        seed: seed ^ 0x5eed,
+        record_trace: index < options.traced_trials,
+    })
+}
+
+/// Runs the scenarios' trials in parallel; `progress` is called once per finished trial.
+pub fn run_experiment(
+    setup: &ExperimentSetup,
+    scenarios: &[Scenario],
+    options: &RunOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<ScenarioOutcome>, ExperimentError> {
+    let jobs: Vec<(usize, usize)> = scenarios
+        .iter()
+        .enumerate()
+        .flat_map(|(s, sc)| (0..options.trials.unwrap_or(sc.trials)).map(move |i| (s, i)))
+        .collect();
+    let results: Vec<Result<TrialResult, ExperimentError>> = jobs
+        .par_iter()
+        .map(|&(s, i)| {
+            let spec = trial_spec(setup, &scenarios[s], i, options)?;
+            let r = run_trial(&setup.chain, setup.camera.as_ref(), &spec);
+            progress();
+            Ok(r)
+        })
+        .collect();
+    let mut per: Vec<Vec<TrialResult>> = vec![Vec::new(); scenarios.len()];
+    for (&(s, _), r) in jobs.iter().zip(results) {
+        per[s].push(r?);
+    }
+    Ok(scenarios
+        .iter()
+        .zip(per)
+        .map(|(sc, results)| ScenarioOutcome {
+            summary: summarise(sc, &results),
+            scenario: sc.clone(),
+            results,
+        })
+        .collect())
+}
+
+/// The `q`-quantile (0–1) of sorted values, linearly interpolated.
+pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let pos = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
+    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+    Some(sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64))
+}
+
+/// The table row of a scenario's results.
+pub fn summarise(scenario: &Scenario, results: &[TrialResult]) -> ScenarioSummary {
+    let mut times: Vec<f64> = results.iter().filter(|r| r.success).map(|r| r.time).collect();
+    times.sort_by(f64::total_cmp);
+    let mut failures = BTreeMap::new();
+    for cause in results.iter().filter_map(|r| r.failure) {
+        *failures.entry(FailureCause::as_str(cause).to_owned()).or_insert(0) += 1;
+    }
+    let successes = times.len();
+    ScenarioSummary {
+        name: scenario.name.to_owned(),
+        trials: results.len(),
+        successes,
+        success_rate: if results.is_empty() { 0.0 } else { successes as f64 / results.len() as f64 },
+        paper_success_rate: scenario.paper_success_rate,
+        median_time_s: quantile(&times, 0.5),
+        p95_time_s: quantile(&times, 0.95),
+        failures,
+    }
+}

@@ -1,0 +1,282 @@
+//! The paper's experiments (§VIII, DESIGN §6) and the real-robot-like variants,
+//! as data: goal volumes, orientation rule, start configuration, tolerances, faults.
+
+use serde::Serialize;
+
+use super::faults::{CalibrationFaults, JointFaults, Occlusion, PerceptionFaults};
+use super::goal_sampling::GoalBox;
+use super::trial::{EeSource, Faults};
+use crate::control::Mode;
+
+/// How goal orientations are drawn, relative to the robot's nominal grasp orientation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OrientationSpec {
+    /// Uniform over SO(3).
+    Random,
+    /// Roll 0°, pitch ±3°, yaw ±90° about the nominal grasp orientation.
+    Realistic,
+    /// The nominal grasp orientation itself (the paper's fixed real-robot orientation).
+    Fixed,
+}
+
+/// One experiment: how its goals are drawn and how its trials run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Scenario {
+    /// Name used on the command line (`--scenario`).
+    pub name: &'static str,
+    /// One line saying what it shows.
+    pub description: &'static str,
+    /// Arm only or arm + base.
+    pub mode: Mode,
+    /// Goal position volumes in the base frame (one is picked uniformly per trial).
+    pub boxes: Vec<GoalBox>,
+    /// Goal orientation rule.
+    pub orientation: OrientationSpec,
+    /// Named start configuration from the robot config.
+    pub start: &'static str,
+    /// Default number of trials.
+    pub trials: usize,
+    /// The paper's success rate for the same experiment (0–1), if it has one.
+    pub paper_success_rate: Option<f64>,
+    /// Success position tolerance (m).
+    pub position_tolerance: f64,
+    /// Success orientation tolerance (rad).
+    pub orientation_tolerance: f64,
+    /// Timeout (s, simulated).
+    pub timeout: f64,
+    /// Reject goals the arm alone cannot reach (numerical IK), as the paper did for arm-only runs.
+    pub require_reachable: bool,
+    /// Faults of the simulated world.
+    pub faults: Faults,
+    /// End-effector pose source.
+    pub ee_source: EeSource,
+    /// How long the last seen goal is kept through missed detections (s).
+    pub goal_hold_timeout: f64,
+}
+
+const FRONT: GoalBox = GoalBox {
+    x: [0.35, 0.60],
+    y: [-0.4, 0.4],
+    z: [0.30, 0.65],
+};
+const SIDE: GoalBox = GoalBox {
+    x: [-0.4, 0.4],
+    y: [0.45, 0.80],
+    z: [0.35, 0.75],
+};
+/// The reduced front volume of paper Fig. 8 (its numbers are not printed; this is
+/// the part of the front box in front of the arm's shoulder, at table height).
+const FRONT_REDUCED: GoalBox = GoalBox {
+    x: [0.35, 0.55],
+    y: [-0.1, 0.4],
+    z: [0.40, 0.65],
+};
+const BASE_FRONT: GoalBox = GoalBox {
+    x: [0.8, 1.3],
+    y: [-0.5, 0.5],
+    z: [0.35, 0.60],
+};
+const BASE_SIDE: GoalBox = GoalBox {
+    x: [-1.0, 1.0],
+    y: [1.0, 1.5],
+    z: [0.35, 0.70],
+};
+
+/// The marker detector of the real robot as we model it: an ar_track_alvar-like
+/// detector on the head camera (Asus Xtion-like field of view 58°×45°),
+/// 15 Hz ± 30 %, 0.1 s latency, 5 mm / 0.02 rad noise, hidden when the arm is in
+/// the line of sight.
+pub const REAL_PERCEPTION: PerceptionFaults = PerceptionFaults {
+    position_noise: 0.005,
+    orientation_noise: 0.02,
+    detection_rate: 15.0,
+    rate_jitter: 0.3,
+    latency: 0.1,
+    occlusion: Occlusion::ArmBetween { link_radius: 0.04 },
+    field_of_view: Some([1.012, 0.785]),
+};
+
+/// Encoder noise (0.003 rad) and backlash (0.01 rad) of the Dynamixel joints.
+pub const REAL_JOINTS: JointFaults = JointFaults {
+    encoder_noise: 0.003,
+    backlash: 0.01,
+};
+
+/// Calibration error: joint zeros σ 0.01 rad, camera mount σ 1 cm / 0.01 rad.
+pub const REAL_CALIBRATION: CalibrationFaults = CalibrationFaults {
+    joint_offset: 0.01,
+    camera_position: 0.01,
+    camera_orientation: 0.01,
+};
+
+const REAL_FAULTS: Faults = Faults {
+    perception: Some(REAL_PERCEPTION),
+    joints: REAL_JOINTS,
+    calibration: REAL_CALIBRATION,
+};
+
+/// The original node dropped the goal as soon as the marker was not seen; we
+/// model that as a hold of a few detection periods.
+pub const ORIGINAL_HOLD: f64 = 0.3;
+/// Our default: keep the last goal for up to 5 s of occlusion.
+pub const HOLD: f64 = 5.0;
+
+#[allow(clippy::too_many_arguments)]
+fn scenario(
+    name: &'static str,
+    description: &'static str,
+    mode: Mode,
+    boxes: &[GoalBox],
+    orientation: OrientationSpec,
+    start: &'static str,
+    trials: usize,
+    paper: Option<f64>,
+) -> Scenario {
+    Scenario {
+        name,
+        description,
+        mode,
+        boxes: boxes.to_vec(),
+        orientation,
+        start,
+        trials,
+        paper_success_rate: paper,
+        position_tolerance: 0.01,
+        orientation_tolerance: 0.05,
+        timeout: 120.0,
+        require_reachable: mode == Mode::Arm,
+        faults: Faults::default(),
+        ee_source: EeSource::Fk,
+        goal_hold_timeout: HOLD,
+    }
+}
+
+fn real(mut s: Scenario, hold: f64, ee_source: EeSource) -> Scenario {
+    s.position_tolerance = 0.05;
+    s.orientation_tolerance = 0.1;
+    s.faults = REAL_FAULTS;
+    s.goal_hold_timeout = hold;
+    s.ee_source = ee_source;
+    s
+}
+
+/// All scenarios, in the order of the table: the paper's four simulation
+/// experiments, then the real-robot-like ones (original behaviour, then with our fixes).
+pub fn all_scenarios() -> Vec<Scenario> {
+    use Mode::{Arm, ArmBase};
+    use OrientationSpec::{Fixed, Random, Realistic};
+    let real_arm = |name, description, hold, ee, paper| {
+        real(
+            scenario(name, description, Arm, &[FRONT_REDUCED], Fixed, "pregrasp", 20, paper),
+            hold,
+            ee,
+        )
+    };
+    let real_base = |name, description, boxes: &[GoalBox], start, hold, ee, paper| {
+        real(
+            scenario(name, description, ArmBase, boxes, Fixed, start, 20, paper),
+            hold,
+            ee,
+        )
+    };
+    vec![
+        scenario(
+            "arm-random",
+            "arm only, random orientations in the front and side volumes, from candle",
+            Arm,
+            &[FRONT, SIDE],
+            Random,
+            "candle",
+            100,
+            Some(0.78),
+        ),
+        scenario(
+            "arm-realistic",
+            "arm only, realistic orientations in the reduced front volume, from pregrasp",
+            Arm,
+            &[FRONT_REDUCED],
+            Realistic,
+            "pregrasp",
+            50,
+            Some(0.98),
+        ),
+        scenario(
+            "base-front",
+            "arm + base, realistic orientations 0.8-1.3 m in front, from pregrasp",
+            ArmBase,
+            &[BASE_FRONT],
+            Realistic,
+            "pregrasp",
+            50,
+            Some(1.0),
+        ),
+        scenario(
+            "base-side",
+            "arm + base, realistic orientations 1-1.5 m to the left, from candle",
+            ArmBase,
+            &[BASE_SIDE],
+            Realistic,
+            "candle",
+            50,
+            Some(1.0),
+        ),
+        real_arm(
+            "real-arm-front",
+            "as on the real robot: noise, latency, occlusion, calibration error; goal dropped when unseen",
+            ORIGINAL_HOLD,
+            EeSource::Fk,
+            Some(0.80),
+        ),
+        real_arm(
+            "real-arm-front-hold",
+            "real-arm-front, keeping the last goal through occlusions",
+            HOLD,
+            EeSource::Fk,
+            None,
+        ),
+        real_arm(
+            "real-arm-front-hold-marker",
+            "real-arm-front, keeping the goal and measuring the end effector by its marker",
+            HOLD,
+            EeSource::Marker,
+            None,
+        ),
+        real_base(
+            "real-base-front",
+            "arm + base as on the real robot, goal in front; goal dropped when unseen",
+            &[BASE_FRONT],
+            "pregrasp",
+            ORIGINAL_HOLD,
+            EeSource::Fk,
+            Some(0.90),
+        ),
+        real_base(
+            "real-base-front-hold-marker",
+            "real-base-front, keeping the goal and measuring the end effector by its marker",
+            &[BASE_FRONT],
+            "pregrasp",
+            HOLD,
+            EeSource::Marker,
+            None,
+        ),
+        real_base(
+            "real-base-side",
+            "arm + base as on the real robot, goal to the left; goal dropped when unseen",
+            &[BASE_SIDE],
+            "candle",
+            ORIGINAL_HOLD,
+            EeSource::Fk,
+            Some(0.75),
+        ),
+        real_base(
+            "real-base-side-hold-marker",
+            "real-base-side, keeping the goal and measuring the end effector by its marker",
+            &[BASE_SIDE],
+            "candle",
+            HOLD,
+            EeSource::Marker,
+            None,
+        ),
+    ]
+}

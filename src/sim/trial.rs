@@ -1,0 +1,356 @@
+//! One simulated trial: the controller runs at its own rate on simulated time
+//! against the kinematic robot, optionally through the perception and actuation
+//! faults, until it reports the goal reached, stalls, loses the goal or times out.
+
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::camera::{Camera, in_field_of_view, line_of_sight_blocked};
+use super::faults::{CalibrationFaults, JointFaults, Occlusion, PerceptionFaults, gaussian, noisy_pose};
+use super::marker_tracker::MarkerTracker;
+use super::robot_state::{BasePose, SimRobot};
+use crate::control::{ControlParams, Controller};
+use crate::kinematics::{ChainWorkspace, compute_forward_kinematics, compute_joint_frames};
+use crate::model::Chain;
+
+/// Where the controller's end-effector pose comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EeSource {
+    /// Forward kinematics of the (possibly miscalibrated) model on the encoder readings.
+    Fk,
+    /// A marker on the end effector seen by the head camera: the FK pose corrected
+    /// by the latest marker measurement (the paper's calibration bypass). Between
+    /// detections, and while the marker is hidden, the correction is kept.
+    Marker,
+}
+
+/// Everything that differs between the simulated world and an ideal one.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Faults {
+    /// Marker detector faults; `None` means the goal is known exactly at every tick.
+    pub perception: Option<PerceptionFaults>,
+    /// Encoder noise and backlash.
+    pub joints: JointFaults,
+    /// Calibration error magnitudes.
+    pub calibration: CalibrationFaults,
+}
+
+/// Why a trial failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureCause {
+    /// The timeout passed while the error was still shrinking.
+    Timeout,
+    /// The error stopped shrinking away from the goal, no joint at a limit.
+    LocalMinimum,
+    /// The error stopped shrinking with a joint at a position limit.
+    JointLimit,
+    /// The goal was not seen for longer than the hold timeout.
+    LostGoal,
+    /// The controller reported the goal reached, but the true end effector was not within tolerance.
+    Calibration,
+    /// The controller returned errors (zero commands) for longer than a second.
+    ControllerError,
+}
+
+impl FailureCause {
+    /// The snake_case name used in tables and JSON.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Timeout => "timeout",
+            Self::LocalMinimum => "local_minimum",
+            Self::JointLimit => "joint_limit",
+            Self::LostGoal => "lost_goal",
+            Self::Calibration => "calibration",
+            Self::ControllerError => "controller_error",
+        }
+    }
+}
+
+/// The set-up of one trial.
+#[derive(Debug, Clone)]
+pub struct TrialSpec {
+    /// Start joint positions (rad, chain order).
+    pub start: Vec<f64>,
+    /// The goal in the odometry frame (= the base frame at the start), m.
+    pub goal: Isometry3<f64>,
+    /// Linear velocity of the goal in odom (m/s): a moving object.
+    pub goal_velocity: Vector3<f64>,
+    /// Controller parameters (mode, rate, tolerances, timeout…).
+    pub params: ControlParams,
+    /// Faults of the simulated world.
+    pub faults: Faults,
+    /// Where the controller's end-effector pose comes from.
+    pub ee_source: EeSource,
+    /// How long the last seen goal is kept when the marker is not detected (s).
+    pub goal_hold_timeout: f64,
+    /// Seed of this trial's noise.
+    pub seed: u64,
+    /// Keep a per-tick trace (for plots).
+    pub record_trace: bool,
+}
+
+/// One tick of a trace: true errors and planar positions in odom.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TraceSample {
+    /// Simulated time (s).
+    pub t: f64,
+    /// True position error (m).
+    pub position_error: f64,
+    /// True orientation error (rad).
+    pub orientation_error: f64,
+    /// Base pose in odom.
+    pub base: BasePose,
+    /// End-effector position in odom (m).
+    pub ee: [f64; 3],
+}
+
+/// The outcome of a trial.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialResult {
+    /// Whether the true end effector reached the goal within tolerance.
+    pub success: bool,
+    /// Simulated time at the end (s): the time to goal on success.
+    pub time: f64,
+    /// Why it failed, if it did.
+    pub failure: Option<FailureCause>,
+    /// True position error at the end (m).
+    pub final_position_error: f64,
+    /// True orientation error at the end (rad).
+    pub final_orientation_error: f64,
+    /// Controller ticks run.
+    pub ticks: usize,
+    /// Per-tick trace, if asked for.
+    pub trace: Vec<TraceSample>,
+}
+
+/// Position distance (m) and rotation angle (rad) between two poses.
+pub fn pose_distance(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
+    (
+        (a.translation.vector - b.translation.vector).norm(),
+        a.rotation.angle_to(&b.rotation),
+    )
+}
+
+fn to_isometry(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
+    Isometry3::from_parts(p.translation, UnitQuaternion::from_rotation_matrix(&p.rotation))
+}
+
+/// How long the error may fail to improve before the trial is called stalled (s).
+const STALL_WINDOW: f64 = 15.0;
+/// Improvements smaller than these do not count as progress (m, rad).
+const PROGRESS_POSITION: f64 = 1e-3;
+const PROGRESS_ORIENTATION: f64 = 5e-3;
+/// A joint closer than this to a limit counts as "at the limit" (rad).
+const AT_LIMIT: f64 = 0.02;
+
+/// Runs one trial. `chain` is the nominal model (the controller's); `camera` the
+/// head camera chain, needed only with perception faults.
+pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> TrialResult {
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
+    let dt = spec.params.dt();
+    let calib = spec.faults.calibration.draw(chain.dof(), &mut rng);
+    // The true robot: the model with the joint zero offsets applied.
+    let true_chain = chain.with_joint_offsets(&calib.joint_offsets).unwrap_or_else(|| chain.clone());
+    let mut true_ws = ChainWorkspace::new(&true_chain);
+    let mut model_ws = ChainWorkspace::new(chain);
+    let mut robot = SimRobot::new(
+        chain.position_limits(),
+        spec.params.base_kind,
+        &spec.start,
+        spec.faults.joints.backlash,
+    );
+    let mut camera = camera.map(|c| Camera::new(c.clone()));
+    let mut params = spec.params.clone();
+    if params.mode == crate::control::Mode::Arm {
+        params.base_kind = crate::model::BaseKind::None;
+    }
+    let mut controller = match Controller::new(chain.clone(), params) {
+        Ok(c) => c,
+        Err(_) => {
+            return TrialResult {
+                success: false,
+                time: 0.0,
+                failure: Some(FailureCause::ControllerError),
+                final_position_error: f64::NAN,
+                final_orientation_error: f64::NAN,
+                ticks: 0,
+                trace: Vec::new(),
+            };
+        }
+    };
+    let perception = spec.faults.perception;
+    let mut goal_tracker = perception.map(MarkerTracker::new);
+    let mut ee_tracker = perception.map(|p| {
+        MarkerTracker::new(PerceptionFaults {
+            occlusion: Occlusion::None,
+            ..p
+        })
+    });
+    // Correction `base_T_ee(marker) · base_T_ee(fk)⁻¹`, applied to FK between detections.
+    let mut ee_correction: Option<Isometry3<f64>> = None;
+    let mut q_meas = vec![0.0; chain.dof()];
+    let mut arm_points: Vec<Vector3<f64>> = Vec::with_capacity(chain.dof() + 1);
+    let mut trace = Vec::new();
+    let (mut best_p, mut best_r, mut best_at) = (f64::INFINITY, f64::INFINITY, 0.0);
+    let mut error_since: Option<f64> = None;
+    let mut t = 0.0;
+    let mut ticks = 0;
+
+    let (failure, p_err, r_err, success) = loop {
+        // Truth.
+        let odom_t_base = robot.base().odom_t_base();
+        let odom_t_goal = Isometry3::from_parts(
+            (spec.goal.translation.vector + spec.goal_velocity * t).into(),
+            spec.goal.rotation,
+        );
+        let base_t_goal = odom_t_base.inverse() * odom_t_goal;
+        let base_t_ee = match compute_joint_frames(&true_chain, &mut true_ws, robot.joint_positions()) {
+            Ok((tip, frames)) => {
+                arm_points.clear();
+                arm_points.extend(frames.iter().skip(1).map(|f| f.translation.vector));
+                arm_points.push(tip.translation.vector);
+                to_isometry(tip)
+            }
+            Err(_) => break (Some(FailureCause::ControllerError), f64::NAN, f64::NAN, false),
+        };
+        let (p_err, r_err) = pose_distance(&base_t_goal, &base_t_ee);
+        if spec.record_trace {
+            let ee = odom_t_base * base_t_ee;
+            trace.push(TraceSample {
+                t,
+                position_error: p_err,
+                orientation_error: r_err,
+                base: robot.base(),
+                ee: [ee.translation.x, ee.translation.y, ee.translation.z],
+            });
+        }
+
+        // Progress bookkeeping (on the truth: the simulator's privilege).
+        if p_err < best_p - PROGRESS_POSITION || r_err < best_r - PROGRESS_ORIENTATION {
+            best_at = t;
+        }
+        best_p = best_p.min(p_err);
+        best_r = best_r.min(r_err);
+        if t >= spec.params.timeout {
+            let cause = if robot.joint_at_limit(AT_LIMIT).is_some() && t - best_at > STALL_WINDOW {
+                FailureCause::JointLimit
+            } else {
+                FailureCause::Timeout
+            };
+            break (Some(cause), p_err, r_err, false);
+        }
+        if t - best_at > STALL_WINDOW {
+            let cause = if robot.joint_at_limit(AT_LIMIT).is_some() {
+                FailureCause::JointLimit
+            } else {
+                FailureCause::LocalMinimum
+            };
+            break (Some(cause), p_err, r_err, false);
+        }
+
+        // Sensing: encoders.
+        for (m, e) in q_meas.iter_mut().zip(robot.encoder_positions()) {
+            *m = e + gaussian(&mut rng, spec.faults.joints.encoder_noise);
+        }
+
+        // Sensing: the goal (and the end-effector marker) through the camera.
+        let goal_for_controller = match (&mut goal_tracker, &mut camera) {
+            (Some(tracker), Some(cam)) => {
+                let p = perception.unwrap_or_default();
+                let aim = tracker
+                    .latest(t)
+                    .map(|d| (odom_t_base.inverse() * d.odom_t_marker).translation.vector)
+                    .unwrap_or(base_t_goal.translation.vector);
+                cam.aim_at(&aim);
+                let base_t_cam = cam.base_t_camera();
+                let base_t_cam_believed = base_t_cam * calib.camera_offset;
+                if tracker.due(t, &mut rng) {
+                    let cam_t_goal = base_t_cam.inverse() * base_t_goal;
+                    let mut visible = in_field_of_view(&cam_t_goal.translation.vector, p.field_of_view)
+                        && tracker.dropout_allows(t, &mut rng);
+                    if let Occlusion::ArmBetween { link_radius } = p.occlusion {
+                        visible &= !line_of_sight_blocked(
+                            &base_t_cam.translation.vector,
+                            &base_t_goal.translation.vector,
+                            &arm_points,
+                            link_radius,
+                            0.0,
+                        );
+                    }
+                    if visible {
+                        let meas = noisy_pose(&cam_t_goal, p.position_noise, p.orientation_noise, &mut rng);
+                        tracker.record(t, odom_t_base * base_t_cam_believed * meas);
+                    }
+                }
+                if let (EeSource::Marker, Some(ee_tr)) = (spec.ee_source, &mut ee_tracker) {
+                    if ee_tr.due(t, &mut rng) {
+                        let cam_t_ee = base_t_cam.inverse() * base_t_ee;
+                        if in_field_of_view(&cam_t_ee.translation.vector, p.field_of_view) {
+                            let meas = noisy_pose(&cam_t_ee, p.position_noise, p.orientation_noise, &mut rng);
+                            if let Ok(fk) = compute_forward_kinematics(chain, &mut model_ws, &q_meas) {
+                                // Stored in odom so that the latency queue can carry it.
+                                let correction = base_t_cam_believed * meas * to_isometry(fk).inverse();
+                                ee_tr.record(t, correction);
+                            }
+                        }
+                    }
+                    if let Some(d) = ee_tr.latest(t) {
+                        ee_correction = Some(d.odom_t_marker);
+                    }
+                }
+                match tracker.latest(t) {
+                    Some(d) if t - d.stamp <= spec.goal_hold_timeout.max(dt) + p.latency => {
+                        Some(odom_t_base.inverse() * d.odom_t_marker)
+                    }
+                    Some(_) => None,
+                    None if t <= spec.goal_hold_timeout + p.latency => {
+                        // Nothing seen yet: wait (zero command) up to the hold timeout.
+                        robot.apply(&[], [0.0; 3], dt);
+                        t += dt;
+                        ticks += 1;
+                        continue;
+                    }
+                    None => None,
+                }
+            }
+            _ => Some(base_t_goal),
+        };
+        let Some(goal) = goal_for_controller else {
+            break (Some(FailureCause::LostGoal), p_err, r_err, false);
+        };
+
+        let ee_override = match (spec.ee_source, ee_correction) {
+            (EeSource::Marker, Some(c)) => compute_forward_kinematics(chain, &mut model_ws, &q_meas)
+                .ok()
+                .map(|fk| c * to_isometry(fk)),
+            _ => None,
+        };
+        let out = controller.tick(&q_meas, &goal, ee_override.as_ref());
+        if out.within_tolerance {
+            let tol_ok = p_err <= spec.params.position_tolerance && r_err <= spec.params.orientation_tolerance;
+            let failure = (!tol_ok).then_some(FailureCause::Calibration);
+            break (failure, p_err, r_err, tol_ok);
+        }
+        if out.status.is_ok() {
+            error_since = None;
+        } else if t - *error_since.get_or_insert(t) > 1.0 {
+            break (Some(FailureCause::ControllerError), p_err, r_err, false);
+        }
+        robot.apply(&out.joint_velocities, out.base_velocity, dt);
+        t += dt;
+        ticks += 1;
+    };
+    TrialResult {
+        success,
+        time: t,
+        failure,
+        final_position_error: p_err,
+        final_orientation_error: r_err,
+        ticks,
+        trace,
+    }
+}
