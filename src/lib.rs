@@ -6,12 +6,14 @@
 //!
 //! The core knows nothing of ROS:
 //! * [`model`]: URDF → immutable [`model::Chain`], limits, named configurations;
-//! * [`kinematics`]: FK, geometric and whole-body Jacobians into a pre-allocated workspace.
+//! * [`kinematics`]: FK, geometric and whole-body Jacobians into a pre-allocated workspace;
+//! * [`control`]: the whole-body controller, one Clarabel conic program per tick.
 //!
 //! Units follow REP 103: metres, radians, seconds, right-handed frames;
 //! 6-D vectors are `[linear; angular]`.
 
 #![warn(missing_docs)]
 
+pub mod control;
 pub mod kinematics;
 pub mod model;

@@ -1,0 +1,91 @@
+//! The optimisation-based whole-body controller (paper eq. 1–10), solved exactly
+//! with Clarabel as one conic program per tick.
+//!
+//! # The program
+//!
+//! Decision velocities `v = [q̇₁..q̇ₙ, ḃx, ḃy, ḃθ]` (n arm joints in chain order; the
+//! base part is absent in [`Mode::Arm`]; a differential base has `[ḃx, ḃθ]`, ḃy ≡ 0).
+//! Each tick minimises eq. (4),
+//!
+//! ```text
+//!   Σₖ W_k (e_k − (J_ext v Δt)_k)²            tracking (W: position/orientation_error_weights)
+//! + ρ ‖v Δt‖²                                 damping (regularisation, `damping`)
+//! + Σᵢ wᵢ |vᵢ|                                W(v), eq. 8 (`velocity_weights`)
+//! + Σ_{i: qᵢ < q_Lᵢ} −λ ln(qᵢ + q̇ᵢΔt − q_minᵢ) + β      P, eq. 2 (low zone)
+//! + Σ_{i: qᵢ > q_Hᵢ} −λ ln(q_maxᵢ − qᵢ − q̇ᵢΔt) + β      P, eq. 2 (high zone)
+//! + −λ_b ln(180 − |γ₀ + gᵀ ḃ|) + β_b            B(γ), eq. 6–7, arm_base mode only
+//! subject to  v_min ≤ v ≤ v_max,
+//! ```
+//!
+//! where `e` is the pose error of the goal against the current end effector, both in the
+//! current base frame ([`pose_error`]), clamped per tick to `max_linear_speed·Δt` (m) and
+//! `max_angular_speed·Δt` (rad); `J_ext` is the extended Jacobian of eq. (3)
+//! ([`crate::kinematics::ExtendedJacobian`]); `γ₀ = atan2(y_g, x_g)` (degrees) is the
+//! bearing of the goal position from the robot's front and
+//! `g = (180/π)·Δt·[y_g/r², −x_g/r², −1]` its derivative with respect to `[ḃx, ḃy, ḃθ]`
+//! (robot-local frame, `b = 0`; `r ≥ heading_min_distance`, `|γ₀| ≤ 179°`).
+//!
+//! In Clarabel's standard form
+//!
+//! ```text
+//!   min ½ xᵀ P x + qᵀ x   s.t.  A x + s = b,  s ∈ K = R₊^{m_lin} × K_exp × … × K_exp
+//! ```
+//!
+//! with `x = [v (nv), a (nv), t_lo₁, t_hi₁, …, t_lo_L, t_hi_L, h, t_b]` (`h, t_b` only in
+//! arm_base mode; L = joints with finite limits), the objective multiplied by
+//! `κ = 1/Δt²` (same minimiser, data near unit size for the absolute tolerances) and
+//! constants dropped:
+//!
+//! * `P = 2 (J_extᵀ W J_ext + ρ I)` on the v-block, 0 elsewhere;
+//! * `q_v = −(2/Δt) J_extᵀ W e`, `q_a = κ w`, `q_t = κ λ` for a barrier whose joint is in
+//!   its zone and `κ·barrier_inactive_lambda` (≈ 0) otherwise, `q_h = 0`, `q_tb = κ λ_b`;
+//! * nonnegative rows: `v ≤ v_max`, `−v ≤ −v_min`, `v − a ≤ 0`, `−v − a ≤ 0`
+//!   (so `a ≥ |v|`), `a ≤ max|v_bound|`, and `gᵀḃ − h ≤ −γ₀`, `−gᵀḃ − h ≤ γ₀` (`h ≥ |γ|`);
+//! * exponential cones `K_exp = cl{(x, y, z): y e^{x/y} ≤ z, y > 0}`:
+//!   `(−t_lo, 1, q − q_min + Δt q̇) ∈ K_exp` ⇔ `t_lo ≥ −ln(q − q_min + Δt q̇)`,
+//!   `(−t_hi, 1, q_max − q − Δt q̇) ∈ K_exp`, and `(−t_b, 1, 180 − h) ∈ K_exp`.
+//!
+//! Every joint with limits keeps both barrier cones at all times, so the structure of
+//! `P, A` and K never changes: each tick only refills `P, q, A (heading row), b` and
+//! Clarabel's `update_P/q/A/b` reuse its factorisation pattern (presolve is disabled,
+//! as data updates require; equilibration is computed once at construction and then
+//! re-applied to each update). A side effect: the next position always stays strictly
+//! inside the limits, in the free zone too. A joint at or outside a limit (bad encoder)
+//! has its barrier argument formed from its position clamped [`LIMIT_CLEARANCE`] inside,
+//! and its outward velocity bound set to 0, so the cone's domain is never empty and
+//! the barrier drives it back.
+//!
+//! ```
+//! use nalgebra::{Isometry3, Translation3};
+//! use whole_body_servo::control::{Controller, ControlParams, Mode, TickStatus};
+//! use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
+//! use whole_body_servo::model::{BaseKind, RobotConfig};
+//! let cfg = RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
+//! let (_, chain) = cfg.load_chain().unwrap();
+//! let q = cfg.configuration("pregrasp", &chain).unwrap();
+//! let params = ControlParams::default_for(&chain, Mode::ArmBase, BaseKind::Omnidirectional);
+//! let mut ctl = Controller::new(chain, params).unwrap();
+//! let goal = Isometry3::from_parts(Translation3::new(0.45, 0.1, 0.7), Default::default());
+//! let out = ctl.tick(&q, &goal, None);
+//! assert!(out.status.is_ok());
+//! // Bad input: zero command and an error status, never NaN.
+//! let out = ctl.tick(&[f64::NAN; 7], &goal, None);
+//! assert!(matches!(out.status, TickStatus::NonFiniteInput { .. }));
+//! assert!(out.joint_velocities.iter().all(|v| *v == 0.0));
+//! ```
+
+mod controller;
+mod error;
+mod output;
+pub mod param_file;
+mod params;
+mod pose_error;
+mod problem;
+
+pub use controller::{ConicSnapshot, Controller};
+pub use error::ControlError;
+pub use output::{CostTerms, TickInput, TickOutput, TickStatus};
+pub use param_file::{ControlConfig, OTHER_LAYER_KEYS};
+pub use params::{ControlParams, DEFAULT_JOINT_VELOCITY_LIMIT, Mode, OrientationErrorKind};
+pub use pose_error::pose_error;
+pub use problem::LIMIT_CLEARANCE;

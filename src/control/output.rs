@@ -1,0 +1,145 @@
+//! What one control tick returns: the command, its status and diagnostics.
+
+use std::time::Duration;
+
+use serde::Serialize;
+
+/// Which input of a tick was bad.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TickInput {
+    /// The joint positions `q`.
+    JointPositions,
+    /// The goal pose.
+    Goal,
+    /// The externally measured end-effector pose.
+    EndEffector,
+}
+
+/// The outcome of a tick. Anything but [`TickStatus::Solved`] and
+/// [`TickStatus::AlmostSolved`] comes with a zero command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum TickStatus {
+    /// No tick has run yet.
+    #[default]
+    NotRun,
+    /// Clarabel solved the program to the set tolerances.
+    Solved,
+    /// Clarabel returned a solution of reduced accuracy; it is used (clamped to the bounds).
+    AlmostSolved,
+    /// An input has the wrong length (the command is zero).
+    WrongInputLength {
+        /// Which input.
+        input: TickInput,
+        /// Its length.
+        given: usize,
+        /// The required length.
+        required: usize,
+    },
+    /// An input holds NaN or infinity, or a pose has a non-unit quaternion (zero command).
+    NonFiniteInput {
+        /// Which input.
+        input: TickInput,
+    },
+    /// Clarabel declared the program infeasible (should not happen: zero is always feasible).
+    Infeasible,
+    /// Clarabel hit `solver_max_iter`.
+    IterationLimit,
+    /// Clarabel hit `solver_time_limit`.
+    TimeLimit,
+    /// Clarabel stopped on a numerical error or lack of progress.
+    NumericalError,
+    /// The solution held non-finite numbers.
+    NonFiniteSolution,
+    /// Clarabel rejected a data update or could not be rebuilt.
+    SolverSetupFailed,
+}
+
+impl TickStatus {
+    /// Whether the command comes from a solution (Solved or AlmostSolved).
+    pub fn is_ok(self) -> bool {
+        matches!(self, Self::Solved | Self::AlmostSolved)
+    }
+
+    /// A short snake_case name, as printed by the CLI and published in diagnostics.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::NotRun => "not_run",
+            Self::Solved => "solved",
+            Self::AlmostSolved => "almost_solved",
+            Self::WrongInputLength { .. } => "wrong_input_length",
+            Self::NonFiniteInput { .. } => "non_finite_input",
+            Self::Infeasible => "infeasible",
+            Self::IterationLimit => "iteration_limit",
+            Self::TimeLimit => "time_limit",
+            Self::NumericalError => "numerical_error",
+            Self::NonFiniteSolution => "non_finite_solution",
+            Self::SolverSetupFailed => "solver_setup_failed",
+        }
+    }
+}
+
+/// The value of each term of eq. (4) at the returned solution (cost units, unscaled).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct CostTerms {
+    /// `Σₖ W_k (e_k − (J_ext v Δt)_k)²` with the clamped error actually tracked.
+    pub tracking: f64,
+    /// `ρ‖v Δt‖²`.
+    pub damping: f64,
+    /// `W(v) = Σ wᵢ|vᵢ|`.
+    pub velocity_weights: f64,
+    /// `P = Σ` over joints in a repulsion zone of `−λ ln(s) + β`.
+    pub joint_limits: f64,
+    /// `B(γ(v)) = −λ_b ln(180 − |γ|) + β_b` with the linearised γ (0 in arm mode).
+    pub heading: f64,
+    /// The sum of the terms above.
+    pub total: f64,
+}
+
+/// The result of [`super::Controller::tick`]: pre-allocated, overwritten each tick.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct TickOutput {
+    /// Arm joint velocities in chain order (rad/s or m/s); zeros unless the status is ok.
+    pub joint_velocities: Vec<f64>,
+    /// Base velocity `[ẋ, ẏ (m/s), θ̇ (rad/s)]` in `base_link` (REP 103); zero in arm mode,
+    /// `ẏ = 0` with a differential base.
+    pub base_velocity: [f64; 3],
+    /// How the tick went.
+    pub status: TickStatus,
+    /// The pose error `[p_g − p_c; ω]` before clamping (m; rad), base frame.
+    pub pose_error: [f64; 6],
+    /// `‖p_g − p_c‖` (m).
+    pub position_error_norm: f64,
+    /// The rotation angle between goal and current orientation (rad, in [0, π]).
+    pub orientation_error_norm: f64,
+    /// Both errors within `position_tolerance` and `orientation_tolerance`.
+    pub within_tolerance: bool,
+    /// Heading angle γ₀ (degrees) of the goal position seen from the base (arm_base mode).
+    pub heading_deg: f64,
+    /// Each cost term at the solution.
+    pub cost_terms: CostTerms,
+    /// Clarabel iterations.
+    pub iterations: u32,
+    /// Clarabel's own solve time.
+    pub solve_time: Duration,
+    /// The whole tick: kinematics, problem data, solve, extraction.
+    pub tick_time: Duration,
+}
+
+impl TickOutput {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            joint_velocities: vec![0.0; n],
+            ..Self::default()
+        }
+    }
+
+    /// Zero command with `status` (the diagnostics of the failed tick are kept).
+    pub(crate) fn zero_command(&mut self, status: TickStatus) {
+        self.joint_velocities.iter_mut().for_each(|v| *v = 0.0);
+        self.base_velocity = [0.0; 3];
+        self.status = status;
+    }
+}

@@ -1,0 +1,471 @@
+//! The controller's parameters: one struct, documented defaults and units, validation.
+//!
+//! Field names are the flat ROS parameter / YAML keys (see [`super::param_file`]).
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use super::ControlError;
+use crate::model::{BaseKind, Chain};
+
+/// Which velocities the controller decides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Arm joints only (paper eq. 1): the base variables are absent, the base command is zero.
+    Arm,
+    /// Arm joints and the mobile base together (paper eq. 4).
+    #[default]
+    ArmBase,
+}
+
+impl Mode {
+    /// The spelling used in parameter files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Arm => "arm",
+            Self::ArmBase => "arm_base",
+        }
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "arm" => Ok(Self::Arm),
+            "arm_base" => Ok(Self::ArmBase),
+            other => Err(format!("unknown mode '{other}' (expected arm or arm_base)")),
+        }
+    }
+}
+
+/// How the 3-D orientation part of the pose error is formed from the goal and
+/// current orientations `R_g`, `R_c` (both in the base frame), with
+/// `q_err = q_goal ⊗ q_cur⁻¹` taken with `w ≥ 0`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum OrientationErrorKind {
+    /// SO(3) logarithm `θ·axis` of `R_g R_cᵀ` (rad): the rotation vector an angular
+    /// velocity must integrate to, exact for large errors (the default).
+    #[default]
+    Log,
+    /// `2·vec(q_err)` = `2 sin(θ/2)·axis` (paper footnote 9, the original node):
+    /// the same direction, but it under-estimates large errors (2 instead of π at θ = π),
+    /// so large rotations converge more slowly.
+    Quaternion,
+}
+
+/// Default joint velocity bound when the URDF gives none (rad/s or m/s).
+pub const DEFAULT_JOINT_VELOCITY_LIMIT: f64 = 1.0;
+
+/// All parameters of the whole-body controller.
+///
+/// Units: SI (m, rad, s); angles of the heading barrier in degrees as in the paper.
+/// Per-variable lists are in the order `v = [q̇₁..q̇ₙ (chain order), ḃx, ḃy, ḃθ]`;
+/// the base entries are ignored in [`Mode::Arm`], and `ḃy`'s with a differential base.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ControlParams {
+    /// Control rate (Hz); the tick period is `Δt = 1/rate`. Default 20.
+    pub rate: f64,
+    /// Arm only or arm + base. Default [`Mode::ArmBase`].
+    pub mode: Mode,
+    /// The mobile base's kinematics (used in [`Mode::ArmBase`]). Default omnidirectional.
+    pub base_kind: BaseKind,
+    /// L1 weights `wᵢ` of `W(v) = Σ wᵢ|vᵢ|` (eq. 8), n + 3 entries (arm joints per rad/s,
+    /// base ḃx, ḃy per m/s, ḃθ per rad/s). Default 0 for the arm joints and
+    /// [`ControlParams::DEFAULT_BASE_WEIGHTS`] for the base: the base moves only when the
+    /// residual the arm leaves is larger than about `w/(2Δt)` (see the module docs).
+    pub velocity_weights: Vec<f64>,
+    /// Weights of the squared position error components x, y, z (base frame). Default 1.
+    pub position_error_weights: [f64; 3],
+    /// Weights of the squared orientation error components about x, y, z (base frame). Default 1.
+    pub orientation_error_weights: [f64; 3],
+    /// How the orientation error is computed. Default [`OrientationErrorKind::Log`].
+    pub orientation_error: OrientationErrorKind,
+    /// The position error tracked in one tick is clamped to `max_linear_speed·Δt` (m/s):
+    /// the end effector's commanded Cartesian speed. Default 0.3 m/s.
+    pub max_linear_speed: f64,
+    /// The orientation error tracked in one tick is clamped to `max_angular_speed·Δt` (rad/s). Default 0.8.
+    pub max_angular_speed: f64,
+    /// Damping `ρ` of the term `ρ‖v Δt‖²` (unitless, velocities in rad or m per tick):
+    /// regularisation that makes the solution unique and damps motion near singularities. Default 1e-4.
+    pub damping: f64,
+    /// Slope `λ` of the joint-limit barrier (eq. 2). Default 1e-4.
+    pub joint_limit_lambda: f64,
+    /// Shift `β` of the joint-limit barrier (eq. 2); a constant, it does not change the
+    /// solution. Default 0.
+    pub joint_limit_beta: f64,
+    /// Distance of the repulsion start points from the limits (rad or m):
+    /// `q_L = q_min + margin`, `q_H = q_max − margin` unless given explicitly. Default 0.2.
+    pub joint_limit_margin: f64,
+    /// Low repulsion start points `q_L` per joint (rad or m), strictly inside the limits.
+    pub joint_repulsion_low: Vec<f64>,
+    /// High repulsion start points `q_H` per joint (rad or m), strictly inside the limits.
+    pub joint_repulsion_high: Vec<f64>,
+    /// Slope of the joint barrier outside the repulsion zones. The barrier cones are always
+    /// present (so the problem structure never changes and the next position always stays
+    /// strictly inside the limits); outside the zones their slope is this negligible value
+    /// instead of 0, which keeps the epigraph variables bounded. Default 1e-9.
+    pub barrier_inactive_lambda: f64,
+    /// Slope `λ_b` of the heading barrier `B(γ) = −λ_b ln(180 − |γ|) + β_b` (eq. 6, γ in degrees). Default 1e-3.
+    pub heading_lambda: f64,
+    /// Shift `β_b` of the heading barrier (a constant). Default 0.
+    pub heading_beta: f64,
+    /// Below this goal distance from the base origin (m) the heading linearisation uses
+    /// this distance instead (γ is ill-defined at 0). Default 0.1.
+    pub heading_min_distance: f64,
+    /// Lower joint velocity bounds (rad/s or m/s), ≤ 0. Default −URDF velocity limit.
+    pub joint_velocity_min: Vec<f64>,
+    /// Upper joint velocity bounds (rad/s or m/s), ≥ 0. Default +URDF velocity limit.
+    pub joint_velocity_max: Vec<f64>,
+    /// Lower base velocity bounds `[ḃx, ḃy (m/s), ḃθ (rad/s)]`. Default MBot `[−1.1, −1.1, −2.0]`.
+    pub base_velocity_min: [f64; 3],
+    /// Upper base velocity bounds. Default MBot `[1.1, 1.1, 2.0]`.
+    pub base_velocity_max: [f64; 3],
+    /// Position error (m) below which the goal counts as reached. Default 0.01.
+    pub position_tolerance: f64,
+    /// Orientation error (rotation angle, rad) below which the goal counts as reached. Default 0.05.
+    pub orientation_tolerance: f64,
+    /// Time (s) a goal may take before the servo layer reports failure. Default 120.
+    pub timeout: f64,
+    /// Clarabel iteration limit per tick. Default 50.
+    pub solver_max_iter: u32,
+    /// Clarabel time limit per tick (s). Default 0.02.
+    pub solver_time_limit: f64,
+    /// Clarabel gap and feasibility tolerances (`tol_gap_abs`, `tol_gap_rel`, `tol_feas`). Default 1e-7.
+    pub solver_tolerance: f64,
+    /// Clarabel data equilibration at set-up (its scaling is then reused by every
+    /// data update). Default true.
+    pub solver_equilibrate: bool,
+    /// Reuse one Clarabel solver, updating its data each tick (true, default), or build a
+    /// fresh solver every tick (false; slower, for checks).
+    pub solver_reuse: bool,
+    /// URDF file (relative paths are resolved against the parameter file's folder).
+    /// `None`: the caller provides the chain (ROS: `/robot_description`).
+    pub urdf_file: Option<PathBuf>,
+    /// Chain root link; goals are given in this frame. Default `base_link`.
+    pub base_frame: String,
+    /// Chain tip link (the end effector). Default `left_arm_virtual_endeffector`.
+    pub ee_frame: String,
+}
+
+impl ControlParams {
+    /// Default L1 weights of the base velocities `[ḃx, ḃy, ḃθ]`.
+    pub const DEFAULT_BASE_WEIGHTS: [f64; 3] = [1e-3, 1e-3, 1e-3];
+    /// MBot's base velocity limits `[ḃx, ḃy (m/s), ḃθ (rad/s)]`.
+    pub const MBOT_BASE_VELOCITY_LIMITS: [f64; 3] = [1.1, 1.1, 2.0];
+
+    /// The defaults for `chain` (velocity bounds from the URDF, repulsion points a
+    /// margin inside each limit) in `mode` with a `base` of that kind.
+    pub fn default_for(chain: &Chain, mode: Mode, base: BaseKind) -> Self {
+        let n = chain.dof();
+        let margin = 0.2;
+        let limits = chain.position_limits();
+        let vel: Vec<f64> = chain
+            .joints()
+            .iter()
+            .map(|j| j.velocity_limit().unwrap_or(DEFAULT_JOINT_VELOCITY_LIMIT))
+            .collect();
+        let mut velocity_weights = vec![0.0; n];
+        velocity_weights.extend(Self::DEFAULT_BASE_WEIGHTS);
+        let l = Self::MBOT_BASE_VELOCITY_LIMITS;
+        Self {
+            rate: 20.0,
+            mode,
+            base_kind: if base == BaseKind::None && mode == Mode::ArmBase {
+                BaseKind::Omnidirectional
+            } else {
+                base
+            },
+            velocity_weights,
+            position_error_weights: [1.0; 3],
+            orientation_error_weights: [1.0; 3],
+            orientation_error: OrientationErrorKind::Log,
+            max_linear_speed: 0.3,
+            max_angular_speed: 0.8,
+            damping: 1e-4,
+            joint_limit_lambda: 1e-4,
+            joint_limit_beta: 0.0,
+            joint_limit_margin: margin,
+            joint_repulsion_low: limits
+                .iter()
+                .map(|l| repulsion_low(l.lower, l.upper, margin))
+                .collect(),
+            joint_repulsion_high: limits
+                .iter()
+                .map(|l| repulsion_high(l.lower, l.upper, margin))
+                .collect(),
+            barrier_inactive_lambda: 1e-9,
+            heading_lambda: 1e-3,
+            heading_beta: 0.0,
+            heading_min_distance: 0.1,
+            joint_velocity_min: vel.iter().map(|v| -v).collect(),
+            joint_velocity_max: vel,
+            base_velocity_min: [-l[0], -l[1], -l[2]],
+            base_velocity_max: l,
+            position_tolerance: 0.01,
+            orientation_tolerance: 0.05,
+            timeout: 120.0,
+            solver_max_iter: 50,
+            solver_time_limit: 0.02,
+            solver_tolerance: 1e-7,
+            solver_equilibrate: true,
+            solver_reuse: true,
+            urdf_file: None,
+            base_frame: chain.root().to_owned(),
+            ee_frame: chain.tip().to_owned(),
+        }
+    }
+
+    /// The tick period `Δt = 1/rate` (s).
+    pub fn dt(&self) -> f64 {
+        1.0 / self.rate
+    }
+
+    /// The number of base velocity variables the optimisation has (0 in arm mode).
+    pub fn base_dof(&self) -> usize {
+        match self.mode {
+            Mode::Arm => 0,
+            Mode::ArmBase => self.base_kind.dof(),
+        }
+    }
+
+    /// Recomputes `joint_repulsion_low/high` from `joint_limit_margin` and the chain's limits.
+    pub fn set_joint_limit_margin(&mut self, chain: &Chain, margin: f64) {
+        self.joint_limit_margin = margin;
+        let limits = chain.position_limits();
+        self.joint_repulsion_low = limits
+            .iter()
+            .map(|l| repulsion_low(l.lower, l.upper, margin))
+            .collect();
+        self.joint_repulsion_high = limits
+            .iter()
+            .map(|l| repulsion_high(l.lower, l.upper, margin))
+            .collect();
+    }
+
+    /// Checks every parameter against its rule and the chain's size and limits.
+    pub fn validate(&self, chain: &Chain) -> Result<(), ControlError> {
+        let n = chain.dof();
+        positive("rate", self.rate)?;
+        if self.mode == Mode::ArmBase && self.base_kind == BaseKind::None {
+            return Err(ControlError::invalid(
+                "base_kind",
+                "mode arm_base needs a mobile base (omnidirectional or differential)",
+            ));
+        }
+        length(
+            "velocity_weights",
+            self.velocity_weights.len(),
+            n + 3,
+            "one per arm joint, then ḃx, ḃy, ḃθ",
+        )?;
+        for (i, &w) in self.velocity_weights.iter().enumerate() {
+            non_negative(&format!("velocity_weights[{i}]"), w)?;
+        }
+        for (i, &w) in self.position_error_weights.iter().enumerate() {
+            non_negative(&format!("position_error_weights[{i}]"), w)?;
+        }
+        for (i, &w) in self.orientation_error_weights.iter().enumerate() {
+            non_negative(&format!("orientation_error_weights[{i}]"), w)?;
+        }
+        positive("max_linear_speed", self.max_linear_speed)?;
+        positive("max_angular_speed", self.max_angular_speed)?;
+        non_negative("damping", self.damping)?;
+        non_negative("joint_limit_lambda", self.joint_limit_lambda)?;
+        finite("joint_limit_beta", self.joint_limit_beta)?;
+        non_negative("joint_limit_margin", self.joint_limit_margin)?;
+        positive("barrier_inactive_lambda", self.barrier_inactive_lambda)?;
+        non_negative("heading_lambda", self.heading_lambda)?;
+        finite("heading_beta", self.heading_beta)?;
+        positive("heading_min_distance", self.heading_min_distance)?;
+        length(
+            "joint_repulsion_low",
+            self.joint_repulsion_low.len(),
+            n,
+            "one per arm joint",
+        )?;
+        length(
+            "joint_repulsion_high",
+            self.joint_repulsion_high.len(),
+            n,
+            "one per arm joint",
+        )?;
+        length(
+            "joint_velocity_min",
+            self.joint_velocity_min.len(),
+            n,
+            "one per arm joint",
+        )?;
+        length(
+            "joint_velocity_max",
+            self.joint_velocity_max.len(),
+            n,
+            "one per arm joint",
+        )?;
+        for (i, (joint, lim)) in chain
+            .joints()
+            .iter()
+            .zip(chain.position_limits())
+            .enumerate()
+        {
+            let (lo, hi) = (self.joint_repulsion_low[i], self.joint_repulsion_high[i]);
+            let name = joint.name();
+            finite_or_inf(&format!("joint_repulsion_low[{i}] ({name})"), lo)?;
+            finite_or_inf(&format!("joint_repulsion_high[{i}] ({name})"), hi)?;
+            if lim.lower.is_finite() && lim.upper.is_finite() {
+                if lim.upper - lim.lower <= 2.0 * super::problem::LIMIT_CLEARANCE {
+                    return Err(ControlError::invalid(
+                        &format!("joint '{name}'"),
+                        format!(
+                            "position limits [{}, {}] leave no room to move",
+                            lim.lower, lim.upper
+                        ),
+                    ));
+                }
+                if !(lo > lim.lower && lo < lim.upper) {
+                    return Err(ControlError::invalid(
+                        &format!("joint_repulsion_low[{i}] ({name})"),
+                        format!(
+                            "{lo} is not strictly inside the limits [{}, {}]",
+                            lim.lower, lim.upper
+                        ),
+                    ));
+                }
+                if !(hi > lim.lower && hi < lim.upper) {
+                    return Err(ControlError::invalid(
+                        &format!("joint_repulsion_high[{i}] ({name})"),
+                        format!(
+                            "{hi} is not strictly inside the limits [{}, {}]",
+                            lim.lower, lim.upper
+                        ),
+                    ));
+                }
+                if lo > hi {
+                    return Err(ControlError::invalid(
+                        &format!("joint_repulsion_low[{i}] ({name})"),
+                        format!("low repulsion point {lo} is above the high one {hi}"),
+                    ));
+                }
+            }
+            bounds(
+                &format!("joint_velocity_min/max[{i}] ({name})"),
+                self.joint_velocity_min[i],
+                self.joint_velocity_max[i],
+            )?;
+        }
+        for (k, axis) in ["x", "y", "theta"].iter().enumerate() {
+            bounds(
+                &format!("base_velocity_min/max[{k}] ({axis})"),
+                self.base_velocity_min[k],
+                self.base_velocity_max[k],
+            )?;
+        }
+        positive("position_tolerance", self.position_tolerance)?;
+        positive("orientation_tolerance", self.orientation_tolerance)?;
+        positive("timeout", self.timeout)?;
+        if self.solver_max_iter == 0 {
+            return Err(ControlError::invalid(
+                "solver_max_iter",
+                "must be at least 1",
+            ));
+        }
+        positive("solver_time_limit", self.solver_time_limit)?;
+        positive("solver_tolerance", self.solver_tolerance)?;
+        if self.solver_tolerance >= 1e-2 {
+            return Err(ControlError::invalid(
+                "solver_tolerance",
+                format!("{} is too loose (< 1e-2)", self.solver_tolerance),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn repulsion_low(lower: f64, upper: f64, margin: f64) -> f64 {
+    if lower.is_finite() && upper.is_finite() {
+        (lower + margin).min(0.5 * (lower + upper))
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
+fn repulsion_high(lower: f64, upper: f64, margin: f64) -> f64 {
+    if lower.is_finite() && upper.is_finite() {
+        (upper - margin).max(0.5 * (lower + upper))
+    } else {
+        f64::INFINITY
+    }
+}
+
+fn finite(name: &str, v: f64) -> Result<(), ControlError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(ControlError::invalid(
+            name,
+            format!("{v} is not a finite number"),
+        ))
+    }
+}
+
+fn finite_or_inf(name: &str, v: f64) -> Result<(), ControlError> {
+    if v.is_nan() {
+        Err(ControlError::invalid(name, "NaN"))
+    } else {
+        Ok(())
+    }
+}
+
+fn positive(name: &str, v: f64) -> Result<(), ControlError> {
+    finite(name, v)?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(ControlError::invalid(name, format!("{v} must be > 0")))
+    }
+}
+
+fn non_negative(name: &str, v: f64) -> Result<(), ControlError> {
+    finite(name, v)?;
+    if v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ControlError::invalid(name, format!("{v} must be ≥ 0")))
+    }
+}
+
+fn length(name: &str, given: usize, required: usize, what: &str) -> Result<(), ControlError> {
+    if given == required {
+        Ok(())
+    } else {
+        Err(ControlError::WrongLength {
+            name: name.to_owned(),
+            given,
+            required,
+            what: what.to_owned(),
+        })
+    }
+}
+
+fn bounds(name: &str, lo: f64, hi: f64) -> Result<(), ControlError> {
+    finite(name, lo)?;
+    finite(name, hi)?;
+    if lo > hi {
+        return Err(ControlError::invalid(
+            name,
+            format!("lower bound {lo} > upper bound {hi}"),
+        ));
+    }
+    if !(lo < 0.0 && hi > 0.0) {
+        return Err(ControlError::invalid(
+            name,
+            format!(
+                "bounds [{lo}, {hi}] must contain 0 strictly inside (zero velocity is the safe command)"
+            ),
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,198 @@
+//! Shared helpers of the controller tests: the MBot model, an ideal kinematic
+//! closed loop, and reachable goals from FK of random configurations.
+#![allow(dead_code)]
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, RngExt};
+use whole_body_servo::control::{ControlParams, Controller, Mode, TickOutput};
+use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
+use whole_body_servo::model::{BaseKind, Chain, RobotConfig};
+
+pub fn mbot() -> (Chain, RobotConfig) {
+    let cfg = RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml"))
+        .expect("robot config");
+    let (_, chain) = cfg.load_chain().expect("chain");
+    (chain, cfg)
+}
+
+/// The defaults of `config/mbot.yaml` for `mode`.
+pub fn mbot_params(chain: &Chain, mode: Mode) -> ControlParams {
+    let mut p = ControlParams::from_yaml_file(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml"),
+        chain,
+    )
+    .expect("config/mbot.yaml");
+    p.mode = mode;
+    p.validate(chain).expect("valid");
+    p
+}
+
+pub fn controller(mode: Mode) -> (Controller, RobotConfig) {
+    let (chain, cfg) = mbot();
+    let p = mbot_params(&chain, mode);
+    (Controller::new(chain, p).expect("controller"), cfg)
+}
+
+pub fn default_controller(mode: Mode, base: BaseKind) -> (Controller, RobotConfig) {
+    let (chain, cfg) = mbot();
+    let p = ControlParams::default_for(&chain, mode, base);
+    (Controller::new(chain, p).expect("controller"), cfg)
+}
+
+pub fn fk(chain: &Chain, q: &[f64]) -> Isometry3<f64> {
+    let mut ws = ChainWorkspace::new(chain);
+    let pose = compute_forward_kinematics(chain, &mut ws, q).expect("fk");
+    Isometry3::from_parts(
+        Translation3::from(pose.translation.vector),
+        UnitQuaternion::from_rotation_matrix(&pose.rotation),
+    )
+}
+
+/// Planar base pose in the world: x, y (m), θ (rad).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BasePose {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+}
+
+impl BasePose {
+    pub fn isometry(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(self.x, self.y, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.theta),
+        )
+    }
+
+    /// Integrates a base-frame twist `[ẋ, ẏ, θ̇]` over `dt` (exact for constant twist).
+    pub fn integrate(&mut self, v: [f64; 3], dt: f64) {
+        let [vx, vy, w] = v;
+        let th = w * dt;
+        // body-frame displacement of a constant twist
+        let (dx, dy) = if th.abs() < 1e-9 {
+            (vx * dt, vy * dt)
+        } else {
+            let (s, c) = th.sin_cos();
+            ((vx * s - vy * (1.0 - c)) / w, (vx * (1.0 - c) + vy * s) / w)
+        };
+        let (s, c) = self.theta.sin_cos();
+        self.x += c * dx - s * dy;
+        self.y += s * dx + c * dy;
+        self.theta += th;
+    }
+}
+
+/// One closed-loop run: ideal joints (`q += q̇Δt`, clamped to the limits) and base.
+pub struct Run {
+    pub q: Vec<f64>,
+    pub base: BasePose,
+    pub ticks: usize,
+    pub reached: bool,
+    pub max_base_speed: f64,
+    pub last: TickOutput,
+    pub failures: usize,
+}
+
+/// Runs until within tolerance (or `max_ticks`), the goal fixed in the world
+/// (`world_goal`, the base starting at the world origin) and re-expressed in the
+/// moving base frame each tick.
+pub fn run_closed_loop(
+    ctl: &mut Controller,
+    q0: &[f64],
+    world_goal: &Isometry3<f64>,
+    max_ticks: usize,
+    mut each: impl FnMut(&[f64], &TickOutput),
+) -> Run {
+    let dt = ctl.params().dt();
+    let limits = ctl.chain().position_limits();
+    let mut q = q0.to_vec();
+    let mut base = BasePose::default();
+    let mut max_base_speed: f64 = 0.0;
+    let mut failures = 0;
+    for tick in 0..max_ticks {
+        let goal = base.isometry().inverse() * world_goal;
+        let out = ctl.tick(&q, &goal, None);
+        each(&q, out);
+        if !out.status.is_ok() {
+            failures += 1;
+        }
+        if out.within_tolerance {
+            return Run {
+                q,
+                base,
+                ticks: tick,
+                reached: true,
+                max_base_speed,
+                last: out.clone(),
+                failures,
+            };
+        }
+        for (i, qi) in q.iter_mut().enumerate() {
+            *qi = (*qi + out.joint_velocities[i] * dt).clamp(limits[i].lower, limits[i].upper);
+        }
+        let bv = out.base_velocity;
+        max_base_speed = max_base_speed.max(bv[0].hypot(bv[1])).max(bv[2].abs());
+        base.integrate(bv, dt);
+    }
+    let last = ctl.output().clone();
+    Run {
+        q,
+        base,
+        ticks: max_ticks,
+        reached: false,
+        max_base_speed,
+        last,
+        failures,
+    }
+}
+
+/// A random configuration strictly inside the limits (`shrink` of the range kept off each end).
+pub fn random_q(chain: &Chain, rng: &mut impl Rng, shrink: f64) -> Vec<f64> {
+    chain
+        .position_limits()
+        .iter()
+        .map(|l| {
+            let m = shrink * (l.upper - l.lower);
+            rng.random_range((l.lower + m)..(l.upper - m))
+        })
+        .collect()
+}
+
+pub fn in_box(p: &Vector3<f64>, b: [[f64; 2]; 3]) -> bool {
+    (0..3).all(|k| p[k] >= b[k][0] && p[k] <= b[k][1])
+}
+
+/// A reachable goal in box `b`: FK of a random configuration inside the limits.
+pub fn reachable_goal(chain: &Chain, rng: &mut impl Rng, b: [[f64; 2]; 3]) -> Isometry3<f64> {
+    loop {
+        let q = random_q(chain, rng, 0.05);
+        let g = fk(chain, &q);
+        if in_box(&g.translation.vector, b) {
+            return g;
+        }
+    }
+}
+
+/// "Realistic" orientation: the pregrasp orientation turned by yaw ±90° about the base z
+/// and pitch ±3°.
+pub fn realistic_orientation(
+    nominal: &UnitQuaternion<f64>,
+    rng: &mut impl Rng,
+) -> UnitQuaternion<f64> {
+    let yaw: f64 = rng.random_range(-90f64..90.0).to_radians();
+    let pitch: f64 = rng.random_range(-3f64..3.0).to_radians();
+    UnitQuaternion::from_euler_angles(0.0, pitch, yaw) * nominal
+}
+
+pub const FRONT_BOX: [[f64; 2]; 3] = [[0.35, 0.60], [-0.4, 0.4], [0.30, 0.65]];
+pub const SIDE_BOX: [[f64; 2]; 3] = [[-0.4, 0.4], [0.45, 0.80], [0.35, 0.75]];
+pub const BASE_FRONT_BOX: [[f64; 2]; 3] = [[0.8, 1.3], [-0.5, 0.5], [0.35, 0.60]];
+pub const BASE_SIDE_BOX: [[f64; 2]; 3] = [[-1.0, 1.0], [1.0, 1.5], [0.35, 0.70]];
+
+pub fn random_in_box(rng: &mut impl Rng, b: [[f64; 2]; 3]) -> Vector3<f64> {
+    Vector3::new(
+        rng.random_range(b[0][0]..b[0][1]),
+        rng.random_range(b[1][0]..b[1][1]),
+        rng.random_range(b[2][0]..b[2][1]),
+    )
+}
