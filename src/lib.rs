@@ -17,3 +17,4 @@
 pub mod control;
 pub mod kinematics;
 pub mod model;
+pub mod sim;

@@ -22,12 +22,20 @@ fn mbot_matches_the_published_kdl_values() {
     let arm = model.chain("left_arm_base_link", EE).unwrap();
     let mut ws = ChainWorkspace::new(&arm);
     let p = compute_forward_kinematics(&arm, &mut ws, &[0.0; 7]).unwrap();
-    close(p.translation.vector.as_slice(), &[-0.0119, -0.0179, 0.83308], 5e-5);
+    close(
+        p.translation.vector.as_slice(),
+        &[-0.0119, -0.0179, 0.83308],
+        5e-5,
+    );
 
     let body = model.chain("base_link", EE).unwrap();
     let mut ws = ChainWorkspace::new(&body);
     let p = *compute_forward_kinematics(&body, &mut ws, &[0.0; 7]).unwrap();
-    close(p.translation.vector.as_slice(), &[0.03878, 0.93911, 0.62790], 5e-6);
+    close(
+        p.translation.vector.as_slice(),
+        &[0.03878, 0.93911, 0.62790],
+        5e-6,
+    );
     let q = UnitQuaternion::from_rotation_matrix(&p.rotation);
     let sign = q.w.signum(); // q and -q are the same rotation
     close(
@@ -35,8 +43,13 @@ fn mbot_matches_the_published_kdl_values() {
         &[0.33832, 0.62036, -0.60322, 0.36989],
         5e-6,
     );
-    let p = compute_forward_kinematics(&body, &mut ws, &[0.0, 0.6, 0.0, 1.2, 0.0, 0.6, 0.0]).unwrap();
-    close(p.translation.vector.as_slice(), &[0.45015, 0.27118, 0.41104], 5e-6);
+    let p =
+        compute_forward_kinematics(&body, &mut ws, &[0.0, 0.6, 0.0, 1.2, 0.0, 0.6, 0.0]).unwrap();
+    close(
+        p.translation.vector.as_slice(),
+        &[0.45015, 0.27118, 0.41104],
+        5e-6,
+    );
 }
 
 #[test]
@@ -121,11 +134,16 @@ fn base_columns_are_the_tip_twist_per_unit_base_velocity() {
             let minus = moved(&tip, d);
             let lin = (plus.translation.vector - minus.translation.vector) / (2.0 * h);
             // Through a quaternion: the log of a near-identity rotation matrix loses digits in acos.
-            let ang = UnitQuaternion::from_rotation_matrix(&(plus.rotation * minus.rotation.inverse())).scaled_axis()
-                / (2.0 * h);
+            let ang =
+                UnitQuaternion::from_rotation_matrix(&(plus.rotation * minus.rotation.inverse()))
+                    .scaled_axis()
+                    / (2.0 * h);
             let fd = Vector6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z);
             let col = m.column(7 + k);
-            assert!((col - fd).norm() < 1e-8, "{base:?} column {k}: {col} vs {fd}");
+            assert!(
+                (col - fd).norm() < 1e-8,
+                "{base:?} column {k}: {col} vs {fd}"
+            );
         }
     }
 }

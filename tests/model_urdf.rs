@@ -24,20 +24,36 @@ fn err(text: &str, root: &str, tip: &str) -> ModelError {
 #[test]
 fn mbot_chains_have_the_documented_joints_and_limits() {
     let model = RobotModel::from_urdf_file(MBOT).unwrap();
-    let chain = model.chain("base_link", "left_arm_virtual_endeffector").unwrap();
+    let chain = model
+        .chain("base_link", "left_arm_virtual_endeffector")
+        .unwrap();
     let names: Vec<_> = chain.joint_names().collect();
     assert_eq!(
         names,
-        (0..7).map(|i| format!("left_arm_joint{i}")).collect::<Vec<_>>()
+        (0..7)
+            .map(|i| format!("left_arm_joint{i}"))
+            .collect::<Vec<_>>()
     );
     // 7 movable + mount + end-effector fixed joints.
     assert_eq!(chain.segment_count(), 9);
     let l = chain.joints()[6].position_limits().unwrap();
     assert_eq!((l.lower, l.upper), (-2.5279, 2.5355));
-    assert!(chain.joints().iter().all(|j| j.velocity_limit() == Some(1.0)));
-    assert!(chain.joints().iter().all(|j| j.kind() == JointKind::Revolute));
+    assert!(
+        chain
+            .joints()
+            .iter()
+            .all(|j| j.velocity_limit() == Some(1.0))
+    );
+    assert!(
+        chain
+            .joints()
+            .iter()
+            .all(|j| j.kind() == JointKind::Revolute)
+    );
     // The transmission's <joint> reference is not a second definition of joint0.
-    let head = model.chain("base_link", "head_camera_optical_frame").unwrap();
+    let head = model
+        .chain("base_link", "head_camera_optical_frame")
+        .unwrap();
     assert_eq!(head.joint_names().collect::<Vec<_>>(), ["head_pan_joint"]);
 }
 
@@ -51,10 +67,16 @@ fn defaults_are_the_urdf_ones() {
              <limit lower="-0.1" upper="0.2" velocity="0.5" effort="1"/></joint>"#,
     );
     // An axis of norm 2 is rejected...
-    assert!(matches!(err(&text, "a", "c"), ModelError::InvalidAxis { .. }));
+    assert!(matches!(
+        err(&text, "a", "c"),
+        ModelError::InvalidAxis { .. }
+    ));
     // ...one within rounding of 1 is normalised.
     let text = text.replace("0 0 2e0", "0 0.70711 0.70711");
-    let chain = RobotModel::from_urdf_str(&text).unwrap().chain("a", "c").unwrap();
+    let chain = RobotModel::from_urdf_str(&text)
+        .unwrap()
+        .chain("a", "c")
+        .unwrap();
     let j = &chain.joints()[0];
     assert_eq!(j.kind(), JointKind::Continuous);
     assert_eq!(j.axis().into_inner(), nalgebra::Vector3::x());
@@ -87,17 +109,29 @@ fn errors_name_what_is_wrong() {
     assert!(matches!(&e, ModelError::UnknownLink { link, .. } if link == "no_such_link"));
     assert!(e.to_string().contains("no_such_link") && e.to_string().contains("base_link"));
 
-    let e = model.chain("left_arm_virtual_endeffector", "base_link").unwrap_err();
+    let e = model
+        .chain("left_arm_virtual_endeffector", "base_link")
+        .unwrap_err();
     assert!(matches!(e, ModelError::TipNotBelowRoot { .. }), "{e}");
     let e = model.chain("head_link", "left_arm_wrist_roll").unwrap_err();
     assert!(e.to_string().contains("not below"), "{e}");
 
     let e = RobotModel::from_urdf_file("/nonexistent/robot.urdf").unwrap_err();
-    assert!(matches!(e, ModelError::Io { .. }) && e.to_string().contains("/nonexistent/robot.urdf"));
+    assert!(
+        matches!(e, ModelError::Io { .. }) && e.to_string().contains("/nonexistent/robot.urdf")
+    );
 
-    for bad in ["<robot name='x'><link name='a'>", "not xml at all", "<robt/>", ""] {
+    for bad in [
+        "<robot name='x'><link name='a'>",
+        "not xml at all",
+        "<robt/>",
+        "",
+    ] {
         assert!(
-            matches!(RobotModel::from_urdf_str(bad), Err(ModelError::Malformed(_))),
+            matches!(
+                RobotModel::from_urdf_str(bad),
+                Err(ModelError::Malformed(_))
+            ),
             "{bad:?}"
         );
     }
@@ -109,32 +143,51 @@ fn joints_the_chain_cannot_use_are_rejected() {
         r#"<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint>"#,
     );
     let e = err(&revolute_without_limit, "a", "b");
-    assert!(matches!(&e, ModelError::MissingLimit { joint, .. } if joint == "j"), "{e}");
-
-    let prismatic_without_limit = robot(
-        r#"<joint name="p" type="prismatic"><parent link="a"/><child link="b"/></joint>"#,
+    assert!(
+        matches!(&e, ModelError::MissingLimit { joint, .. } if joint == "j"),
+        "{e}"
     );
-    assert!(matches!(err(&prismatic_without_limit, "a", "b"), ModelError::MissingLimit { .. }));
+
+    let prismatic_without_limit =
+        robot(r#"<joint name="p" type="prismatic"><parent link="a"/><child link="b"/></joint>"#);
+    assert!(matches!(
+        err(&prismatic_without_limit, "a", "b"),
+        ModelError::MissingLimit { .. }
+    ));
 
     let zero_axis = robot(
         r#"<joint name="z" type="continuous"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/></joint>"#,
     );
     let e = err(&zero_axis, "a", "b");
-    assert!(matches!(&e, ModelError::InvalidAxis { joint, .. } if joint == "z"), "{e}");
+    assert!(
+        matches!(&e, ModelError::InvalidAxis { joint, .. } if joint == "z"),
+        "{e}"
+    );
 
     let nan_axis = zero_axis.replace("0 0 0", "nan 0 1");
-    assert!(matches!(err(&nan_axis, "a", "b"), ModelError::InvalidAxis { .. } | ModelError::Malformed(_)));
+    assert!(matches!(
+        err(&nan_axis, "a", "b"),
+        ModelError::InvalidAxis { .. } | ModelError::Malformed(_)
+    ));
 
     let reversed = robot(
         r#"<joint name="r" type="revolute"><parent link="a"/><child link="b"/>
            <limit lower="1" upper="-1" velocity="1" effort="1"/></joint>"#,
     );
-    assert!(matches!(err(&reversed, "a", "b"), ModelError::InvalidLimit { .. }));
+    assert!(matches!(
+        err(&reversed, "a", "b"),
+        ModelError::InvalidLimit { .. }
+    ));
 
-    let floating = robot(r#"<joint name="f" type="floating"><parent link="a"/><child link="b"/></joint>"#);
-    assert!(matches!(err(&floating, "a", "b"), ModelError::UnsupportedJoint { .. }));
+    let floating =
+        robot(r#"<joint name="f" type="floating"><parent link="a"/><child link="b"/></joint>"#);
+    assert!(matches!(
+        err(&floating, "a", "b"),
+        ModelError::UnsupportedJoint { .. }
+    ));
 
-    let dangling = robot(r#"<joint name="d" type="fixed"><parent link="a"/><child link="zz"/></joint>"#);
+    let dangling =
+        robot(r#"<joint name="d" type="fixed"><parent link="a"/><child link="zz"/></joint>"#);
     assert!(matches!(
         RobotModel::from_urdf_str(&dangling),
         Err(ModelError::DanglingJoint { .. })
@@ -154,26 +207,47 @@ fn joints_the_chain_cannot_use_are_rejected() {
         r#"<joint name="ok" type="fixed"><parent link="a"/><child link="b"/></joint>
            <joint name="bad" type="revolute"><parent link="a"/><child link="c"/></joint>"#,
     );
-    assert_eq!(RobotModel::from_urdf_str(&unrelated).unwrap().chain("a", "b").unwrap().dof(), 0);
+    assert_eq!(
+        RobotModel::from_urdf_str(&unrelated)
+            .unwrap()
+            .chain("a", "b")
+            .unwrap()
+            .dof(),
+        0
+    );
 }
 
 #[test]
 fn robot_config_gives_named_configurations_in_chain_order() {
-    let cfg = RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
+    let cfg =
+        RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
     let (_, chain) = cfg.load_chain().unwrap();
     for name in ["candle", "pregrasp"] {
         let q = cfg.configuration(name, &chain).unwrap();
         assert_eq!(q.len(), 7);
     }
-    assert!(cfg.configuration("nope", &chain).unwrap_err().to_string().contains("candle"));
+    assert!(
+        cfg.configuration("nope", &chain)
+            .unwrap_err()
+            .to_string()
+            .contains("candle")
+    );
 
     let mut broken = cfg.clone();
-    broken.configurations.get_mut("candle").unwrap().remove("left_arm_joint3");
+    broken
+        .configurations
+        .get_mut("candle")
+        .unwrap()
+        .remove("left_arm_joint3");
     let e = broken.configuration("candle", &chain).unwrap_err();
     assert!(e.to_string().contains("left_arm_joint3"), "{e}");
 
     let mut outside = cfg.clone();
-    outside.configurations.get_mut("candle").unwrap().insert("left_arm_joint1".into(), 3.0);
+    outside
+        .configurations
+        .get_mut("candle")
+        .unwrap()
+        .insert("left_arm_joint1".into(), 3.0);
     let e = outside.configuration("candle", &chain).unwrap_err();
     assert!(e.to_string().contains("outside"), "{e}");
 }

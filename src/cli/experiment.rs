@@ -67,7 +67,10 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         seed: args.seed,
         traced_trials: if args.out.is_some() { 3 } else { 0 },
     };
-    let total: usize = scenarios.iter().map(|s| args.trials.unwrap_or(s.trials)).sum();
+    let total: usize = scenarios
+        .iter()
+        .map(|s| args.trials.unwrap_or(s.trials))
+        .sum();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials")
@@ -91,7 +94,14 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     if let Some(dir) = &args.out {
         let files = write_plots(dir, &outcomes)?;
-        println!("plots: {}", files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(" "));
+        println!(
+            "plots: {}",
+            files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -108,7 +118,11 @@ fn print_table(outcomes: &[ScenarioOutcome]) {
         let failures = if s.failures.is_empty() {
             "-".to_owned()
         } else {
-            s.failures.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", ")
+            s.failures
+                .iter()
+                .map(|(k, v)| format!("{k} {v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
         };
         println!(
             "{:28} {:>6} {:>9} {:>7} {:>7} {:>8} {:>8}  {}",

@@ -2,6 +2,7 @@
 //! this file only declares them and maps errors to exit codes
 //! (0 ok, 1 failure or check failed, 2 bad arguments / bad input).
 
+mod experiment;
 mod kinematics;
 #[cfg(feature = "kdl")]
 mod parity;
@@ -21,6 +22,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run the paper's experiments on the kinematic simulator: table, JSON, plots.
+    Experiment(experiment::Args),
     /// Forward kinematics and Jacobian of a chain at one configuration, as JSON.
     Kinematics(kinematics::Args),
     /// Compare FK and Jacobians against orocos KDL on random configurations.
@@ -36,6 +39,7 @@ pub(crate) struct UsageError(pub String);
 pub(crate) fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Experiment(args) => experiment::run(args),
         Command::Kinematics(args) => kinematics::run(args),
         #[cfg(feature = "kdl")]
         Command::Parity(args) => parity::run(args),

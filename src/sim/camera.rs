@@ -20,10 +20,12 @@ impl Camera {
     /// The camera at the tip of `chain` (`base_link → optical frame`, REP 103 optical axes: z forward).
     pub fn new(chain: Chain) -> Self {
         let pan_limits = (chain.dof() == 1).then(|| {
-            chain.joints()[0].position_limits().unwrap_or(PositionLimits {
-                lower: -std::f64::consts::PI,
-                upper: std::f64::consts::PI,
-            })
+            chain.joints()[0]
+                .position_limits()
+                .unwrap_or(PositionLimits {
+                    lower: -std::f64::consts::PI,
+                    upper: std::f64::consts::PI,
+                })
         });
         Self {
             ws: ChainWorkspace::new(&chain),
@@ -52,7 +54,10 @@ impl Camera {
     /// `base_T_camera` at the current pan.
     pub fn base_t_camera(&mut self) -> Isometry3<f64> {
         match compute_forward_kinematics(&self.chain, &mut self.ws, &self.q) {
-            Ok(p) => Isometry3::from_parts(p.translation, UnitQuaternion::from_rotation_matrix(&p.rotation)),
+            Ok(p) => Isometry3::from_parts(
+                p.translation,
+                UnitQuaternion::from_rotation_matrix(&p.rotation),
+            ),
             Err(_) => Isometry3::identity(),
         }
     }
@@ -88,7 +93,12 @@ pub fn line_of_sight_blocked(
 }
 
 /// Shortest distance between segments `[p0, p1]` and `[q0, q1]`.
-pub fn segment_distance(p0: &Vector3<f64>, p1: &Vector3<f64>, q0: &Vector3<f64>, q1: &Vector3<f64>) -> f64 {
+pub fn segment_distance(
+    p0: &Vector3<f64>,
+    p1: &Vector3<f64>,
+    q0: &Vector3<f64>,
+    q1: &Vector3<f64>,
+) -> f64 {
     // Closest points of two segments (Ericson, Real-Time Collision Detection, §5.1.9).
     let d1 = p1 - p0;
     let d2 = q1 - q0;
@@ -105,7 +115,11 @@ pub fn segment_distance(p0: &Vector3<f64>, p1: &Vector3<f64>, q0: &Vector3<f64>,
         } else {
             let b = d1.dot(&d2);
             let denom = a * e - b * b;
-            let mut s = if denom > 1e-15 { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+            let mut s = if denom > 1e-15 {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let mut t = (b * s + f) / e;
             if t < 0.0 {
                 t = 0.0;

@@ -63,7 +63,10 @@ pub const CAMERA_FRAME: &str = "head_camera_optical_frame";
 
 impl ExperimentSetup {
     /// Loads the robot config (`robots/mbot.yaml`) and the controller parameters (`config/mbot.yaml`).
-    pub fn load(robot_config: impl Into<PathBuf>, control_config: impl Into<PathBuf>) -> Result<Self, ExperimentError> {
+    pub fn load(
+        robot_config: impl Into<PathBuf>,
+        control_config: impl Into<PathBuf>,
+    ) -> Result<Self, ExperimentError> {
         let robot = RobotConfig::from_file(robot_config.into())?;
         let (model, chain) = robot.load_chain()?;
         let camera = model.chain(&robot.base_link, CAMERA_FRAME).ok();
@@ -85,7 +88,9 @@ impl ExperimentSetup {
     fn orientation_rule(&self, spec: OrientationSpec) -> OrientationRule {
         match spec {
             OrientationSpec::Random => OrientationRule::Random,
-            OrientationSpec::Realistic => OrientationRule::paper_realistic(self.nominal_orientation),
+            OrientationSpec::Realistic => {
+                OrientationRule::paper_realistic(self.nominal_orientation)
+            }
             OrientationSpec::Fixed => OrientationRule::Fixed(self.nominal_orientation),
         }
     }
@@ -135,7 +140,10 @@ pub struct ScenarioOutcome {
 }
 
 /// Looks up scenarios by name (`all` for every one).
-pub fn select_scenarios(all: Vec<Scenario>, names: &[String]) -> Result<Vec<Scenario>, ExperimentError> {
+pub fn select_scenarios(
+    all: Vec<Scenario>,
+    names: &[String],
+) -> Result<Vec<Scenario>, ExperimentError> {
     if names.is_empty() || names.iter().any(|n| n == "all") {
         return Ok(all);
     }
@@ -213,6 +221,10 @@ pub fn trial_spec(
     params.position_tolerance = scenario.position_tolerance;
     params.orientation_tolerance = scenario.orientation_tolerance;
     params.timeout = scenario.timeout;
+    // Simulated time: a wall-clock limit per solve would make results depend on the
+    // machine's load, so it is set far beyond any solve (an hour).
+    params.solver_time_limit = 3600.0;
+    params.validate(&setup.chain)?;
     Ok(TrialSpec {
         start,
         goal,
@@ -274,18 +286,28 @@ pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
 
 /// The table row of a scenario's results.
 pub fn summarise(scenario: &Scenario, results: &[TrialResult]) -> ScenarioSummary {
-    let mut times: Vec<f64> = results.iter().filter(|r| r.success).map(|r| r.time).collect();
+    let mut times: Vec<f64> = results
+        .iter()
+        .filter(|r| r.success)
+        .map(|r| r.time)
+        .collect();
     times.sort_by(f64::total_cmp);
     let mut failures = BTreeMap::new();
     for cause in results.iter().filter_map(|r| r.failure) {
-        *failures.entry(FailureCause::as_str(cause).to_owned()).or_insert(0) += 1;
+        *failures
+            .entry(FailureCause::as_str(cause).to_owned())
+            .or_insert(0) += 1;
     }
     let successes = times.len();
     ScenarioSummary {
         name: scenario.name.to_owned(),
         trials: results.len(),
         successes,
-        success_rate: if results.is_empty() { 0.0 } else { successes as f64 / results.len() as f64 },
+        success_rate: if results.is_empty() {
+            0.0
+        } else {
+            successes as f64 / results.len() as f64
+        },
         paper_success_rate: scenario.paper_success_rate,
         median_time_s: quantile(&times, 0.5),
         p95_time_s: quantile(&times, 0.95),

@@ -107,7 +107,10 @@ impl CalibrationFaults {
         );
         CalibrationError {
             joint_offsets,
-            camera_offset: Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(r)),
+            camera_offset: Isometry3::from_parts(
+                Translation3::from(t),
+                UnitQuaternion::from_scaled_axis(r),
+            ),
         }
     }
 }
@@ -132,6 +135,10 @@ pub fn noisy_pose(
     }
     let mut n = |s| gaussian(rng, s);
     let dt = Vector3::new(n(position_sigma), n(position_sigma), n(position_sigma));
-    let dr = Vector3::new(n(orientation_sigma), n(orientation_sigma), n(orientation_sigma));
+    let dr = Vector3::new(
+        n(orientation_sigma),
+        n(orientation_sigma),
+        n(orientation_sigma),
+    );
     pose * Isometry3::from_parts(Translation3::from(dt), UnitQuaternion::from_scaled_axis(dr))
 }

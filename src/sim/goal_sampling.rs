@@ -20,7 +20,11 @@ impl GoalBox {
     pub fn sample(&self, rng: &mut impl RngExt) -> Vector3<f64> {
         let u = |rng: &mut dyn FnMut() -> f64, [a, b]: [f64; 2]| a + (b - a) * rng();
         let mut draw = || rng.random::<f64>();
-        Vector3::new(u(&mut draw, self.x), u(&mut draw, self.y), u(&mut draw, self.z))
+        Vector3::new(
+            u(&mut draw, self.x),
+            u(&mut draw, self.y),
+            u(&mut draw, self.z),
+        )
     }
 
     /// Whether `p` lies inside the box.
@@ -98,7 +102,11 @@ pub fn uniform_rotation(rng: &mut impl RngExt) -> UnitQuaternion<f64> {
 }
 
 /// A goal pose from a box and an orientation rule.
-pub fn sample_goal(boxes: &[GoalBox], rule: &OrientationRule, rng: &mut impl RngExt) -> Isometry3<f64> {
+pub fn sample_goal(
+    boxes: &[GoalBox],
+    rule: &OrientationRule,
+    rng: &mut impl RngExt,
+) -> Isometry3<f64> {
     let b = &boxes[rng.random_range(0..boxes.len())];
     Isometry3::from_parts(Translation3::from(b.sample(rng)), rule.sample(rng))
 }

@@ -77,7 +77,12 @@ impl IkSolver {
 
     /// Joint positions inside the limits that put the tip at `goal` (root frame)
     /// within the tolerances, or `None` if no start converged.
-    pub fn solve(&mut self, goal: &Isometry3<f64>, seed: &[f64], rng: &mut impl RngExt) -> Option<Vec<f64>> {
+    pub fn solve(
+        &mut self,
+        goal: &Isometry3<f64>,
+        seed: &[f64],
+        rng: &mut impl RngExt,
+    ) -> Option<Vec<f64>> {
         for start in 0..self.settings.starts {
             if start == 0 && seed.len() == self.q.len() {
                 for (q, (s, l)) in self.q.iter_mut().zip(seed.iter().zip(&self.limits)) {
@@ -111,8 +116,11 @@ impl IkSolver {
             {
                 return true;
             }
-            let jjt: Matrix6<f64> = jac * jac.transpose() + Matrix6::identity() * (s.damping * s.damping);
-            let Some(chol) = jjt.cholesky() else { return false };
+            let jjt: Matrix6<f64> =
+                jac * jac.transpose() + Matrix6::identity() * (s.damping * s.damping);
+            let Some(chol) = jjt.cholesky() else {
+                return false;
+            };
             let dq = jac.transpose() * chol.solve(&e);
             let scale = (s.max_step / dq.amax()).min(1.0);
             for ((q, d), l) in self.q.iter_mut().zip(dq.iter()).zip(&self.limits) {

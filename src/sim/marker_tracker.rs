@@ -53,7 +53,11 @@ impl MarkerTracker {
         }
         let period = 1.0 / self.faults.detection_rate;
         let j = self.faults.rate_jitter.clamp(0.0, 0.99);
-        let factor = if j > 0.0 { rng.random_range(1.0 - j..1.0 + j) } else { 1.0 };
+        let factor = if j > 0.0 {
+            rng.random_range(1.0 - j..1.0 + j)
+        } else {
+            1.0
+        };
         self.next_detection = t.max(self.next_detection) + period * factor;
         true
     }
@@ -73,7 +77,11 @@ impl MarkerTracker {
         }
         while t >= self.dropout_switch_at {
             self.dropout_visible = !self.dropout_visible;
-            let mean = if self.dropout_visible { mean_visible } else { mean_hidden };
+            let mean = if self.dropout_visible {
+                mean_visible
+            } else {
+                mean_hidden
+            };
             self.dropout_switch_at += exp(&mut || rng.random::<f64>(), mean).max(1e-3);
         }
         self.dropout_visible
@@ -90,7 +98,11 @@ impl MarkerTracker {
 
     /// The newest detection that has reached the controller by time `t`.
     pub fn latest(&mut self, t: f64) -> Option<&Detection> {
-        while self.pending.front().is_some_and(|d| d.available_at <= t + 1e-12) {
+        while self
+            .pending
+            .front()
+            .is_some_and(|d| d.available_at <= t + 1e-12)
+        {
             self.latest = self.pending.pop_front();
         }
         self.latest.as_ref()

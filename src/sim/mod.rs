@@ -19,4 +19,6 @@ mod trial;
 
 pub use ik::{IkSettings, IkSolver, pose_error};
 pub use robot_state::{BasePose, SimRobot, wrap_angle};
-pub use trial::{EeSource, FailureCause, Faults, TraceSample, TrialResult, TrialSpec, pose_distance, run_trial};
+pub use trial::{
+    EeSource, FailureCause, Faults, TraceSample, TrialResult, TrialSpec, pose_distance, run_trial,
+};

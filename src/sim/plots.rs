@@ -35,7 +35,9 @@ fn register_font() -> Result<(), String> {
         let path = FONT_CANDIDATES
             .iter()
             .find(|p| Path::new(p).exists())
-            .ok_or_else(|| "no TrueType font found (install Debian's fonts-dejavu-core)".to_owned())?;
+            .ok_or_else(|| {
+                "no TrueType font found (install Debian's fonts-dejavu-core)".to_owned()
+            })?;
         let bytes = std::fs::read(path).map_err(|e| format!("{path}: {e}"))?;
         // plotters keeps fonts for the life of the process.
         let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
@@ -274,9 +276,27 @@ pub fn write_plots(dir: &Path, outcomes: &[ScenarioOutcome]) -> Result<Vec<PathB
         reason,
     })?;
     let mut files = Vec::new();
-    files.extend(both!(dir, "success_rate", (1000, 600), success_rates, outcomes));
-    files.extend(both!(dir, "time_to_goal", (1000, 600), time_to_goal, outcomes));
-    files.extend(both!(dir, "convergence", (1200, 500), convergence, outcomes));
+    files.extend(both!(
+        dir,
+        "success_rate",
+        (1000, 600),
+        success_rates,
+        outcomes
+    ));
+    files.extend(both!(
+        dir,
+        "time_to_goal",
+        (1000, 600),
+        time_to_goal,
+        outcomes
+    ));
+    files.extend(both!(
+        dir,
+        "convergence",
+        (1200, 500),
+        convergence,
+        outcomes
+    ));
     files.extend(both!(dir, "top_view", (800, 800), top_view, outcomes));
     Ok(files)
 }

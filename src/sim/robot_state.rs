@@ -86,7 +86,11 @@ impl SimRobot {
     pub fn apply(&mut self, joint_velocities: &[f64], base_velocity: [f64; 3], dt: f64) {
         let half = 0.5 * self.backlash;
         for (i, l) in self.limits.iter().enumerate() {
-            let v = joint_velocities.get(i).copied().filter(|v| v.is_finite()).unwrap_or(0.0);
+            let v = joint_velocities
+                .get(i)
+                .copied()
+                .filter(|v| v.is_finite())
+                .unwrap_or(0.0);
             self.motor[i] = l.clamp(self.motor[i] + v * dt);
             let gap = self.motor[i] - self.output[i];
             if gap > half {

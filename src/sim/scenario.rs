@@ -168,7 +168,16 @@ pub fn all_scenarios() -> Vec<Scenario> {
     use OrientationSpec::{Fixed, Random, Realistic};
     let real_arm = |name, description, hold, ee, paper| {
         real(
-            scenario(name, description, Arm, &[FRONT_REDUCED], Fixed, "pregrasp", 20, paper),
+            scenario(
+                name,
+                description,
+                Arm,
+                &[FRONT_REDUCED],
+                Fixed,
+                "pregrasp",
+                20,
+                paper,
+            ),
             hold,
             ee,
         )

@@ -8,7 +8,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::camera::{Camera, in_field_of_view, line_of_sight_blocked};
-use super::faults::{CalibrationFaults, JointFaults, Occlusion, PerceptionFaults, gaussian, noisy_pose};
+use super::faults::{
+    CalibrationFaults, JointFaults, Occlusion, PerceptionFaults, gaussian, noisy_pose,
+};
 use super::marker_tracker::MarkerTracker;
 use super::robot_state::{BasePose, SimRobot};
 use crate::control::{ControlParams, Controller};
@@ -136,7 +138,10 @@ pub fn pose_distance(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
 }
 
 fn to_isometry(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
-    Isometry3::from_parts(p.translation, UnitQuaternion::from_rotation_matrix(&p.rotation))
+    Isometry3::from_parts(
+        p.translation,
+        UnitQuaternion::from_rotation_matrix(&p.rotation),
+    )
 }
 
 /// How long the error may fail to improve before the trial is called stalled (s).
@@ -154,7 +159,9 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
     let dt = spec.params.dt();
     let calib = spec.faults.calibration.draw(chain.dof(), &mut rng);
     // The true robot: the model with the joint zero offsets applied.
-    let true_chain = chain.with_joint_offsets(&calib.joint_offsets).unwrap_or_else(|| chain.clone());
+    let true_chain = chain
+        .with_joint_offsets(&calib.joint_offsets)
+        .unwrap_or_else(|| chain.clone());
     let mut true_ws = ChainWorkspace::new(&true_chain);
     let mut model_ws = ChainWorkspace::new(chain);
     let mut robot = SimRobot::new(
@@ -208,15 +215,23 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
             spec.goal.rotation,
         );
         let base_t_goal = odom_t_base.inverse() * odom_t_goal;
-        let base_t_ee = match compute_joint_frames(&true_chain, &mut true_ws, robot.joint_positions()) {
-            Ok((tip, frames)) => {
-                arm_points.clear();
-                arm_points.extend(frames.iter().skip(1).map(|f| f.translation.vector));
-                arm_points.push(tip.translation.vector);
-                to_isometry(tip)
-            }
-            Err(_) => break (Some(FailureCause::ControllerError), f64::NAN, f64::NAN, false),
-        };
+        let base_t_ee =
+            match compute_joint_frames(&true_chain, &mut true_ws, robot.joint_positions()) {
+                Ok((tip, frames)) => {
+                    arm_points.clear();
+                    arm_points.extend(frames.iter().skip(1).map(|f| f.translation.vector));
+                    arm_points.push(tip.translation.vector);
+                    to_isometry(tip)
+                }
+                Err(_) => {
+                    break (
+                        Some(FailureCause::ControllerError),
+                        f64::NAN,
+                        f64::NAN,
+                        false,
+                    );
+                }
+            };
         let (p_err, r_err) = pose_distance(&base_t_goal, &base_t_ee);
         if spec.record_trace {
             let ee = odom_t_base * base_t_ee;
@@ -270,8 +285,9 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
                 let base_t_cam_believed = base_t_cam * calib.camera_offset;
                 if tracker.due(t, &mut rng) {
                     let cam_t_goal = base_t_cam.inverse() * base_t_goal;
-                    let mut visible = in_field_of_view(&cam_t_goal.translation.vector, p.field_of_view)
-                        && tracker.dropout_allows(t, &mut rng);
+                    let mut visible =
+                        in_field_of_view(&cam_t_goal.translation.vector, p.field_of_view)
+                            && tracker.dropout_allows(t, &mut rng);
                     if let Occlusion::ArmBetween { link_radius } = p.occlusion {
                         visible &= !line_of_sight_blocked(
                             &base_t_cam.translation.vector,
@@ -282,7 +298,12 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
                         );
                     }
                     if visible {
-                        let meas = noisy_pose(&cam_t_goal, p.position_noise, p.orientation_noise, &mut rng);
+                        let meas = noisy_pose(
+                            &cam_t_goal,
+                            p.position_noise,
+                            p.orientation_noise,
+                            &mut rng,
+                        );
                         tracker.record(t, odom_t_base * base_t_cam_believed * meas);
                     }
                 }
@@ -290,10 +311,18 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
                     if ee_tr.due(t, &mut rng) {
                         let cam_t_ee = base_t_cam.inverse() * base_t_ee;
                         if in_field_of_view(&cam_t_ee.translation.vector, p.field_of_view) {
-                            let meas = noisy_pose(&cam_t_ee, p.position_noise, p.orientation_noise, &mut rng);
-                            if let Ok(fk) = compute_forward_kinematics(chain, &mut model_ws, &q_meas) {
+                            let meas = noisy_pose(
+                                &cam_t_ee,
+                                p.position_noise,
+                                p.orientation_noise,
+                                &mut rng,
+                            );
+                            if let Ok(fk) =
+                                compute_forward_kinematics(chain, &mut model_ws, &q_meas)
+                            {
                                 // Stored in odom so that the latency queue can carry it.
-                                let correction = base_t_cam_believed * meas * to_isometry(fk).inverse();
+                                let correction =
+                                    base_t_cam_believed * meas * to_isometry(fk).inverse();
                                 ee_tr.record(t, correction);
                             }
                         }
@@ -324,14 +353,17 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
         };
 
         let ee_override = match (spec.ee_source, ee_correction) {
-            (EeSource::Marker, Some(c)) => compute_forward_kinematics(chain, &mut model_ws, &q_meas)
-                .ok()
-                .map(|fk| c * to_isometry(fk)),
+            (EeSource::Marker, Some(c)) => {
+                compute_forward_kinematics(chain, &mut model_ws, &q_meas)
+                    .ok()
+                    .map(|fk| c * to_isometry(fk))
+            }
             _ => None,
         };
         let out = controller.tick(&q_meas, &goal, ee_override.as_ref());
         if out.within_tolerance {
-            let tol_ok = p_err <= spec.params.position_tolerance && r_err <= spec.params.orientation_tolerance;
+            let tol_ok = p_err <= spec.params.position_tolerance
+                && r_err <= spec.params.orientation_tolerance;
             let failure = (!tol_ok).then_some(FailureCause::Calibration);
             break (failure, p_err, r_err, tol_ok);
         }

@@ -1,0 +1,147 @@
+//! The experiment harness: seeded determinism, small seeded runs of the paper's
+//! scenarios with their success counts, the JSON and the CLI's errors.
+
+use std::process::Command;
+
+use whole_body_servo::sim::experiment::{
+    ExperimentSetup, RunOptions, run_experiment, select_scenarios,
+};
+use whole_body_servo::sim::scenario::all_scenarios;
+
+const ROBOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml");
+const CONFIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml");
+const BIN: &str = env!("CARGO_BIN_EXE_whole_body_servo");
+
+fn run(
+    names: &[&str],
+    trials: usize,
+    seed: u64,
+) -> Vec<whole_body_servo::sim::experiment::ScenarioOutcome> {
+    let setup = ExperimentSetup::load(ROBOT, CONFIG).unwrap();
+    let names: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+    let scenarios = select_scenarios(all_scenarios(), &names).unwrap();
+    let options = RunOptions {
+        trials: Some(trials),
+        seed,
+        traced_trials: 1,
+    };
+    run_experiment(&setup, &scenarios, &options, &|| {}).unwrap()
+}
+
+#[test]
+fn same_seed_same_results_different_seed_different_goals() {
+    let a = run(&["arm-realistic", "real-base-front-hold-marker"], 3, 42);
+    let b = run(&["arm-realistic", "real-base-front-hold-marker"], 3, 42);
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(
+            serde_json::to_string(&x.results).unwrap(),
+            serde_json::to_string(&y.results).unwrap(),
+            "{}",
+            x.scenario.name
+        );
+        assert_eq!(
+            serde_json::to_string(&x.summary).unwrap(),
+            serde_json::to_string(&y.summary).unwrap()
+        );
+    }
+    let c = run(&["arm-realistic"], 3, 43);
+    assert_ne!(a[0].results, c[0].results);
+}
+
+#[test]
+fn unknown_scenario_is_a_usage_error() {
+    let out = Command::new(BIN)
+        .args(["experiment", "--scenario", "arm-nope", "--trials", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("arm-nope") && err.contains("arm-random"),
+        "{err}"
+    );
+    let out = Command::new(BIN)
+        .args(["experiment", "--trials", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = Command::new(BIN)
+        .args([
+            "experiment",
+            "--config",
+            "/nonexistent.yaml",
+            "--trials",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn cli_writes_the_table_json_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("summary.json");
+    let plots = dir.path().join("plots");
+    let out = Command::new(BIN)
+        .args([
+            "experiment",
+            "--scenario",
+            "base-front",
+            "--scenario",
+            "arm-realistic",
+            "--trials",
+            "2",
+            "--seed",
+            "5",
+        ])
+        .arg("--json")
+        .arg(&json)
+        .arg("--out")
+        .arg(&plots)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("base-front") && table.contains("paper"),
+        "{table}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let scenarios = v["scenarios"].as_array().unwrap();
+    assert_eq!(scenarios.len(), 2);
+    for s in scenarios {
+        for key in [
+            "name",
+            "trials",
+            "successes",
+            "success_rate",
+            "paper_success_rate",
+            "median_time_s",
+            "p95_time_s",
+            "failures",
+        ] {
+            assert!(s.get(key).is_some(), "missing {key} in {s}");
+        }
+        assert_eq!(s["trials"], 2);
+    }
+    for name in ["success_rate", "time_to_goal", "convergence", "top_view"] {
+        for ext in ["png", "svg"] {
+            let f = plots.join(format!("{name}.{ext}"));
+            let len = std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0);
+            assert!(len > 1000, "{} is {len} bytes", f.display());
+        }
+    }
+    let png = std::fs::read(plots.join("success_rate.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
