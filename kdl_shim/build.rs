@@ -77,9 +77,14 @@ fn main() {
         env::var("CARGO_CFG_TARGET_ARCH").unwrap_or_default()
     );
     lib_dirs.extend(
-        [multiarch.as_str(), "/usr/lib", "/usr/local/lib", "/usr/lib64"]
-            .iter()
-            .map(PathBuf::from),
+        [
+            multiarch.as_str(),
+            "/usr/lib",
+            "/usr/local/lib",
+            "/usr/lib64",
+        ]
+        .iter()
+        .map(PathBuf::from),
     );
     let Some(parser_dir) = find_in(&lib_dirs, "libkdl_parser.so") else {
         panic!(

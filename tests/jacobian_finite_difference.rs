@@ -32,7 +32,11 @@ fn central_twist(before: &IsometryMatrix3<f64>, after: &IsometryMatrix3<f64>) ->
 fn rotation_log(r: &Rotation3<f64>) -> Vector3<f64> {
     let m = r.matrix();
     // (R − Rᵀ)∨ / 2 = sin θ · axis; (tr R − 1) / 2 = cos θ.
-    let sin_axis = Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]) / 2.0;
+    let sin_axis = Vector3::new(
+        m[(2, 1)] - m[(1, 2)],
+        m[(0, 2)] - m[(2, 0)],
+        m[(1, 0)] - m[(0, 1)],
+    ) / 2.0;
     let sin = sin_axis.norm();
     let cos = (m.trace() - 1.0) / 2.0;
     if sin == 0.0 {
@@ -58,7 +62,8 @@ fn jacobians_match_finite_differences_of_fk() {
                 let mut minus = q.clone();
                 plus[i] += STEP;
                 minus[i] -= STEP;
-                let numeric = central_twist(&fk(&chain, &mut ws, &minus), &fk(&chain, &mut ws, &plus));
+                let numeric =
+                    central_twist(&fk(&chain, &mut ws, &minus), &fk(&chain, &mut ws, &plus));
                 let error = (jacobian.column(i) - numeric).amax();
                 assert!(
                     error <= TOLERANCE,
@@ -88,8 +93,14 @@ fn base_columns_match_finite_differences_of_a_moving_base() {
     let chain = MBOT_BASE.chain();
     let mut ws = ChainWorkspace::new(&chain);
     for (base, moves) in [
-        (BaseKind::Omnidirectional, vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
-        (BaseKind::Differential, vec![[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+        (
+            BaseKind::Omnidirectional,
+            vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        ),
+        (
+            BaseKind::Differential,
+            vec![[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+        ),
     ] {
         let mut extended = ExtendedJacobian::new(chain.dof(), base);
         for q in configurations(&chain, 100, 7) {
@@ -100,7 +111,10 @@ fn base_columns_match_finite_differences_of_a_moving_base() {
                 .unwrap();
             assert_eq!(matrix.ncols(), chain.dof() + moves.len());
             // The arm columns are the arm Jacobian.
-            assert_eq!(matrix.columns(0, chain.dof()), jacobian.columns(0, chain.dof()));
+            assert_eq!(
+                matrix.columns(0, chain.dof()),
+                jacobian.columns(0, chain.dof())
+            );
             for (c, [dx, dy, dt]) in moves.iter().enumerate() {
                 let before = planar(-dx * STEP, -dy * STEP, -dt * STEP) * base_t_tip;
                 let after = planar(dx * STEP, dy * STEP, dt * STEP) * base_t_tip;

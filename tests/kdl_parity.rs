@@ -128,20 +128,24 @@ fn malformed_urdf_is_an_error() {
 
 #[test]
 fn wrong_sizes_are_errors() {
-    let mut kdl = KdlChain::from_urdf_str(
-        &MBOT_BASE.urdf_text(),
-        MBOT_BASE.root,
-        MBOT_BASE.tip,
-    )
-    .unwrap();
+    let mut kdl =
+        KdlChain::from_urdf_str(&MBOT_BASE.urdf_text(), MBOT_BASE.root, MBOT_BASE.tip).unwrap();
     assert!(matches!(
         kdl.forward_kinematics(&[0.0; 6]),
-        Err(KdlError::SizeMismatch { given: 6, required: 7, .. })
+        Err(KdlError::SizeMismatch {
+            given: 6,
+            required: 7,
+            ..
+        })
     ));
     let mut small = [0.0; 41];
     assert!(matches!(
         kdl.jacobian_into(&[0.0; 7], &mut small),
-        Err(KdlError::SizeMismatch { given: 41, required: 42, .. })
+        Err(KdlError::SizeMismatch {
+            given: 41,
+            required: 42,
+            ..
+        })
     ));
     let file_err = KdlChain::from_urdf_file("/nonexistent/robot.urdf", "a", "b").unwrap_err();
     assert!(matches!(file_err, KdlError::Io { .. }), "{file_err:?}");

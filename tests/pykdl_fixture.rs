@@ -37,7 +37,10 @@ struct Sample {
 }
 
 fn fixture() -> Fixture {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/pykdl_mbot.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/pykdl_mbot.json"
+    );
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
@@ -46,12 +49,20 @@ fn fixture() -> Fixture {
 fn fk_and_jacobian_match_pykdl() {
     let fixture = fixture();
     assert_eq!(
-        (fixture.urdf.as_str(), fixture.root.as_str(), fixture.tip.as_str()),
+        (
+            fixture.urdf.as_str(),
+            fixture.root.as_str(),
+            fixture.tip.as_str()
+        ),
         (MBOT_BASE.urdf, MBOT_BASE.root, MBOT_BASE.tip)
     );
     let chain = MBOT_BASE.chain();
     assert_eq!(fixture.joints, chain.joint_names().collect::<Vec<_>>());
-    assert!(fixture.samples.len() >= 50, "{} samples", fixture.samples.len());
+    assert!(
+        fixture.samples.len() >= 50,
+        "{} samples",
+        fixture.samples.len()
+    );
     let mut ws = ChainWorkspace::new(&chain);
     let (mut dp, mut dr, mut dj) = (0.0_f64, 0.0_f64, 0.0_f64);
     for s in &fixture.samples {
@@ -85,8 +96,8 @@ fn fk_and_jacobian_match_pykdl() {
 fn fixture_holds_the_named_configurations() {
     // The zero, candle and pregrasp samples are the ones the experiments start from.
     let fixture = fixture();
-    let config = RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml"))
-        .unwrap();
+    let config =
+        RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
     let (_, chain) = config.load_chain().unwrap();
     let find = |label: &str| {
         fixture
@@ -97,9 +108,16 @@ fn fixture_holds_the_named_configurations() {
     };
     assert!(find("zero").q.iter().all(|&v| v == 0.0));
     for name in ["candle", "pregrasp"] {
-        assert_eq!(find(name).q, config.configuration(name, &chain).unwrap(), "{name}");
+        assert_eq!(
+            find(name).q,
+            config.configuration(name, &chain).unwrap(),
+            "{name}"
+        );
     }
     // Design reference: at q = 0 the end effector is at (0.03878, 0.93911, 0.62790).
     let zero = find("zero").position;
-    assert!(max_abs_diff(&zero, &[0.03878, 0.93911, 0.62790]) < 1e-5, "{zero:?}");
+    assert!(
+        max_abs_diff(&zero, &[0.03878, 0.93911, 0.62790]) < 1e-5,
+        "{zero:?}"
+    );
 }

@@ -119,7 +119,7 @@ pub fn configurations(chain: &Chain, count: usize, seed: u64) -> Vec<Vec<f64>> {
                         return rng.random_range(l.lower..=l.upper);
                     }
                     let band = 0.5 * (l.upper - l.lower);
-                    let offset = rng.random_range(f64::EPSILON.max(1e-9)..=band);
+                    let offset = rng.random_range(1e-9..=band.max(1e-9));
                     if rng.random_bool(0.5) {
                         l.lower - offset
                     } else {
