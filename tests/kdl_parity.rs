@@ -4,7 +4,9 @@
 
 mod common;
 
-use common::{ChainCase, MBOT_ARM, MBOT_BASE, PANDA, PR2, UR5, configurations, max_abs_diff};
+use common::{
+    ChainCase, MBOT_ARM, MBOT_BASE, OBLIQUE, PANDA, PR2, UR5, configurations, max_abs_diff,
+};
 use kdl_shim::{KdlChain, KdlError};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics, compute_jacobian};
 
@@ -82,6 +84,11 @@ fn panda_matches_kdl() {
 #[test]
 fn pr2_arm_with_prismatic_torso_matches_kdl() {
     assert_parity(&PR2, 5);
+}
+
+#[test]
+fn oblique_axes_and_rotated_origins_match_kdl() {
+    assert_parity(&OBLIQUE, 6);
 }
 
 #[test]

@@ -23,13 +23,23 @@ pub fn joint_motion(kind: JointKind, axis: &Unit<Vector3<f64>>, q: f64) -> Isome
 /// Walks the chain at `q`, filling the joint frames, world axes and tip pose.
 pub(crate) fn update_frames(chain: &Chain, ws: &mut ChainWorkspace, q: &[f64]) {
     let mut frame = IsometryMatrix3::identity();
-    for (i, (joint, &qi)) in chain.joints().iter().zip(q).enumerate() {
-        frame *= joint.placement();
+    for (i, (step, &qi)) in ws.steps.iter().zip(q).enumerate() {
+        let axis = step.apply_placement(&mut frame);
         ws.joint_frames[i] = frame;
-        ws.world_axes[i] = frame.rotation * joint.axis().into_inner();
-        frame *= joint_motion(joint.kind(), joint.axis(), qi);
+        ws.world_axes[i] = axis;
+        step.apply_motion(&mut frame, &axis, qi);
     }
-    ws.root_t_tip = frame * chain.tip_placement();
+    ws.root_t_tip = if ws.tip_rotated {
+        frame * chain.tip_placement()
+    } else {
+        IsometryMatrix3::from_parts(
+            Translation3::from(
+                frame.translation.vector
+                    + frame.rotation.matrix() * chain.tip_placement().translation.vector,
+            ),
+            frame.rotation,
+        )
+    };
 }
 
 /// Computes `root_T_tip(q)`: the tip link's pose in the chain's root frame

@@ -22,6 +22,7 @@ mod error;
 mod extended_jacobian;
 mod forward;
 mod jacobian;
+mod joint_step;
 mod workspace;
 
 pub use error::KinematicsError;

@@ -1,15 +1,21 @@
 //! Pre-allocated per-chain buffers: FK and Jacobian calls write here and allocate nothing.
 
-use nalgebra::{IsometryMatrix3, Matrix6xX, Vector3};
+use nalgebra::{IsometryMatrix3, Matrix3, Matrix6xX, Vector3};
 
 use super::KinematicsError;
+use super::joint_step::JointStep;
 use crate::model::Chain;
 
 /// Mutable data for one [`Chain`] (Pinocchio's `Data`): joint frames, the tip
-/// pose and the Jacobian. Make one with [`ChainWorkspace::new`] and reuse it.
+/// pose and the Jacobian, plus each joint's FK step precomputed from the chain.
+/// Make one with [`ChainWorkspace::new`] and reuse it.
 #[derive(Debug, Clone)]
 pub struct ChainWorkspace {
     pub(crate) chain_id: u64,
+    /// How each joint moves the running frame (derived from the chain once).
+    pub(crate) steps: Vec<JointStep>,
+    /// Whether the chain's tip placement has a rotation (else it only translates).
+    pub(crate) tip_rotated: bool,
     /// `root_T_joint_i` before joint i's own motion (its axis point and direction in the root frame).
     pub(crate) joint_frames: Vec<IsometryMatrix3<f64>>,
     /// Joint axes expressed in the root frame.
@@ -24,6 +30,8 @@ impl ChainWorkspace {
         let n = chain.dof();
         Self {
             chain_id: chain.id(),
+            steps: chain.joints().iter().map(JointStep::new).collect(),
+            tip_rotated: *chain.tip_placement().rotation.matrix() != Matrix3::identity(),
             joint_frames: vec![IsometryMatrix3::identity(); n],
             world_axes: vec![Vector3::zeros(); n],
             root_t_tip: IsometryMatrix3::identity(),

@@ -94,8 +94,18 @@ pub const PR2: ChainCase = ChainCase {
     dof: 8,
 };
 
+/// Synthetic chain with oblique axes, rotated origins and a rotated tip
+/// (every FK code path; the arms above have axis-aligned joints only).
+pub const OBLIQUE: ChainCase = ChainCase {
+    name: "oblique",
+    urdf: "tests/models/oblique.urdf",
+    root: "base",
+    tip: "tool",
+    dof: 8,
+};
+
 /// Every chain the kinematics are checked on.
-pub const ALL_CHAINS: [ChainCase; 5] = [MBOT_ARM, MBOT_BASE, UR5, PANDA, PR2];
+pub const ALL_CHAINS: [ChainCase; 6] = [MBOT_ARM, MBOT_BASE, UR5, PANDA, PR2, OBLIQUE];
 
 /// `count` seeded configurations of `chain`: the first half inside the joint
 /// limits, the second half with every joint outside them (within a band of
