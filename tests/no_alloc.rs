@@ -1,0 +1,99 @@
+//! After set-up, FK, the Jacobian and the whole-body Jacobian update allocate
+//! nothing: a counting global allocator sees zero allocations over many calls.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use common::{ALL_CHAINS, configurations};
+use whole_body_servo::kinematics::{
+    ChainWorkspace, ExtendedJacobian, compute_forward_kinematics, compute_jacobian,
+};
+use whole_body_servo::model::BaseKind;
+
+/// The system allocator, counting allocations made by the current thread
+/// (the test harness allocates on its own threads meanwhile).
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: the thread-local may already be gone while a thread exits.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: every call is forwarded unchanged to `System`; counting touches
+// only a const-initialised thread-local `Cell`, which never allocates.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+fn allocations_during(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    // The instrument itself: a Vec allocation must be counted.
+    let n = allocations_during(|| {
+        let v = std::hint::black_box(vec![1.0_f64; 16]);
+        drop(v);
+    });
+    assert_eq!(n, 1);
+}
+
+#[test]
+fn fk_jacobian_and_extended_jacobian_allocate_nothing() {
+    for case in ALL_CHAINS {
+        let chain = case.chain();
+        let qs = configurations(&chain, 200, 11);
+        let mut ws = ChainWorkspace::new(&chain);
+        let mut omni = ExtendedJacobian::new(chain.dof(), BaseKind::Omnidirectional);
+        let mut differential = ExtendedJacobian::new(chain.dof(), BaseKind::Differential);
+        let mut checksum = 0.0;
+        let n = allocations_during(|| {
+            for _ in 0..5 {
+                for q in &qs {
+                    let pose = compute_forward_kinematics(&chain, &mut ws, q).unwrap();
+                    checksum += pose.translation.x;
+                    let (pose, jacobian) = compute_jacobian(&chain, &mut ws, q).unwrap();
+                    let p = pose.translation.vector;
+                    checksum += omni.update(jacobian, &p).unwrap()[(0, 0)];
+                    checksum += differential.update(jacobian, &p).unwrap()[(1, 0)];
+                }
+            }
+        });
+        assert_eq!(
+            n, 0,
+            "{}: {n} allocations in 1000 FK + Jacobian + update calls",
+            case.name
+        );
+        assert!(checksum.is_finite());
+    }
+}
