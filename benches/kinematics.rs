@@ -13,7 +13,6 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::Matrix6xX;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use whole_body_servo::kinematics::{
@@ -69,7 +68,7 @@ fn kinematics(c: &mut Criterion) {
         kdl_shim::KdlChain::from_urdf_str(&text, ROOT, TIP).expect("KDL chain")
     };
     #[cfg(feature = "kdl")]
-    let mut kdl_jacobian = Matrix6xX::<f64>::zeros(chain.dof());
+    let mut kdl_jacobian = nalgebra::Matrix6xX::<f64>::zeros(chain.dof());
 
     let mut fk = c.benchmark_group("fk");
     let mut cycle = Cycle::new(&qs);

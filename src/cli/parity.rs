@@ -70,7 +70,7 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     if args.samples == 0 {
         bail!(UsageError("--samples must be at least 1".into()));
     }
-    if !(args.tolerance >= 0.0) {
+    if args.tolerance.is_nan() || args.tolerance < 0.0 {
         bail!(UsageError(format!(
             "--tolerance must be a non-negative number, got {}",
             args.tolerance
