@@ -28,6 +28,8 @@
 //! chain's root frame; Jacobian columns are `[linear; angular]` twists with the
 //! tip as reference point.
 
+#![warn(missing_docs)]
+
 use cxx::UniquePtr;
 
 #[cxx::bridge(namespace = "kdl_shim")]
