@@ -124,10 +124,10 @@ pub struct KdlPose {
     pub rotation: [[f64; 3]; 3],
 }
 
-/// A KDL chain with its FK and Jacobian solvers and pre-allocated joint and
-/// Jacobian buffers: after construction, [`KdlChain::forward_kinematics`] and
-/// [`KdlChain::jacobian_into`] allocate nothing on the Rust side (KDL's own
-/// solvers allocate nothing either).
+/// A KDL chain with its FK and Jacobian solvers and the KDL `JntArray`,
+/// `Frame` and `Jacobian` they fill, all allocated once at construction:
+/// [`KdlChain::forward_kinematics`] and [`KdlChain::jacobian_into`] allocate
+/// nothing on the Rust side and copy `q` in and the result out on the C++ side.
 pub struct KdlChain {
     inner: UniquePtr<ffi::KdlChain>,
     root: String,
