@@ -13,5 +13,6 @@
 
 #![warn(missing_docs)]
 
+pub mod dynamixel;
 pub mod kinematics;
 pub mod model;
