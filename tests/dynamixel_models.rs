@@ -66,18 +66,33 @@ fn present_block_of_protocol_2() {
 fn model_lookup_by_name_and_number() {
     assert_eq!(ServoModel::from_name("mx-64"), Some(ServoModel::Mx64));
     assert_eq!(ServoModel::from_name("AX12A"), Some(ServoModel::Ax12a));
-    assert_eq!(ServoModel::from_name("XM430-W350"), Some(ServoModel::Xm430W350));
+    assert_eq!(
+        ServoModel::from_name("XM430-W350"),
+        Some(ServoModel::Xm430W350)
+    );
     assert_eq!(ServoModel::from_name("MX-65"), None);
-    assert_eq!(ServoModel::from_number(Protocol::V1, 310), Some(ServoModel::Mx64));
-    assert_eq!(ServoModel::from_number(Protocol::V1, 29), Some(ServoModel::Mx28));
-    assert_eq!(ServoModel::from_number(Protocol::V2, 1060), Some(ServoModel::Xl430W250));
+    assert_eq!(
+        ServoModel::from_number(Protocol::V1, 310),
+        Some(ServoModel::Mx64)
+    );
+    assert_eq!(
+        ServoModel::from_number(Protocol::V1, 29),
+        Some(ServoModel::Mx28)
+    );
+    assert_eq!(
+        ServoModel::from_number(Protocol::V2, 1060),
+        Some(ServoModel::Xl430W250)
+    );
     assert_eq!(ServoModel::from_number(Protocol::V2, 310), None);
     for m in ServoModel::ALL {
         let s = m.spec();
         let table = s.table;
         match s.protocol {
             Protocol::V1 => assert_eq!((table.goal, table.present), (30, 36)),
-            Protocol::V2 => assert_eq!((table.goal, table.present, table.hardware_error), (104, 126, 70)),
+            Protocol::V2 => assert_eq!(
+                (table.goal, table.present, table.hardware_error),
+                (104, 126, 70)
+            ),
         }
     }
 }
@@ -87,10 +102,16 @@ fn hardware_fault_bits_of_both_protocols() {
     // 1.0: overload (bit 5) + overheating (bit 2); instruction (6), checksum (4),
     // range (3) and angle limit (1) are not hardware faults.
     let f = HardwareFaults::from_v1_error(0x24 | 0x40 | 0x10 | 0x08 | 0x02);
-    assert_eq!(f, HardwareFaults(HardwareFaults::OVERLOAD | HardwareFaults::OVERHEATING));
+    assert_eq!(
+        f,
+        HardwareFaults(HardwareFaults::OVERLOAD | HardwareFaults::OVERHEATING)
+    );
     assert_eq!(f.to_string(), "overheating, overload");
     // 2.0 register 70: voltage (0), encoder (3), shock (4).
     let f = HardwareFaults::from_v2_register(0x19);
-    assert_eq!(f.to_string(), "input voltage, motor encoder, electrical shock");
+    assert_eq!(
+        f.to_string(),
+        "input voltage, motor encoder, electrical shock"
+    );
     assert!(HardwareFaults::from_v2_register(0).is_empty());
 }

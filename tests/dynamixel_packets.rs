@@ -45,7 +45,13 @@ fn encode_v2_reproduces_the_e_manual_packets() {
         hex(V2_EXAMPLES[2])
     );
     assert_eq!(
-        encode(Protocol::V2, 1, instruction::READ, &[0x84, 0x00, 0x04, 0x00]).unwrap(),
+        encode(
+            Protocol::V2,
+            1,
+            instruction::READ,
+            &[0x84, 0x00, 0x04, 0x00]
+        )
+        .unwrap(),
         hex(V2_EXAMPLES[3])
     );
     assert_eq!(

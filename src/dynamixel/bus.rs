@@ -91,9 +91,15 @@ impl ServoBus {
         }
     }
 
-    fn send(&mut self, protocol: Protocol, id: u8, code: u8, params: &[u8]) -> Result<(), BusError> {
-        let bytes =
-            encode(protocol, id, code, params).map_err(|reason| BusError::InvalidRequest { reason })?;
+    fn send(
+        &mut self,
+        protocol: Protocol,
+        id: u8,
+        code: u8,
+        params: &[u8],
+    ) -> Result<(), BusError> {
+        let bytes = encode(protocol, id, code, params)
+            .map_err(|reason| BusError::InvalidRequest { reason })?;
         self.port
             .clear(ClearBuffer::Input)
             .map_err(|e| self.io(e.into()))?;

@@ -297,10 +297,16 @@ impl DriverConfig {
         }
         let command_timeout = positive("command_timeout", raw.command_timeout, "must be > 0 s")?;
         let reply_timeout = positive("reply_timeout", raw.reply_timeout, "must be > 0 s")?;
-        let reopen_backoff_initial =
-            positive("reopen_backoff_initial", raw.reopen_backoff_initial, "must be > 0 s")?;
-        let reopen_backoff_max =
-            positive("reopen_backoff_max", raw.reopen_backoff_max, "must be > 0 s")?;
+        let reopen_backoff_initial = positive(
+            "reopen_backoff_initial",
+            raw.reopen_backoff_initial,
+            "must be > 0 s",
+        )?;
+        let reopen_backoff_max = positive(
+            "reopen_backoff_max",
+            raw.reopen_backoff_max,
+            "must be > 0 s",
+        )?;
         if reopen_backoff_max < reopen_backoff_initial {
             return Err(ConfigError::BadSetting {
                 field: "reopen_backoff_max",
@@ -359,7 +365,11 @@ impl DriverConfig {
             return Err(ConfigError::DuplicateJoint(j.name));
         }
         if j.id > 252 {
-            return Err(bad("id", j.id.to_string(), "must be 0–252 (253–255 are reserved)"));
+            return Err(bad(
+                "id",
+                j.id.to_string(),
+                "must be 0–252 (253–255 are reserved)",
+            ));
         }
         if let Some(first) = ids.insert(j.id, j.name.clone()) {
             return Err(ConfigError::DuplicateId {
@@ -388,7 +398,11 @@ impl DriverConfig {
             return Err(bad("direction", j.direction.to_string(), "must be 1 or -1"));
         }
         if !j.zero_offset.is_finite() {
-            return Err(bad("zero_offset", j.zero_offset.to_string(), "must be finite"));
+            return Err(bad(
+                "zero_offset",
+                j.zero_offset.to_string(),
+                "must be finite",
+            ));
         }
         let [lower, upper] = j.position_limits;
         if !(lower.is_finite() && upper.is_finite()) {

@@ -489,13 +489,17 @@ impl Driver {
             Protocol::V2 => {
                 let mode = self.retry(i, events, |bus, j| bus.read(p, j.id, table.mode, 1))?;
                 if mode.data[0] != 1 {
-                    self.retry(i, events, |bus, j| bus.write(p, j.id, table.torque_enable, &[0]))?;
+                    self.retry(i, events, |bus, j| {
+                        bus.write(p, j.id, table.torque_enable, &[0])
+                    })?;
                     self.retry(i, events, |bus, j| bus.write(p, j.id, table.mode, &[1]))?;
                 }
                 self.retry(i, events, |bus, j| bus.write(p, j.id, table.goal, &[0; 4]))?;
             }
         }
-        self.retry(i, events, |bus, j| bus.write(p, j.id, table.torque_enable, &[1]))?;
+        self.retry(i, events, |bus, j| {
+            bus.write(p, j.id, table.torque_enable, &[1])
+        })?;
         Ok(())
     }
 

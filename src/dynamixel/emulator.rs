@@ -53,6 +53,9 @@ pub struct ServoFaults {
     pub truncate: bool,
     /// Send garbage bytes before every reply.
     pub garbage_before: bool,
+    /// Apply the reply faults above (not `hardware`) only to the next this many
+    /// replies, then answer normally; `None`: to every reply.
+    pub only_next: Option<u32>,
 }
 
 /// What a test can observe of a virtual servo.
@@ -85,6 +88,10 @@ struct Shared {
     manual_time: Duration,
     wall_start: Option<Instant>,
     integrated_to: Duration,
+    /// Settle requests made by [`EmulatedBus::settle`] and the last one the worker
+    /// answered (after finding the line empty).
+    settle_requested: u64,
+    settle_acked: u64,
 }
 
 struct Worker {
@@ -172,10 +179,18 @@ impl ServoState {
                 let speed = self.u16_at(32);
                 if cw == 0 && ccw == 0 {
                     let magnitude = f64::from(speed & 0x3FF) * rad_per_unit(s);
-                    let v = if speed & 0x400 != 0 { -magnitude } else { magnitude };
+                    let v = if speed & 0x400 != 0 {
+                        -magnitude
+                    } else {
+                        magnitude
+                    };
                     (v, None)
                 } else {
-                    let units = if speed & 0x3FF == 0 { 1023 } else { speed & 0x3FF };
+                    let units = if speed & 0x3FF == 0 {
+                        1023
+                    } else {
+                        speed & 0x3FF
+                    };
                     let goal = i32::from(self.u16_at(30)).clamp(i32::from(cw), i32::from(ccw));
                     let target = s.ticks_to_rad(goal);
                     let magnitude = f64::from(units) * rad_per_unit(s);
@@ -214,9 +229,12 @@ impl ServoState {
         let units = (v / rad_per_unit(&s)).round() as i32;
         match s.protocol {
             Protocol::V1 => {
-                let tick = s.rad_to_ticks(self.position).clamp(s.tick_range.0, s.tick_range.1);
+                let tick = s
+                    .rad_to_ticks(self.position)
+                    .clamp(s.tick_range.0, s.tick_range.1);
                 self.table[36..38].copy_from_slice(&(tick as u16).to_le_bytes());
-                let speed = (units.unsigned_abs().min(1023) as u16) | if units < 0 { 0x400 } else { 0 };
+                let speed =
+                    (units.unsigned_abs().min(1023) as u16) | if units < 0 { 0x400 } else { 0 };
                 self.table[38..40].copy_from_slice(&speed.to_le_bytes());
                 self.table[40..42].copy_from_slice(&0u16.to_le_bytes());
                 self.table[24] = u8::from(self.table[24] != 0 && self.faults.hardware == 0);
@@ -245,7 +263,35 @@ impl ServoState {
         }
     }
 
-    fn status(&self, error_number: u8, data: &[u8]) -> Vec<u8> {
+    /// Whether the reply faults apply to this reply (counts down `only_next`).
+    fn faulty_reply(&mut self) -> bool {
+        match &mut self.faults.only_next {
+            None => true,
+            Some(0) => false,
+            Some(n) => {
+                *n -= 1;
+                true
+            }
+        }
+    }
+
+    /// A status packet with the injected faults: (bytes, delay, silent).
+    fn status(&mut self, error_number: u8, data: &[u8]) -> (Vec<u8>, Duration, bool) {
+        if !self.faulty_reply() {
+            return (
+                self.status_bytes(error_number, data, false),
+                Duration::ZERO,
+                false,
+            );
+        }
+        (
+            self.status_bytes(error_number, data, true),
+            self.faults.reply_delay,
+            self.faults.silent,
+        )
+    }
+
+    fn status_bytes(&self, error_number: u8, data: &[u8], faulty: bool) -> Vec<u8> {
         let (code, params) = match self.spec.protocol {
             Protocol::V1 => (self.error_byte(error_number), data.to_vec()),
             Protocol::V2 => {
@@ -254,8 +300,14 @@ impl ServoState {
                 (instruction::STATUS, p)
             }
         };
-        let id = self.faults.reply_as_id.unwrap_or(self.id);
+        let id = match self.faults.reply_as_id {
+            Some(other) if faulty => other,
+            _ => self.id,
+        };
         let mut bytes = encode(self.spec.protocol, id, code, &params).unwrap_or_default();
+        if !faulty {
+            return bytes;
+        }
         if self.faults.corrupt_checksum {
             if let Some(last) = bytes.last_mut() {
                 *last ^= 0x5A;
@@ -272,7 +324,7 @@ impl ServoState {
         bytes
     }
 
-    fn read(&mut self, address: usize, len: usize) -> Vec<u8> {
+    fn read(&mut self, address: usize, len: usize) -> (Vec<u8>, Duration, bool) {
         self.refresh();
         if address + len > self.table.len() {
             let number = match self.spec.protocol {
@@ -350,7 +402,6 @@ impl Shared {
             instruction::PING | instruction::READ | instruction::SYNC_READ => self.advance(),
             _ => {}
         }
-        let reply = |s: &ServoState, bytes: Vec<u8>| (bytes, s.faults.reply_delay, s.faults.silent);
         match frame.code {
             instruction::PING => {
                 for s in self.servos.iter_mut().filter(|s| s.spec.protocol == p) {
@@ -364,8 +415,7 @@ impl Shared {
                                 d
                             }
                         };
-                        let bytes = s.status(0, &data);
-                        replies.push(reply(s, bytes));
+                        replies.push(s.status(0, &data));
                     }
                 }
             }
@@ -373,8 +423,7 @@ impl Shared {
                 let (address, len, _) = head(params);
                 if let Some(s) = self.servo_mut(p, frame.id) {
                     s.requests += 1;
-                    let bytes = s.read(address, len);
-                    replies.push(reply(s, bytes));
+                    replies.push(s.read(address, len));
                 }
             }
             instruction::WRITE => {
@@ -390,9 +439,8 @@ impl Shared {
                     if let Some(s) = self.servo_mut(p, frame.id) {
                         s.requests += 1;
                         let number = s.write(address, &params[split..]);
-                        let bytes = s.status(number, &[]);
                         if frame.id != BROADCAST_ID {
-                            replies.push(reply(s, bytes));
+                            replies.push(s.status(number, &[]));
                         }
                     }
                 }
@@ -413,8 +461,7 @@ impl Shared {
                 for &id in &params[skip..] {
                     if let Some(s) = self.servo_mut(p, id) {
                         s.requests += 1;
-                        let bytes = s.read(address, len);
-                        replies.push(reply(s, bytes));
+                        replies.push(s.read(address, len));
                     }
                 }
             }
@@ -481,9 +528,16 @@ fn serve(mut master: TTYPort, shared: Arc<Mutex<Shared>>, stop: Arc<AtomicBool>)
     let mut buf = Vec::new();
     let mut chunk = [0u8; 512];
     while !stop.load(Ordering::Relaxed) {
+        let generation = lock(&shared).settle_requested;
         match master.read(&mut chunk) {
             Ok(n) => buf.extend_from_slice(&chunk[..n]),
-            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => continue,
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {
+                // The line was empty for a whole timeout that began after request
+                // `generation`: everything written before it has been handled.
+                let mut s = lock(&shared);
+                s.settle_acked = s.settle_acked.max(generation);
+                continue;
+            }
             Err(_) => {
                 std::thread::sleep(Duration::from_millis(5));
                 continue;
@@ -518,7 +572,9 @@ fn serve(mut master: TTYPort, shared: Arc<Mutex<Shared>>, stop: Arc<AtomicBool>)
 }
 
 fn lock(shared: &Mutex<Shared>) -> MutexGuard<'_, Shared> {
-    shared.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+    shared
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 impl EmulatedBus {
@@ -530,6 +586,8 @@ impl EmulatedBus {
             manual_time: Duration::ZERO,
             wall_start: None,
             integrated_to: Duration::ZERO,
+            settle_requested: 0,
+            settle_acked: 0,
         };
         let mut bus = Self {
             shared: Arc::new(Mutex::new(shared)),
@@ -575,19 +633,48 @@ impl EmulatedBus {
         }
     }
 
-    /// Observe servo `id`.
-    pub fn snapshot(&self, id: u8) -> Option<ServoSnapshot> {
-        let s = lock(&self.shared);
-        s.servos.iter().find(|s| s.id == id).map(|servo| ServoSnapshot {
-            position: servo.position,
-            commanded_velocity: servo.command().0,
-            torque_enabled: servo.torque(),
-            requests: servo.requests,
-        })
+    /// Wait until every byte written to the line so far has been handled (sync writes
+    /// get no reply, so this is how a test knows one took effect). Returns `false` if
+    /// the bus is disconnected or the worker did not answer within 2 s.
+    pub fn settle(&self) -> bool {
+        if self.worker.is_none() {
+            return false;
+        }
+        let generation = {
+            let mut s = lock(&self.shared);
+            s.settle_requested += 1;
+            s.settle_requested
+        };
+        let deadline = Instant::now() + Duration::from_secs(2);
+        while Instant::now() < deadline {
+            if lock(&self.shared).settle_acked >= generation {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        false
     }
 
-    /// Unplug: close the pty and remove the link (the driver's port fails).
+    /// Observe servo `id`, after [`EmulatedBus::settle`].
+    pub fn snapshot(&self, id: u8) -> Option<ServoSnapshot> {
+        self.settle();
+        let s = lock(&self.shared);
+        s.servos
+            .iter()
+            .find(|s| s.id == id)
+            .map(|servo| ServoSnapshot {
+                position: servo.position,
+                commanded_velocity: servo.command().0,
+                torque_enabled: servo.torque(),
+                requests: servo.requests,
+            })
+    }
+
+    /// Unplug: close the pty and remove the link (the driver's port fails). Bytes
+    /// already written are handled first ([`EmulatedBus::settle`]), so what the driver
+    /// sent before the unplug deterministically took effect.
     pub fn disconnect(&mut self) {
+        self.settle();
         if let Some(mut worker) = self.worker.take() {
             worker.stop.store(true, Ordering::Relaxed);
             if let Some(thread) = worker.thread.take() {

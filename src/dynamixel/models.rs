@@ -187,7 +187,9 @@ impl ServoModel {
     pub fn from_name(name: &str) -> Option<Self> {
         let norm = |s: &str| s.to_ascii_uppercase().replace(['-', '_', ' '], "");
         let wanted = norm(name);
-        Self::ALL.into_iter().find(|m| norm(m.spec().name) == wanted)
+        Self::ALL
+            .into_iter()
+            .find(|m| norm(m.spec().name) == wanted)
     }
 
     /// The model that reports `model_number` in `protocol`.
@@ -208,7 +210,11 @@ impl std::fmt::Display for ServoModel {
 /// Sign-magnitude decoding of 1.0 speed/load words: bits 0–9 magnitude, bit 10 = CW.
 fn sign_magnitude(word: u16) -> f64 {
     let magnitude = f64::from(word & 0x3FF);
-    if word & 0x400 != 0 { -magnitude } else { magnitude }
+    if word & 0x400 != 0 {
+        -magnitude
+    } else {
+        magnitude
+    }
 }
 
 impl ModelSpec {
@@ -248,7 +254,8 @@ impl ModelSpec {
             return None;
         }
         let u16_at = |i: usize| u16::from_le_bytes([data[i], data[i + 1]]);
-        let i32_at = |i: usize| i32::from_le_bytes([data[i], data[i + 1], data[i + 2], data[i + 3]]);
+        let i32_at =
+            |i: usize| i32::from_le_bytes([data[i], data[i + 1], data[i + 2], data[i + 3]]);
         match self.protocol {
             Protocol::V1 => {
                 let position = self.ticks_to_rad(i32::from(u16_at(0)));
