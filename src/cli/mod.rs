@@ -2,6 +2,7 @@
 //! this file only declares them and maps errors to exit codes
 //! (0 ok, 1 failure or check failed, 2 bad arguments / bad input).
 
+mod dynamixel_emulator;
 mod kinematics;
 #[cfg(feature = "kdl")]
 mod parity;
@@ -23,6 +24,9 @@ struct Cli {
 enum Command {
     /// Forward kinematics and Jacobian of a chain at one configuration, as JSON.
     Kinematics(kinematics::Args),
+    /// Emulated Dynamixel servos of a joint table behind a pty (for tests).
+    #[command(hide = true)]
+    DynamixelEmulator(dynamixel_emulator::Args),
     /// Compare FK and Jacobians against orocos KDL on random configurations.
     #[cfg(feature = "kdl")]
     Parity(parity::Args),
@@ -37,6 +41,7 @@ pub(crate) fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Kinematics(args) => kinematics::run(args),
+        Command::DynamixelEmulator(args) => dynamixel_emulator::run(args),
         #[cfg(feature = "kdl")]
         Command::Parity(args) => parity::run(args),
     };

@@ -598,6 +598,32 @@ impl EmulatedBus {
         Ok(bus)
     }
 
+    /// A bus with one servo per joint of `config` (id and model from the table, each
+    /// joint at 0, or mid-range if 0 is outside its limits), reachable through `link`.
+    pub fn for_config(
+        config: &super::config::DriverConfig,
+        link: impl AsRef<Path>,
+    ) -> std::io::Result<Self> {
+        let servos: Vec<EmulatedServo> = config
+            .joints
+            .iter()
+            .map(|j| {
+                let (lower, upper) = j.position_limits;
+                let q = if (lower..=upper).contains(&0.0) {
+                    0.0
+                } else {
+                    0.5 * (lower + upper)
+                };
+                EmulatedServo {
+                    id: j.id,
+                    model: j.model,
+                    position: j.servo_angle(q),
+                }
+            })
+            .collect();
+        Self::start(link, &servos)
+    }
+
     /// Path the driver should open (the symlink).
     pub fn port_path(&self) -> &Path {
         &self.link
