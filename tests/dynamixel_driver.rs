@@ -347,6 +347,29 @@ fn a_transient_fault_is_retried_and_the_driver_runs_on() {
 }
 
 #[test]
+fn a_slow_reply_is_retried_and_the_driver_runs_on() {
+    let mut r = rig("");
+    r.step([None, None]);
+    // One reply 150 ms late with a 100 ms reply timeout: the first attempt times out,
+    // the retry gets an answer.
+    r.emulator.set_faults(
+        1,
+        ServoFaults {
+            reply_delay: Duration::from_millis(150),
+            only_next: Some(1),
+            ..Default::default()
+        },
+    );
+    let report = r.step([Some(0.2), Some(0.2)]);
+    assert_eq!(report.state, DriverState::Running, "{report:?}");
+    assert!(report.events.iter().any(|e| matches!(e,
+        DriverEvent::Retried { id: 1, error, .. } if error.contains("no reply within 100ms"))));
+    let report = r.step([Some(0.2), Some(0.2)]);
+    assert_eq!(report.state, DriverState::Running, "{report:?}");
+    assert!(report.events.is_empty(), "{report:?}");
+}
+
+#[test]
 fn a_wrong_model_is_refused_at_setup() {
     let dir = tempfile::tempdir().unwrap();
     let emulator = EmulatedBus::start(

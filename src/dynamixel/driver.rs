@@ -31,6 +31,11 @@
 //! * when the port fails (unplugged adapter) the driver enters
 //!   [`DriverState::PortLost`] and tries to reopen it with exponential back-off, then
 //!   sets the servos up again; commands given before the loss are dropped.
+//!
+//! What the driver cannot do: while the host is gone (port lost, process dead), a
+//! protocol 2.0 servo keeps its last goal velocity and a protocol 1.0 servo keeps moving
+//! towards its goal, the joint limit in the direction of motion. The X series' bus
+//! watchdog (control-table address 98) could stop those; it is not used yet.
 
 use super::bus::{ServoBus, Status};
 use super::config::{DriverConfig, JointConfig};
