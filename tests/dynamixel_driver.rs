@@ -86,6 +86,14 @@ fn velocity_commands_move_the_joints() {
     assert_eq!(first.state, DriverState::Running, "{first:?}");
     assert!(first.events.contains(&DriverEvent::Connected));
     assert!(r.servo(1).torque_enabled && r.servo(2).torque_enabled);
+    // Per cycle: protocol 1.0 servo one read + one sync write; protocol 2.0 servo one
+    // sync read + one sync write.
+    let (a, b) = (r.servo(1), r.servo(2));
+    r.step([None, None]);
+    assert_eq!(r.servo(1).requests - a.requests, 2);
+    assert_eq!(r.servo(1).sync_reads, 0);
+    assert_eq!(r.servo(2).requests - b.requests, 2);
+    assert_eq!(r.servo(2).sync_reads - b.sync_reads, 1);
     for _ in 0..50 {
         let report = r.step([Some(0.5), Some(-0.4)]);
         assert_eq!(report.state, DriverState::Running);
@@ -93,6 +101,7 @@ fn velocity_commands_move_the_joints() {
     }
     // 50 commands, the last one not yet integrated: 49 intervals of motion.
     let t = 49.0 * DT;
+    assert_eq!(r.tick, 52);
     let shoulder = quantised(ServoModel::Mx64, 0.5) * t; // joint rad
     let wrist = quantised(ServoModel::Xm430W350, -0.4) * t;
     assert!((r.servo(1).position - (0.1 - shoulder)).abs() < 1e-9);

@@ -117,6 +117,22 @@ pub enum DriverState {
     Faulted(Fault),
 }
 
+impl std::fmt::Display for DriverState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Connecting => f.write_str("connecting"),
+            Self::Running => f.write_str("running"),
+            Self::PortLost { error, retry_at } => {
+                write!(
+                    f,
+                    "port lost ({error}); next reopen attempt at {retry_at:?}"
+                )
+            }
+            Self::Faulted(fault) => write!(f, "faulted: {fault}"),
+        }
+    }
+}
+
 /// Something worth logging that happened during a cycle.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -204,6 +220,34 @@ enum Stop {
 }
 
 /// The servo velocity driver (see the module docs).
+///
+/// ```
+/// use std::time::Duration;
+/// use whole_body_servo::dynamixel::{Driver, DriverConfig, DriverState, EmulatedBus};
+///
+/// let dir = tempfile::tempdir().unwrap();
+/// let link = dir.path().join("ttyDXL");
+/// let yaml = format!(
+///     "port: {}\nbaud_rate: 1000000\njoints:\n  - {{ name: left_arm_joint0, id: 1, \
+///      model: MX-64, position_limits: [-2.5509, 2.5585], velocity_limit: 1.0 }}\n",
+///     link.display()
+/// );
+/// let config = DriverConfig::from_yaml_str(&yaml).unwrap();
+/// let emulator = EmulatedBus::for_config(&config, &link).unwrap();
+/// let mut driver = Driver::new(config);
+///
+/// let now = Duration::from_millis(20);
+/// emulator.set_time(now);
+/// driver.set_velocity("left_arm_joint0", 0.3, now).unwrap();
+/// let report = driver.cycle(now);
+/// assert_eq!(report.state, DriverState::Running);
+/// assert_eq!(report.commanded, Some(vec![0.3]));
+/// assert_eq!(driver.joint_states().names, ["left_arm_joint0"]);
+///
+/// // A NaN command is refused and stops the joint.
+/// assert!(driver.set_velocity("left_arm_joint0", f64::NAN, now).is_err());
+/// assert_eq!(driver.cycle(now).commanded, Some(vec![0.0]));
+/// ```
 #[derive(Debug)]
 pub struct Driver {
     config: DriverConfig,

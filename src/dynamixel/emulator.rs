@@ -70,6 +70,8 @@ pub struct ServoSnapshot {
     pub torque_enabled: bool,
     /// Instructions addressed to this servo (broadcasts with its entry included).
     pub requests: u64,
+    /// Of those, sync reads.
+    pub sync_reads: u64,
 }
 
 #[derive(Debug)]
@@ -80,6 +82,7 @@ struct ServoState {
     position: f64,
     faults: ServoFaults,
     requests: u64,
+    sync_reads: u64,
 }
 
 #[derive(Debug)]
@@ -147,6 +150,7 @@ impl ServoState {
             position: servo.position,
             faults: ServoFaults::default(),
             requests: 0,
+            sync_reads: 0,
         }
     }
 
@@ -461,6 +465,7 @@ impl Shared {
                 for &id in &params[skip..] {
                     if let Some(s) = self.servo_mut(p, id) {
                         s.requests += 1;
+                        s.sync_reads += 1;
                         replies.push(s.read(address, len));
                     }
                 }
@@ -693,6 +698,7 @@ impl EmulatedBus {
                 commanded_velocity: servo.command().0,
                 torque_enabled: servo.torque(),
                 requests: servo.requests,
+                sync_reads: servo.sync_reads,
             })
     }
 
