@@ -447,3 +447,24 @@ fn the_port_vanishing_and_coming_back_is_survived() {
     assert!(r.servo(1).commanded_velocity < 0.0); // direction -1
     assert!(r.servo(2).commanded_velocity < 0.0); // back inside its limits
 }
+
+#[test]
+fn a_port_missing_at_start_is_waited_for() {
+    let mut r = rig("reopen_backoff_initial: 0.04\nreopen_backoff_max: 0.04\n");
+    r.emulator.disconnect();
+    let report = r.step([Some(0.2), Some(0.2)]);
+    let DriverState::PortLost { error, .. } = &report.state else {
+        panic!("{report:?}");
+    };
+    assert!(error.starts_with("cannot open serial port"), "{error}");
+    assert_eq!(report.commanded, None);
+    r.emulator.reconnect().unwrap();
+    let mut reports = Vec::new();
+    for _ in 0..3 {
+        reports.push(r.step([Some(0.2), Some(0.2)]));
+    }
+    assert_eq!(reports[0].state.to_string().split(' ').next(), Some("port"));
+    assert!(reports[1].events.contains(&DriverEvent::Connected));
+    assert_eq!(reports[2].state, DriverState::Running);
+    assert_eq!(reports[2].commanded, Some(vec![0.2, 0.2]));
+}

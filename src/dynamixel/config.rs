@@ -25,7 +25,7 @@ pub enum ConfigError {
     /// The YAML does not parse or does not match the schema.
     #[error("{origin}: {source}")]
     Yaml {
-        /// File name or "<string>".
+        /// File name, or `<string>` for text.
         origin: String,
         /// Cause (with line and column).
         source: serde_norway::Error,

@@ -113,7 +113,7 @@ pub enum DriverState {
         /// `now` of the next reopen attempt.
         retry_at: Duration,
     },
-    /// The arm was stopped because of `0`; see [`Driver::reset`].
+    /// The arm was stopped for the [`Fault`] held; see [`Driver::reset`].
     Faulted(Fault),
 }
 
@@ -583,18 +583,24 @@ impl Driver {
         let n = self.config.joints.len();
         let mut first: Vec<Option<Result<(Status, HardwareFaults), BusError>>> = Vec::new();
         first.resize_with(n, || None);
-        // Protocol 2.0: one sync read for all X-series servos (same present block).
-        let v2: Vec<usize> = (0..n)
-            .filter(|&i| self.config.joints[i].protocol == Protocol::V2)
-            .collect();
-        if !v2.is_empty() {
-            let ids: Vec<u8> = v2.iter().map(|&i| self.config.joints[i].id).collect();
-            let table = self.config.joints[v2[0]].model.spec().table;
+        // Protocol 2.0: one sync read per present-block layout (all X series share one).
+        let mut groups: Vec<((u16, u16), Vec<usize>)> = Vec::new();
+        for (i, joint) in self.config.joints.iter().enumerate() {
+            if joint.protocol != Protocol::V2 {
+                continue;
+            }
+            let table = joint.model.spec().table;
+            let key = (table.present, table.present_len);
+            match groups.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, members)) => members.push(i),
+                None => groups.push((key, vec![i])),
+            }
+        }
+        for ((address, len), members) in groups {
+            let ids: Vec<u8> = members.iter().map(|&i| self.config.joints[i].id).collect();
             let bus = self.bus.as_mut().ok_or_else(not_open)?;
-            let results = bus
-                .sync_read(&ids, table.present, table.present_len)
-                .map_err(Stop::PortLost)?;
-            for (&i, result) in v2.iter().zip(results) {
+            let results = bus.sync_read(&ids, address, len).map_err(Stop::PortLost)?;
+            for (&i, result) in members.iter().zip(results) {
                 let joint = &self.config.joints[i];
                 let result = match result {
                     Ok(status) => Self::faults_of(bus, joint, &status).map(|f| (status, f)),
