@@ -6,7 +6,9 @@
 //!
 //! The core knows nothing of ROS:
 //! * [`model`]: URDF → immutable [`model::Chain`], limits, named configurations;
-//! * [`kinematics`]: FK, geometric and whole-body Jacobians into a pre-allocated workspace.
+//! * [`kinematics`]: FK, geometric and whole-body Jacobians into a pre-allocated workspace;
+//! * [`dynamixel`]: servo velocity driver (Dynamixel protocol 1.0/2.0 bus, joint table,
+//!   safety rules) and an emulated servo bus on a pty.
 //!
 //! Units follow REP 103: metres, radians, seconds, right-handed frames;
 //! 6-D vectors are `[linear; angular]`.
