@@ -250,3 +250,31 @@ fn a_vanished_port_is_an_io_error() {
         ServoBus::open(r.emulator.port_path().to_str().unwrap(), 1_000_000, TIMEOUT).unwrap();
     assert!(bus.ping(Protocol::V1, 1).is_ok());
 }
+
+#[test]
+fn emulated_protocol_1_servo_follows_wheel_and_joint_mode() {
+    let mut r = rig();
+    let spec = ServoModel::Mx64.spec();
+    r.bus.write(Protocol::V1, 1, 24, &[1]).unwrap(); // torque on
+    // Wheel mode: both angle limits 0; speed 100 units clockwise (bit 10).
+    r.bus.write(Protocol::V1, 1, 6, &[0, 0, 0, 0]).unwrap();
+    let cw: u16 = 100 | 0x400;
+    r.bus.write(Protocol::V1, 1, 32, &cw.to_le_bytes()).unwrap();
+    let v = r.emulator.snapshot(1).unwrap().commanded_velocity;
+    assert!((v + spec.units_to_rad_s(100.0)).abs() < 1e-12, "{v}");
+    // Joint mode: moves towards the goal at the moving speed, stops there.
+    r.bus
+        .write(Protocol::V1, 1, 6, &[0, 0, 0xFF, 0x0F])
+        .unwrap();
+    let goal = spec.rad_to_ticks(0.6) as u16;
+    let mut data = goal.to_le_bytes().to_vec();
+    data.extend_from_slice(&200u16.to_le_bytes());
+    r.bus.write(Protocol::V1, 1, 30, &data).unwrap();
+    let v = r.emulator.snapshot(1).unwrap().commanded_velocity;
+    assert!((v - spec.units_to_rad_s(200.0)).abs() < 1e-12, "{v}");
+    r.emulator.set_time(Duration::from_secs(10));
+    r.bus.ping(Protocol::V1, 1).unwrap(); // integrates up to t = 10 s
+    let s = r.emulator.snapshot(1).unwrap();
+    assert!((s.position - spec.ticks_to_rad(i32::from(goal))).abs() < 1e-12);
+    assert_eq!(s.commanded_velocity, 0.0);
+}
