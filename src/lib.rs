@@ -7,7 +7,10 @@
 //! The core knows nothing of ROS:
 //! * [`model`]: URDF → immutable [`model::Chain`], limits, named configurations;
 //! * [`kinematics`]: FK, geometric and whole-body Jacobians into a pre-allocated workspace;
-//! * [`control`]: the whole-body controller, one Clarabel conic program per tick.
+//! * [`control`]: the whole-body controller, one Clarabel conic program per tick;
+//! * [`sim`]: kinematic simulator, real-robot faults and the paper's experiments;
+//! * [`dynamixel`]: servo velocity driver (Dynamixel protocol 1.0/2.0 bus, joint table,
+//!   safety rules) and an emulated servo bus on a pty.
 //!
 //! Units follow REP 103: metres, radians, seconds, right-handed frames;
 //! 6-D vectors are `[linear; angular]`.
@@ -15,6 +18,7 @@
 #![warn(missing_docs)]
 
 pub mod control;
+pub mod dynamixel;
 pub mod kinematics;
 pub mod model;
 pub mod sim;

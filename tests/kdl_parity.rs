@@ -4,10 +4,10 @@
 
 mod kinematics_support;
 
+use kdl_shim::{KdlChain, KdlError};
 use kinematics_support::{
     ChainCase, MBOT_ARM, MBOT_BASE, OBLIQUE, PANDA, PR2, UR5, configurations, max_abs_diff,
 };
-use kdl_shim::{KdlChain, KdlError};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics, compute_jacobian};
 
 const TOLERANCE: f64 = 1e-12;
