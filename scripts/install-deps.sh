@@ -7,7 +7,7 @@ PACKAGES=(
   # C++ shim over orocos KDL (cargo feature `kdl`)
   pkg-config g++ liborocos-kdl-dev libkdl-parser-dev libeigen3-dev
   # the original implementation's kinematics library, for the PyKDL fixture
-  python3-pykdl
+  python3-pykdl python3-yaml
   # a TrueType font for the PNG plots of `experiment --out`
   fonts-dejavu-core
 )

@@ -1,46 +1,34 @@
 //! `whole_body_servo kinematics`: FK + Jacobian of any URDF chain as one JSON object.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
 use nalgebra::UnitQuaternion;
 use whole_body_servo::kinematics::{ChainWorkspace, compute_jacobian};
-use whole_body_servo::model::RobotModel;
 
-use super::UsageError;
+use super::chain_args::ChainArgs;
 use super::q_arg::parse_exact;
 
 /// Arguments of `kinematics`.
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
-    /// URDF file of the robot.
-    #[arg(long)]
-    urdf: PathBuf,
-    /// Root link: the frame the pose and Jacobian are expressed in.
-    #[arg(long)]
-    root: String,
-    /// Tip link (end effector).
-    #[arg(long)]
-    tip: String,
+    #[command(flatten)]
+    chain: ChainArgs,
     /// Joint positions in chain order (rad or m), comma-separated.
     #[arg(long, allow_hyphen_values = true)]
     q: String,
 }
 
 pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let model = RobotModel::from_urdf_file(&args.urdf).map_err(|e| UsageError(e.to_string()))?;
-    let chain = model
-        .chain(&args.root, &args.tip)
-        .map_err(|e| UsageError(e.to_string()))?;
+    let chain = args.chain.load_chain(&args.chain.read_urdf()?)?;
     let q = parse_exact(
         "--q",
         &args.q,
         chain.dof(),
         &format!(
             "the chain {} → {} ({} joints)",
-            args.root,
-            args.tip,
+            args.chain.root,
+            args.chain.tip,
             chain.dof()
         ),
     )?;

@@ -2,6 +2,7 @@
 //! this file only declares them and maps errors to exit codes
 //! (0 ok, 1 failure or check failed, 2 bad arguments / bad input).
 
+mod chain_args;
 mod dynamixel_emulator;
 mod experiment;
 mod kinematics;

@@ -1,8 +1,6 @@
 //! `whole_body_servo parity` (feature `kdl`): FK and Jacobians against orocos KDL
 //! on seeded random configurations of one chain.
 
-use std::f64::consts::PI;
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, bail};
@@ -10,9 +8,10 @@ use kdl_shim::KdlChain;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use whole_body_servo::kinematics::{ChainWorkspace, compute_jacobian};
-use whole_body_servo::model::{Chain, RobotModel};
+use whole_body_servo::model::{Chain, LimitRegion, fill_random_configuration};
 
 use super::UsageError;
+use super::chain_args::ChainArgs;
 
 /// What `parity --help` shows after the options.
 const AFTER_HELP: &str = "\
@@ -34,15 +33,8 @@ exceeds it, 2 for a bad URDF file, an unknown link or a bad argument.";
 #[derive(Debug, clap::Args)]
 #[command(after_help = AFTER_HELP)]
 pub(crate) struct Args {
-    /// URDF file of the robot.
-    #[arg(long)]
-    urdf: PathBuf,
-    /// Root link of the chain (the frame results are compared in).
-    #[arg(long)]
-    root: String,
-    /// Tip link of the chain.
-    #[arg(long)]
-    tip: String,
+    #[command(flatten)]
+    chain: ChainArgs,
     /// Number of random configurations (half inside, half outside the limits).
     #[arg(long, default_value_t = 1000)]
     samples: usize,
@@ -76,21 +68,16 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
             args.tolerance
         )));
     }
-    let text = std::fs::read_to_string(&args.urdf)
-        .map_err(|e| UsageError(format!("cannot read {}: {e}", args.urdf.display())))?;
-    let model = RobotModel::from_urdf_str(&text)
-        .map_err(|e| UsageError(format!("{}: {e}", args.urdf.display())))?;
-    let chain = model
-        .chain(&args.root, &args.tip)
-        .map_err(|e| UsageError(format!("{}: {e}", args.urdf.display())))?;
-    let mut kdl = KdlChain::from_urdf_str(&text, &args.root, &args.tip)
-        .map_err(|e| UsageError(format!("{}: {e}", args.urdf.display())))?;
+    let text = args.chain.read_urdf()?;
+    let chain = args.chain.load_chain(&text)?;
+    let mut kdl = KdlChain::from_urdf_str(&text, &args.chain.root, &args.chain.tip)
+        .map_err(|e| UsageError(format!("{}: {e}", args.chain.urdf.display())))?;
     let ours: Vec<&str> = chain.joint_names().collect();
     if kdl.joint_names() != ours.as_slice() {
         bail!(
             "KDL and whole_body_servo disagree on the movable joints of {} → {}: KDL {:?}, ours {:?}",
-            args.root,
-            args.tip,
+            args.chain.root,
+            args.chain.tip,
             kdl.joint_names(),
             ours
         );
@@ -103,7 +90,7 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     let result = if pass { "PASS" } else { "FAIL" };
     if args.json {
         let out = serde_json::json!({
-            "chain": format!("{} -> {}", args.root, args.tip),
+            "chain": args.chain.describe(),
             "joints": ours,
             "samples": args.samples,
             "seed": args.seed,
@@ -115,7 +102,7 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         });
         println!("{out}");
     } else {
-        println!("chain {} -> {}", args.root, args.tip);
+        println!("chain {}", args.chain.describe());
         println!("joints {}", ours.join(","));
         println!("samples {}", args.samples);
         println!("seed {}", args.seed);
@@ -139,7 +126,12 @@ fn compare(chain: &Chain, kdl: &mut KdlChain, samples: usize, seed: u64) -> anyh
     let mut kdl_jacobian = vec![0.0; 6 * chain.dof()];
     let mut maxima = Maxima::default();
     for k in 0..samples {
-        fill_configuration(chain, &mut rng, k < samples / 2, &mut q);
+        let region = if k < samples / 2 {
+            LimitRegion::Inside
+        } else {
+            LimitRegion::Outside
+        };
+        fill_random_configuration(chain, region, &mut rng, &mut q);
         let kdl_pose = kdl
             .forward_kinematics(&q)
             .context("KDL forward kinematics")?;
@@ -162,27 +154,4 @@ fn compare(chain: &Chain, kdl: &mut KdlChain, samples: usize, seed: u64) -> anyh
         }
     }
     Ok(maxima)
-}
-
-/// One configuration: uniform inside the limits, or every joint outside them
-/// by up to half the range (continuous joints: [−π, π] or [−2π, 2π]).
-fn fill_configuration(chain: &Chain, rng: &mut ChaCha8Rng, inside: bool, q: &mut [f64]) {
-    for (qi, joint) in q.iter_mut().zip(chain.joints()) {
-        *qi = match joint.position_limits() {
-            None => {
-                let bound = if inside { PI } else { 2.0 * PI };
-                rng.random_range(-bound..=bound)
-            }
-            Some(l) if inside => rng.random_range(l.lower..=l.upper),
-            Some(l) => {
-                let band = 0.5 * (l.upper - l.lower);
-                let offset = rng.random_range(1e-9..=band.max(1e-9));
-                if rng.random_bool(0.5) {
-                    l.lower - offset
-                } else {
-                    l.upper + offset
-                }
-            }
-        };
-    }
 }

@@ -7,6 +7,7 @@ mod chain;
 mod error;
 mod joint;
 mod robot_config;
+mod sampling;
 mod urdf;
 
 pub use base::BaseKind;
@@ -14,4 +15,5 @@ pub use chain::Chain;
 pub use error::ModelError;
 pub use joint::{Joint, JointKind, PositionLimits};
 pub use robot_config::RobotConfig;
+pub use sampling::{LimitRegion, fill_random_configuration};
 pub use urdf::RobotModel;

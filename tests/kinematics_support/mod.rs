@@ -2,12 +2,11 @@
 //! seeded random configurations inside and outside the joint limits.
 #![allow(dead_code)] // each test file uses a different part of this module
 
-use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use whole_body_servo::model::{Chain, RobotModel};
+use whole_body_servo::model::{Chain, LimitRegion, RobotModel, fill_random_configuration};
 
 /// A chain of one of the test models.
 #[derive(Debug, Clone, Copy)]
@@ -114,29 +113,16 @@ pub const ALL_CHAINS: [ChainCase; 6] = [MBOT_ARM, MBOT_BASE, UR5, PANDA, PR2, OB
 /// for the second.
 pub fn configurations(chain: &Chain, count: usize, seed: u64) -> Vec<Vec<f64>> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let limits = chain.position_limits();
     (0..count)
         .map(|k| {
-            let inside = k < count / 2;
-            limits
-                .iter()
-                .map(|l| {
-                    if !l.lower.is_finite() || !l.upper.is_finite() {
-                        let bound = if inside { PI } else { 2.0 * PI };
-                        return rng.random_range(-bound..=bound);
-                    }
-                    if inside {
-                        return rng.random_range(l.lower..=l.upper);
-                    }
-                    let band = 0.5 * (l.upper - l.lower);
-                    let offset = rng.random_range(1e-9..=band.max(1e-9));
-                    if rng.random_bool(0.5) {
-                        l.lower - offset
-                    } else {
-                        l.upper + offset
-                    }
-                })
-                .collect()
+            let region = if k < count / 2 {
+                LimitRegion::Inside
+            } else {
+                LimitRegion::Outside
+            };
+            let mut q = vec![0.0; chain.dof()];
+            fill_random_configuration(chain, region, &mut rng, &mut q);
+            q
         })
         .collect()
 }
