@@ -20,7 +20,7 @@ max_linear_speed: 0.3                 # tracked position error clamped to this �
 max_angular_speed: 0.8                # tracked orientation error clamped to this × Δt (rad/s)
 damping: 1.0e-4                       # ρ of ρ‖vΔt‖² (regularisation, damps singularities)
 # W(v) = Σ wᵢ|vᵢ| (eq. 8): 7 arm joints (per rad/s), then base x, y (per m/s), yaw (per rad/s)
-velocity_weights: [0, 0, 0, 0, 0, 0, 0, 1.0e-3, 1.0e-3, 1.0e-3]
+velocity_weights: [0, 0, 0, 0, 0, 0, 0, 3.0e-4, 3.0e-4, 3.0e-4]
 
 # --- joint-limit barrier P, eq. (2) ---
 joint_limit_lambda: 1.0e-4            # λ: slope of −λ ln(distance to the limit after the step)

@@ -6,6 +6,7 @@ mod kinematics;
 #[cfg(feature = "kdl")]
 mod parity;
 mod q_arg;
+mod step;
 
 use std::process::ExitCode;
 
@@ -26,6 +27,8 @@ enum Command {
     /// Compare FK and Jacobians against orocos KDL on random configurations.
     #[cfg(feature = "kdl")]
     Parity(parity::Args),
+    /// One whole-body controller tick for a goal in the base frame, as JSON.
+    Step(step::Args),
 }
 
 /// An error that is the user's input: reported with exit code 2.
@@ -39,6 +42,7 @@ pub(crate) fn main() -> ExitCode {
         Command::Kinematics(args) => kinematics::run(args),
         #[cfg(feature = "kdl")]
         Command::Parity(args) => parity::run(args),
+        Command::Step(args) => step::run(args),
     };
     match result {
         Ok(code) => code,

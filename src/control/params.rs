@@ -153,7 +153,7 @@ pub struct ControlParams {
 
 impl ControlParams {
     /// Default L1 weights of the base velocities `[ḃx, ḃy, ḃθ]`.
-    pub const DEFAULT_BASE_WEIGHTS: [f64; 3] = [1e-3, 1e-3, 1e-3];
+    pub const DEFAULT_BASE_WEIGHTS: [f64; 3] = [3e-4, 3e-4, 3e-4];
     /// MBot's base velocity limits `[ḃx, ḃy (m/s), ḃθ (rad/s)]`.
     pub const MBOT_BASE_VELOCITY_LIMITS: [f64; 3] = [1.1, 1.1, 2.0];
 

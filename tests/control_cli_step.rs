@@ -1,0 +1,130 @@
+//! `whole_body_servo step`: one tick as JSON from the built binary; bad arguments exit 2.
+
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_whole_body_servo");
+const CONFIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml");
+const PREGRASP: &str = "0.3843,-1.5306,1.5536,-1.359,1.2844,0.8519,-1.2076";
+
+fn step(args: &[&str]) -> std::process::Output {
+    Command::new(BIN)
+        .arg("step")
+        .args(args)
+        .output()
+        .expect("run binary")
+}
+
+#[test]
+fn step_prints_one_json_tick() {
+    for (mode, goal) in [
+        ("arm", "0.45,0.1,0.6,0,0.7071068,0,0.7071068"),
+        ("arm_base", "1.2,0.0,0.5,0,0.7071068,0,0.7071068"),
+    ] {
+        let out = step(&[
+            "--config", CONFIG, "--q", PREGRASP, "--goal", goal, "--mode", mode,
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["status"], "solved");
+        let jv = v["joint_velocities"].as_array().unwrap();
+        assert_eq!(jv.len(), 7);
+        assert!(jv.iter().any(|x| x.as_f64().unwrap().abs() > 1e-3));
+        let b = v["base_velocity"].as_array().unwrap();
+        assert_eq!(b.len(), 3);
+        if mode == "arm" {
+            assert!(b.iter().all(|x| x.as_f64().unwrap() == 0.0));
+        } else {
+            assert!(
+                b[0].as_f64().unwrap() > 0.0,
+                "far goal ahead: base forwards, got {b:?}"
+            );
+        }
+        assert_eq!(v["pose_error"].as_array().unwrap().len(), 6);
+        for key in [
+            "tracking",
+            "velocity_weights",
+            "joint_limits",
+            "heading",
+            "total",
+        ] {
+            assert!(v["cost_terms"][key].is_f64(), "{key}");
+        }
+        assert!(v["solve_time_us"].as_f64().unwrap() > 0.0);
+        assert!(v["iterations"].as_u64().unwrap() > 0);
+    }
+}
+
+#[test]
+fn bad_arguments_exit_with_code_2() {
+    for args in [
+        vec![
+            "--config",
+            CONFIG,
+            "--q",
+            "0,0,0",
+            "--goal",
+            "0.5,0,0.5,0,0,0,1",
+        ],
+        vec!["--config", CONFIG, "--q", PREGRASP, "--goal", "0.5,0,0.5"],
+        vec![
+            "--config",
+            CONFIG,
+            "--q",
+            PREGRASP,
+            "--goal",
+            "0.5,0,nan,0,0,0,1",
+        ],
+        vec![
+            "--config",
+            CONFIG,
+            "--q",
+            PREGRASP,
+            "--goal",
+            "0.5,0,0.5,0,0,0,0",
+        ],
+        vec![
+            "--config",
+            CONFIG,
+            "--q",
+            PREGRASP,
+            "--goal",
+            "0.5,0,0.5,0,0,0,1",
+            "--mode",
+            "fly",
+        ],
+        vec![
+            "--config",
+            "/nonexistent.yaml",
+            "--q",
+            PREGRASP,
+            "--goal",
+            "0.5,0,0.5,0,0,0,1",
+        ],
+    ] {
+        let out = step(&args);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(!out.stderr.is_empty());
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.yaml");
+    std::fs::write(&bad, "rat: 20\n").unwrap();
+    let out = step(&[
+        "--config",
+        bad.to_str().unwrap(),
+        "--q",
+        PREGRASP,
+        "--goal",
+        "0.5,0,0.5,0,0,0,1",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("rat"));
+}
