@@ -1,1 +1,48 @@
-fn main() {}
+//! Criterion benchmarks of one controller tick (FK + Jacobian + problem data + Clarabel solve)
+//! on the MBot model at pregrasp with a goal 0.3 m away.
+//!
+//! `cargo bench --bench control`
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use whole_body_servo::control::{ControlParams, Controller, Mode};
+use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
+use whole_body_servo::model::RobotConfig;
+
+fn setup(mode: Mode, reuse: bool) -> (Controller, Vec<f64>, Isometry3<f64>) {
+    let cfg =
+        RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
+    let (_, chain) = cfg.load_chain().unwrap();
+    let q = cfg.configuration("pregrasp", &chain).unwrap();
+    let mut ws = ChainWorkspace::new(&chain);
+    let pose = *compute_forward_kinematics(&chain, &mut ws, &q).unwrap();
+    let mut params = ControlParams::from_yaml_file(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml"),
+        &chain,
+    )
+    .unwrap();
+    params.mode = mode;
+    params.solver_reuse = reuse;
+    let goal = Isometry3::from_parts(
+        Translation3::from(pose.translation.vector + Vector3::new(0.1, -0.25, -0.13)),
+        UnitQuaternion::from_rotation_matrix(&pose.rotation),
+    );
+    (Controller::new(chain, params).unwrap(), q, goal)
+}
+
+fn bench_tick(c: &mut Criterion) {
+    for (id, mode, reuse) in [
+        ("tick/arm", Mode::Arm, true),
+        ("tick/arm_base", Mode::ArmBase, true),
+        ("tick_rebuild/arm_base", Mode::ArmBase, false),
+    ] {
+        let (mut ctl, q, goal) = setup(mode, reuse);
+        assert!(ctl.tick(&q, &goal, None).status.is_ok());
+        c.bench_function(id, |b| {
+            b.iter(|| ctl.tick(std::hint::black_box(&q), &goal, None).status)
+        });
+    }
+}
+
+criterion_group!(benches, bench_tick);
+criterion_main!(benches);

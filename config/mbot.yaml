@@ -28,7 +28,7 @@ joint_limit_beta: 0.0                 # β: constant shift (does not change the 
 joint_limit_margin: 0.2               # repulsion zones start this far inside each limit (rad)
 # joint_repulsion_low: [...]          # optional explicit q_L per joint (rad), overrides the margin
 # joint_repulsion_high: [...]         # optional explicit q_H per joint (rad)
-barrier_inactive_lambda: 1.0e-9       # slope of the always-present barrier outside the zones (≈ 0)
+barrier_inactive_lambda: 1.0e-9       # slope of barrier cones outside the zones (≈ 0; solver_fixed_structure)
 
 # --- heading barrier B(γ), eq. (6–7), arm_base only ---
 heading_lambda: 1.0e-3                # λ_b of −λ_b ln(180 − |γ|)
@@ -52,3 +52,5 @@ solver_time_limit: 0.02               # seconds per tick
 solver_tolerance: 1.0e-7              # tol_gap_abs = tol_gap_rel = tol_feas
 solver_equilibrate: true              # equilibration at set-up, reused by data updates
 solver_reuse: true                    # update one solver's data each tick (false: rebuild each tick)
+solver_fixed_structure: false         # true: all joint-barrier cones always present; false: only
+                                      # those of joints in a repulsion zone (rebuilt when that set changes)

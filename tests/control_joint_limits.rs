@@ -46,7 +46,13 @@ fn joints_stay_inside_limits_and_bounds_hold_over_thousands_of_ticks() {
             let goal = fk(&chain, &q_far);
             for _ in 0..500 {
                 let out = ctl.tick(&q, &goal, None);
-                assert!(out.status.is_ok(), "{:?}", out.status);
+                assert!(
+                    out.status.is_ok(),
+                    "{:?} after {} iterations, {:?}; q {q:?}",
+                    out.status,
+                    out.iterations,
+                    out.tick_time
+                );
                 for i in 0..chain.dof() {
                     let v = out.joint_velocities[i];
                     assert!(

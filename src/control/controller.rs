@@ -6,7 +6,7 @@ use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion};
 
 use super::pose_error::{is_valid_pose, pose_error};
 use super::problem::{
-    ConicProblem, LIMIT_CLEARANCE, TickData, heading_linearisation, variable_bounds,
+    ConicProblem, LIMIT_CLEARANCE, Layout, TickData, heading_linearisation, variable_bounds,
     velocity_weight, zone,
 };
 use super::{ControlError, ControlParams, CostTerms, Mode, TickInput, TickOutput, TickStatus};
@@ -31,6 +31,10 @@ pub struct Controller {
     tracked_error: [f64; 6],
     q_last: Vec<f64>,
     goal_xy: [f64; 2],
+    /// Joints with finite limits.
+    limited: Vec<usize>,
+    /// Scratch: the barrier cones this tick needs.
+    barriers: Vec<(usize, bool)>,
 }
 
 /// The conic program of the last tick and its solution, for checks outside Clarabel
@@ -87,7 +91,14 @@ impl Controller {
             .collect();
         let ws = ChainWorkspace::new(&chain);
         let ext = ExtendedJacobian::new(n, base);
-        let problem = ConicProblem::new(&chain, &params);
+        let all = Layout::all_barriers(&chain);
+        let limited: Vec<usize> = all.iter().filter(|b| !b.1).map(|b| b.0).collect();
+        let barriers = if params.solver_fixed_structure {
+            all.clone()
+        } else {
+            active_barriers(&params, &limited, &q0)
+        };
+        let problem = ConicProblem::new(&chain, &params, &barriers);
         let mut c = Self {
             out: TickOutput::new(n),
             q_last: q0.clone(),
@@ -99,6 +110,8 @@ impl Controller {
             problem,
             tracked_error: [0.0; 6],
             goal_xy: [1.0, 0.0],
+            limited,
+            barriers: Vec::with_capacity(all.len()),
         };
         let (pose, jac) = compute_jacobian(&c.chain, &mut c.ws, &q0)?;
         let p = pose.translation.vector;
@@ -216,6 +229,22 @@ impl Controller {
             0.0
         };
         self.q_last.copy_from_slice(q);
+        if !self.params.solver_fixed_structure {
+            self.barriers.clear();
+            for &j in &self.limited {
+                let (lo, hi) = zone(&self.params, j, q[j]);
+                if lo {
+                    self.barriers.push((j, false));
+                }
+                if hi {
+                    self.barriers.push((j, true));
+                }
+            }
+            if self.barriers != self.problem.layout.barriers {
+                // The set of joints in their repulsion zones changed: new structure.
+                self.problem = ConicProblem::new(&self.chain, &self.params, &self.barriers);
+            }
+        }
 
         let data = TickData {
             jacobian: self.ext.matrix(),
@@ -309,7 +338,7 @@ impl Controller {
             .enumerate()
             .map(|(i, x)| velocity_weight(layout, p, i) * x.abs())
             .sum();
-        for &jj in &layout.limited {
+        for &jj in &self.limited {
             let lim = self.limits[jj];
             let qe =
                 self.q_last[jj].clamp(lim.lower + LIMIT_CLEARANCE, lim.upper - LIMIT_CLEARANCE);
@@ -413,4 +442,19 @@ impl Controller {
             kappa: 1.0 / (dt * dt),
         })
     }
+}
+
+/// The barrier cones `(joint, high side?)` of the joints in a repulsion zone at `q`.
+fn active_barriers(params: &ControlParams, limited: &[usize], q: &[f64]) -> Vec<(usize, bool)> {
+    let mut v = Vec::new();
+    for &j in limited {
+        let (lo, hi) = zone(params, j, q[j]);
+        if lo {
+            v.push((j, false));
+        }
+        if hi {
+            v.push((j, true));
+        }
+    }
+    v
 }

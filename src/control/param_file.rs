@@ -71,6 +71,7 @@ pub const CONTROL_KEYS: &[&str] = &[
     "solver_tolerance",
     "solver_equilibrate",
     "solver_reuse",
+    "solver_fixed_structure",
     "urdf_file",
     "base_frame",
     "ee_frame",
@@ -111,6 +112,7 @@ struct RawParams {
     solver_tolerance: Option<f64>,
     solver_equilibrate: Option<bool>,
     solver_reuse: Option<bool>,
+    solver_fixed_structure: Option<bool>,
     urdf_file: Option<PathBuf>,
     base_frame: Option<String>,
     ee_frame: Option<String>,
@@ -260,7 +262,8 @@ impl ControlConfig {
             solver_time_limit,
             solver_tolerance,
             solver_equilibrate,
-            solver_reuse
+            solver_reuse,
+            solver_fixed_structure
         );
         if let Some(base_kind) = r.base_kind {
             p.base_kind = base_kind;

@@ -140,8 +140,14 @@ pub struct ControlParams {
     /// data update). Default true.
     pub solver_equilibrate: bool,
     /// Reuse one Clarabel solver, updating its data each tick (true, default), or build a
-    /// fresh solver every tick (false; slower, for checks).
+    /// fresh solver every tick (false; for checks).
     pub solver_reuse: bool,
+    /// Keep every joint-limit barrier cone in the program at all times (true: the
+    /// structure never changes, inactive cones get `barrier_inactive_lambda`), or only the
+    /// cones of joints inside a repulsion zone (false, default: a smaller program; the solver
+    /// is rebuilt on the ticks where the set of joints in their zones changes). Either way
+    /// the velocity bounds keep the next position inside the limits.
+    pub solver_fixed_structure: bool,
     /// URDF file (relative paths are resolved against the parameter file's folder).
     /// `None`: the caller provides the chain (ROS: `/robot_description`).
     pub urdf_file: Option<PathBuf>,
@@ -213,6 +219,7 @@ impl ControlParams {
             solver_tolerance: 1e-7,
             solver_equilibrate: true,
             solver_reuse: true,
+            solver_fixed_structure: false,
             urdf_file: None,
             base_frame: chain.root().to_owned(),
             ee_frame: chain.tip().to_owned(),

@@ -26,13 +26,15 @@ pub(crate) struct Layout {
     pub nv: usize,
     /// Variable index of ḃx, ḃy, ḃθ, when present.
     pub base_vars: [Option<usize>; 3],
-    /// Joints with finite position limits (each has a low and a high barrier cone).
-    pub limited: Vec<usize>,
+    /// Variables with a nonzero L1 weight: each has an epigraph variable `a`.
+    pub l1: Vec<usize>,
+    /// The joint-limit barrier cones present: (joint, high side?).
+    pub barriers: Vec<(usize, bool)>,
     /// Whether the heading barrier is present (arm_base mode).
     pub heading: bool,
-    /// First L1 epigraph variable `a` (`a_i ≥ |v_i|`).
+    /// First L1 epigraph variable `a` (`a_k ≥ |v_{l1[k]}|`).
     pub a0: usize,
-    /// First barrier epigraph variable `t` (`t_lo`, `t_hi` per limited joint).
+    /// First barrier epigraph variable `t` (one per entry of `barriers`).
     pub t0: usize,
     /// Heading epigraph variables `h ≥ |γ|`, `t_b ≥ −ln(180 − h)`.
     pub h: usize,
@@ -47,7 +49,8 @@ pub(crate) struct Layout {
 }
 
 impl Layout {
-    pub fn new(chain: &Chain, params: &ControlParams) -> Self {
+    /// The layout for `chain`, with barrier cones for `barriers` ((joint, high side?) pairs).
+    pub fn new(chain: &Chain, params: &ControlParams, barriers: &[(usize, bool)]) -> Self {
         let n = chain.dof();
         let nb = params.base_dof();
         let nv = n + nb;
@@ -56,35 +59,52 @@ impl Layout {
             (Mode::ArmBase, BaseKind::Omnidirectional) => [Some(n), Some(n + 1), Some(n + 2)],
             (Mode::ArmBase, BaseKind::Differential) => [Some(n), None, Some(n + 1)],
         };
-        let limited: Vec<usize> = chain
+        let mut layout = Self {
+            n,
+            nv,
+            base_vars,
+            l1: Vec::new(),
+            barriers: barriers.to_vec(),
+            heading: params.mode == Mode::ArmBase,
+            a0: nv,
+            t0: 0,
+            h: 0,
+            tb: 0,
+            nx: 0,
+            n_lin: 0,
+            m: 0,
+        };
+        layout.l1 = (0..nv)
+            .filter(|&i| velocity_weight(&layout, params, i) > 0.0)
+            .collect();
+        let nl1 = layout.l1.len();
+        layout.t0 = nv + nl1;
+        layout.h = layout.t0 + barriers.len();
+        layout.tb = layout.h + 1;
+        layout.nx = if layout.heading {
+            layout.tb + 1
+        } else {
+            layout.h
+        };
+        layout.n_lin = 2 * nv + 3 * nl1 + if layout.heading { 2 } else { 0 };
+        layout.m = layout.n_lin + 3 * (barriers.len() + usize::from(layout.heading));
+        layout
+    }
+
+    /// Every barrier cone of `chain`: both sides of each joint with finite limits.
+    pub fn all_barriers(chain: &Chain) -> Vec<(usize, bool)> {
+        chain
             .position_limits()
             .iter()
             .enumerate()
             .filter(|(_, l)| l.lower.is_finite() && l.upper.is_finite())
-            .map(|(i, _)| i)
-            .collect();
-        let heading = params.mode == Mode::ArmBase;
-        let a0 = nv;
-        let t0 = 2 * nv;
-        let h = t0 + 2 * limited.len();
-        let tb = h + 1;
-        let nx = if heading { tb + 1 } else { h };
-        let n_lin = 5 * nv + if heading { 2 } else { 0 };
-        let m = n_lin + 3 * (2 * limited.len() + usize::from(heading));
-        Self {
-            n,
-            nv,
-            base_vars,
-            limited,
-            heading,
-            a0,
-            t0,
-            h,
-            tb,
-            nx,
-            n_lin,
-            m,
-        }
+            .flat_map(|(i, _)| [(i, false), (i, true)])
+            .collect()
+    }
+
+    /// Row of the heading rows (`h ≥ ±γ`).
+    fn heading_row(&self) -> usize {
+        2 * self.nv + 3 * self.l1.len()
     }
 
     /// Row of the first component of exponential cone `k` (joint cones first, low then high).
@@ -150,14 +170,13 @@ pub(crate) fn variable_bounds(
     i: usize,
 ) -> (f64, f64) {
     if i < layout.n {
+        let dt = params.dt();
         let (mut lo, mut hi) = (params.joint_velocity_min[i], params.joint_velocity_max[i]);
         let l = limits[i];
-        if q[i] < l.lower + LIMIT_CLEARANCE {
-            lo = 0.0;
-        }
-        if q[i] > l.upper - LIMIT_CLEARANCE {
-            hi = 0.0;
-        }
+        // The next position stays at least LIMIT_CLEARANCE inside the limits; a joint
+        // already closer (or outside) may only move inwards.
+        lo = lo.max((l.lower + LIMIT_CLEARANCE - q[i]) / dt).min(0.0);
+        hi = hi.min((l.upper - LIMIT_CLEARANCE - q[i]) / dt).max(0.0);
         (lo, hi)
     } else {
         let k = layout
@@ -184,9 +203,10 @@ fn nominal_bounds(layout: &Layout, params: &ControlParams, i: usize) -> (f64, f6
 }
 
 impl ConicProblem {
-    /// Lays out the program for `chain` and `params` (structure only; data is filled by [`Self::fill`]).
-    pub fn new(chain: &Chain, params: &ControlParams) -> Self {
-        let layout = Layout::new(chain, params);
+    /// Lays out the program for `chain` and `params` with the given barrier cones
+    /// (structure only; data is filled by [`Self::fill`], the solver built by [`Self::solve`]).
+    pub fn new(chain: &Chain, params: &ControlParams, barriers: &[(usize, bool)]) -> Self {
+        let layout = Layout::new(chain, params, barriers);
         let (nv, nx, m) = (layout.nv, layout.nx, layout.m);
         let dt = params.dt();
 
@@ -206,16 +226,21 @@ impl ConicProblem {
         // A from triplets (row, col, value); the heading coefficients get placeholder 1.0.
         let mut trip: Vec<(usize, usize, f64)> = Vec::new();
         for i in 0..nv {
-            let ai = layout.a0 + i;
             trip.push((i, i, 1.0)); // v_i ≤ hi
             trip.push((nv + i, i, -1.0)); // −v_i ≤ −lo
-            trip.push((2 * nv + i, i, 1.0)); // v_i − a_i ≤ 0
-            trip.push((2 * nv + i, ai, -1.0));
-            trip.push((3 * nv + i, i, -1.0)); // −v_i − a_i ≤ 0
-            trip.push((3 * nv + i, ai, -1.0));
-            trip.push((4 * nv + i, ai, 1.0)); // a_i ≤ max(|lo|, |hi|)
         }
-        let (hp, hm) = (5 * nv, 5 * nv + 1);
+        let nl1 = layout.l1.len();
+        for (k, &i) in layout.l1.iter().enumerate() {
+            let ak = layout.a0 + k;
+            let r = 2 * nv + 3 * k;
+            trip.push((r, i, 1.0)); // v_i − a_k ≤ 0
+            trip.push((r, ak, -1.0));
+            trip.push((r + 1, i, -1.0)); // −v_i − a_k ≤ 0
+            trip.push((r + 1, ak, -1.0));
+            trip.push((r + 2, ak, 1.0)); // a_k ≤ max(|lo|, |hi|)
+        }
+        let _ = nl1;
+        let (hp, hm) = (layout.heading_row(), layout.heading_row() + 1);
         if layout.heading {
             for var in layout.base_vars.iter().flatten() {
                 trip.push((hp, *var, 1.0)); // gᵀv − h ≤ −γ₀
@@ -224,18 +249,15 @@ impl ConicProblem {
             trip.push((hp, layout.h, -1.0));
             trip.push((hm, layout.h, -1.0));
         }
-        for (k, &j) in layout.limited.iter().enumerate() {
-            // low cone (−t_lo, 1, q − q_min + Δt v_j), high cone (−t_hi, 1, q_max − q − Δt v_j)
-            let r = layout.cone_row(2 * k);
-            trip.push((r, layout.t0 + 2 * k, 1.0));
-            trip.push((r + 2, j, -dt));
-            let r = layout.cone_row(2 * k + 1);
-            trip.push((r, layout.t0 + 2 * k + 1, 1.0));
-            trip.push((r + 2, j, dt));
+        for (k, &(j, high)) in layout.barriers.iter().enumerate() {
+            // low: (−t, 1, q − q_min + Δt v_j); high: (−t, 1, q_max − q − Δt v_j)
+            let r = layout.cone_row(k);
+            trip.push((r, layout.t0 + k, 1.0));
+            trip.push((r + 2, j, if high { dt } else { -dt }));
         }
         if layout.heading {
             // (−t_b, 1, 180 − h)
-            let r = layout.cone_row(2 * layout.limited.len());
+            let r = layout.cone_row(layout.barriers.len());
             trip.push((r, layout.tb, 1.0));
             trip.push((r + 2, layout.h, 1.0));
         }
@@ -261,7 +283,7 @@ impl ConicProblem {
         let a = CscMatrix::new(m, nx, colptr, rowval, nzval);
 
         let mut cones = vec![SupportedConeT::NonnegativeConeT(layout.n_lin)];
-        for _ in 0..(2 * layout.limited.len() + usize::from(layout.heading)) {
+        for _ in 0..(layout.barriers.len() + usize::from(layout.heading)) {
             cones.push(SupportedConeT::ExponentialConeT());
         }
 
@@ -278,6 +300,7 @@ impl ConicProblem {
             input_sparse_dropzeros: false,
             direct_solve_method: "qdldl".to_owned(),
             max_threads: 1,
+            iterative_refinement_enable: false,
             ..DefaultSettings::default()
         };
 
@@ -343,20 +366,15 @@ impl ConicProblem {
             }
             self.q[c] = -2.0 * s / dt;
         }
-        for i in 0..nv {
-            self.q[l.a0 + i] = kappa * velocity_weight(l, params, i);
+        for (k, &i) in l.l1.iter().enumerate() {
+            self.q[l.a0 + k] = kappa * velocity_weight(l, params, i);
         }
         let eps = params.barrier_inactive_lambda;
-        for (k, &jj) in l.limited.iter().enumerate() {
+        for (k, &(jj, high)) in l.barriers.iter().enumerate() {
             let (lo_active, hi_active) = zone(params, jj, d.q[jj]);
-            self.q[l.t0 + 2 * k] = kappa
-                * if lo_active {
-                    params.joint_limit_lambda.max(eps)
-                } else {
-                    eps
-                };
-            self.q[l.t0 + 2 * k + 1] = kappa
-                * if hi_active {
+            let active = if high { hi_active } else { lo_active };
+            self.q[l.t0 + k] = kappa
+                * if active {
                     params.joint_limit_lambda.max(eps)
                 } else {
                     eps
@@ -370,17 +388,20 @@ impl ConicProblem {
         // b: bounds, L1 caps, heading rows, cone constants.
         for i in 0..nv {
             let (lo, hi) = variable_bounds(l, params, chain_limits, d.q, i);
-            let (nlo, nhi) = nominal_bounds(l, params, i);
             self.b[i] = hi;
             self.b[nv + i] = -lo;
-            self.b[2 * nv + i] = 0.0;
-            self.b[3 * nv + i] = 0.0;
-            self.b[4 * nv + i] = nlo.abs().max(nhi.abs());
+        }
+        for (k, &i) in l.l1.iter().enumerate() {
+            let (nlo, nhi) = nominal_bounds(l, params, i);
+            let r = 2 * nv + 3 * k;
+            self.b[r] = 0.0;
+            self.b[r + 1] = 0.0;
+            self.b[r + 2] = nlo.abs().max(nhi.abs());
         }
         if l.heading {
             let (gamma0, g) = heading_linearisation(params, d.goal_xy);
-            self.b[5 * nv] = -gamma0;
-            self.b[5 * nv + 1] = gamma0;
+            self.b[l.heading_row()] = -gamma0;
+            self.b[l.heading_row() + 1] = gamma0;
             for (k, nz) in self.heading_nz.iter().enumerate() {
                 if let Some((ip, im)) = nz {
                     self.a.nzval[*ip] = g[k];
@@ -388,20 +409,16 @@ impl ConicProblem {
                 }
             }
         }
-        for (k, &jj) in l.limited.iter().enumerate() {
+        for (k, &(jj, high)) in l.barriers.iter().enumerate() {
             let lim = chain_limits[jj];
             let qe = d.q[jj].clamp(lim.lower + LIMIT_CLEARANCE, lim.upper - LIMIT_CLEARANCE);
-            let r = l.cone_row(2 * k);
+            let r = l.cone_row(k);
             self.b[r] = 0.0;
             self.b[r + 1] = 1.0;
-            self.b[r + 2] = qe - lim.lower;
-            let r = l.cone_row(2 * k + 1);
-            self.b[r] = 0.0;
-            self.b[r + 1] = 1.0;
-            self.b[r + 2] = lim.upper - qe;
+            self.b[r + 2] = if high { lim.upper - qe } else { qe - lim.lower };
         }
         if l.heading {
-            let r = l.cone_row(2 * l.limited.len());
+            let r = l.cone_row(l.barriers.len());
             self.b[r] = 0.0;
             self.b[r + 1] = 1.0;
             self.b[r + 2] = 180.0;

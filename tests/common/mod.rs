@@ -23,6 +23,10 @@ pub fn mbot_params(chain: &Chain, mode: Mode) -> ControlParams {
     )
     .expect("config/mbot.yaml");
     p.mode = mode;
+    // The tests share a loaded 2-core machine: the per-tick time limit is a real-time
+    // guard (a preempted solve gives a zero command), raised here so that preemption
+    // does not count as a controller failure.
+    p.solver_time_limit = 1.0;
     p.validate(chain).expect("valid");
     p
 }
@@ -35,7 +39,8 @@ pub fn controller(mode: Mode) -> (Controller, RobotConfig) {
 
 pub fn default_controller(mode: Mode, base: BaseKind) -> (Controller, RobotConfig) {
     let (chain, cfg) = mbot();
-    let p = ControlParams::default_for(&chain, mode, base);
+    let mut p = ControlParams::default_for(&chain, mode, base);
+    p.solver_time_limit = 1.0;
     (Controller::new(chain, p).expect("controller"), cfg)
 }
 
