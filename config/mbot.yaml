@@ -18,9 +18,11 @@ orientation_error_weights: [1.0, 1.0, 1.0]  # weights of the squared orientation
 orientation_error: log                # log (SO(3) log, θ·axis) | quaternion (2·vec(q_g ⊗ q_c⁻¹))
 max_linear_speed: 0.3                 # tracked position error clamped to this × Δt (m/s)
 max_angular_speed: 0.8                # tracked orientation error clamped to this × Δt (rad/s)
-damping: 1.0e-4                       # ρ of ρ‖vΔt‖² (regularisation, damps singularities)
+damping: 1.0e-3                       # ρ of ρ‖vΔt‖² (regularisation, damps singularities and chattering)
+posture_weight: 1.0e-4                # μ of the posture term μ‖q + q̇Δt − posture‖² (0 = off; not in the paper)
+# posture: [...]                      # posture configuration (rad), default mid-range of each joint
 # W(v) = Σ wᵢ|vᵢ| (eq. 8): 7 arm joints (per rad/s), then base x, y (per m/s), yaw (per rad/s)
-velocity_weights: [0, 0, 0, 0, 0, 0, 0, 3.0e-4, 3.0e-4, 3.0e-4]
+velocity_weights: [0, 0, 0, 0, 0, 0, 0, 3.0e-4, 3.0e-4, 1.0e-3]
 
 # --- joint-limit barrier P, eq. (2) ---
 joint_limit_lambda: 1.0e-4            # λ: slope of −λ ln(distance to the limit after the step)

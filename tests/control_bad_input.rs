@@ -1,4 +1,5 @@
 //! Bad inputs to a tick give an error status and a zero command, never NaN or a panic.
+#![allow(clippy::needless_range_loop)] // index loops over joints read like the maths
 
 mod common;
 use common::*;

@@ -1,4 +1,5 @@
 //! `whole_body_servo step`: one tick as JSON from the built binary; bad arguments exit 2.
+#![allow(clippy::needless_range_loop)] // index loops over joints read like the maths
 
 use std::process::Command;
 

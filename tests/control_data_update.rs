@@ -1,4 +1,5 @@
 //! A solver whose data are updated each tick gives the same solution as one built fresh.
+#![allow(clippy::needless_range_loop)] // index loops over joints read like the maths
 
 mod common;
 use common::*;

@@ -1,4 +1,5 @@
 //! The heading barrier B(γ): |γ| shrinks when the goal is behind or beside the robot.
+#![allow(clippy::needless_range_loop)] // index loops over joints read like the maths
 
 mod common;
 use common::*;

@@ -1,6 +1,7 @@
 //! The joint-limit barrier: joints never leave their limits in long closed loops started
 //! near the limits, velocity bounds are never exceeded, and a joint already outside its
 //! limits (bad encoder) is driven back without solver failure.
+#![allow(clippy::needless_range_loop)] // index loops over joints read like the maths
 
 mod common;
 use common::*;
@@ -100,8 +101,8 @@ fn a_joint_outside_its_limits_is_driven_back() {
         if q[4] > limits[4].upper {
             assert!(out.joint_velocities[4] <= 0.0);
         }
-        for i in 0..chain.dof() {
-            q[i] += out.joint_velocities[i] * dt;
+        for (qi, v) in q.iter_mut().zip(&out.joint_velocities) {
+            *qi += v * dt;
         }
         if limits[1].contains(q[1]) && limits[4].contains(q[4]) {
             moved_back = true;

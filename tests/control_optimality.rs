@@ -1,6 +1,7 @@
 //! Optimality checked outside Clarabel: eq. (4) evaluated directly in Rust is no lower
 //! at random feasible perturbations of the returned solution, and the conic program's
 //! KKT conditions hold at Clarabel's primal-dual pair.
+#![allow(clippy::needless_range_loop)] // index loops over joints read like the maths
 
 mod common;
 use common::*;
@@ -43,6 +44,10 @@ fn cost(ctl: &Controller, q: &[f64], goal: &Isometry3<f64>, v: &[f64]) -> Option
         f += w6[k] * (e[k] - jv * dt).powi(2);
     }
     f += p.damping * dt * dt * v.iter().map(|x| x * x).sum::<f64>();
+    f += p.posture_weight
+        * (0..n)
+            .map(|i| (q[i] + v[i] * dt - p.posture[i]).powi(2))
+            .sum::<f64>();
     // L1 weights: arm joints, then the base components present.
     let base_w: Vec<f64> = match base {
         BaseKind::None => vec![],

@@ -1,4 +1,5 @@
 //! Parameter files: config/mbot.yaml holds the defaults; bad values and typos are clear errors.
+#![allow(clippy::needless_range_loop)] // index loops over joints read like the maths
 
 mod common;
 use common::*;

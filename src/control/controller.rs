@@ -268,9 +268,15 @@ impl Controller {
         }
         // Copy out, clamped to the bounds (they hold at the solution up to the tolerance).
         let layout = &self.problem.layout;
-        for i in 0..n {
+        for (i, (out, xi)) in self
+            .out
+            .joint_velocities
+            .iter_mut()
+            .zip(&x[..n])
+            .enumerate()
+        {
             let (lo, hi) = variable_bounds(layout, &self.params, &self.limits, q, i);
-            self.out.joint_velocities[i] = x[i].clamp(lo, hi);
+            *out = xi.clamp(lo, hi);
         }
         self.out.base_velocity = [0.0; 3];
         for (k, var) in layout.base_vars.iter().enumerate() {
@@ -333,6 +339,12 @@ impl Controller {
             t.tracking += w6[k] * r * r;
         }
         t.damping = p.damping * dt * dt * v.iter().map(|x| x * x).sum::<f64>();
+        if p.posture_weight > 0.0 {
+            t.posture = p.posture_weight
+                * (0..layout.n)
+                    .map(|i| (self.q_last[i] + v[i] * dt - p.posture[i]).powi(2))
+                    .sum::<f64>();
+        }
         t.velocity_weights = v
             .iter()
             .enumerate()
@@ -371,7 +383,8 @@ impl Controller {
                 f64::INFINITY
             };
         }
-        t.total = t.tracking + t.damping + t.velocity_weights + t.joint_limits + t.heading;
+        t.total =
+            t.tracking + t.damping + t.posture + t.velocity_weights + t.joint_limits + t.heading;
         t
     }
 

@@ -88,13 +88,15 @@ pub struct CostTerms {
     pub tracking: f64,
     /// `ρ‖v Δt‖²`.
     pub damping: f64,
+    /// `μ‖q + q̇Δt − q_posture‖²` (0 when `posture_weight` is 0).
+    pub posture: f64,
     /// `W(v) = Σ wᵢ|vᵢ|`.
     pub velocity_weights: f64,
     /// `P = Σ` over joints in a repulsion zone of `−λ ln(s) + β`.
     pub joint_limits: f64,
     /// `B(γ(v)) = −λ_b ln(180 − |γ|) + β_b` with the linearised γ (0 in arm mode).
     pub heading: f64,
-    /// The sum of the terms above.
+    /// The sum of the terms above (eq. 4 plus damping and posture).
     pub total: f64,
 }
 

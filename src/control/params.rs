@@ -75,8 +75,9 @@ pub struct ControlParams {
     pub base_kind: BaseKind,
     /// L1 weights `wᵢ` of `W(v) = Σ wᵢ|vᵢ|` (eq. 8), n + 3 entries (arm joints per rad/s,
     /// base ḃx, ḃy per m/s, ḃθ per rad/s). Default 0 for the arm joints and
-    /// [`ControlParams::DEFAULT_BASE_WEIGHTS`] for the base: the base moves only when the
-    /// residual the arm leaves is larger than about `w/(2Δt)` (see the module docs).
+    /// [`ControlParams::DEFAULT_BASE_WEIGHTS`] (omnidirectional) or
+    /// [`ControlParams::DIFFERENTIAL_BASE_WEIGHTS`] for the base: the base moves only when
+    /// the residual the arm leaves is larger than about `w/(2Δt)` (see the module docs).
     pub velocity_weights: Vec<f64>,
     /// Weights of the squared position error components x, y, z (base frame). Default 1.
     pub position_error_weights: [f64; 3],
@@ -90,8 +91,16 @@ pub struct ControlParams {
     /// The orientation error tracked in one tick is clamped to `max_angular_speed·Δt` (rad/s). Default 0.8.
     pub max_angular_speed: f64,
     /// Damping `ρ` of the term `ρ‖v Δt‖²` (unitless, velocities in rad or m per tick):
-    /// regularisation that makes the solution unique and damps motion near singularities. Default 1e-4.
+    /// regularisation that makes the solution unique, damps motion near singularities and
+    /// stops the period-2 chattering a deadbeat step can fall into (seen at 1e-4). Default 1e-3.
     pub damping: f64,
+    /// Weight `μ` of the optional posture term `μ‖q + vΔt − q_posture‖²` (per rad²; not in
+    /// the paper): pulls the arm, in the null space of the task mostly, towards
+    /// `posture` and away from the joint limits, against local minima. 0 switches it off.
+    /// Default 1e-4 (closed-loop success on random goals rose from ~75 % to ~80-85 %).
+    pub posture_weight: f64,
+    /// The posture configuration (rad or m per joint). Default: the middle of each joint's range.
+    pub posture: Vec<f64>,
     /// Slope `λ` of the joint-limit barrier (eq. 2). Default 1e-4.
     pub joint_limit_lambda: f64,
     /// Shift `β` of the joint-limit barrier (eq. 2); a constant, it does not change the
@@ -159,7 +168,10 @@ pub struct ControlParams {
 
 impl ControlParams {
     /// Default L1 weights of the base velocities `[ḃx, ḃy, ḃθ]`.
-    pub const DEFAULT_BASE_WEIGHTS: [f64; 3] = [3e-4, 3e-4, 3e-4];
+    pub const DEFAULT_BASE_WEIGHTS: [f64; 3] = [3e-4, 3e-4, 1e-3];
+    /// Default L1 weights for a differential base (`ḃy` unused): turning is as cheap as
+    /// driving, since a differential base must turn to correct sideways errors.
+    pub const DIFFERENTIAL_BASE_WEIGHTS: [f64; 3] = [3e-4, 0.0, 3e-4];
     /// MBot's base velocity limits `[ḃx, ḃy (m/s), ḃθ (rad/s)]`.
     pub const MBOT_BASE_VELOCITY_LIMITS: [f64; 3] = [1.1, 1.1, 2.0];
 
@@ -175,7 +187,11 @@ impl ControlParams {
             .map(|j| j.velocity_limit().unwrap_or(DEFAULT_JOINT_VELOCITY_LIMIT))
             .collect();
         let mut velocity_weights = vec![0.0; n];
-        velocity_weights.extend(Self::DEFAULT_BASE_WEIGHTS);
+        velocity_weights.extend(if base == BaseKind::Differential {
+            Self::DIFFERENTIAL_BASE_WEIGHTS
+        } else {
+            Self::DEFAULT_BASE_WEIGHTS
+        });
         let l = Self::MBOT_BASE_VELOCITY_LIMITS;
         Self {
             rate: 20.0,
@@ -191,7 +207,18 @@ impl ControlParams {
             orientation_error: OrientationErrorKind::Log,
             max_linear_speed: 0.3,
             max_angular_speed: 0.8,
-            damping: 1e-4,
+            damping: 1e-3,
+            posture_weight: 1e-4,
+            posture: limits
+                .iter()
+                .map(|l| {
+                    if l.lower.is_finite() && l.upper.is_finite() {
+                        0.5 * (l.lower + l.upper)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
             joint_limit_lambda: 1e-4,
             joint_limit_beta: 0.0,
             joint_limit_margin: margin,
@@ -281,6 +308,11 @@ impl ControlParams {
         positive("max_linear_speed", self.max_linear_speed)?;
         positive("max_angular_speed", self.max_angular_speed)?;
         non_negative("damping", self.damping)?;
+        non_negative("posture_weight", self.posture_weight)?;
+        length("posture", self.posture.len(), n, "one per arm joint")?;
+        for (i, &q) in self.posture.iter().enumerate() {
+            finite(&format!("posture[{i}]"), q)?;
+        }
         non_negative("joint_limit_lambda", self.joint_limit_lambda)?;
         finite("joint_limit_beta", self.joint_limit_beta)?;
         non_negative("joint_limit_margin", self.joint_limit_margin)?;

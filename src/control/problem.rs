@@ -352,6 +352,9 @@ impl ConicProblem {
                 }
                 if r == c {
                     s += params.damping;
+                    if c < l.n {
+                        s += params.posture_weight;
+                    }
                 }
                 pv[idx] = 2.0 * s;
                 idx += 1;
@@ -365,6 +368,9 @@ impl ConicProblem {
                 s += w6[k] * j[(k, c)] * d.error[k];
             }
             self.q[c] = -2.0 * s / dt;
+            if c < l.n && params.posture_weight > 0.0 {
+                self.q[c] += 2.0 * params.posture_weight * (d.q[c] - params.posture[c]) / dt;
+            }
         }
         for (k, &i) in l.l1.iter().enumerate() {
             self.q[l.a0 + k] = kappa * velocity_weight(l, params, i);
