@@ -9,7 +9,7 @@ use whole_body_servo::control::{ControlParams, Controller, Mode};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
 use whole_body_servo::model::RobotConfig;
 
-fn setup(mode: Mode, reuse: bool) -> (Controller, Vec<f64>, Isometry3<f64>) {
+fn setup(mode: Mode, reuse: bool, fixed: bool) -> (Controller, Vec<f64>, Isometry3<f64>) {
     let cfg =
         RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
     let (_, chain) = cfg.load_chain().unwrap();
@@ -23,6 +23,7 @@ fn setup(mode: Mode, reuse: bool) -> (Controller, Vec<f64>, Isometry3<f64>) {
     .unwrap();
     params.mode = mode;
     params.solver_reuse = reuse;
+    params.solver_fixed_structure = fixed;
     let goal = Isometry3::from_parts(
         Translation3::from(pose.translation.vector + Vector3::new(0.1, -0.25, -0.13)),
         UnitQuaternion::from_rotation_matrix(&pose.rotation),
@@ -31,12 +32,13 @@ fn setup(mode: Mode, reuse: bool) -> (Controller, Vec<f64>, Isometry3<f64>) {
 }
 
 fn bench_tick(c: &mut Criterion) {
-    for (id, mode, reuse) in [
-        ("tick/arm", Mode::Arm, true),
-        ("tick/arm_base", Mode::ArmBase, true),
-        ("tick_rebuild/arm_base", Mode::ArmBase, false),
+    for (id, mode, reuse, fixed) in [
+        ("tick/arm", Mode::Arm, true, false),
+        ("tick/arm_base", Mode::ArmBase, true, false),
+        ("tick_rebuild/arm_base", Mode::ArmBase, false, false),
+        ("tick_fixed_structure/arm_base", Mode::ArmBase, true, true),
     ] {
-        let (mut ctl, q, goal) = setup(mode, reuse);
+        let (mut ctl, q, goal) = setup(mode, reuse, fixed);
         assert!(ctl.tick(&q, &goal, None).status.is_ok());
         c.bench_function(id, |b| {
             b.iter(|| ctl.tick(std::hint::black_box(&q), &goal, None).status)

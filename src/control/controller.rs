@@ -17,8 +17,10 @@ use crate::model::{BaseKind, Chain, PositionLimits};
 ///
 /// Built once from a [`Chain`] and [`ControlParams`]; [`Controller::tick`] then turns
 /// joint positions and a goal pose (base frame) into joint and base velocities,
-/// solving the conic program of the module docs with Clarabel. The program's
-/// structure is fixed at construction and only its data change per tick.
+/// solving the conic program of the module docs with Clarabel. The program's data are
+/// updated in place each tick; its structure changes (and the solver is rebuilt) only on
+/// ticks where the set of joints inside their repulsion zones changes (never with
+/// `solver_fixed_structure`).
 #[derive(Debug)]
 pub struct Controller {
     chain: Chain,
@@ -137,8 +139,8 @@ impl Controller {
     ///   always comes from `q`.
     ///
     /// Never panics: bad inputs and solver failures give a zero command and an error
-    /// [`TickStatus`]. Allocates nothing in kinematics; Clarabel's solve may allocate
-    /// a little internally.
+    /// [`TickStatus`]. Allocates nothing in kinematics or in the problem data; a rebuild
+    /// (see [`Controller`]) allocates, and Clarabel's solve may allocate a little internally.
     pub fn tick(
         &mut self,
         q: &[f64],

@@ -10,11 +10,12 @@
 //! ```text
 //!   Σₖ W_k (e_k − (J_ext v Δt)_k)²            tracking (W: position/orientation_error_weights)
 //! + ρ ‖v Δt‖²                                 damping (regularisation, `damping`)
+//! + μ ‖q + q̇ Δt − q_posture‖²                 posture (optional, `posture_weight`; not in the paper)
 //! + Σᵢ wᵢ |vᵢ|                                W(v), eq. 8 (`velocity_weights`)
 //! + Σ_{i: qᵢ < q_Lᵢ} −λ ln(qᵢ + q̇ᵢΔt − q_minᵢ) + β      P, eq. 2 (low zone)
 //! + Σ_{i: qᵢ > q_Hᵢ} −λ ln(q_maxᵢ − qᵢ − q̇ᵢΔt) + β      P, eq. 2 (high zone)
 //! + −λ_b ln(180 − |γ₀ + gᵀ ḃ|) + β_b            B(γ), eq. 6–7, arm_base mode only
-//! subject to  v_min ≤ v ≤ v_max,
+//! subject to  v_min ≤ v ≤ v_max,  q_min + c ≤ q + q̇ Δt ≤ q_max − c,
 //! ```
 //!
 //! where `e` is the pose error of the goal against the current end effector, both in the
@@ -23,7 +24,9 @@
 //! ([`crate::kinematics::ExtendedJacobian`]); `γ₀ = atan2(y_g, x_g)` (degrees) is the
 //! bearing of the goal position from the robot's front and
 //! `g = (180/π)·Δt·[y_g/r², −x_g/r², −1]` its derivative with respect to `[ḃx, ḃy, ḃθ]`
-//! (robot-local frame, `b = 0`; `r ≥ heading_min_distance`, `|γ₀| ≤ 179°`).
+//! (robot-local frame, `b = 0`; `r ≥ heading_min_distance`, `|γ₀| ≤ 179°`);
+//! `c` = [`LIMIT_CLEARANCE`]. The position-limit constraint is folded into the
+//! velocity bounds (a joint at or beyond a limit — a bad encoder — may only move inwards).
 //!
 //! In Clarabel's standard form
 //!
@@ -31,29 +34,34 @@
 //!   min ½ xᵀ P x + qᵀ x   s.t.  A x + s = b,  s ∈ K = R₊^{m_lin} × K_exp × … × K_exp
 //! ```
 //!
-//! with `x = [v (nv), a (nv), t_lo₁, t_hi₁, …, t_lo_L, t_hi_L, h, t_b]` (`h, t_b` only in
-//! arm_base mode; L = joints with finite limits), the objective multiplied by
-//! `κ = 1/Δt²` (same minimiser, data near unit size for the absolute tolerances) and
-//! constants dropped:
+//! with `x = [v (nv), a (one per vᵢ with wᵢ > 0), t (one per barrier cone), h, t_b]`
+//! (`h, t_b` only in arm_base mode), the objective multiplied by `κ = 1/Δt²` (same
+//! minimiser, data near unit size for the absolute tolerances) and constants dropped:
 //!
-//! * `P = 2 (J_extᵀ W J_ext + ρ I)` on the v-block, 0 elsewhere;
-//! * `q_v = −(2/Δt) J_extᵀ W e`, `q_a = κ w`, `q_t = κ λ` for a barrier whose joint is in
-//!   its zone and `κ·barrier_inactive_lambda` (≈ 0) otherwise, `q_h = 0`, `q_tb = κ λ_b`;
-//! * nonnegative rows: `v ≤ v_max`, `−v ≤ −v_min`, `v − a ≤ 0`, `−v − a ≤ 0`
-//!   (so `a ≥ |v|`), `a ≤ max|v_bound|`, and `gᵀḃ − h ≤ −γ₀`, `−gᵀḃ − h ≤ γ₀` (`h ≥ |γ|`);
+//! * `P = 2 (J_extᵀ W J_ext + ρ I + μ I_arm)` on the v-block, 0 elsewhere;
+//! * `q_v = −(2/Δt) J_extᵀ W e + (2μ/Δt)(q − q_posture)`, `q_a = κ w`, `q_t = κ λ`,
+//!   `q_h = 0`, `q_tb = κ λ_b`;
+//! * nonnegative rows: `v ≤ v_max`, `−v ≤ −v_min` (both tightened by the limits), per
+//!   weighted variable `v − a ≤ 0`, `−v − a ≤ 0` (so `a ≥ |v|`) and `a ≤ max|v_bound|`,
+//!   and `gᵀḃ − h ≤ −γ₀`, `−gᵀḃ − h ≤ γ₀` (`h ≥ |γ|`);
 //! * exponential cones `K_exp = cl{(x, y, z): y e^{x/y} ≤ z, y > 0}`:
-//!   `(−t_lo, 1, q − q_min + Δt q̇) ∈ K_exp` ⇔ `t_lo ≥ −ln(q − q_min + Δt q̇)`,
-//!   `(−t_hi, 1, q_max − q − Δt q̇) ∈ K_exp`, and `(−t_b, 1, 180 − h) ∈ K_exp`.
+//!   `(−t, 1, q − q_min + Δt q̇) ∈ K_exp` ⇔ `t ≥ −ln(q − q_min + Δt q̇)` for a joint in its
+//!   low zone, `(−t, 1, q_max − q − Δt q̇) ∈ K_exp` in its high zone, and
+//!   `(−t_b, 1, 180 − h) ∈ K_exp`. A joint at or beyond a limit has its barrier argument
+//!   formed from its position clamped `c` inside, so the cone's domain is never empty.
 //!
-//! Every joint with limits keeps both barrier cones at all times, so the structure of
-//! `P, A` and K never changes: each tick only refills `P, q, A (heading row), b` and
-//! Clarabel's `update_P/q/A/b` reuse its factorisation pattern (presolve is disabled,
-//! as data updates require; equilibration is computed once at construction and then
-//! re-applied to each update). A side effect: the next position always stays strictly
-//! inside the limits, in the free zone too. A joint at or outside a limit (bad encoder)
-//! has its barrier argument formed from its position clamped [`LIMIT_CLEARANCE`] inside,
-//! and its outward velocity bound set to 0, so the cone's domain is never empty and
-//! the barrier drives it back.
+//! # Structure and data updates
+//!
+//! By default (`solver_fixed_structure: false`) only the joints inside a repulsion zone
+//! get a barrier cone. While that set stays the same (most ticks) the structure of
+//! `P, A, K` is unchanged and a tick only refills `P, q, A (heading row), b` in place
+//! and hands them to Clarabel's `update_P/q/A/b`, which reuse the solver, its KKT
+//! pattern and symbolic factorisation (presolve is disabled, as data updates require;
+//! equilibration is computed once at set-up and re-applied to each update). When the set
+//! changes, the program is rebuilt (allocating) on that tick. `solver_fixed_structure:
+//! true` instead keeps every barrier cone always present (inactive ones with slope
+//! `barrier_inactive_lambda`), so no tick ever rebuilds; it was measured slower
+//! (benches: MBot arm ≈ 2× the iterations' cost), hence not the default.
 //!
 //! ```
 //! use nalgebra::{Isometry3, Translation3};

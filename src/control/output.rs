@@ -124,7 +124,7 @@ pub struct TickOutput {
     pub cost_terms: CostTerms,
     /// Clarabel iterations.
     pub iterations: u32,
-    /// Clarabel's own solve time.
+    /// Wall time of Clarabel's `solve` call (data update / rebuild excluded).
     pub solve_time: Duration,
     /// The whole tick: kinematics, problem data, solve, extraction.
     pub tick_time: Duration,

@@ -447,7 +447,7 @@ impl ConicProblem {
     }
 
     /// Solves with the current data: updates the cached solver's data, or builds one.
-    /// Returns the status, iterations and Clarabel's solve time; the primal solution
+    /// Returns the status, iterations and the wall time of Clarabel's `solve`; the primal solution
     /// is then in [`Self::solution`].
     pub fn solve(&mut self) -> (TickStatus, u32, std::time::Duration) {
         let updated = match (&mut self.solver, self.reuse) {
@@ -465,7 +465,10 @@ impl ConicProblem {
         let Some(solver) = self.solver.as_mut() else {
             return (TickStatus::SolverSetupFailed, 0, Default::default());
         };
+        // Measured here: Clarabel's own `solve_time` also counts set-up work.
+        let start = std::time::Instant::now();
         solver.solve();
+        let time = start.elapsed();
         let sol = &solver.solution;
         let status = match sol.status {
             SolverStatus::Solved => TickStatus::Solved,
@@ -481,7 +484,6 @@ impl ConicProblem {
             | SolverStatus::CallbackTerminated
             | SolverStatus::Unsolved => TickStatus::NumericalError,
         };
-        let time = std::time::Duration::from_secs_f64(sol.solve_time.max(0.0));
         (status, sol.iterations, time)
     }
 
