@@ -128,3 +128,23 @@ fn a_tick_before_any_good_input_reports_not_run_state_then_error() {
     assert_eq!(ctl.output().status, TickStatus::NotRun);
     assert_zero(ctl.tick(&[], &Isometry3::identity(), None));
 }
+
+#[test]
+fn solver_failures_give_zero_command_and_their_status() {
+    let (chain, cfg) = mbot();
+    let q = cfg.configuration("pregrasp", &chain).unwrap();
+    let goal = Isometry3::from_parts(Translation3::new(0.9, 0.1, 0.5), Default::default());
+    for (max_iter, time_limit, expected) in [
+        (1, 1.0, TickStatus::IterationLimit),
+        (200, 1e-9, TickStatus::TimeLimit),
+    ] {
+        let mut p = mbot_params(&chain, Mode::ArmBase);
+        p.solver_max_iter = max_iter;
+        p.solver_time_limit = time_limit;
+        let mut ctl = whole_body_servo::control::Controller::new(chain.clone(), p).unwrap();
+        let out = ctl.tick(&q, &goal, None);
+        assert_eq!(out.status, expected);
+        assert_zero(out);
+        assert!(out.pose_error.iter().all(|e| e.is_finite()));
+    }
+}
