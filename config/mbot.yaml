@@ -18,9 +18,11 @@ orientation_error_weights: [1.0, 1.0, 1.0]  # weights of the squared orientation
 orientation_error: log                # log (SO(3) log, θ·axis) | quaternion (2·vec(q_g ⊗ q_c⁻¹))
 max_linear_speed: 0.3                 # tracked position error clamped to this × Δt (m/s)
 max_angular_speed: 0.8                # tracked orientation error clamped to this × Δt (rad/s)
-damping: 1.0e-4                       # ρ of ρ‖vΔt‖² (regularisation, damps singularities)
+damping: 1.0e-3                       # ρ of ρ‖vΔt‖² (regularisation, damps singularities and chattering)
+posture_weight: 1.0e-4                # μ of the posture term μ‖q + q̇Δt − posture‖² (0 = off; not in the paper)
+# posture: [...]                      # posture configuration (rad), default mid-range of each joint
 # W(v) = Σ wᵢ|vᵢ| (eq. 8): 7 arm joints (per rad/s), then base x, y (per m/s), yaw (per rad/s)
-velocity_weights: [0, 0, 0, 0, 0, 0, 0, 1.0e-3, 1.0e-3, 1.0e-3]
+velocity_weights: [0, 0, 0, 0, 0, 0, 0, 3.0e-4, 3.0e-4, 1.0e-3]
 
 # --- joint-limit barrier P, eq. (2) ---
 joint_limit_lambda: 1.0e-4            # λ: slope of −λ ln(distance to the limit after the step)
@@ -28,7 +30,7 @@ joint_limit_beta: 0.0                 # β: constant shift (does not change the 
 joint_limit_margin: 0.2               # repulsion zones start this far inside each limit (rad)
 # joint_repulsion_low: [...]          # optional explicit q_L per joint (rad), overrides the margin
 # joint_repulsion_high: [...]         # optional explicit q_H per joint (rad)
-barrier_inactive_lambda: 1.0e-9       # slope of the always-present barrier outside the zones (≈ 0)
+barrier_inactive_lambda: 1.0e-9       # slope of barrier cones outside the zones (≈ 0; solver_fixed_structure)
 
 # --- heading barrier B(γ), eq. (6–7), arm_base only ---
 heading_lambda: 1.0e-3                # λ_b of −λ_b ln(180 − |γ|)
@@ -52,3 +54,5 @@ solver_time_limit: 0.02               # seconds per tick
 solver_tolerance: 1.0e-7              # tol_gap_abs = tol_gap_rel = tol_feas
 solver_equilibrate: true              # equilibration at set-up, reused by data updates
 solver_reuse: true                    # update one solver's data each tick (false: rebuild each tick)
+solver_fixed_structure: false         # true: all joint-barrier cones always present; false: only
+                                      # those of joints in a repulsion zone (rebuilt when that set changes)

@@ -6,7 +6,7 @@ use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion};
 
 use super::pose_error::{is_valid_pose, pose_error};
 use super::problem::{
-    ConicProblem, LIMIT_CLEARANCE, TickData, heading_linearisation, variable_bounds,
+    ConicProblem, LIMIT_CLEARANCE, Layout, TickData, heading_linearisation, variable_bounds,
     velocity_weight, zone,
 };
 use super::{ControlError, ControlParams, CostTerms, Mode, TickInput, TickOutput, TickStatus};
@@ -17,8 +17,10 @@ use crate::model::{BaseKind, Chain, PositionLimits};
 ///
 /// Built once from a [`Chain`] and [`ControlParams`]; [`Controller::tick`] then turns
 /// joint positions and a goal pose (base frame) into joint and base velocities,
-/// solving the conic program of the module docs with Clarabel. The program's
-/// structure is fixed at construction and only its data change per tick.
+/// solving the conic program of the module docs with Clarabel. The program's data are
+/// updated in place each tick; its structure changes (and the solver is rebuilt) only on
+/// ticks where the set of joints inside their repulsion zones changes (never with
+/// `solver_fixed_structure`).
 #[derive(Debug)]
 pub struct Controller {
     chain: Chain,
@@ -31,6 +33,10 @@ pub struct Controller {
     tracked_error: [f64; 6],
     q_last: Vec<f64>,
     goal_xy: [f64; 2],
+    /// Joints with finite limits.
+    limited: Vec<usize>,
+    /// Scratch: the barrier cones this tick needs.
+    barriers: Vec<(usize, bool)>,
 }
 
 /// The conic program of the last tick and its solution, for checks outside Clarabel
@@ -87,7 +93,14 @@ impl Controller {
             .collect();
         let ws = ChainWorkspace::new(&chain);
         let ext = ExtendedJacobian::new(n, base);
-        let problem = ConicProblem::new(&chain, &params);
+        let all = Layout::all_barriers(&chain);
+        let limited: Vec<usize> = all.iter().filter(|b| !b.1).map(|b| b.0).collect();
+        let barriers = if params.solver_fixed_structure {
+            all.clone()
+        } else {
+            active_barriers(&params, &limited, &q0)
+        };
+        let problem = ConicProblem::new(&chain, &params, &barriers);
         let mut c = Self {
             out: TickOutput::new(n),
             q_last: q0.clone(),
@@ -99,6 +112,8 @@ impl Controller {
             problem,
             tracked_error: [0.0; 6],
             goal_xy: [1.0, 0.0],
+            limited,
+            barriers: Vec::with_capacity(all.len()),
         };
         let (pose, jac) = compute_jacobian(&c.chain, &mut c.ws, &q0)?;
         let p = pose.translation.vector;
@@ -124,8 +139,8 @@ impl Controller {
     ///   always comes from `q`.
     ///
     /// Never panics: bad inputs and solver failures give a zero command and an error
-    /// [`TickStatus`]. Allocates nothing in kinematics; Clarabel's solve may allocate
-    /// a little internally.
+    /// [`TickStatus`]. Allocates nothing in kinematics or in the problem data; a rebuild
+    /// (see [`Controller`]) allocates, and Clarabel's solve may allocate a little internally.
     pub fn tick(
         &mut self,
         q: &[f64],
@@ -216,6 +231,22 @@ impl Controller {
             0.0
         };
         self.q_last.copy_from_slice(q);
+        if !self.params.solver_fixed_structure {
+            self.barriers.clear();
+            for &j in &self.limited {
+                let (lo, hi) = zone(&self.params, j, q[j]);
+                if lo {
+                    self.barriers.push((j, false));
+                }
+                if hi {
+                    self.barriers.push((j, true));
+                }
+            }
+            if self.barriers != self.problem.layout.barriers {
+                // The set of joints in their repulsion zones changed: new structure.
+                self.problem = ConicProblem::new(&self.chain, &self.params, &self.barriers);
+            }
+        }
 
         let data = TickData {
             jacobian: self.ext.matrix(),
@@ -239,9 +270,15 @@ impl Controller {
         }
         // Copy out, clamped to the bounds (they hold at the solution up to the tolerance).
         let layout = &self.problem.layout;
-        for i in 0..n {
+        for (i, (out, xi)) in self
+            .out
+            .joint_velocities
+            .iter_mut()
+            .zip(&x[..n])
+            .enumerate()
+        {
             let (lo, hi) = variable_bounds(layout, &self.params, &self.limits, q, i);
-            self.out.joint_velocities[i] = x[i].clamp(lo, hi);
+            *out = xi.clamp(lo, hi);
         }
         self.out.base_velocity = [0.0; 3];
         for (k, var) in layout.base_vars.iter().enumerate() {
@@ -304,12 +341,18 @@ impl Controller {
             t.tracking += w6[k] * r * r;
         }
         t.damping = p.damping * dt * dt * v.iter().map(|x| x * x).sum::<f64>();
+        if p.posture_weight > 0.0 {
+            t.posture = p.posture_weight
+                * (0..layout.n)
+                    .map(|i| (self.q_last[i] + v[i] * dt - p.posture[i]).powi(2))
+                    .sum::<f64>();
+        }
         t.velocity_weights = v
             .iter()
             .enumerate()
             .map(|(i, x)| velocity_weight(layout, p, i) * x.abs())
             .sum();
-        for &jj in &layout.limited {
+        for &jj in &self.limited {
             let lim = self.limits[jj];
             let qe =
                 self.q_last[jj].clamp(lim.lower + LIMIT_CLEARANCE, lim.upper - LIMIT_CLEARANCE);
@@ -342,7 +385,8 @@ impl Controller {
                 f64::INFINITY
             };
         }
-        t.total = t.tracking + t.damping + t.velocity_weights + t.joint_limits + t.heading;
+        t.total =
+            t.tracking + t.damping + t.posture + t.velocity_weights + t.joint_limits + t.heading;
         t
     }
 
@@ -413,4 +457,19 @@ impl Controller {
             kappa: 1.0 / (dt * dt),
         })
     }
+}
+
+/// The barrier cones `(joint, high side?)` of the joints in a repulsion zone at `q`.
+fn active_barriers(params: &ControlParams, limited: &[usize], q: &[f64]) -> Vec<(usize, bool)> {
+    let mut v = Vec::new();
+    for &j in limited {
+        let (lo, hi) = zone(params, j, q[j]);
+        if lo {
+            v.push((j, false));
+        }
+        if hi {
+            v.push((j, true));
+        }
+    }
+    v
 }

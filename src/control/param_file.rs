@@ -50,6 +50,8 @@ pub const CONTROL_KEYS: &[&str] = &[
     "max_linear_speed",
     "max_angular_speed",
     "damping",
+    "posture_weight",
+    "posture",
     "joint_limit_lambda",
     "joint_limit_beta",
     "joint_limit_margin",
@@ -71,6 +73,7 @@ pub const CONTROL_KEYS: &[&str] = &[
     "solver_tolerance",
     "solver_equilibrate",
     "solver_reuse",
+    "solver_fixed_structure",
     "urdf_file",
     "base_frame",
     "ee_frame",
@@ -90,6 +93,8 @@ struct RawParams {
     max_linear_speed: Option<f64>,
     max_angular_speed: Option<f64>,
     damping: Option<f64>,
+    posture_weight: Option<f64>,
+    posture: Option<Vec<f64>>,
     joint_limit_lambda: Option<f64>,
     joint_limit_beta: Option<f64>,
     joint_limit_margin: Option<f64>,
@@ -111,6 +116,7 @@ struct RawParams {
     solver_tolerance: Option<f64>,
     solver_equilibrate: Option<bool>,
     solver_reuse: Option<bool>,
+    solver_fixed_structure: Option<bool>,
     urdf_file: Option<PathBuf>,
     base_frame: Option<String>,
     ee_frame: Option<String>,
@@ -243,6 +249,8 @@ impl ControlConfig {
             max_linear_speed,
             max_angular_speed,
             damping,
+            posture_weight,
+            posture,
             joint_limit_lambda,
             joint_limit_beta,
             barrier_inactive_lambda,
@@ -260,7 +268,8 @@ impl ControlConfig {
             solver_time_limit,
             solver_tolerance,
             solver_equilibrate,
-            solver_reuse
+            solver_reuse,
+            solver_fixed_structure
         );
         if let Some(base_kind) = r.base_kind {
             p.base_kind = base_kind;
