@@ -15,3 +15,5 @@
 
 pub mod kinematics;
 pub mod model;
+#[cfg(feature = "ros")]
+pub mod ros;
