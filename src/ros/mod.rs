@@ -3,3 +3,4 @@
 //! testable without a ROS master.
 
 pub mod msgs;
+pub mod tf;
