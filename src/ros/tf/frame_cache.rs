@@ -6,7 +6,8 @@ use std::time::Duration;
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
-use super::{ExtrapolationDirection, Stamp};
+use super::ExtrapolationDirection;
+use crate::ros::Stamp;
 
 /// Index of a frame name in the buffer's name table.
 pub(crate) type FrameId = usize;

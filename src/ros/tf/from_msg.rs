@@ -7,26 +7,6 @@ use super::buffer::check_normalized;
 use super::{Stamp, TfBuffer, TfInsertError};
 use crate::ros::msgs::{geometry_msgs, tf2_msgs};
 
-/// A ROS time as a [`Stamp`].
-#[must_use]
-pub fn stamp_from_ros(time: rosrust::Time) -> Stamp {
-    Stamp::from_sec_nsec(time.sec, time.nsec)
-}
-
-/// A [`Stamp`] as a ROS time (saturating at the largest ROS time).
-#[must_use]
-pub fn stamp_to_ros(stamp: Stamp) -> rosrust::Time {
-    let secs = stamp.as_nanos() / 1_000_000_000;
-    let nsec = (stamp.as_nanos() % 1_000_000_000) as u32;
-    match u32::try_from(secs) {
-        Ok(sec) => rosrust::Time { sec, nsec },
-        Err(_) => rosrust::Time {
-            sec: u32::MAX,
-            nsec: 999_999_999,
-        },
-    }
-}
-
 /// `geometry_msgs/Transform` → `Isometry3`, rejecting NaN and a quaternion that is not
 /// normalised (tf2's test); `parent`/`child` only name the transform in the error.
 ///
@@ -124,7 +104,7 @@ impl TfBuffer {
         if is_static {
             self.insert_static(parent, child, &parent_t_child)
         } else {
-            let stamp = stamp_from_ros(transform.header.stamp);
+            let stamp = Stamp::from_ros(transform.header.stamp);
             self.insert_dynamic(parent, child, stamp, &parent_t_child)
         }
     }

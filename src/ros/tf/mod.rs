@@ -9,12 +9,10 @@ mod buffer;
 mod error;
 mod frame_cache;
 mod from_msg;
-mod stamp;
 
+pub use crate::ros::Stamp;
 pub use buffer::{DEFAULT_CACHE_DURATION, DEFAULT_FUTURE_TOLERANCE, StampedTransform, TfBuffer};
 pub use error::{ExtrapolationDirection, TfInsertError, TfLookupError};
 pub use from_msg::{
-    isometry_from_pose_msg, isometry_from_transform_msg, stamp_from_ros, stamp_to_ros,
-    transform_msg_from_isometry,
+    isometry_from_pose_msg, isometry_from_transform_msg, transform_msg_from_isometry,
 };
-pub use stamp::Stamp;

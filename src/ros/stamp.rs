@@ -1,4 +1,4 @@
-//! [`Stamp`]: a ROS time as integer nanoseconds, the key of the tf caches.
+//! [`Stamp`]: a ROS time as integer nanoseconds (tf caches, joint-state ages).
 
 use std::fmt;
 use std::time::Duration;
@@ -80,6 +80,27 @@ impl Stamp {
     }
 }
 
+impl Stamp {
+    /// A ROS time (`rosrust::Time`, `sec`/`nsec`) as a stamp.
+    #[must_use]
+    pub fn from_ros(time: rosrust::Time) -> Stamp {
+        Stamp::from_sec_nsec(time.sec, time.nsec)
+    }
+
+    /// This stamp as a ROS time (saturating at the largest ROS time, year 2106).
+    #[must_use]
+    pub fn to_ros(self) -> rosrust::Time {
+        let nsec = (self.nanos % 1_000_000_000) as u32;
+        match u32::try_from(self.nanos / 1_000_000_000) {
+            Ok(sec) => rosrust::Time { sec, nsec },
+            Err(_) => rosrust::Time {
+                sec: u32::MAX,
+                nsec: 999_999_999,
+            },
+        }
+    }
+}
+
 impl fmt::Display for Stamp {
     /// Seconds with nine decimals, like tf2's messages.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -109,6 +130,10 @@ mod tests {
         assert_eq!(Stamp::from_secs_f64(f64::NAN), None);
         assert_eq!(Stamp::from_secs_f64(1e30), None);
         assert!(Stamp::ZERO.is_zero());
+        let ros = stamp.to_ros();
+        assert_eq!((ros.sec, ros.nsec), (1_700_000_000, 123_456_789));
+        assert_eq!(Stamp::from_ros(ros), stamp);
+        assert_eq!(Stamp::MAX.to_ros().sec, u32::MAX);
     }
 
     #[test]
