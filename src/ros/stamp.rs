@@ -39,7 +39,7 @@ impl Stamp {
     pub fn from_secs_f64(secs: f64) -> Option<Stamp> {
         let nanos = (secs * 1e9).round();
         // u64::MAX as f64 rounds up to 2^64, which is out of range, hence `<`.
-        (nanos.is_finite() && nanos >= 0.0 && nanos < u64::MAX as f64).then(|| Stamp {
+        (nanos.is_finite() && nanos >= 0.0 && nanos < u64::MAX as f64).then_some(Stamp {
             nanos: nanos as u64,
         })
     }

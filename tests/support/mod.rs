@@ -1,0 +1,6 @@
+//! Shared support for integration tests (`mod support;` in a test file).
+//!
+//! Not every test file uses every item.
+#![allow(dead_code)]
+
+pub mod ros_harness;
