@@ -50,6 +50,13 @@ fn talker_node() {
         publisher.send(message.clone()).unwrap();
         std::thread::sleep(Duration::from_millis(100));
     }
+    // After SIGINT publishers still work: a node can command zero before it exits
+    // (give the sending threads a moment before the process ends).
+    for _ in 0..3 {
+        publisher.send(geometry_msgs::Twist::default()).unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(300));
 }
 
 #[test]
@@ -61,6 +68,9 @@ fn rosrust_publisher_reaches_rostopic_echo() {
     let mut echo = core.command("rostopic");
     echo.args(["echo", "-n", "1", "/wbs/cmd_vel"]);
     let echo = core.spawn("rostopic echo", echo);
+    let mut recorder = core.command("rostopic");
+    recorder.args(["echo", "/wbs/cmd_vel"]);
+    let mut recorder = core.spawn("rostopic echo (all)", recorder);
     // Remapping and node name reach rosrust::init through the child's arguments.
     let mut talker = core.spawn_test_child(
         "rosrust_publisher_reaches_rostopic_echo",
@@ -79,8 +89,29 @@ fn rosrust_publisher_reaches_rostopic_echo() {
     assert_eq!(twist["linear"]["y"].as_f64(), Some(-0.5), "{first}");
     assert_eq!(twist["angular"]["z"].as_f64(), Some(1.125), "{first}");
     // SIGINT is a clean shutdown for a rosrust node: the child's loop ends, exit 0.
+    let deadline = Instant::now() + TIMEOUT;
+    while !recorder.stdout().contains("x: 0.25") {
+        assert!(
+            Instant::now() < deadline,
+            "recorder got nothing:\n{}",
+            recorder.output()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
     let ended = talker.stop();
     assert_eq!(ended, "exit status: 0", "{}", talker.output());
+    // The last message the recorder saw is the zero command sent after SIGINT.
+    recorder.stop();
+    let all = recorder.stdout();
+    let last = all
+        .split("---")
+        .map(str::trim)
+        .filter(|doc| !doc.is_empty())
+        .last()
+        .unwrap_or_else(|| panic!("recorder got nothing:\n{}", recorder.output()));
+    let twist: serde_norway::Value = serde_norway::from_str(last).unwrap();
+    assert_eq!(twist["linear"]["x"].as_f64(), Some(0.0), "{last}");
+    assert_eq!(twist["angular"]["z"].as_f64(), Some(0.0), "{last}");
 }
 
 /// Child side: merge /joint_states from rostopic pub (arm joints) and a rospy node
