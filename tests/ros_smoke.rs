@@ -249,10 +249,15 @@ fn rospy_tf_reaches_tf_buffer() {
 }
 
 /// Child side: private parameters from `_rate:=50` (rosrust sets them at init) and
-/// from rosparam (set by the parent) arrive as one YAML mapping.
+/// from rosparam (set by the parent) arrive as one YAML mapping; `__ns:=` and
+/// `__name:=` place the node; `rosrust::args()` drops every `:=` argument (what a CLI
+/// parser must see).
 fn params_node() {
     rosrust::init("wbs_params_default");
-    assert_eq!(rosrust::name(), "/wbs_params");
+    assert_eq!(rosrust::name(), "/robot/wbs_params");
+    let args = rosrust::args();
+    assert!(args.iter().all(|a| !a.contains(":=")), "{args:?}");
+    assert!(args.iter().any(|a| a == "--exact"), "{args:?}");
     let params = private_params_as_yaml().unwrap();
     let expected: serde_norway::Value = serde_norway::from_str(
         "{rate: 50, frame: base_link, weights: {arm: 1.0, base: 2.5}, joints: [a, b]}",
@@ -270,13 +275,13 @@ fn private_params_arrive_as_yaml() {
     let mut set = core.command("rosparam");
     set.args([
         "set",
-        "/wbs_params",
+        "/robot/wbs_params",
         "{frame: base_link, weights: {arm: 1.0, base: 2.5}, joints: [a, b]}",
     ]);
     core.run(set, TIMEOUT).assert_success("rosparam set");
     core.spawn_test_child(
         "private_params_arrive_as_yaml",
-        &["__name:=wbs_params", "_rate:=50"],
+        &["__ns:=/robot", "__name:=wbs_params", "_rate:=50"],
     )
     .wait_finished(TIMEOUT)
     .assert_success("rosrust params node");
@@ -288,9 +293,7 @@ fn roscore_and_peers_are_stopped_even_when_the_test_panics() {
     let recorded = Arc::clone(&pids);
     let outcome = std::panic::catch_unwind(move || {
         let core = Roscore::start();
-        let mut echo = core.command("rostopic");
-        echo.args(["echo", "/never_published"]);
-        let echo = core.spawn("rostopic echo", echo);
+        let echo = core.spawn_node("/usr/bin/rostopic", ["echo", "/never_published"]);
         let mut all = core.process_tree();
         all.push(i32::try_from(echo.pid().unwrap()).unwrap());
         assert!(
