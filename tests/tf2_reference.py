@@ -12,8 +12,11 @@ OUT: {"scenarios": [{"answers": [answer, ...]}, ...]} where an answer is
      {"ok": false, "error": "<tf2 exception class>", "message": str,
       "requested_nanos": int, "available_nanos": int}  (the last two for extrapolation)
 
-Transforms are inserted in the given order into a fresh tf2.BufferCore per scenario
-(the C++ core under tf2_ros.Buffer), then the queries run lookup_transform_core.
+Transforms are inserted in the given order into a fresh tf2.BufferCore per scenario,
+then the queries run lookup_transform_core. BufferCore is the C++ tf2 core that
+tf2_ros.Buffer (python3-tf2-ros) subclasses and whose lookup_transform ends in
+lookup_transform_core; tf2_ros.Buffer itself needs a running master (it registers a
+service at construction), which this offline comparison does not need.
 """
 import json
 import re

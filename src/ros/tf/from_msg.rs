@@ -124,3 +124,94 @@ impl TfBuffer {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros::msgs::std_msgs;
+
+    fn stamped(
+        parent: &str,
+        child: &str,
+        secs: u32,
+        x: f64,
+        w: f64,
+    ) -> geometry_msgs::TransformStamped {
+        geometry_msgs::TransformStamped {
+            header: std_msgs::Header {
+                stamp: rosrust::Time { sec: secs, nsec: 0 },
+                frame_id: parent.into(),
+                ..Default::default()
+            },
+            child_frame_id: child.into(),
+            transform: geometry_msgs::Transform {
+                translation: geometry_msgs::Vector3 { x, y: 0.0, z: 0.0 },
+                rotation: geometry_msgs::Quaternion {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                    w,
+                },
+            },
+        }
+    }
+
+    #[test]
+    fn tf_messages_fill_the_buffer_and_report_bad_transforms() {
+        let mut tf = TfBuffer::default();
+        let message = tf2_msgs::TFMessage {
+            transforms: vec![
+                stamped("odom", "base_link", 1, 1.0, 1.0),
+                stamped("odom", "broken", 1, f64::NAN, 1.0),
+                stamped("odom", "squashed", 1, 0.0, 0.5),
+                stamped("odom", "base_link", 2, 2.0, 1.0),
+            ],
+        };
+        let errors = tf.insert_tf_message(&message, false);
+        assert_eq!(errors.len(), 2, "{errors:?}");
+        assert!(
+            matches!(errors[0], TfInsertError::NonFinite { ref child, .. } if child == "broken")
+        );
+        assert!(
+            matches!(errors[1], TfInsertError::DenormalizedQuaternion { norm, .. } if norm == 0.5)
+        );
+        let mid = tf
+            .lookup("odom", "base_link", Stamp::from_nanos(1_500_000_000))
+            .unwrap();
+        assert!((mid.translation.x - 1.5).abs() < 1e-12);
+        assert!(!tf.has_frame("broken"));
+        // Static: the stamp does not matter.
+        let statics = tf2_msgs::TFMessage {
+            transforms: vec![stamped("base_link", "camera", 0, 0.3, 1.0)],
+        };
+        assert!(tf.insert_tf_message(&statics, true).is_empty());
+        let far = tf
+            .lookup("base_link", "camera", Stamp::from_nanos(99_000_000_000))
+            .unwrap();
+        assert!((far.translation.x - 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn isometries_round_trip_through_transform_msgs() {
+        let iso = Isometry3::new(Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.4, 0.5, -0.6));
+        let msg = transform_msg_from_isometry(&iso);
+        let back = isometry_from_transform_msg(&msg, "a", "b").unwrap();
+        assert!((back.translation.vector - iso.translation.vector).norm() < 1e-15);
+        assert!(back.rotation.angle_to(&iso.rotation) < 1e-12);
+        let pose = geometry_msgs::Pose {
+            position: geometry_msgs::Point {
+                x: 1.0,
+                y: 2.0,
+                z: 3.0,
+            },
+            orientation: geometry_msgs::Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+                w: 0.0,
+            },
+        };
+        let error = isometry_from_pose_msg(&pose, "camera", "goal").unwrap_err();
+        assert!(error.to_string().contains("camera -> goal"), "{error}");
+    }
+}
