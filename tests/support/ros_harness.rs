@@ -111,12 +111,26 @@ impl Roscore {
                     .iter()
                     .any(|(topic, _)| topic == "/rosout")
                 {
-                    return Ok(());
+                    return self.check_master_is_ours();
                 }
             }
             std::thread::sleep(Duration::from_millis(100));
         }
         Err(format!("no answer within {START_TIMEOUT:?}"))
+    }
+
+    /// The port was free when chosen; make sure the master answering on it is ours (a
+    /// child of our roscore), not another test's that took the port meanwhile.
+    fn check_master_is_ours(&self) -> Result<(), String> {
+        let reply = xmlrpc_call(self.port, "getPid", &["/wbs_test_harness"])?;
+        let ours = self.process_tree();
+        match reply.get(2) {
+            Some(XmlRpc::Int(pid)) if ours.iter().any(|&p| i64::from(p) == *pid) => Ok(()),
+            other => Err(format!(
+                "the master on port {} (pid {other:?}) is not ours ({ours:?})",
+                self.port
+            )),
+        }
     }
 
     /// `http://127.0.0.1:PORT/`.
