@@ -10,7 +10,9 @@
 //! * [`control`]: the whole-body controller, one Clarabel conic program per tick;
 //! * [`sim`]: kinematic simulator, real-robot faults and the paper's experiments;
 //! * [`dynamixel`]: servo velocity driver (Dynamixel protocol 1.0/2.0 bus, joint table,
-//!   safety rules) and an emulated servo bus on a pty.
+//!   safety rules) and an emulated servo bus on a pty;
+//! * `ros` (feature `ros`, on by default): rosrust message types, a tf2-compatible tf
+//!   buffer, joint-state merging, private parameters as YAML.
 //!
 //! Units follow REP 103: metres, radians, seconds, right-handed frames;
 //! 6-D vectors are `[linear; angular]`.
@@ -21,4 +23,6 @@ pub mod control;
 pub mod dynamixel;
 pub mod kinematics;
 pub mod model;
+#[cfg(feature = "ros")]
+pub mod ros;
 pub mod sim;
