@@ -10,6 +10,10 @@ PACKAGES=(
   python3-pykdl python3-yaml
   # a TrueType font for the PNG plots of `experiment --out`
   fonts-dejavu-core
+  # ROS 1 (Debian's packages): roscore, rospy peers, tf2 reference, message modules
+  ros-core python3-rospy python3-rostopic python3-tf2 python3-tf2-ros
+  python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-tf2-msgs
+  python3-visualization-msgs python3-nav-msgs python3-diagnostic-msgs
 )
 
 missing=()

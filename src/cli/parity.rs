@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use kdl_shim::KdlChain;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use whole_body_servo::kinematics::{ChainWorkspace, compute_jacobian};
 use whole_body_servo::model::{Chain, LimitRegion, fill_random_configuration};
