@@ -41,7 +41,7 @@ fn arm_reaches_random_reachable_goals_in_front_and_side_boxes() {
     }
     println!("arm: {reached}/{total} random reachable goals (random orientations) reached");
     assert!(
-        reached * 100 >= 70 * total,
+        reached * 100 >= 95 * total,
         "only {reached}/{total} reached"
     );
 }
@@ -69,7 +69,7 @@ fn arm_and_base_reach_far_goals_with_realistic_orientations() {
     }
     println!("arm+base: {reached}/{total} far goals reached");
     assert!(
-        reached * 100 >= 85 * total,
+        reached * 100 >= 90 * total,
         "only {reached}/{total} reached"
     );
 }

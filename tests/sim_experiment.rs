@@ -145,3 +145,28 @@ fn cli_writes_the_table_json_and_plots() {
     let png = std::fs::read(plots.join("success_rate.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
+
+#[test]
+fn small_seeded_runs_reach_the_paper_scenarios_goals() {
+    // Seeded, so the counts are exact for this code; the bounds leave one failure of
+    // slack per scenario so that a harmless numerical change does not fail the test,
+    // while a broken controller, simulator or goal sampler does.
+    let outcomes = run(&["arm-random", "arm-realistic", "base-front", "base-side"], 10, 1);
+    for o in &outcomes {
+        let s = &o.summary;
+        println!("{}: {}/{} {:?}", s.name, s.successes, s.trials, s.failures);
+        assert!(s.successes >= 9, "{}: only {}/{} ({:?})", s.name, s.successes, s.trials, s.failures);
+        // Successful trials end within tolerance, on the simulator's truth.
+        for r in o.results.iter().filter(|r| r.success) {
+            assert!(r.final_position_error <= 0.01 && r.final_orientation_error <= 0.05, "{r:?}");
+        }
+    }
+    // The original node's behaviour (goal dropped when unseen) loses to holding it.
+    let real = run(&["real-base-front", "real-base-front-hold-marker"], 10, 1);
+    assert!(
+        real[1].summary.successes > real[0].summary.successes,
+        "hold + marker {} vs original {}",
+        real[1].summary.successes,
+        real[0].summary.successes
+    );
+}

@@ -4,13 +4,15 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
+use whole_body_servo::kinematics::{
+    ChainWorkspace, IkSettings, IkSolver, compute_forward_kinematics,
+};
 use whole_body_servo::model::{BaseKind, PositionLimits, RobotConfig};
 use whole_body_servo::sim::camera::{in_field_of_view, line_of_sight_blocked, segment_distance};
 use whole_body_servo::sim::faults::{Occlusion, PerceptionFaults};
 use whole_body_servo::sim::goal_sampling::{GoalBox, OrientationRule, uniform_rotation};
 use whole_body_servo::sim::marker_tracker::MarkerTracker;
-use whole_body_servo::sim::{BasePose, IkSettings, IkSolver, SimRobot, pose_distance, wrap_angle};
+use whole_body_servo::sim::{BasePose, SimRobot, pose_distance, wrap_angle};
 
 fn mbot() -> (RobotConfig, whole_body_servo::model::Chain) {
     let cfg =

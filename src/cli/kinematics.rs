@@ -26,9 +26,8 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         &args.q,
         chain.dof(),
         &format!(
-            "the chain {} → {} ({} joints)",
-            args.chain.root,
-            args.chain.tip,
+            "the chain {} ({} joints)",
+            args.chain.describe(),
             chain.dof()
         ),
     )?;

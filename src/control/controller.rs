@@ -5,6 +5,7 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion};
 
 use super::pose_error::{is_valid_pose, pose_error};
+use super::posture::PosturePlanner;
 use super::problem::{
     ConicProblem, LIMIT_CLEARANCE, Layout, TickData, heading_linearisation, variable_bounds,
     velocity_weight, zone,
@@ -37,6 +38,13 @@ pub struct Controller {
     limited: Vec<usize>,
     /// Scratch: the barrier cones this tick needs.
     barriers: Vec<(usize, bool)>,
+    /// Plans the posture target ([`super::PostureMode`]).
+    planner: PosturePlanner,
+    /// The posture target and weight of the last tick.
+    posture_target: Vec<f64>,
+    posture_weight: f64,
+    /// Whether the last tick followed an arm-only IK plan, with the base held still.
+    base_locked: bool,
 }
 
 /// The conic program of the last tick and its solution, for checks outside Clarabel
@@ -101,7 +109,12 @@ impl Controller {
             active_barriers(&params, &limited, &q0)
         };
         let problem = ConicProblem::new(&chain, &params, &barriers);
+        let planner = PosturePlanner::new(&chain, &params);
         let mut c = Self {
+            planner,
+            posture_target: params.posture.clone(),
+            posture_weight: params.posture_weight,
+            base_locked: false,
             out: TickOutput::new(n),
             q_last: q0.clone(),
             chain,
@@ -124,6 +137,9 @@ impl Controller {
             error: &err,
             q: &q0,
             goal_xy: [p.x, p.y],
+            posture: &c.posture_target,
+            posture_weight: c.posture_weight,
+            base_locked: false,
         };
         c.problem.fill(&c.limits, &c.params, &data);
         c.problem.build_solver().map_err(ControlError::Solver)?;
@@ -231,6 +247,13 @@ impl Controller {
             0.0
         };
         self.q_last.copy_from_slice(q);
+        let (target, weight) = self
+            .planner
+            .update(&self.params, q, goal, (pos_norm, angle));
+        self.posture_target.copy_from_slice(target);
+        self.posture_weight = weight;
+        // The plan reaches the goal with the arm alone: the base waits meanwhile.
+        self.base_locked = self.planner.has_plan();
         if !self.params.solver_fixed_structure {
             self.barriers.clear();
             for &j in &self.limited {
@@ -253,6 +276,9 @@ impl Controller {
             error: &self.tracked_error,
             q,
             goal_xy: self.goal_xy,
+            posture: &self.posture_target,
+            posture_weight: self.posture_weight,
+            base_locked: self.base_locked,
         };
         self.problem.fill(&self.limits, &self.params, &data);
         let (status, iterations, solve_time) = self.problem.solve();
@@ -277,13 +303,21 @@ impl Controller {
             .zip(&x[..n])
             .enumerate()
         {
-            let (lo, hi) = variable_bounds(layout, &self.params, &self.limits, q, i);
+            let (lo, hi) =
+                variable_bounds(layout, &self.params, &self.limits, q, i, self.base_locked);
             *out = xi.clamp(lo, hi);
         }
         self.out.base_velocity = [0.0; 3];
         for (k, var) in layout.base_vars.iter().enumerate() {
             if let Some(var) = var {
-                let (lo, hi) = variable_bounds(layout, &self.params, &self.limits, q, *var);
+                let (lo, hi) = variable_bounds(
+                    layout,
+                    &self.params,
+                    &self.limits,
+                    q,
+                    *var,
+                    self.base_locked,
+                );
                 self.out.base_velocity[k] = x[*var].clamp(lo, hi);
             }
         }
@@ -341,10 +375,10 @@ impl Controller {
             t.tracking += w6[k] * r * r;
         }
         t.damping = p.damping * dt * dt * v.iter().map(|x| x * x).sum::<f64>();
-        if p.posture_weight > 0.0 {
-            t.posture = p.posture_weight
+        if self.posture_weight > 0.0 {
+            t.posture = self.posture_weight
                 * (0..layout.n)
-                    .map(|i| (self.q_last[i] + v[i] * dt - p.posture[i]).powi(2))
+                    .map(|i| (self.q_last[i] + v[i] * dt - self.posture_target[i]).powi(2))
                     .sum::<f64>();
         }
         t.velocity_weights = v
@@ -390,6 +424,12 @@ impl Controller {
         t
     }
 
+    /// The posture target (rad or m per joint) and its weight μ used by the last tick
+    /// (an IK plan with `ik_posture_weight`, or the fixed `posture`).
+    pub fn posture_target(&self) -> (&[f64], f64) {
+        (&self.posture_target, self.posture_weight)
+    }
+
     /// The result of the last tick.
     pub fn output(&self) -> &TickOutput {
         &self.out
@@ -421,11 +461,21 @@ impl Controller {
     }
 
     /// The velocity bounds `(lo, hi)` of each decision variable at joint positions `q`
-    /// (parameter bounds; outward motion closed for a joint at or beyond a limit).
+    /// (parameter bounds; outward motion closed for a joint at or beyond a limit; base
+    /// bounds 0 while an arm-only IK plan is followed).
     /// `q` must have one value per joint.
     pub fn velocity_bounds(&self, q: &[f64]) -> Vec<(f64, f64)> {
         (0..self.problem.layout.nv)
-            .map(|i| variable_bounds(&self.problem.layout, &self.params, &self.limits, q, i))
+            .map(|i| {
+                variable_bounds(
+                    &self.problem.layout,
+                    &self.params,
+                    &self.limits,
+                    q,
+                    i,
+                    self.base_locked,
+                )
+            })
             .collect()
     }
 

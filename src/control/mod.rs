@@ -88,12 +88,15 @@ mod output;
 pub mod param_file;
 mod params;
 mod pose_error;
+mod posture;
 mod problem;
 
 pub use controller::{ConicSnapshot, Controller};
 pub use error::ControlError;
 pub use output::{CostTerms, TickInput, TickOutput, TickStatus};
 pub use param_file::{ControlConfig, OTHER_LAYER_KEYS};
-pub use params::{ControlParams, DEFAULT_JOINT_VELOCITY_LIMIT, Mode, OrientationErrorKind};
+pub use params::{
+    ControlParams, DEFAULT_JOINT_VELOCITY_LIMIT, Mode, OrientationErrorKind, PostureMode,
+};
 pub use pose_error::pose_error;
 pub use problem::LIMIT_CLEARANCE;

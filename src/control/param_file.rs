@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::{ControlError, ControlParams, Mode, OrientationErrorKind};
+use super::{ControlError, ControlParams, Mode, OrientationErrorKind, PostureMode};
 use crate::model::{BaseKind, Chain, RobotModel};
 
 /// Keys of the other layers (ROS node, perception, servo bus) that may share a
@@ -52,6 +52,12 @@ pub const CONTROL_KEYS: &[&str] = &[
     "damping",
     "posture_weight",
     "posture",
+    "posture_mode",
+    "ik_posture_weight",
+    "ik_replan_distance",
+    "ik_replan_angle",
+    "ik_stall_time",
+    "ik_limit_margin",
     "joint_limit_lambda",
     "joint_limit_beta",
     "joint_limit_margin",
@@ -95,6 +101,12 @@ struct RawParams {
     damping: Option<f64>,
     posture_weight: Option<f64>,
     posture: Option<Vec<f64>>,
+    posture_mode: Option<PostureMode>,
+    ik_posture_weight: Option<f64>,
+    ik_replan_distance: Option<f64>,
+    ik_replan_angle: Option<f64>,
+    ik_stall_time: Option<f64>,
+    ik_limit_margin: Option<f64>,
     joint_limit_lambda: Option<f64>,
     joint_limit_beta: Option<f64>,
     joint_limit_margin: Option<f64>,
@@ -251,6 +263,12 @@ impl ControlConfig {
             damping,
             posture_weight,
             posture,
+            posture_mode,
+            ik_posture_weight,
+            ik_replan_distance,
+            ik_replan_angle,
+            ik_stall_time,
+            ik_limit_margin,
             joint_limit_lambda,
             joint_limit_beta,
             barrier_inactive_lambda,

@@ -41,6 +41,25 @@ impl std::str::FromStr for Mode {
     }
 }
 
+/// Where the target of the posture term `μ‖q + q̇Δt − q_posture‖²` comes from.
+///
+/// Not in the paper: the tick's tracking term is greedy, and a 7-DoF arm pinned at a
+/// joint limit can stall away from a goal it could reach by another path (the paper's
+/// "local minima"). With [`PostureMode::Ik`], when the error stops improving the
+/// controller plans a joint configuration that reaches the goal (multi-start damped
+/// least squares within the limits, the solution nearest to the arm) and pulls the arm
+/// toward it with `ik_posture_weight` until it is there; otherwise it uses `posture`
+/// with `posture_weight`, as [`PostureMode::Fixed`] always does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PostureMode {
+    /// The fixed `posture` configuration, weighted by `posture_weight` (0 switches it off).
+    Fixed,
+    /// An IK configuration for the current goal, falling back to `posture`.
+    #[default]
+    Ik,
+}
+
 /// How the 3-D orientation part of the pose error is formed from the goal and
 /// current orientations `R_g`, `R_c` (both in the base frame), with
 /// `q_err = q_goal ⊗ q_cur⁻¹` taken with `w ≥ 0`.
@@ -101,6 +120,20 @@ pub struct ControlParams {
     pub posture_weight: f64,
     /// The posture configuration (rad or m per joint). Default: the middle of each joint's range.
     pub posture: Vec<f64>,
+    /// Where the posture term's target comes from. Default [`PostureMode::Ik`].
+    pub posture_mode: PostureMode,
+    /// Posture weight `μ` while an IK target is held ([`PostureMode::Ik`]): much larger
+    /// than `posture_weight`, it walks the arm in joint space toward a configuration
+    /// known to reach the goal, out of the tracking term's local minima. Default 1.
+    pub ik_posture_weight: f64,
+    /// The IK target is dropped when the goal (base frame) moved more than this (m). Default 0.05.
+    pub ik_replan_distance: f64,
+    /// ... or turned more than this (rad). Default 0.1.
+    pub ik_replan_angle: f64,
+    /// How long (s) the pose error may fail to improve before an IK target is planned. Default 1.
+    pub ik_stall_time: f64,
+    /// IK targets stay this far inside each joint limit (rad or m). Default 0.01.
+    pub ik_limit_margin: f64,
     /// Slope `λ` of the joint-limit barrier (eq. 2). Default 1e-4.
     pub joint_limit_lambda: f64,
     /// Shift `β` of the joint-limit barrier (eq. 2); a constant, it does not change the
@@ -209,6 +242,12 @@ impl ControlParams {
             max_angular_speed: 0.8,
             damping: 1e-3,
             posture_weight: 1e-4,
+            posture_mode: PostureMode::Ik,
+            ik_posture_weight: 1.0,
+            ik_replan_distance: 0.05,
+            ik_replan_angle: 0.1,
+            ik_stall_time: 1.0,
+            ik_limit_margin: 0.01,
             posture: limits
                 .iter()
                 .map(|l| {
@@ -309,6 +348,11 @@ impl ControlParams {
         positive("max_angular_speed", self.max_angular_speed)?;
         non_negative("damping", self.damping)?;
         non_negative("posture_weight", self.posture_weight)?;
+        non_negative("ik_posture_weight", self.ik_posture_weight)?;
+        positive("ik_replan_distance", self.ik_replan_distance)?;
+        positive("ik_replan_angle", self.ik_replan_angle)?;
+        positive("ik_stall_time", self.ik_stall_time)?;
+        non_negative("ik_limit_margin", self.ik_limit_margin)?;
         length("posture", self.posture.len(), n, "one per arm joint")?;
         for (i, &q) in self.posture.iter().enumerate() {
             finite(&format!("posture[{i}]"), q)?;

@@ -148,6 +148,12 @@ pub(crate) struct TickData<'a> {
     pub q: &'a [f64],
     /// Goal position x, y (m), for the heading barrier.
     pub goal_xy: [f64; 2],
+    /// The posture target (rad or m per arm joint) and its weight μ this tick.
+    pub posture: &'a [f64],
+    /// Weight μ of the posture term this tick.
+    pub posture_weight: f64,
+    /// Base velocities bounded to 0 this tick (an arm-only IK plan is being followed).
+    pub base_locked: bool,
 }
 
 /// Heading linearisation: `γ(v) ≈ γ₀ + gᵀ[ḃx, ḃy, ḃθ]` (degrees).
@@ -168,6 +174,7 @@ pub(crate) fn variable_bounds(
     limits: &[crate::model::PositionLimits],
     q: &[f64],
     i: usize,
+    base_locked: bool,
 ) -> (f64, f64) {
     if i < layout.n {
         let dt = params.dt();
@@ -184,7 +191,11 @@ pub(crate) fn variable_bounds(
             .iter()
             .position(|v| *v == Some(i))
             .unwrap_or(0);
-        (params.base_velocity_min[k], params.base_velocity_max[k])
+        if base_locked {
+            (0.0, 0.0)
+        } else {
+            (params.base_velocity_min[k], params.base_velocity_max[k])
+        }
     }
 }
 
@@ -353,7 +364,7 @@ impl ConicProblem {
                 if r == c {
                     s += params.damping;
                     if c < l.n {
-                        s += params.posture_weight;
+                        s += d.posture_weight;
                     }
                 }
                 pv[idx] = 2.0 * s;
@@ -368,8 +379,8 @@ impl ConicProblem {
                 s += w6[k] * j[(k, c)] * d.error[k];
             }
             self.q[c] = -2.0 * s / dt;
-            if c < l.n && params.posture_weight > 0.0 {
-                self.q[c] += 2.0 * params.posture_weight * (d.q[c] - params.posture[c]) / dt;
+            if c < l.n && d.posture_weight > 0.0 {
+                self.q[c] += 2.0 * d.posture_weight * (d.q[c] - d.posture[c]) / dt;
             }
         }
         for (k, &i) in l.l1.iter().enumerate() {
@@ -393,7 +404,7 @@ impl ConicProblem {
 
         // b: bounds, L1 caps, heading rows, cone constants.
         for i in 0..nv {
-            let (lo, hi) = variable_bounds(l, params, chain_limits, d.q, i);
+            let (lo, hi) = variable_bounds(l, params, chain_limits, d.q, i, d.base_locked);
             self.b[i] = hi;
             self.b[nv + i] = -lo;
         }

@@ -21,6 +21,7 @@
 mod error;
 mod extended_jacobian;
 mod forward;
+mod ik;
 mod jacobian;
 mod joint_step;
 mod workspace;
@@ -28,5 +29,6 @@ mod workspace;
 pub use error::KinematicsError;
 pub use extended_jacobian::ExtendedJacobian;
 pub use forward::{compute_forward_kinematics, compute_joint_frames, joint_motion};
+pub use ik::{IkSettings, IkSolver};
 pub use jacobian::compute_jacobian;
 pub use workspace::ChainWorkspace;

@@ -12,11 +12,10 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::goal_sampling::{OrientationRule, sample_goal};
-use super::ik::{IkSettings, IkSolver};
 use super::scenario::{OrientationSpec, Scenario};
 use super::trial::{FailureCause, TrialResult, TrialSpec, run_trial};
 use crate::control::{ControlConfig, ControlError, ControlParams, Mode};
-use crate::kinematics::{ChainWorkspace, compute_forward_kinematics};
+use crate::kinematics::{ChainWorkspace, IkSettings, IkSolver, compute_forward_kinematics};
 use crate::model::{BaseKind, Chain, ModelError, RobotConfig};
 
 /// What can stop an experiment before it runs.

@@ -3,21 +3,20 @@
 //! An ideal-velocity model of the robot ([`SimRobot`]: joints integrated and
 //! clamped, base pose integrated in odom), the controller run at its own rate on
 //! simulated time ([`run_trial`]), optional real-robot faults ([`Faults`]), goal
-//! generation by the paper's protocol ([`goal_sampling`], [`IkSolver`]) and the
+//! generation by the paper's protocol ([`goal_sampling`], with
+//! [`crate::kinematics::IkSolver`] for reachability) and the
 //! scenarios and their runner ([`scenario`], [`experiment`]).
 
 pub mod camera;
 pub mod experiment;
 pub mod faults;
 pub mod goal_sampling;
-mod ik;
 pub mod marker_tracker;
 pub mod plots;
 pub mod robot_state;
 pub mod scenario;
 mod trial;
 
-pub use ik::{IkSettings, IkSolver, pose_error};
 pub use robot_state::{BasePose, SimRobot, wrap_angle};
 pub use trial::{
     EeSource, FailureCause, Faults, TraceSample, TrialResult, TrialSpec, pose_distance, run_trial,

@@ -1,11 +1,12 @@
 //! Numerical inverse kinematics: multi-start damped least squares within the
-//! joint limits. The experiments use it as the paper did: to reject goal poses
-//! the arm cannot reach, before a trial starts.
+//! joint limits (shrunk by an optional margin). The experiments use it as the
+//! paper did, to reject goal poses the arm cannot reach; the controller uses it
+//! to plan its posture target (see `control::posture`).
 
 use nalgebra::{Isometry3, Matrix6, UnitQuaternion, Vector6};
 use rand::RngExt;
 
-use crate::kinematics::{ChainWorkspace, compute_jacobian};
+use super::{ChainWorkspace, compute_jacobian};
 use crate::model::{Chain, PositionLimits};
 
 /// Settings of [`IkSolver`].
@@ -23,6 +24,8 @@ pub struct IkSettings {
     pub position_tolerance: f64,
     /// Orientation tolerance of a solution (rad).
     pub orientation_tolerance: f64,
+    /// Solutions stay this far inside each joint limit (rad or m).
+    pub limit_margin: f64,
 }
 
 impl Default for IkSettings {
@@ -34,6 +37,7 @@ impl Default for IkSettings {
             max_step: 0.3,
             position_tolerance: 1e-3,
             orientation_tolerance: 5e-3,
+            limit_margin: 0.0,
         }
     }
 }
@@ -48,8 +52,8 @@ pub struct IkSolver {
     q: Vec<f64>,
 }
 
-/// The pose error `[p_goal − p; log(R_goal·Rᵀ)]` (m, rad), base frame.
-pub fn pose_error(goal: &Isometry3<f64>, current: &Isometry3<f64>) -> Vector6<f64> {
+/// The pose error `[p_goal − p; log(R_goal·Rᵀ)]` (m, rad), root frame.
+fn pose_error(goal: &Isometry3<f64>, current: &Isometry3<f64>) -> Vector6<f64> {
     let dp = goal.translation.vector - current.translation.vector;
     let dr = (goal.rotation * current.rotation.inverse()).scaled_axis();
     Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
@@ -57,13 +61,33 @@ pub fn pose_error(goal: &Isometry3<f64>, current: &Isometry3<f64>) -> Vector6<f6
 
 impl IkSolver {
     /// A solver for `chain`; continuous joints are sampled in `[−π, π]`.
+    ///
+    /// ```
+    /// use whole_body_servo::kinematics::{IkSettings, IkSolver};
+    /// use whole_body_servo::model::RobotModel;
+    /// use rand::SeedableRng;
+    /// let model = RobotModel::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.urdf")).unwrap();
+    /// let chain = model.chain("base_link", "left_arm_virtual_endeffector").unwrap();
+    /// let mut ik = IkSolver::new(&chain, IkSettings::default());
+    /// let far = nalgebra::Isometry3::translation(3.0, 0.0, 0.5);
+    /// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    /// assert!(ik.solve(&far, &[0.0; 7], &mut rng).is_none());
+    /// ```
     pub fn new(chain: &Chain, settings: IkSettings) -> Self {
         let limits = chain
             .position_limits()
             .into_iter()
-            .map(|l| PositionLimits {
-                lower: l.lower.max(-std::f64::consts::PI),
-                upper: l.upper.min(std::f64::consts::PI),
+            .map(|l| {
+                let (lower, upper) = (
+                    l.lower.max(-std::f64::consts::PI),
+                    l.upper.min(std::f64::consts::PI),
+                );
+                // A margin larger than half the range collapses to the middle.
+                let m = settings.limit_margin.max(0.0).min(0.5 * (upper - lower));
+                PositionLimits {
+                    lower: lower + m,
+                    upper: upper - m,
+                }
             })
             .collect();
         Self {
@@ -98,6 +122,26 @@ impl IkSolver {
             }
         }
         None
+    }
+
+    /// One start: from `seed` (clamped into the limits) when it has one value per
+    /// joint, otherwise from a uniform random configuration. `None` if it did not converge.
+    pub fn solve_once(
+        &mut self,
+        goal: &Isometry3<f64>,
+        seed: &[f64],
+        rng: &mut impl RngExt,
+    ) -> Option<Vec<f64>> {
+        if seed.len() == self.q.len() {
+            for (q, (s, l)) in self.q.iter_mut().zip(seed.iter().zip(&self.limits)) {
+                *q = l.clamp(*s);
+            }
+        } else {
+            for (q, l) in self.q.iter_mut().zip(&self.limits) {
+                *q = l.lower + (l.upper - l.lower) * rng.random::<f64>();
+            }
+        }
+        self.descend(goal).then(|| self.q.clone())
     }
 
     fn descend(&mut self, goal: &Isometry3<f64>) -> bool {
