@@ -2,6 +2,8 @@
 //! this file only declares them and maps errors to exit codes
 //! (0 ok, 1 failure or check failed, 2 bad arguments / bad input).
 
+mod dynamixel_emulator;
+mod experiment;
 mod kinematics;
 #[cfg(feature = "kdl")]
 mod parity;
@@ -21,8 +23,13 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run the paper's experiments on the kinematic simulator: table, JSON, plots.
+    Experiment(experiment::Args),
     /// Forward kinematics and Jacobian of a chain at one configuration, as JSON.
     Kinematics(kinematics::Args),
+    /// Emulated Dynamixel servos of a joint table behind a pty (for tests).
+    #[command(hide = true)]
+    DynamixelEmulator(dynamixel_emulator::Args),
     /// Compare FK and Jacobians against orocos KDL on random configurations.
     #[cfg(feature = "kdl")]
     Parity(parity::Args),
@@ -36,7 +43,9 @@ pub(crate) struct UsageError(pub String);
 pub(crate) fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Experiment(args) => experiment::run(args),
         Command::Kinematics(args) => kinematics::run(args),
+        Command::DynamixelEmulator(args) => dynamixel_emulator::run(args),
         #[cfg(feature = "kdl")]
         Command::Parity(args) => parity::run(args),
     };
