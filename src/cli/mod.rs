@@ -2,6 +2,8 @@
 //! this file only declares them and maps errors to exit codes
 //! (0 ok, 1 failure or check failed, 2 bad arguments / bad input).
 
+#[cfg(feature = "ros")]
+mod dynamixel;
 mod dynamixel_emulator;
 mod experiment;
 mod kinematics;
@@ -27,6 +29,9 @@ enum Command {
     Experiment(experiment::Args),
     /// Forward kinematics and Jacobian of a chain at one configuration, as JSON.
     Kinematics(kinematics::Args),
+    /// ROS node: Dynamixel servo velocity driver (per-joint commands in, joint_states out).
+    #[cfg(feature = "ros")]
+    Dynamixel(dynamixel::Args),
     /// Emulated Dynamixel servos of a joint table behind a pty (for tests).
     #[command(hide = true)]
     DynamixelEmulator(dynamixel_emulator::Args),
@@ -45,6 +50,8 @@ pub(crate) fn main() -> ExitCode {
     let result = match cli.command {
         Command::Experiment(args) => experiment::run(args),
         Command::Kinematics(args) => kinematics::run(args),
+        #[cfg(feature = "ros")]
+        Command::Dynamixel(args) => dynamixel::run(args),
         Command::DynamixelEmulator(args) => dynamixel_emulator::run(args),
         #[cfg(feature = "kdl")]
         Command::Parity(args) => parity::run(args),

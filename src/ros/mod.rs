@@ -30,6 +30,7 @@
 //! * Parameters: `rosrust::param("~")?.get::<serde_norway::Value>()` returns the whole
 //!   private namespace ([`params::private_params_as_yaml`]). (tested)
 
+pub mod dynamixel_node;
 pub mod joint_state_cache;
 pub mod msgs;
 pub mod params;
