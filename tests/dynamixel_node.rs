@@ -1,0 +1,290 @@
+//! The Dynamixel driver node (`whole_body_servo dynamixel`) on a real roscore, against
+//! the emulated Cyton Gamma 1500 servos (`whole_body_servo dynamixel-emulator`, a pty,
+//! real time), with rostopic and rospy peers. Each test has its own roscore.
+#![cfg(feature = "ros")]
+
+mod dynamixel_node_support;
+mod support;
+
+use std::time::Duration;
+
+use dynamixel_node_support::{
+    BINARY, Emulator, Recorder, publish_velocity, start_driver, test_table, wall_now,
+};
+use support::ros_harness::Roscore;
+
+const TIMEOUT: Duration = Duration::from_secs(60);
+const STATUS: &str = "/dynamixel/status";
+
+/// One speed unit of an MX servo in joint mode (the "hold" speed), rad/s.
+const HOLD_SPEED: f64 = 0.0120;
+
+#[test]
+fn commands_move_the_emulated_joints_and_joint_states_show_it() {
+    let core = Roscore::start();
+    let dir = tempfile::tempdir().unwrap();
+    let table = test_table(dir.path());
+    let mut emulator = Emulator::start(&table, &dir.path().join("ttyCyton"));
+    let recorder = Recorder::start(
+        &core,
+        &["/joint_states:JointState", &format!("{STATUS}:String")],
+    );
+    let port = format!("_port:={}", emulator.link.display());
+    let mut node = start_driver(&core, &["--config", table.to_str().unwrap(), &port]);
+    recorder.wait_string(STATUS, "state: running", TIMEOUT);
+
+    let _up = publish_velocity(&core, "left_arm_joint0", 0.4, 20);
+    let _down = publish_velocity(&core, "left_arm_joint3", -0.4, 20);
+    let states = recorder.wait_joint_states("/joint_states", TIMEOUT, "joint0 > 0.3 rad", |s| {
+        s.last()
+            .is_some_and(|m| m.position_of("left_arm_joint0") > 0.3)
+    });
+    let last = states.last().unwrap();
+    assert_eq!(
+        last.name,
+        (0..7)
+            .map(|j| format!("left_arm_joint{j}"))
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(last.effort.len(), 7);
+    assert!(
+        (last.velocity_of("left_arm_joint0") - 0.4).abs() < 0.05,
+        "{last:?}"
+    );
+    assert!(last.position_of("left_arm_joint3") < -0.2, "{last:?}");
+    assert!(
+        (last.velocity_of("left_arm_joint3") + 0.4).abs() < 0.05,
+        "{last:?}"
+    );
+    for joint in [1, 2, 4, 5, 6] {
+        let name = format!("left_arm_joint{joint}");
+        assert!(last.position_of(&name).abs() < 2e-3, "{name}: {last:?}");
+    }
+    // The emulated servo really moved: its angle is at least what joint_states said.
+    let servo = emulator.state(1);
+    assert!(servo.torque);
+    assert!(
+        servo.angle >= last.position_of("left_arm_joint0") - 1e-3,
+        "{servo:?}"
+    );
+    assert!((servo.velocity - 0.4).abs() < 0.02, "{servo:?}");
+    // Published at the table's 50 Hz (loose: a loaded machine).
+    let recent: Vec<_> = states
+        .iter()
+        .filter(|m| m.received > last.received - 2.0)
+        .collect();
+    assert!(
+        recent.len() > 40,
+        "{} messages in the last 2 s",
+        recent.len()
+    );
+
+    // SIGINT while the commands keep coming: the node stops every servo and exits 0.
+    let status = node.stop();
+    assert!(
+        status.contains("exit status: 0"),
+        "{status}:\n{}",
+        node.output()
+    );
+    let servo = emulator.state(1);
+    assert!(servo.velocity.abs() <= HOLD_SPEED, "{servo:?}");
+    let servo = emulator.state(4);
+    assert!(servo.velocity.abs() <= HOLD_SPEED, "{servo:?}");
+    recorder.wait_string(STATUS, "state: stopped (shutdown)", TIMEOUT);
+}
+
+#[test]
+fn a_command_older_than_the_timeout_stops_the_joint() {
+    let core = Roscore::start();
+    let dir = tempfile::tempdir().unwrap();
+    let table = test_table(dir.path());
+    let mut emulator = Emulator::start(&table, &dir.path().join("ttyCyton"));
+    let recorder = Recorder::start(
+        &core,
+        &["/joint_states:JointState", &format!("{STATUS}:String")],
+    );
+    let port = format!("_port:={}", emulator.link.display());
+    let _node = start_driver(&core, &["--config", table.to_str().unwrap(), &port]);
+    recorder.wait_string(STATUS, "state: running", TIMEOUT);
+
+    // One message only (rostopic pub -1): the joint moves for command_timeout (0.25 s).
+    let mut once = core.command("rostopic");
+    once.args([
+        "pub",
+        "-1",
+        "/left_arm_joint1_velocity_controller/command",
+        "std_msgs/Float64",
+        "data: 0.5",
+    ]);
+    let once = core.spawn("rostopic pub -1", once);
+    let line = recorder.wait_string(
+        STATUS,
+        "left_arm_joint1: velocity command timed out",
+        TIMEOUT,
+    );
+    assert_eq!(
+        line,
+        "event: joint left_arm_joint1: velocity command timed out, stopped"
+    );
+    // The joint-mode hold settles within one cycle's travel at one speed unit (< 1 s).
+    std::thread::sleep(Duration::from_secs(2));
+    let before = emulator.state(2);
+    let t0 = wall_now();
+    std::thread::sleep(Duration::from_millis(500));
+    let after = emulator.state(2);
+    assert!(before.velocity.abs() <= HOLD_SPEED, "{before:?}");
+    assert!(
+        (after.angle - before.angle).abs() < 1e-3,
+        "{before:?} → {after:?}"
+    );
+    // It moved about 0.5 rad/s × 0.25 s before it stopped.
+    assert!(after.angle > 0.05 && after.angle < 0.35, "{after:?}");
+    let states = recorder.wait_joint_states("/joint_states", TIMEOUT, "a state after t0", |s| {
+        s.iter().any(|m| m.received > t0)
+    });
+    let seen = states.iter().rev().find(|m| m.received > t0).unwrap();
+    assert!(
+        (seen.position_of("left_arm_joint1") - after.angle).abs() < 2e-3,
+        "{seen:?}"
+    );
+    assert!(
+        seen.velocity_of("left_arm_joint1").abs() <= HOLD_SPEED,
+        "{seen:?}"
+    );
+    drop(once);
+}
+
+#[test]
+fn a_bad_joint_table_or_parameter_is_refused_with_a_clear_error() {
+    let core = Roscore::start();
+    let dir = tempfile::tempdir().unwrap();
+    let table = test_table(dir.path());
+    let duplicate = dir.path().join("duplicate_id.yaml");
+    let text = std::fs::read_to_string(&table)
+        .unwrap()
+        .replace("id: 5,", "id: 3,");
+    std::fs::write(&duplicate, text).unwrap();
+    let expected = "servo id 3 is used by both left_arm_joint2 and left_arm_joint4";
+
+    // Through the ~config parameter (read from the master) ...
+    let config = format!("_config:={}", duplicate.display());
+    let finished = core
+        .spawn_node(BINARY, ["dynamixel", config.as_str()])
+        .wait_finished(TIMEOUT);
+    assert_eq!(finished.status.code(), Some(2), "{finished:?}");
+    assert!(finished.stderr.contains(expected), "{finished:?}");
+    assert!(
+        finished.stderr.contains(&duplicate.display().to_string()),
+        "{finished:?}"
+    );
+    // ... and through --config (checked before ROS starts).
+    let finished = core
+        .spawn_node(
+            BINARY,
+            ["dynamixel", "--config", duplicate.to_str().unwrap()],
+        )
+        .wait_finished(TIMEOUT);
+    assert_eq!(finished.status.code(), Some(2), "{finished:?}");
+    assert!(finished.stderr.contains(expected), "{finished:?}");
+    // A bad parameter is named.
+    let finished = core
+        .spawn_node(
+            BINARY,
+            [
+                "dynamixel",
+                "--config",
+                table.to_str().unwrap(),
+                "_baud_rate:=fast",
+            ],
+        )
+        .wait_finished(TIMEOUT);
+    assert_eq!(finished.status.code(), Some(2), "{finished:?}");
+    assert!(
+        finished
+            .stderr
+            .contains("parameter ~baud_rate = fast: must be a positive integer (bit/s)"),
+        "{finished:?}"
+    );
+}
+
+#[test]
+fn an_injected_servo_fault_is_reported_naming_the_id_and_e_reset_recovers() {
+    let core = Roscore::start();
+    let dir = tempfile::tempdir().unwrap();
+    let table = test_table(dir.path());
+    let mut emulator = Emulator::start(&table, &dir.path().join("ttyCyton"));
+    let recorder = Recorder::start(
+        &core,
+        &["/joint_states:JointState", &format!("{STATUS}:String")],
+    );
+    let port = format!("_port:={}", emulator.link.display());
+    let node = start_driver(&core, &["--config", table.to_str().unwrap(), &port]);
+    recorder.wait_string(STATUS, "state: running", TIMEOUT);
+    let _command = publish_velocity(&core, "left_arm_joint0", 0.3, 20);
+    recorder.wait_joint_states("/joint_states", TIMEOUT, "joint0 moving", |s| {
+        s.last()
+            .is_some_and(|m| m.position_of("left_arm_joint0") > 0.05)
+    });
+
+    // Servo 4 (left_arm_joint3) reports an overload (and drops its torque).
+    emulator.command("hardware 4 32");
+    let line = recorder.wait_string(STATUS, "state: faulted", TIMEOUT);
+    assert!(
+        line.starts_with(
+            "state: faulted: joint left_arm_joint3 (servo 4): hardware error: overload"
+        ),
+        "{line}"
+    );
+    assert!(line.contains("e_reset"), "{line}");
+    // Every servo is stopped although joint0's command keeps coming.
+    std::thread::sleep(Duration::from_millis(300));
+    let servo = emulator.state(1);
+    assert!(servo.velocity.abs() <= HOLD_SPEED, "{servo:?}");
+    let stopped_at = servo.angle;
+    // The ROS log has it too (rosrust logs to the console and /rosout).
+    let output = node.output();
+    assert!(
+        output.contains("ERROR") && output.contains("joint left_arm_joint3 (servo 4)"),
+        "{output}"
+    );
+
+    // The fault clears; e_reset sets the servos up again and joint0 moves on.
+    emulator.command("clear 4");
+    let mut reset = core.command("rostopic");
+    reset.args([
+        "pub",
+        "-1",
+        "/dynamixel/event_in",
+        "std_msgs/String",
+        "data: e_reset",
+    ]);
+    let reset = core.spawn("rostopic pub e_reset", reset);
+    recorder.wait_string(
+        STATUS,
+        "event: e_reset: setting the servos up again",
+        TIMEOUT,
+    );
+    let running = recorder.strings(STATUS);
+    let fault_at = running
+        .iter()
+        .position(|s| s.starts_with("state: faulted"))
+        .unwrap();
+    let deadline = std::time::Instant::now() + TIMEOUT;
+    while !recorder.strings(STATUS)[fault_at..]
+        .iter()
+        .any(|s| s == "state: running")
+    {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "{:?}",
+            recorder.strings(STATUS)
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    recorder.wait_joint_states("/joint_states", TIMEOUT, "joint0 moving again", |s| {
+        s.last()
+            .is_some_and(|m| m.position_of("left_arm_joint0") > stopped_at + 0.1)
+    });
+    assert!(emulator.state(4).torque);
+    drop(reset);
+}
