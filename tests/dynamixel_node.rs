@@ -288,3 +288,68 @@ fn an_injected_servo_fault_is_reported_naming_the_id_and_e_reset_recovers() {
     assert!(emulator.state(4).torque);
     drop(reset);
 }
+
+#[test]
+fn the_launch_file_starts_the_driver_with_the_table_and_port() {
+    let core = Roscore::start();
+    let dir = tempfile::tempdir().unwrap();
+    let table = test_table(dir.path());
+    let emulator = Emulator::start(&table, &dir.path().join("ttyCyton"));
+    // A package directory for roslaunch/rospack: this repository's files, and the
+    // binary under test as the package's only `whole_body_servo` executable.
+    let package = dir.path().join("whole_body_servo");
+    std::fs::create_dir(&package).unwrap();
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::copy(repo.join("package.xml"), package.join("package.xml")).unwrap();
+    for folder in ["launch", "config", "robots"] {
+        std::os::unix::fs::symlink(repo.join(folder), package.join(folder)).unwrap();
+    }
+    std::os::unix::fs::symlink(BINARY, package.join("whole_body_servo")).unwrap();
+    let recorder = Recorder::start(
+        &core,
+        &["/joint_states:JointState", &format!("{STATUS}:String")],
+    );
+
+    let mut launch = core.command("roslaunch");
+    launch
+        .env("ROS_PACKAGE_PATH", &package)
+        .arg(package.join("launch/cyton_dynamixel.launch"))
+        .arg(format!("config:={}", table.display()))
+        .arg(format!("port:={}", emulator.link.display()))
+        .arg("robot_state_publisher:=true");
+    let mut launch = core.spawn("roslaunch", launch);
+    let line = recorder.wait_string(STATUS, "state: running", TIMEOUT);
+    assert_eq!(line, "state: running", "{}", launch.output());
+    let _command = publish_velocity(&core, "left_arm_joint6", -0.5, 20);
+    recorder.wait_joint_states("/joint_states", TIMEOUT, "joint6 < -0.2 rad", |s| {
+        s.last()
+            .is_some_and(|m| m.position_of("left_arm_joint6") < -0.2)
+    });
+    // robot_state_publisher turns the driver's joint_states into the arm's tf.
+    assert!(
+        core.wait_for_publisher("/tf", "/robot_state_publisher", TIMEOUT),
+        "{}",
+        launch.output()
+    );
+    let port_param = core.run(
+        {
+            let mut get = core.command("rosparam");
+            get.args(["get", "/dynamixel/port"]);
+            get
+        },
+        TIMEOUT,
+    );
+    port_param.assert_success("rosparam get");
+    assert_eq!(
+        port_param.stdout.trim(),
+        emulator.link.display().to_string()
+    );
+    // Stopping roslaunch stops the node, which stops the servos.
+    let status = launch.stop();
+    assert!(
+        status.contains("exit status: 0"),
+        "{status}:\n{}",
+        launch.output()
+    );
+    recorder.wait_string(STATUS, "state: stopped (shutdown)", TIMEOUT);
+}

@@ -10,6 +10,9 @@
 //!   layout, e.g. 32 = overload) and turns its torque off, as a real servo does;
 //! * `silent <id>`: servo `id` stops answering;
 //! * `clear <id>`: servo `id` answers normally again (torque stays as the driver left it);
+//! * `position <id> <angle>`: moves servo `id` to servo angle `angle` (rad from the
+//!   centre tick), as if pushed by hand (e.g. a start configuration before the driver
+//!   runs);
 //! * `state <id>`: answers `ok state <id> <angle> <velocity> <torque>`, the servo angle
 //!   (rad from the centre tick), the velocity its registers command (rad/s) and whether
 //!   torque is on (0/1).
@@ -108,6 +111,16 @@ fn execute(bus: &EmulatedBus, ids: &[u8], line: &str) -> Result<String, String> 
             bus.set_faults(id, ServoFaults::default());
             Ok(line.trim().to_owned())
         }
+        Some("position") => {
+            let id = id(words.get(1))?;
+            let angle: f64 = words
+                .get(2)
+                .and_then(|w| w.parse().ok())
+                .filter(|a: &f64| a.is_finite())
+                .ok_or_else(|| format!("{line:?}: servo angle (rad) missing"))?;
+            bus.set_position(id, angle);
+            Ok(line.trim().to_owned())
+        }
         Some("state") => {
             let id = id(words.get(1))?;
             let snapshot = bus
@@ -121,7 +134,7 @@ fn execute(bus: &EmulatedBus, ids: &[u8], line: &str) -> Result<String, String> 
             ))
         }
         _ => Err(format!(
-            "{line:?}: unknown command (hardware ID BITS | silent ID | clear ID | state ID)"
+            "{line:?}: unknown command (hardware ID BITS | silent ID | clear ID | position ID RAD | state ID)"
         )),
     }
 }
