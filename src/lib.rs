@@ -21,6 +21,6 @@ pub mod control;
 pub mod dynamixel;
 pub mod kinematics;
 pub mod model;
-pub mod sim;
 #[cfg(feature = "ros")]
 pub mod ros;
+pub mod sim;

@@ -5,6 +5,8 @@
 mod dynamixel_emulator;
 mod experiment;
 mod kinematics;
+#[cfg(feature = "ros")]
+mod node;
 #[cfg(feature = "kdl")]
 mod parity;
 mod q_arg;
@@ -33,6 +35,9 @@ enum Command {
     /// Compare FK and Jacobians against orocos KDL on random configurations.
     #[cfg(feature = "kdl")]
     Parity(parity::Args),
+    /// The controller as a ROS 1 node (ROS arguments `__name:=`, `a:=b`, `_p:=v` accepted).
+    #[cfg(feature = "ros")]
+    Node(node::Args),
 }
 
 /// An error that is the user's input: reported with exit code 2.
@@ -41,6 +46,10 @@ enum Command {
 pub(crate) struct UsageError(pub String);
 
 pub(crate) fn main() -> ExitCode {
+    // ROS arguments (`__name:=x`, `topic:=other`, `_param:=value`) are rosrust's.
+    #[cfg(feature = "ros")]
+    let cli = Cli::parse_from(rosrust::args());
+    #[cfg(not(feature = "ros"))]
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Experiment(args) => experiment::run(args),
@@ -48,6 +57,8 @@ pub(crate) fn main() -> ExitCode {
         Command::DynamixelEmulator(args) => dynamixel_emulator::run(args),
         #[cfg(feature = "kdl")]
         Command::Parity(args) => parity::run(args),
+        #[cfg(feature = "ros")]
+        Command::Node(args) => node::run(args),
     };
     match result {
         Ok(code) => code,

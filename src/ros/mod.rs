@@ -32,6 +32,7 @@
 
 pub mod joint_state_cache;
 pub mod msgs;
+pub mod node;
 pub mod params;
 mod stamp;
 pub mod tf;

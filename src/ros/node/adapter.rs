@@ -1,0 +1,337 @@
+//! The rosrust adapter of the controller node: reads parameters and the robot model,
+//! subscribes the inputs into the [`JointStateCache`] / [`TfBuffer`], runs
+//! [`NodeCore::tick`] on a timer (or on each `/joint_states`), and publishes the
+//! report. All decisions are in [`NodeCore`]; this file only moves messages.
+
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::{Duration, Instant};
+
+use super::core::{NodeCore, TickReport};
+use super::goal::PoseGoal;
+use super::messages::{diagnostics, group_command, markers, twist};
+use super::settings::{JointCommand, NodeSettings, SettingsError, Trigger};
+use super::state::{CommandKind, EventOut};
+use crate::control::{ControlError, Mode};
+use crate::model::{Chain, RobotModel};
+use crate::ros::Stamp;
+use crate::ros::joint_state_cache::JointStateCache;
+use crate::ros::msgs::{
+    diagnostic_msgs, geometry_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
+};
+use crate::ros::params::{ParamError, private_params_as_yaml};
+use crate::ros::tf::{TfBuffer, isometry_from_pose_msg};
+
+/// Why the node could not start or stopped with an error.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum NodeError {
+    /// rosrust could not register with the master.
+    #[error("cannot connect to the ROS master: {0}")]
+    Init(String),
+    /// The private parameters could not be read.
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    /// A node parameter is invalid.
+    #[error("invalid parameter: {0}")]
+    Settings(#[from] SettingsError),
+    /// A controller parameter is invalid (or the robot model does not fit it).
+    #[error("invalid controller parameter: {0}")]
+    Control(#[from] ControlError),
+    /// The robot model could not be loaded.
+    #[error("robot model: {0}")]
+    Model(String),
+    /// A publisher or subscriber could not be created.
+    #[error("ROS: {0}")]
+    Ros(String),
+}
+
+impl NodeError {
+    /// Whether the user's configuration is at fault (parameters, model): exit code 2.
+    #[must_use]
+    pub fn is_configuration_error(&self) -> bool {
+        matches!(self, Self::Settings(_) | Self::Control(_) | Self::Model(_))
+    }
+}
+
+enum Wake {
+    Joints,
+    Event(String),
+    Pose(PoseGoal),
+}
+
+fn now() -> Stamp {
+    Stamp::from_ros(rosrust::now())
+}
+
+fn ros_err(what: &str, e: impl std::fmt::Display) -> NodeError {
+    NodeError::Ros(format!("{what}: {e}"))
+}
+
+/// Logs the first few occurrences of a repeated problem, then every 100th.
+#[derive(Default)]
+struct Throttle(std::sync::atomic::AtomicU64);
+
+impl Throttle {
+    fn due(&self) -> bool {
+        let k = self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        k <= 5 || k % 100 == 0
+    }
+}
+
+/// The robot model: `~urdf_file` when given, else the URDF text of `/robot_description`.
+fn load_chain(settings: &NodeSettings, base: &str, tip: &str) -> Result<Chain, NodeError> {
+    let model = match &settings.urdf_file {
+        Some(path) => RobotModel::from_urdf_file(path)
+            .map_err(|e| NodeError::Model(format!("~urdf_file '{path}': {e}")))?,
+        None => {
+            let param = rosrust::param("robot_description")
+                .ok_or_else(|| NodeError::Model("bad name robot_description".into()))?;
+            let text: String = param.get().map_err(|e| {
+                NodeError::Model(format!(
+                    "no ~urdf_file given and {} is not readable ({e}): set one of them",
+                    param.name()
+                ))
+            })?;
+            RobotModel::from_urdf_str(&text)
+                .map_err(|e| NodeError::Model(format!("{}: {e}", param.name())))?
+        }
+    };
+    model
+        .chain(base, tip)
+        .map_err(|e| NodeError::Model(e.to_string()))
+}
+
+/// Command publishers.
+struct Commands {
+    cmd_vel: Option<rosrust::Publisher<geometry_msgs::Twist>>,
+    per_joint: Vec<rosrust::Publisher<std_msgs::Float64>>,
+    group: Option<rosrust::Publisher<std_msgs::Float64MultiArray>>,
+}
+
+impl Commands {
+    fn send(&self, joint_velocities: &[f64], base_velocity: [f64; 3]) {
+        if let Some(p) = &self.cmd_vel {
+            let _ = p.send(twist(base_velocity));
+        }
+        for (p, v) in self.per_joint.iter().zip(joint_velocities) {
+            let _ = p.send(std_msgs::Float64 { data: *v });
+        }
+        if let Some(p) = &self.group {
+            let _ = p.send(group_command(joint_velocities));
+        }
+    }
+
+    fn zero(&self, n: usize) {
+        self.send(&vec![0.0; n], [0.0; 3]);
+    }
+}
+
+/// Runs the controller node until SIGINT/SIGTERM (rosrust's handler) and then sends
+/// a zero command. `default_name` is the node name unless `__name:=` is given.
+///
+/// # Errors
+/// [`NodeError`]: no master, invalid parameters or model, ROS set-up failures.
+pub fn run(default_name: &str) -> Result<(), NodeError> {
+    rosrust::try_init(default_name).map_err(|e| NodeError::Init(e.to_string()))?;
+    let (settings, config) = NodeSettings::from_private_params(&private_params_as_yaml()?)?;
+    let chain = load_chain(&settings, config.base_frame(), config.ee_frame())?;
+    let params = config.params(&chain)?;
+    let mut core = NodeCore::new(chain, params, settings.clone(), now())?;
+    let n = core.joint_names().len();
+    let base_frame = core.params().base_frame.clone();
+    let node_name = rosrust::name();
+
+    let commands = Commands {
+        cmd_vel: match core.params().mode {
+            Mode::ArmBase => {
+                Some(rosrust::publish("cmd_vel", 1).map_err(|e| ros_err("cmd_vel", e))?)
+            }
+            Mode::Arm => None,
+        },
+        per_joint: match settings.joint_command {
+            JointCommand::PerJoint => core
+                .joint_names()
+                .iter()
+                .map(|j| {
+                    let topic = format!("{j}_velocity_controller/command");
+                    rosrust::publish(&topic, 1).map_err(|e| ros_err(&topic, e))
+                })
+                .collect::<Result<_, _>>()?,
+            JointCommand::Group => Vec::new(),
+        },
+        group: match settings.joint_command {
+            JointCommand::Group => Some(
+                rosrust::publish(&settings.joint_group_command_topic, 1)
+                    .map_err(|e| ros_err(&settings.joint_group_command_topic, e))?,
+            ),
+            JointCommand::PerJoint => None,
+        },
+    };
+    let event_out = rosrust::publish::<std_msgs::String>("~event_out", 10)
+        .map_err(|e| ros_err("~event_out", e))?;
+    let diagnostics_out = rosrust::publish::<diagnostic_msgs::DiagnosticArray>("~diagnostics", 10)
+        .map_err(|e| ros_err("~diagnostics", e))?;
+    let markers_out = rosrust::publish::<visualization_msgs::MarkerArray>("~markers", 1)
+        .map_err(|e| ros_err("~markers", e))?;
+
+    let cache = Arc::new(Mutex::new(JointStateCache::new()));
+    let tf = Arc::new(Mutex::new(TfBuffer::default()));
+    let (wake, woken) = mpsc::channel::<Wake>();
+    let js_trigger = settings.trigger == Trigger::JointStates;
+    let _joint_states = {
+        let (cache, wake) = (Arc::clone(&cache), wake.clone());
+        let throttle = Throttle::default();
+        rosrust::subscribe("joint_states", 20, move |msg: sensor_msgs::JointState| {
+            let result = cache
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .update_from_msg(&msg, now());
+            match result {
+                Ok(()) if js_trigger => {
+                    let _ = wake.send(Wake::Joints);
+                }
+                Ok(()) => {}
+                Err(e) if throttle.due() => {
+                    rosrust::ros_warn!("joint_states ignored: {e}");
+                }
+                Err(_) => {}
+            }
+        })
+        .map_err(|e| ros_err("joint_states", e))?
+    };
+    let _tf_subscribers = [("/tf", false), ("/tf_static", true)]
+        .into_iter()
+        .map(|(topic, is_static)| {
+            let tf = Arc::clone(&tf);
+            let throttle = Throttle::default();
+            rosrust::subscribe(topic, 100, move |msg: tf2_msgs::TFMessage| {
+                let errors = tf
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner)
+                    .insert_tf_message(&msg, is_static);
+                for e in errors {
+                    if throttle.due() {
+                        rosrust::ros_warn!("{topic}: {e}");
+                    }
+                }
+            })
+            .map_err(|e| ros_err(topic, e))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let _event_in = {
+        let wake = wake.clone();
+        rosrust::subscribe("~event_in", 10, move |msg: std_msgs::String| {
+            let _ = wake.send(Wake::Event(msg.data));
+        })
+        .map_err(|e| ros_err("~event_in", e))?
+    };
+    let _goal_pose = {
+        let wake = wake.clone();
+        let topic = settings.goal_pose_topic.clone();
+        rosrust::subscribe(&topic.clone(), 1, move |msg: geometry_msgs::PoseStamped| {
+            match isometry_from_pose_msg(&msg.pose, &msg.header.frame_id, "goal_pose") {
+                Ok(frame_t_goal) => {
+                    let stamp = match Stamp::from_ros(msg.header.stamp) {
+                        s if s.is_zero() => now(),
+                        s => s,
+                    };
+                    let _ = wake.send(Wake::Pose(PoseGoal {
+                        frame: msg.header.frame_id.trim_start_matches('/').to_owned(),
+                        frame_t_goal,
+                        stamp,
+                    }));
+                }
+                Err(e) => {
+                    rosrust::ros_warn!("{topic}: ignored: {e}");
+                }
+            }
+        })
+        .map_err(|e| ros_err(&settings.goal_pose_topic, e))?
+    };
+    drop(wake);
+    rosrust::ros_info!(
+        "{node_name}: {} joints, mode {}, {} Hz, goal frame '{}' in '{base_frame}', {}",
+        n,
+        core.params().mode.as_str(),
+        core.params().rate,
+        settings.goal_frame,
+        if settings.autostart {
+            "running (autostart)"
+        } else {
+            "idle until e_start"
+        }
+    );
+
+    let publish = |report: &TickReport| {
+        match report.command {
+            CommandKind::Nothing => {}
+            CommandKind::Zero | CommandKind::Move => {
+                commands.send(&report.joint_velocities, report.base_velocity);
+            }
+        }
+        if let Some(event) = report.event {
+            let _ = event_out.send(std_msgs::String {
+                data: event.as_str().into(),
+            });
+            rosrust::ros_info!("{event}: {}", report.reason);
+        }
+        let _ = diagnostics_out.send(diagnostics(report, &node_name));
+        let _ = markers_out.send(markers(report, &base_frame));
+    };
+
+    let period = Duration::from_secs_f64(core.params().dt());
+    let mut next = Instant::now() + period;
+    while rosrust::is_ok() {
+        let wait = next
+            .saturating_duration_since(Instant::now())
+            .min(Duration::from_millis(100));
+        let mut tick = false;
+        match woken.recv_timeout(wait) {
+            Ok(Wake::Joints) => tick = true,
+            Ok(Wake::Event(text)) => match core.handle_event(&text, now()) {
+                Ok(Some(EventOut::Stopped)) => {
+                    commands.zero(n);
+                    let _ = event_out.send(std_msgs::String {
+                        data: EventOut::Stopped.as_str().into(),
+                    });
+                    rosrust::ros_info!("e_stopped");
+                }
+                Ok(_) => {
+                    rosrust::ros_info!("{text}: {}", core.phase().as_str());
+                }
+                Err(e) => {
+                    rosrust::ros_warn!("{e}");
+                }
+            },
+            Ok(Wake::Pose(goal)) => core.set_pose_goal(goal),
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+        let wall = Instant::now();
+        if wall >= next {
+            tick = true;
+        }
+        if !tick {
+            continue;
+        }
+        next = if js_trigger || next + period < wall {
+            wall + period
+        } else {
+            next + period
+        };
+        let report = {
+            let cache = cache.lock().unwrap_or_else(PoisonError::into_inner);
+            let tf = tf.lock().unwrap_or_else(PoisonError::into_inner);
+            core.tick(now(), &cache, &tf)
+        };
+        publish(report);
+    }
+    // Shutdown (SIGINT/SIGTERM): publishers still work; command zero a few times.
+    for _ in 0..3 {
+        commands.zero(n);
+        std::thread::sleep(Duration::from_millis(30));
+    }
+    std::thread::sleep(Duration::from_millis(150));
+    Ok(())
+}

@@ -1,0 +1,315 @@
+//! [`NodeCore`]: one node tick without ROS — joint positions from the
+//! [`JointStateCache`], the goal and the end-effector marker from the [`TfBuffer`],
+//! the [`Controller`], and the [`Supervisor`]'s verdict — into a [`TickReport`] that
+//! the ROS adapter only has to publish.
+
+use std::time::Duration;
+
+use nalgebra::{Isometry3, UnitQuaternion};
+
+use super::ee_marker::EeMarkerCorrection;
+use super::goal::{GoalTracker, GoalUnavailable, PoseGoal, ResolvedGoal};
+use super::settings::{EeSourceSetting, NodeSettings};
+use super::state::{CommandKind, EventOut, Phase, Supervisor, UnknownEvent};
+use crate::control::{ControlParams, Controller, TickOutput};
+use crate::kinematics::{ChainWorkspace, compute_forward_kinematics};
+use crate::model::Chain;
+use crate::ros::Stamp;
+use crate::ros::joint_state_cache::JointStateCache;
+use crate::ros::tf::TfBuffer;
+
+/// Everything one tick decided and used (inputs with their stamps, for diagnostics
+/// and exact replay).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickReport {
+    /// The tick's time (ROS clock).
+    pub now: Stamp,
+    /// Phase after the tick.
+    pub phase: Phase,
+    /// What to publish.
+    pub command: CommandKind,
+    /// Arm joint velocities to publish (rad/s, chain order; zeros unless `Move`).
+    pub joint_velocities: Vec<f64>,
+    /// Base twist `[ẋ, ẏ, θ̇]` in the base frame (m/s, rad/s; zeros unless `Move`).
+    pub base_velocity: [f64; 3],
+    /// The event to publish on `~event_out`.
+    pub event: Option<EventOut>,
+    /// Why the command is zero / the run ended; empty otherwise.
+    pub reason: String,
+    /// Joint positions used (chain order), when they were fresh.
+    pub q: Option<Vec<f64>>,
+    /// Oldest and newest `/joint_states` stamps of the chain's joints.
+    pub joint_stamps: Option<(Stamp, Stamp)>,
+    /// The goal used.
+    pub goal: Option<ResolvedGoal>,
+    /// The end-effector pose used (base frame), FK or marker-corrected.
+    pub end_effector: Option<Isometry3<f64>>,
+    /// Stamp of the end-effector marker detection in use (`ee_source: marker`).
+    pub ee_marker_stamp: Option<Stamp>,
+    /// The controller's output, when it ran this tick.
+    pub controller: Option<TickOutput>,
+}
+
+/// The node's decision logic and controller.
+#[derive(Debug)]
+pub struct NodeCore {
+    settings: NodeSettings,
+    controller: Controller,
+    chain: Chain,
+    ws: ChainWorkspace,
+    joint_names: Vec<String>,
+    supervisor: Supervisor,
+    goal: GoalTracker,
+    ee_marker: EeMarkerCorrection,
+    pose_goal: Option<PoseGoal>,
+    q: Vec<f64>,
+    report: TickReport,
+}
+
+fn to_isometry(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        p.translation,
+        UnitQuaternion::from_rotation_matrix(&p.rotation),
+    )
+}
+
+impl NodeCore {
+    /// Builds the controller for `chain` with `params` (validated) and the node logic
+    /// with `settings`; starts idle (or running at `now` with `autostart`).
+    ///
+    /// # Errors
+    /// The controller's validation error.
+    pub fn new(
+        chain: Chain,
+        mut params: ControlParams,
+        settings: NodeSettings,
+        now: Stamp,
+    ) -> Result<Self, crate::control::ControlError> {
+        if params.mode == crate::control::Mode::Arm {
+            params.base_kind = crate::model::BaseKind::None;
+        }
+        let supervisor = Supervisor::new(params.timeout, settings.error_timeout);
+        let goal = GoalTracker::new(
+            &params.base_frame,
+            &settings.goal_frame,
+            settings.goal_offset,
+            &settings.fixed_frame,
+            settings.goal_hold_timeout,
+        );
+        let ee_marker = EeMarkerCorrection::new(
+            &params.base_frame,
+            &settings.ee_marker_frame,
+            settings.ee_marker_offset,
+        );
+        let controller = Controller::new(chain.clone(), params)?;
+        let n = chain.dof();
+        let joint_names = chain.joint_names().map(str::to_owned).collect();
+        let mut core = Self {
+            ws: ChainWorkspace::new(&chain),
+            chain,
+            controller,
+            joint_names,
+            supervisor,
+            goal,
+            ee_marker,
+            pose_goal: None,
+            q: vec![0.0; n],
+            report: TickReport {
+                now,
+                phase: Phase::Idle,
+                command: CommandKind::Nothing,
+                joint_velocities: vec![0.0; n],
+                base_velocity: [0.0; 3],
+                event: None,
+                reason: String::new(),
+                q: None,
+                joint_stamps: None,
+                goal: None,
+                end_effector: None,
+                ee_marker_stamp: None,
+                controller: None,
+            },
+            settings,
+        };
+        if core.settings.autostart {
+            core.start(now);
+        }
+        Ok(core)
+    }
+
+    /// The chain's joint names (chain order): the arm command topics.
+    #[must_use]
+    pub fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+
+    /// The node settings.
+    #[must_use]
+    pub fn settings(&self) -> &NodeSettings {
+        &self.settings
+    }
+
+    /// The controller parameters.
+    #[must_use]
+    pub fn params(&self) -> &ControlParams {
+        self.controller.params()
+    }
+
+    /// The current phase.
+    #[must_use]
+    pub fn phase(&self) -> Phase {
+        self.supervisor.phase()
+    }
+
+    /// The last tick's report.
+    #[must_use]
+    pub fn report(&self) -> &TickReport {
+        &self.report
+    }
+
+    fn start(&mut self, now: Stamp) {
+        self.supervisor.start(now);
+        self.goal.reset();
+    }
+
+    /// A `~goal_pose` message: used instead of the goal frame until the run ends or
+    /// `e_stop`.
+    pub fn set_pose_goal(&mut self, goal: PoseGoal) {
+        self.pose_goal = Some(goal);
+    }
+
+    /// An `~event_in` text. `e_stop` returns `Some(e_stopped)`: publish a zero command
+    /// and the event at once.
+    ///
+    /// # Errors
+    /// [`UnknownEvent`].
+    pub fn handle_event(
+        &mut self,
+        text: &str,
+        now: Stamp,
+    ) -> Result<Option<EventOut>, UnknownEvent> {
+        let event = self.supervisor.handle_event(text, now)?;
+        match self.supervisor.phase() {
+            Phase::Running => self.goal.reset(),
+            Phase::Stopped => self.pose_goal = None,
+            _ => {}
+        }
+        Ok(event)
+    }
+
+    /// One tick at `now`.
+    pub fn tick(&mut self, now: Stamp, joints: &JointStateCache, tf: &TfBuffer) -> &TickReport {
+        let r = &mut self.report;
+        r.now = now;
+        r.event = None;
+        r.reason.clear();
+        r.q = None;
+        r.joint_stamps = None;
+        r.goal = None;
+        r.end_effector = None;
+        r.controller = None;
+        r.ee_marker_stamp = None;
+        r.joint_velocities.iter_mut().for_each(|v| *v = 0.0);
+        r.base_velocity = [0.0; 3];
+
+        // Joint positions (always recorded for the marker history when fresh).
+        let max_age = Duration::from_secs_f64(self.settings.joint_state_timeout);
+        let joint_result = joints.positions_into(&self.joint_names, now, max_age, &mut self.q);
+        let stamps = self
+            .joint_names
+            .iter()
+            .filter_map(|name| joints.get(name).map(|s| s.stamp))
+            .fold(None, |acc: Option<(Stamp, Stamp)>, s| {
+                Some(acc.map_or((s, s), |(lo, hi)| (lo.min(s), hi.max(s))))
+            });
+        self.report.joint_stamps = stamps;
+        if joint_result.is_ok() {
+            if let Some((_, newest)) = stamps {
+                self.ee_marker.record_joints(newest, &self.q);
+            }
+        }
+
+        let decision = match self.supervisor.check_running(now) {
+            Some(decision) => decision,
+            None => self.decide(now, tf, joint_result.map_err(|e| e.to_string())),
+        };
+        let r = &mut self.report;
+        r.phase = self.supervisor.phase();
+        r.command = decision.command;
+        r.event = decision.event;
+        r.reason = decision.reason;
+        if r.command == CommandKind::Move {
+            if let Some(out) = &r.controller {
+                r.joint_velocities.copy_from_slice(&out.joint_velocities);
+                r.base_velocity = out.base_velocity;
+            }
+            let finite = r
+                .joint_velocities
+                .iter()
+                .chain(&r.base_velocity)
+                .all(|v| v.is_finite());
+            if !finite {
+                r.command = CommandKind::Zero;
+                r.joint_velocities.iter_mut().for_each(|v| *v = 0.0);
+                r.base_velocity = [0.0; 3];
+                r.reason = "non-finite command suppressed".into();
+            }
+        }
+        if matches!(r.phase, Phase::Succeeded | Phase::Failed) {
+            self.pose_goal = None;
+        }
+        &self.report
+    }
+
+    fn decide(
+        &mut self,
+        now: Stamp,
+        tf: &TfBuffer,
+        joints: Result<(), String>,
+    ) -> super::state::Decision {
+        if let Err(reason) = joints {
+            return self.supervisor.input_error(now, reason);
+        }
+        self.report.q = Some(self.q.clone());
+        let goal = match self.goal.resolve(
+            tf,
+            now,
+            self.supervisor.run_started(),
+            self.pose_goal.as_ref(),
+        ) {
+            Ok(goal) => goal,
+            Err(GoalUnavailable::Waiting(reason)) => return self.supervisor.wait(reason),
+            Err(GoalUnavailable::Lost(reason)) => return self.supervisor.goal_lost(reason),
+        };
+        self.report.goal = Some(goal);
+        let fk_now = match compute_forward_kinematics(&self.chain, &mut self.ws, &self.q) {
+            Ok(p) => to_isometry(p),
+            Err(e) => return self.supervisor.input_error(now, e.to_string()),
+        };
+        let ee_override = if self.settings.ee_source == EeSourceSetting::Marker {
+            let (chain, ws) = (&self.chain, &mut self.ws);
+            self.ee_marker.update(tf, |q| {
+                compute_forward_kinematics(chain, ws, q)
+                    .ok()
+                    .map(to_isometry)
+            });
+            self.report.ee_marker_stamp = self.ee_marker.last_detection();
+            self.ee_marker.end_effector(&fk_now)
+        } else {
+            None
+        };
+        self.report.end_effector = Some(ee_override.unwrap_or(fk_now));
+        let out = self
+            .controller
+            .tick(&self.q, &goal.base_t_goal, ee_override.as_ref());
+        let within = out.within_tolerance;
+        let status = out.status;
+        self.report.controller = Some(out.clone());
+        if status.is_ok() {
+            self.supervisor.solved(within)
+        } else {
+            self.supervisor
+                .input_error(now, format!("solver: {}", status.as_str()))
+        }
+    }
+}

@@ -1,0 +1,183 @@
+//! [`EeMarkerCorrection`]: the end-effector pose from a marker fixed to the end
+//! effector and seen by the goal's camera (the paper's calibration bypass), as in the
+//! simulator's `EeSource::Marker`:
+//!
+//! ```text
+//!   C  = base_T_ee(marker at stamp s) · FK(q(s))⁻¹      updated at each new detection
+//!   ee = C · FK(q now)                                   every tick
+//! ```
+//!
+//! `q(s)` is interpolated from the joint positions of recent ticks, so the camera's
+//! latency is compensated; while the marker is hidden the last correction is kept.
+
+use std::collections::VecDeque;
+
+use nalgebra::Isometry3;
+
+use crate::ros::Stamp;
+use crate::ros::tf::TfBuffer;
+
+/// How many past joint samples are kept for `q(s)` (at 100 Hz: 2 s).
+const HISTORY: usize = 200;
+
+/// The marker-based correction of FK and the joint history it needs.
+#[derive(Debug, Clone)]
+pub struct EeMarkerCorrection {
+    base_frame: String,
+    marker_frame: String,
+    marker_t_ee: Isometry3<f64>,
+    history: VecDeque<(Stamp, Vec<f64>)>,
+    correction: Option<Isometry3<f64>>,
+    last_detection: Option<Stamp>,
+}
+
+impl EeMarkerCorrection {
+    /// A correction from `marker_frame` (looked up in `base_frame`), with the end
+    /// effector at `marker_t_ee` in the marker frame.
+    #[must_use]
+    pub fn new(base_frame: &str, marker_frame: &str, marker_t_ee: Isometry3<f64>) -> Self {
+        Self {
+            base_frame: base_frame.to_owned(),
+            marker_frame: marker_frame.to_owned(),
+            marker_t_ee,
+            history: VecDeque::with_capacity(HISTORY),
+            correction: None,
+            last_detection: None,
+        }
+    }
+
+    /// Records the joint positions `q` measured at `stamp` (call once per tick).
+    pub fn record_joints(&mut self, stamp: Stamp, q: &[f64]) {
+        if self.history.back().is_some_and(|(s, _)| *s >= stamp) {
+            return;
+        }
+        let mut entry = if self.history.len() >= HISTORY {
+            self.history.pop_front().map(|(_, v)| v).unwrap_or_default()
+        } else {
+            Vec::with_capacity(q.len())
+        };
+        entry.clear();
+        entry.extend_from_slice(q);
+        self.history.push_back((stamp, entry));
+    }
+
+    /// Joint positions at `stamp`, linearly interpolated between recorded samples (the
+    /// newest for a later stamp); `None` when older than the history.
+    #[must_use]
+    pub fn joints_at(&self, stamp: Stamp) -> Option<Vec<f64>> {
+        let (newest_stamp, newest) = self.history.back()?;
+        if stamp >= *newest_stamp {
+            return Some(newest.clone());
+        }
+        let after = self.history.iter().position(|(s, _)| *s >= stamp)?;
+        let (s1, q1) = &self.history[after];
+        if after == 0 {
+            return (*s1 == stamp).then(|| q1.clone());
+        }
+        let (s0, q0) = &self.history[after - 1];
+        let span = s1.checked_since(*s0).unwrap_or_default().as_secs_f64();
+        let part = stamp.checked_since(*s0).unwrap_or_default().as_secs_f64();
+        let w = if span > 0.0 { part / span } else { 1.0 };
+        Some(q0.iter().zip(q1).map(|(a, b)| a + w * (b - a)).collect())
+    }
+
+    /// Looks the marker up; at a new detection recomputes the correction with `fk`
+    /// (`base_T_ee` from FK at given joint positions). Returns whether it changed.
+    pub fn update(
+        &mut self,
+        tf: &TfBuffer,
+        mut fk: impl FnMut(&[f64]) -> Option<Isometry3<f64>>,
+    ) -> bool {
+        let Ok(found) = tf.lookup_stamped(&self.base_frame, &self.marker_frame, Stamp::ZERO) else {
+            return false;
+        };
+        // Static data (stamp 0) counts as a detection at the newest joint sample.
+        let stamp = if found.stamp.is_zero() {
+            match self.history.back() {
+                Some((s, _)) => *s,
+                None => return false,
+            }
+        } else {
+            found.stamp
+        };
+        if self.last_detection == Some(stamp) {
+            return false;
+        }
+        let Some(q) = self.joints_at(stamp) else {
+            return false;
+        };
+        let Some(fk_then) = fk(&q) else {
+            return false;
+        };
+        self.correction = Some(found.target_t_source * self.marker_t_ee * fk_then.inverse());
+        self.last_detection = Some(stamp);
+        true
+    }
+
+    /// `C · fk_now`, once a detection has been seen.
+    #[must_use]
+    pub fn end_effector(&self, fk_now: &Isometry3<f64>) -> Option<Isometry3<f64>> {
+        self.correction.map(|c| c * fk_now)
+    }
+
+    /// The stamp of the detection the correction comes from.
+    #[must_use]
+    pub fn last_detection(&self) -> Option<Stamp> {
+        self.last_detection
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+
+    use super::*;
+
+    fn at(secs: f64) -> Stamp {
+        Stamp::from_secs_f64(secs).unwrap()
+    }
+
+    /// A one-joint "arm": the end effector at x = q.
+    fn fk(q: &[f64]) -> Option<Isometry3<f64>> {
+        Some(Isometry3::from_parts(
+            Translation3::new(q[0], 0.0, 0.5),
+            UnitQuaternion::identity(),
+        ))
+    }
+
+    #[test]
+    fn correction_uses_the_joints_at_the_marker_stamp() {
+        let mut c = EeMarkerCorrection::new("base_link", "ee_marker", Isometry3::identity());
+        for k in 0..=10 {
+            c.record_joints(at(1.0 + 0.1 * f64::from(k)), &[0.1 * f64::from(k)]);
+        }
+        assert_eq!(c.joints_at(at(1.25)).unwrap().len(), 1);
+        assert!((c.joints_at(at(1.25)).unwrap()[0] - 0.25).abs() < 1e-9);
+        assert!(c.joints_at(at(0.5)).is_none());
+        // The true end effector is 0.02 m higher than the model says (calibration
+        // error); the marker image is from t = 1.3 s (q = 0.3), seen with latency.
+        let mut tf = TfBuffer::default();
+        let truth = |x: f64| {
+            Isometry3::from_parts(Translation3::new(x, 0.0, 0.52), UnitQuaternion::identity())
+        };
+        tf.insert_dynamic("base_link", "ee_marker", at(1.3), &truth(0.3))
+            .unwrap();
+        assert!(c.update(&tf, fk));
+        assert!(!c.update(&tf, fk), "same detection: no change");
+        assert_eq!(c.last_detection(), Some(at(1.3)));
+        // Now (q = 1.0) the corrected pose is the truth, not the stale marker pose.
+        let ee = c.end_effector(&fk(&[1.0]).unwrap()).unwrap();
+        assert!(
+            (ee.translation.vector - Vector3::new(1.0, 0.0, 0.52)).norm() < 1e-9,
+            "{ee}"
+        );
+    }
+
+    #[test]
+    fn no_detection_no_correction() {
+        let mut c = EeMarkerCorrection::new("base_link", "ee_marker", Isometry3::identity());
+        c.record_joints(at(1.0), &[0.0]);
+        assert!(!c.update(&TfBuffer::default(), fk));
+        assert!(c.end_effector(&Isometry3::identity()).is_none());
+    }
+}

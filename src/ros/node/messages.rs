@@ -1,0 +1,293 @@
+//! ROS messages built from a [`TickReport`]: commands (`geometry_msgs/Twist`,
+//! `std_msgs/Float64`, `std_msgs/Float64MultiArray`), `~diagnostics`
+//! (`diagnostic_msgs/DiagnosticArray`) and `~markers` (`visualization_msgs/MarkerArray`).
+//!
+//! ## Diagnostics
+//! One `DiagnosticStatus` named `whole_body_servo`, `hardware_id` = the node name,
+//! level OK while moving or idle, WARN for a zero command, ERROR after `e_failure`;
+//! `message` = phase (and the reason). Key/values (numbers printed with Rust's shortest
+//! round-trip formatting, so they parse back to the same `f64`; stamps as
+//! `sec.nanosec`; absent inputs as empty strings):
+//!
+//! | key | value |
+//! |---|---|
+//! | `phase` | idle / running / succeeded / failed / stopped |
+//! | `command` | nothing / zero / move |
+//! | `event` | e_success / e_failure / e_stopped or empty |
+//! | `reason` | why zero / why the run ended |
+//! | `stamp` | the tick's time |
+//! | `joint_states_stamp` | oldest `/joint_states` stamp of the chain's joints |
+//! | `joint_states_stamp_newest` | newest of them |
+//! | `q` | joint positions used, chain order, comma-separated (rad) |
+//! | `goal_stamp` | tf stamp of the goal used (marker path's latest common time) |
+//! | `goal_source` | tf / topic / held |
+//! | `goal` | goal in the base frame: x,y,z,qx,qy,qz,qw |
+//! | `end_effector` | end effector used, same layout |
+//! | `ee_marker_stamp` | end-effector marker detection in use |
+//! | `solver_status` | the controller's `TickStatus` (`solved`, …) |
+//! | `position_error` / `orientation_error` | m / rad |
+//! | `pose_error` | 6 values `[m; rad]`, base frame |
+//! | `joint_velocities` / `base_velocity` | the command published (rad/s; m/s, rad/s) |
+//! | `tick_time` / `solve_time` | controller tick / Clarabel solve (s) |
+//! | `iterations` | Clarabel iterations |
+
+use nalgebra::Isometry3;
+
+use super::core::TickReport;
+use super::state::{CommandKind, EventOut};
+use crate::ros::Stamp;
+use crate::ros::msgs::{diagnostic_msgs, geometry_msgs, std_msgs, visualization_msgs};
+
+/// The base twist as `geometry_msgs/Twist` (base frame, REP 103).
+#[must_use]
+pub fn twist(base_velocity: [f64; 3]) -> geometry_msgs::Twist {
+    geometry_msgs::Twist {
+        linear: geometry_msgs::Vector3 {
+            x: base_velocity[0],
+            y: base_velocity[1],
+            z: 0.0,
+        },
+        angular: geometry_msgs::Vector3 {
+            x: 0.0,
+            y: 0.0,
+            z: base_velocity[2],
+        },
+    }
+}
+
+/// The joint velocities (chain order) as one `std_msgs/Float64MultiArray`.
+#[must_use]
+pub fn group_command(joint_velocities: &[f64]) -> std_msgs::Float64MultiArray {
+    let n = u32::try_from(joint_velocities.len()).unwrap_or(u32::MAX);
+    std_msgs::Float64MultiArray {
+        layout: std_msgs::MultiArrayLayout {
+            dim: vec![std_msgs::MultiArrayDimension {
+                label: "joints".into(),
+                size: n,
+                stride: n,
+            }],
+            data_offset: 0,
+        },
+        data: joint_velocities.to_vec(),
+    }
+}
+
+fn list(values: &[f64]) -> String {
+    values
+        .iter()
+        .map(f64::to_string)
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn pose_text(pose: &Isometry3<f64>) -> String {
+    let t = pose.translation.vector;
+    let q = pose.rotation.coords;
+    list(&[t.x, t.y, t.z, q.x, q.y, q.z, q.w])
+}
+
+fn stamp_text(stamp: Option<Stamp>) -> String {
+    stamp.map(|s| s.to_string()).unwrap_or_default()
+}
+
+/// `~diagnostics` for one tick (see the module docs for the keys).
+#[must_use]
+pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::DiagnosticArray {
+    let kv = |key: &str, value: String| diagnostic_msgs::KeyValue {
+        key: key.into(),
+        value,
+    };
+    let command = match report.command {
+        CommandKind::Nothing => "nothing",
+        CommandKind::Zero => "zero",
+        CommandKind::Move => "move",
+    };
+    let mut values = vec![
+        kv("phase", report.phase.as_str().into()),
+        kv("command", command.into()),
+        kv(
+            "event",
+            report
+                .event
+                .map(|e| e.as_str().to_owned())
+                .unwrap_or_default(),
+        ),
+        kv("reason", report.reason.clone()),
+        kv("stamp", report.now.to_string()),
+        kv(
+            "joint_states_stamp",
+            stamp_text(report.joint_stamps.map(|s| s.0)),
+        ),
+        kv(
+            "joint_states_stamp_newest",
+            stamp_text(report.joint_stamps.map(|s| s.1)),
+        ),
+        kv("q", report.q.as_deref().map(list).unwrap_or_default()),
+        kv("goal_stamp", stamp_text(report.goal.map(|g| g.stamp))),
+        kv(
+            "goal_source",
+            report
+                .goal
+                .map(|g| g.source.as_str().to_owned())
+                .unwrap_or_default(),
+        ),
+        kv(
+            "goal",
+            report
+                .goal
+                .map(|g| pose_text(&g.base_t_goal))
+                .unwrap_or_default(),
+        ),
+        kv(
+            "end_effector",
+            report
+                .end_effector
+                .as_ref()
+                .map(pose_text)
+                .unwrap_or_default(),
+        ),
+        kv("ee_marker_stamp", stamp_text(report.ee_marker_stamp)),
+        kv("joint_velocities", list(&report.joint_velocities)),
+        kv("base_velocity", list(&report.base_velocity)),
+    ];
+    if let Some(out) = &report.controller {
+        values.extend([
+            kv("solver_status", out.status.as_str().into()),
+            kv("position_error", out.position_error_norm.to_string()),
+            kv("orientation_error", out.orientation_error_norm.to_string()),
+            kv("pose_error", list(&out.pose_error)),
+            kv("tick_time", out.tick_time.as_secs_f64().to_string()),
+            kv("solve_time", out.solve_time.as_secs_f64().to_string()),
+            kv("iterations", out.iterations.to_string()),
+        ]);
+    }
+    let level = match (report.event, report.command) {
+        (Some(EventOut::Failure), _) => 2,
+        (_, CommandKind::Zero) if report.event.is_none() => 1,
+        _ => 0,
+    };
+    let message = if report.reason.is_empty() {
+        report.phase.as_str().to_owned()
+    } else {
+        format!("{}: {}", report.phase.as_str(), report.reason)
+    };
+    diagnostic_msgs::DiagnosticArray {
+        header: std_msgs::Header {
+            stamp: report.now.to_ros(),
+            ..Default::default()
+        },
+        status: vec![diagnostic_msgs::DiagnosticStatus {
+            level,
+            name: "whole_body_servo".into(),
+            message,
+            hardware_id: node_name.into(),
+            values,
+        }],
+    }
+}
+
+fn point(v: &nalgebra::Vector3<f64>) -> geometry_msgs::Point {
+    geometry_msgs::Point {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+fn pose_msg(pose: &Isometry3<f64>) -> geometry_msgs::Pose {
+    let q = pose.rotation.coords;
+    geometry_msgs::Pose {
+        position: point(&pose.translation.vector),
+        orientation: geometry_msgs::Quaternion {
+            x: q.x,
+            y: q.y,
+            z: q.z,
+            w: q.w,
+        },
+    }
+}
+
+/// `~markers`: the goal (green arrow along the approach axis −z, and a sphere), the
+/// end effector (blue), and the position error (red line), in the base frame. Markers
+/// not available this tick are deleted.
+#[must_use]
+pub fn markers(report: &TickReport, base_frame: &str) -> visualization_msgs::MarkerArray {
+    let marker = |id: i32, kind: u8, rgb: [f32; 3]| visualization_msgs::Marker {
+        header: std_msgs::Header {
+            stamp: report.now.to_ros(),
+            frame_id: base_frame.into(),
+            ..Default::default()
+        },
+        ns: "whole_body_servo".into(),
+        id,
+        type_: i32::from(kind),
+        action: i32::from(visualization_msgs::Marker::ADD),
+        pose: pose_msg(&Isometry3::identity()),
+        scale: geometry_msgs::Vector3 {
+            x: 0.03,
+            y: 0.03,
+            z: 0.03,
+        },
+        color: std_msgs::ColorRGBA {
+            r: rgb[0],
+            g: rgb[1],
+            b: rgb[2],
+            a: 0.9,
+        },
+        ..Default::default()
+    };
+    let delete = |id: i32| visualization_msgs::Marker {
+        action: i32::from(visualization_msgs::Marker::DELETE),
+        ..marker(id, visualization_msgs::Marker::SPHERE, [0.0; 3])
+    };
+    let mut out = Vec::with_capacity(4);
+    let approach = |pose: &Isometry3<f64>, id: i32, rgb: [f32; 3]| {
+        let start = pose.translation.vector;
+        let end = start + pose.rotation * nalgebra::Vector3::new(0.0, 0.0, -0.1);
+        visualization_msgs::Marker {
+            points: vec![point(&start), point(&end)],
+            scale: geometry_msgs::Vector3 {
+                x: 0.01,
+                y: 0.02,
+                z: 0.0,
+            },
+            ..marker(id, visualization_msgs::Marker::ARROW, rgb)
+        }
+    };
+    match &report.goal {
+        Some(goal) => {
+            out.push(visualization_msgs::Marker {
+                pose: pose_msg(&goal.base_t_goal),
+                ..marker(0, visualization_msgs::Marker::SPHERE, [0.1, 0.9, 0.1])
+            });
+            out.push(approach(&goal.base_t_goal, 1, [0.1, 0.9, 0.1]));
+        }
+        None => out.extend([delete(0), delete(1)]),
+    }
+    match &report.end_effector {
+        Some(ee) => {
+            out.push(visualization_msgs::Marker {
+                pose: pose_msg(ee),
+                ..marker(2, visualization_msgs::Marker::SPHERE, [0.1, 0.3, 1.0])
+            });
+            out.push(approach(ee, 3, [0.1, 0.3, 1.0]));
+        }
+        None => out.extend([delete(2), delete(3)]),
+    }
+    match (&report.goal, &report.end_effector) {
+        (Some(goal), Some(ee)) => out.push(visualization_msgs::Marker {
+            points: vec![
+                point(&ee.translation.vector),
+                point(&goal.base_t_goal.translation.vector),
+            ],
+            scale: geometry_msgs::Vector3 {
+                x: 0.005,
+                y: 0.0,
+                z: 0.0,
+            },
+            ..marker(4, visualization_msgs::Marker::LINE_LIST, [1.0, 0.1, 0.1])
+        }),
+        _ => out.push(delete(4)),
+    }
+    visualization_msgs::MarkerArray { markers: out }
+}

@@ -1,0 +1,360 @@
+//! [`NodeSettings`]: the node's own private parameters (goal, end-effector source,
+//! command topics, safety timeouts), split from the controller's keys, which go to
+//! [`crate::control::ControlConfig`] and are validated there.
+//!
+//! Plain Rust on a YAML mapping (what [`crate::ros::params::private_params_as_yaml`]
+//! returns), so it is tested without a ROS master.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use serde::Deserialize;
+
+use crate::control::ControlConfig;
+
+/// Where the end-effector pose comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum EeSourceSetting {
+    /// Forward kinematics on `/joint_states`.
+    #[default]
+    Fk,
+    /// FK corrected by a marker fixed to the end effector, seen by the goal's camera.
+    Marker,
+}
+
+/// How arm joint velocities are published.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum JointCommand {
+    /// One `std_msgs/Float64` per joint on `<joint>_velocity_controller/command`.
+    #[default]
+    PerJoint,
+    /// One `std_msgs/Float64MultiArray` (chain order) on `~joint_group_command_topic`.
+    Group,
+}
+
+/// What starts a control tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Trigger {
+    /// A timer at `~rate`.
+    #[default]
+    Timer,
+    /// Each `/joint_states` message (lowest latency); a tick also runs when none came
+    /// for one period, so that stale inputs still give a zero command.
+    JointStates,
+}
+
+/// The node's parameters that are not controller parameters. Durations in seconds,
+/// offsets `[x, y, z (m), roll, pitch, yaw (rad)]` (fixed-axis roll-pitch-yaw, as URDF).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeSettings {
+    /// `~goal_frame`: tf frame of the goal marker.
+    pub goal_frame: String,
+    /// `~goal_offset`: the goal in the marker frame (`marker_T_goal`).
+    pub goal_offset: Isometry3<f64>,
+    /// `~goal_pose_topic`: the optional `geometry_msgs/PoseStamped` goal topic.
+    pub goal_pose_topic: String,
+    /// `~fixed_frame`: a world-fixed frame (odometry) through which a held goal is
+    /// carried while the base moves; unused when not in the tf tree.
+    pub fixed_frame: String,
+    /// `~ee_source`.
+    pub ee_source: EeSourceSetting,
+    /// `~ee_marker_frame`: tf frame of the end-effector marker.
+    pub ee_marker_frame: String,
+    /// `~ee_marker_offset`: the end effector in the marker frame (`marker_T_ee`).
+    pub ee_marker_offset: Isometry3<f64>,
+    /// `~joint_command`.
+    pub joint_command: JointCommand,
+    /// `~joint_group_command_topic`.
+    pub joint_group_command_topic: String,
+    /// `~autostart`: run at once instead of waiting for `e_start`.
+    pub autostart: bool,
+    /// `~joint_state_timeout`: joint positions older than this give a zero command (s).
+    pub joint_state_timeout: f64,
+    /// `~goal_hold_timeout`: how long the last goal is kept while it is not seen (s).
+    pub goal_hold_timeout: f64,
+    /// `~error_timeout`: how long zero commands from stale joints or failed solves are
+    /// tolerated before the run fails with `e_failure` (s).
+    pub error_timeout: f64,
+    /// `~trigger`.
+    pub trigger: Trigger,
+    /// `~urdf_file`: the robot model file; `None` (absent or empty) means the URDF
+    /// text of `/robot_description`.
+    pub urdf_file: Option<String>,
+}
+
+impl Default for NodeSettings {
+    fn default() -> Self {
+        Self {
+            goal_frame: "ar_marker_0".into(),
+            goal_offset: Isometry3::identity(),
+            goal_pose_topic: "~goal_pose".into(),
+            fixed_frame: "odom".into(),
+            ee_source: EeSourceSetting::Fk,
+            ee_marker_frame: "ee_marker".into(),
+            ee_marker_offset: Isometry3::identity(),
+            joint_command: JointCommand::PerJoint,
+            joint_group_command_topic: "joint_group_velocity_controller/command".into(),
+            autostart: false,
+            joint_state_timeout: 0.25,
+            goal_hold_timeout: 1.0,
+            error_timeout: 1.0,
+            trigger: Trigger::Timer,
+            urdf_file: None,
+        }
+    }
+}
+
+/// The node's keys (as in [`RawNodeSettings`]); every other key is the controller's.
+pub const NODE_KEYS: &[&str] = &[
+    "goal_frame",
+    "goal_offset",
+    "goal_pose_topic",
+    "fixed_frame",
+    "ee_source",
+    "ee_marker_frame",
+    "ee_marker_offset",
+    "joint_command",
+    "joint_group_command_topic",
+    "autostart",
+    "joint_state_timeout",
+    "goal_hold_timeout",
+    "error_timeout",
+    "trigger",
+    "urdf_file",
+];
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawNodeSettings {
+    goal_frame: Option<String>,
+    goal_offset: Option<[f64; 6]>,
+    goal_pose_topic: Option<String>,
+    fixed_frame: Option<String>,
+    ee_source: Option<EeSourceSetting>,
+    ee_marker_frame: Option<String>,
+    ee_marker_offset: Option<[f64; 6]>,
+    joint_command: Option<JointCommand>,
+    joint_group_command_topic: Option<String>,
+    autostart: Option<bool>,
+    joint_state_timeout: Option<f64>,
+    goal_hold_timeout: Option<f64>,
+    error_timeout: Option<f64>,
+    trigger: Option<Trigger>,
+    urdf_file: Option<String>,
+}
+
+/// A bad node parameter, or a bad controller parameter found while splitting.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SettingsError {
+    /// The private namespace is not a mapping.
+    #[error("the private parameters are not a mapping of names to values: {0}")]
+    NotAMapping(String),
+    /// A node parameter has the wrong type or an unknown value.
+    #[error("parameter '~{key}': {reason}")]
+    Invalid {
+        /// The key.
+        key: String,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
+    /// A controller parameter was rejected by the controller's loader.
+    #[error(transparent)]
+    Control(#[from] crate::control::ControlError),
+}
+
+/// `[x, y, z, roll, pitch, yaw]` → `Isometry3` (R = Rz(yaw)·Ry(pitch)·Rx(roll)).
+#[must_use]
+pub fn isometry_from_xyz_rpy(v: &[f64; 6]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(v[0], v[1], v[2]),
+        UnitQuaternion::from_euler_angles(v[3], v[4], v[5]),
+    )
+}
+
+impl NodeSettings {
+    /// Splits the private parameters into node settings (validated) and the
+    /// controller's [`ControlConfig`] (parsed by the controller's loader; its values are
+    /// validated against the chain by [`ControlConfig::params`]).
+    ///
+    /// # Errors
+    /// [`SettingsError`] naming the first bad key.
+    pub fn from_private_params(
+        params: &serde_norway::Value,
+    ) -> Result<(NodeSettings, ControlConfig), SettingsError> {
+        let map = match params {
+            serde_norway::Value::Mapping(m) => m.clone(),
+            serde_norway::Value::Null => serde_norway::Mapping::new(),
+            other => return Err(SettingsError::NotAMapping(format!("{other:?}"))),
+        };
+        let mut node = serde_norway::Mapping::new();
+        let mut control = serde_norway::Mapping::new();
+        for (key, value) in map {
+            if key.as_str().is_some_and(|k| NODE_KEYS.contains(&k)) {
+                node.insert(key, value);
+            } else {
+                control.insert(key, value);
+            }
+        }
+        let mut settings = NodeSettings::default();
+        for (key, value) in node {
+            let key = key.as_str().unwrap_or_default().to_owned();
+            let mut one = serde_norway::Mapping::new();
+            one.insert(serde_norway::Value::String(key.clone()), value.clone());
+            let raw: RawNodeSettings = serde_norway::from_value(serde_norway::Value::Mapping(one))
+                .map_err(|e| SettingsError::Invalid {
+                    key: key.clone(),
+                    reason: format!("{e} (value {})", yaml_text(&value)),
+                })?;
+            settings.apply(raw);
+        }
+        settings.validate()?;
+        let control_text = serde_norway::to_string(&serde_norway::Value::Mapping(control))
+            .map_err(|e| SettingsError::NotAMapping(e.to_string()))?;
+        let config = ControlConfig::from_yaml_str(&control_text)?;
+        Ok((settings, config))
+    }
+
+    fn apply(&mut self, raw: RawNodeSettings) {
+        macro_rules! take {
+            ($($field:ident),*) => {$( if let Some(v) = raw.$field { self.$field = v; } )*};
+        }
+        take!(
+            goal_frame,
+            goal_pose_topic,
+            fixed_frame,
+            ee_source,
+            ee_marker_frame,
+            joint_command,
+            joint_group_command_topic,
+            autostart,
+            joint_state_timeout,
+            goal_hold_timeout,
+            error_timeout,
+            trigger
+        );
+        if let Some(v) = raw.goal_offset {
+            self.goal_offset = isometry_from_xyz_rpy(&v);
+        }
+        if let Some(v) = raw.ee_marker_offset {
+            self.ee_marker_offset = isometry_from_xyz_rpy(&v);
+        }
+        if let Some(v) = raw.urdf_file {
+            self.urdf_file = (!v.is_empty()).then_some(v);
+        }
+    }
+
+    /// Checks ranges and names.
+    ///
+    /// # Errors
+    /// [`SettingsError::Invalid`] for the first bad value.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let invalid = |key: &str, reason: String| {
+            Err(SettingsError::Invalid {
+                key: key.to_owned(),
+                reason,
+            })
+        };
+        for (key, value) in [
+            ("joint_state_timeout", self.joint_state_timeout),
+            ("goal_hold_timeout", self.goal_hold_timeout),
+            ("error_timeout", self.error_timeout),
+        ] {
+            if !value.is_finite() || value < 0.0 || (key == "joint_state_timeout" && value == 0.0) {
+                let allowed = if key == "joint_state_timeout" {
+                    "> 0"
+                } else {
+                    "≥ 0"
+                };
+                return invalid(key, format!("{value} s must be a finite number {allowed}"));
+            }
+        }
+        for (key, value) in [
+            ("goal_frame", &self.goal_frame),
+            ("goal_pose_topic", &self.goal_pose_topic),
+            ("ee_marker_frame", &self.ee_marker_frame),
+            ("joint_group_command_topic", &self.joint_group_command_topic),
+        ] {
+            if value.trim().is_empty() {
+                return invalid(key, "must not be empty".into());
+            }
+        }
+        for (key, pose) in [
+            ("goal_offset", &self.goal_offset),
+            ("ee_marker_offset", &self.ee_marker_offset),
+        ] {
+            let finite = pose.translation.vector.iter().all(|v| v.is_finite())
+                && pose.rotation.coords.iter().all(|v| v.is_finite());
+            if !finite {
+                return invalid(key, "values must be finite numbers".into());
+            }
+        }
+        Ok(())
+    }
+}
+
+fn yaml_text(value: &serde_norway::Value) -> String {
+    serde_norway::to_string(value)
+        .map(|s| s.trim().to_owned())
+        .unwrap_or_else(|_| format!("{value:?}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn yaml(text: &str) -> serde_norway::Value {
+        serde_norway::from_str(text).unwrap()
+    }
+
+    #[test]
+    fn node_and_controller_keys_are_split() {
+        let (s, cfg) = NodeSettings::from_private_params(&yaml(
+            "{goal_frame: box, goal_offset: [0, 0, 0.1, 0, 0, 0], rate: 50, mode: arm, \
+             ee_source: marker, joint_command: group, autostart: true, urdf_file: '', \
+             base_frame: base_link, trigger: joint_states}",
+        ))
+        .unwrap();
+        assert_eq!(s.goal_frame, "box");
+        assert!((s.goal_offset.translation.z - 0.1).abs() < 1e-15);
+        assert_eq!(s.ee_source, EeSourceSetting::Marker);
+        assert_eq!(s.joint_command, JointCommand::Group);
+        assert_eq!(s.trigger, Trigger::JointStates);
+        assert!(s.autostart);
+        assert_eq!(s.urdf_file, None);
+        assert_eq!(cfg.base_frame(), "base_link");
+        // Defaults.
+        let (d, _) = NodeSettings::from_private_params(&yaml("{}")).unwrap();
+        assert_eq!(d, NodeSettings::default());
+        assert_eq!(d.goal_frame, "ar_marker_0");
+        assert!((d.joint_state_timeout - 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn bad_values_name_the_key() {
+        let e = NodeSettings::from_private_params(&yaml("{ee_source: camera}")).unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains("'~ee_source'"), "{text}");
+        assert!(text.contains("camera"), "{text}");
+        let e = NodeSettings::from_private_params(&yaml("{joint_state_timeout: -1}")).unwrap_err();
+        assert!(e.to_string().contains("joint_state_timeout"), "{e}");
+        let e = NodeSettings::from_private_params(&yaml("{goal_offset: [1, 2]}")).unwrap_err();
+        assert!(e.to_string().contains("goal_offset"), "{e}");
+        let e = NodeSettings::from_private_params(&yaml("{goal_frame: ''}")).unwrap_err();
+        assert!(e.to_string().contains("must not be empty"), "{e}");
+        // Controller keys go through the controller's loader: typos are caught there.
+        let e = NodeSettings::from_private_params(&yaml("{rat: 20}")).unwrap_err();
+        assert!(e.to_string().contains("'rat'"), "{e}");
+    }
+
+    #[test]
+    fn rpy_offsets_follow_the_urdf_convention() {
+        let iso = isometry_from_xyz_rpy(&[1.0, 2.0, 3.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2]);
+        let p = iso * nalgebra::Point3::new(1.0, 0.0, 0.0);
+        assert!(
+            (p - nalgebra::Point3::new(1.0, 3.0, 3.0)).norm() < 1e-12,
+            "{p}"
+        );
+    }
+}

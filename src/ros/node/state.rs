@@ -1,0 +1,332 @@
+//! [`Supervisor`]: the node's state machine (idle → running → succeeded / failed /
+//! stopped), the run timeout and the error timer, fed with time stamps only. It decides
+//! what is published after each tick; it knows neither ROS nor the controller.
+//!
+//! ```text
+//!            e_start                within tolerance
+//!   Idle ───────────────▶ Running ───────────────────▶ Succeeded   (zero once, e_success)
+//!    ▲  (any phase)         │  timeout / goal lost / errors > error_timeout
+//!    │                      └────────────────────────▶ Failed      (zero once, e_failure)
+//!    │   e_stop (any phase) ─────────────────────────▶ Stopped     (zero, e_stopped)
+//!    └── e_start from Succeeded / Failed / Stopped starts a new run.
+//! ```
+
+use std::fmt;
+use std::time::Duration;
+
+use crate::ros::Stamp;
+
+/// Where the node is in its cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Waiting for `e_start`; publishes no command.
+    Idle,
+    /// Servoing toward the goal.
+    Running,
+    /// The last run reached the goal.
+    Succeeded,
+    /// The last run failed (timeout, lost goal, persistent errors).
+    Failed,
+    /// Stopped by `e_stop`.
+    Stopped,
+}
+
+impl Phase {
+    /// snake_case name (diagnostics).
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Idle => "idle",
+            Self::Running => "running",
+            Self::Succeeded => "succeeded",
+            Self::Failed => "failed",
+            Self::Stopped => "stopped",
+        }
+    }
+}
+
+/// A message for `~event_out`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventOut {
+    /// `e_success`: the goal was reached within the tolerances.
+    Success,
+    /// `e_failure`: timeout, lost goal or persistent error.
+    Failure,
+    /// `e_stopped`: acknowledged `e_stop`.
+    Stopped,
+}
+
+impl EventOut {
+    /// The text published on `~event_out`.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Success => "e_success",
+            Self::Failure => "e_failure",
+            Self::Stopped => "e_stopped",
+        }
+    }
+}
+
+impl fmt::Display for EventOut {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// What to publish on the command topics after a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CommandKind {
+    /// Nothing (not running: leave the robot to other nodes).
+    Nothing,
+    /// Zero velocities.
+    Zero,
+    /// The controller's velocities.
+    Move,
+}
+
+/// The supervisor's verdict for one tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decision {
+    /// What to publish.
+    pub command: CommandKind,
+    /// The event to publish, if any.
+    pub event: Option<EventOut>,
+    /// Why the command is zero or the run ended (empty when moving normally).
+    pub reason: String,
+}
+
+impl Decision {
+    fn new(command: CommandKind, event: Option<EventOut>, reason: impl Into<String>) -> Self {
+        Self {
+            command,
+            event,
+            reason: reason.into(),
+        }
+    }
+}
+
+/// An unknown `~event_in` text.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown event '{0}' on ~event_in (expected e_start or e_stop)")]
+pub struct UnknownEvent(pub String);
+
+/// The state machine. Times are ROS stamps; durations in seconds.
+#[derive(Debug, Clone)]
+pub struct Supervisor {
+    timeout: f64,
+    error_timeout: f64,
+    phase: Phase,
+    run_started: Stamp,
+    error_since: Option<Stamp>,
+}
+
+fn secs_between(later: Stamp, earlier: Stamp) -> f64 {
+    later
+        .checked_since(earlier)
+        .unwrap_or(Duration::ZERO)
+        .as_secs_f64()
+}
+
+impl Supervisor {
+    /// Idle, with the run timeout and the tolerated length of error spells (s).
+    #[must_use]
+    pub fn new(timeout: f64, error_timeout: f64) -> Self {
+        Self {
+            timeout,
+            error_timeout,
+            phase: Phase::Idle,
+            run_started: Stamp::ZERO,
+            error_since: None,
+        }
+    }
+
+    /// The current phase.
+    #[must_use]
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// When the current (or last) run started.
+    #[must_use]
+    pub fn run_started(&self) -> Stamp {
+        self.run_started
+    }
+
+    /// Seconds since the run started.
+    #[must_use]
+    pub fn run_time(&self, now: Stamp) -> f64 {
+        secs_between(now, self.run_started)
+    }
+
+    /// Starts a run at `now` (from any phase; a running run restarts).
+    pub fn start(&mut self, now: Stamp) {
+        self.phase = Phase::Running;
+        self.run_started = now;
+        self.error_since = None;
+    }
+
+    /// Handles an `~event_in` text: `e_start` starts a run (no event out), `e_stop`
+    /// stops (any phase) and answers `e_stopped`; the caller publishes a zero command
+    /// for `e_stop`.
+    ///
+    /// # Errors
+    /// [`UnknownEvent`] for any other text (the phase is unchanged).
+    pub fn handle_event(
+        &mut self,
+        text: &str,
+        now: Stamp,
+    ) -> Result<Option<EventOut>, UnknownEvent> {
+        match text.trim() {
+            "e_start" => {
+                self.start(now);
+                Ok(None)
+            }
+            "e_stop" => {
+                self.phase = Phase::Stopped;
+                self.error_since = None;
+                Ok(Some(EventOut::Stopped))
+            }
+            other => Err(UnknownEvent(other.to_owned())),
+        }
+    }
+
+    /// Before the inputs are looked at: `Some` ends the tick (not running: nothing to
+    /// publish; running past the timeout: fail).
+    pub fn check_running(&mut self, now: Stamp) -> Option<Decision> {
+        if self.phase != Phase::Running {
+            return Some(Decision::new(CommandKind::Nothing, None, ""));
+        }
+        let elapsed = self.run_time(now);
+        if elapsed > self.timeout {
+            return Some(self.fail(format!(
+                "timeout: goal not reached within {} s",
+                self.timeout
+            )));
+        }
+        None
+    }
+
+    /// The tick cannot produce a command (stale or missing joint states, failed
+    /// solve, goal not yet seen): zero, and `e_failure` once such errors have lasted
+    /// longer than the error timeout.
+    pub fn input_error(&mut self, now: Stamp, reason: impl Into<String>) -> Decision {
+        let reason = reason.into();
+        let since = *self.error_since.get_or_insert(now);
+        if secs_between(now, since) > self.error_timeout {
+            return self.fail(format!(
+                "{reason} (for more than error_timeout = {} s)",
+                self.error_timeout
+            ));
+        }
+        Decision::new(CommandKind::Zero, None, reason)
+    }
+
+    /// Waiting for something that has its own deadline (the goal's hold timeout):
+    /// zero command, the error timer untouched.
+    #[must_use]
+    pub fn wait(&self, reason: impl Into<String>) -> Decision {
+        Decision::new(CommandKind::Zero, None, reason)
+    }
+
+    /// The goal is lost beyond its hold timeout: fail.
+    pub fn goal_lost(&mut self, reason: impl Into<String>) -> Decision {
+        self.fail(reason.into())
+    }
+
+    /// The controller produced a command; `within_tolerance` ends the run successfully
+    /// (zero once, `e_success`).
+    pub fn solved(&mut self, within_tolerance: bool) -> Decision {
+        self.error_since = None;
+        if within_tolerance {
+            self.phase = Phase::Succeeded;
+            return Decision::new(CommandKind::Zero, Some(EventOut::Success), "goal reached");
+        }
+        Decision::new(CommandKind::Move, None, "")
+    }
+
+    fn fail(&mut self, reason: String) -> Decision {
+        self.phase = Phase::Failed;
+        self.error_since = None;
+        Decision::new(CommandKind::Zero, Some(EventOut::Failure), reason)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(secs: f64) -> Stamp {
+        Stamp::from_secs_f64(secs).unwrap()
+    }
+
+    #[test]
+    fn idle_until_started_then_success_goes_quiet() {
+        let mut s = Supervisor::new(120.0, 1.0);
+        assert_eq!(s.phase(), Phase::Idle);
+        assert_eq!(
+            s.check_running(at(1.0)).unwrap().command,
+            CommandKind::Nothing
+        );
+        assert_eq!(s.handle_event("e_start", at(2.0)), Ok(None));
+        assert!(s.check_running(at(2.1)).is_none());
+        assert_eq!(s.solved(false).command, CommandKind::Move);
+        let done = s.solved(true);
+        assert_eq!(done.command, CommandKind::Zero);
+        assert_eq!(done.event, Some(EventOut::Success));
+        assert_eq!(s.phase(), Phase::Succeeded);
+        assert_eq!(
+            s.check_running(at(2.3)).unwrap().command,
+            CommandKind::Nothing
+        );
+    }
+
+    #[test]
+    fn timeout_fails_once() {
+        let mut s = Supervisor::new(10.0, 1.0);
+        s.start(at(100.0));
+        assert!(s.check_running(at(110.0)).is_none());
+        let d = s.check_running(at(110.01)).unwrap();
+        assert_eq!(d.event, Some(EventOut::Failure));
+        assert!(d.reason.contains("timeout"), "{}", d.reason);
+        assert_eq!(s.phase(), Phase::Failed);
+        assert_eq!(s.check_running(at(111.0)).unwrap().event, None);
+    }
+
+    #[test]
+    fn error_spells_fail_only_when_longer_than_the_error_timeout() {
+        let mut s = Supervisor::new(120.0, 1.0);
+        s.start(at(0.0));
+        assert_eq!(s.input_error(at(1.0), "stale").command, CommandKind::Zero);
+        assert_eq!(s.input_error(at(1.9), "stale").event, None);
+        // A good tick resets the spell.
+        assert_eq!(s.solved(false).command, CommandKind::Move);
+        assert_eq!(s.input_error(at(2.5), "stale").event, None);
+        assert_eq!(s.input_error(at(3.5), "stale").event, None);
+        let d = s.input_error(at(3.51), "stale joints");
+        assert_eq!(d.event, Some(EventOut::Failure));
+        assert!(d.reason.contains("stale joints"), "{}", d.reason);
+    }
+
+    #[test]
+    fn stop_from_any_phase_and_restart() {
+        let mut s = Supervisor::new(120.0, 1.0);
+        assert_eq!(
+            s.handle_event("e_stop", at(0.0)),
+            Ok(Some(EventOut::Stopped))
+        );
+        assert_eq!(s.phase(), Phase::Stopped);
+        s.handle_event(" e_start\n", at(1.0)).unwrap();
+        assert_eq!(s.phase(), Phase::Running);
+        assert_eq!(s.run_started(), at(1.0));
+        assert_eq!(
+            s.handle_event("e_stop", at(2.0)),
+            Ok(Some(EventOut::Stopped))
+        );
+        let e = s.handle_event("go", at(3.0)).unwrap_err();
+        assert!(e.to_string().contains("'go'"));
+        assert_eq!(s.phase(), Phase::Stopped);
+        assert_eq!(s.goal_lost("gone").event, Some(EventOut::Failure));
+        assert_eq!(EventOut::Stopped.to_string(), "e_stopped");
+    }
+}

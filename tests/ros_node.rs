@@ -1,0 +1,445 @@
+//! `whole_body_servo node` on a real roscore (Debian `ros-core`), with `rostopic pub`
+//! publishing `/joint_states`, a rospy peer publishing the goal on `/tf`, and a rospy
+//! recorder of everything the node publishes (`tests/scripts/node_*.py`). Each test
+//! has its own roscore; every process is stopped by PID.
+#![cfg(feature = "ros")]
+
+mod support;
+
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use serde_json::Value;
+use support::ros_harness::{Peer, Roscore};
+use whole_body_servo::kinematics::{ChainWorkspace, compute_jacobian};
+use whole_body_servo::model::{Chain, RobotConfig};
+
+const TIMEOUT: Duration = Duration::from_secs(60);
+const NODE: &str = env!("CARGO_BIN_EXE_whole_body_servo");
+
+fn repo(path: &str) -> String {
+    format!("{}/{path}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn pregrasp() -> (Chain, Vec<f64>) {
+    let cfg = RobotConfig::from_file(repo("robots/mbot.yaml")).unwrap();
+    let (_, chain) = cfg.load_chain().unwrap();
+    let q = cfg.configuration("pregrasp", &chain).unwrap();
+    (chain, q)
+}
+
+/// The end effector at `q` (base frame).
+fn ee_pose(chain: &Chain, q: &[f64]) -> Isometry3<f64> {
+    let mut ws = ChainWorkspace::new(chain);
+    let (p, _) = compute_jacobian(chain, &mut ws, q).unwrap();
+    Isometry3::from_parts(
+        p.translation,
+        UnitQuaternion::from_rotation_matrix(&p.rotation),
+    )
+}
+
+/// `rostopic pub -r 50 -s /joint_states` with the chain's joints at `q`.
+fn publish_joint_states(core: &Roscore, chain: &Chain, q: &[f64]) -> Peer {
+    let names: Vec<&str> = chain.joint_names().collect();
+    let message = format!(
+        "{{header: {{stamp: now}}, name: [{}], position: [{}]}}",
+        names.join(", "),
+        q.iter().map(f64::to_string).collect::<Vec<_>>().join(", ")
+    );
+    let mut command = core.command("rostopic");
+    command.args([
+        "pub",
+        "-r",
+        "50",
+        "-s",
+        "/joint_states",
+        "sensor_msgs/JointState",
+    ]);
+    command.arg(message);
+    core.spawn("rostopic pub joint_states", command)
+}
+
+/// The goal marker `base_link -> ar_marker_0` on /tf at 20 Hz (rospy).
+fn publish_goal(core: &Roscore, goal: &Isometry3<f64>) -> Peer {
+    let t = goal.translation.vector;
+    let r = goal.rotation.coords;
+    let mut command = core.python(repo("tests/scripts/node_goal_tf.py"));
+    command.args(["base_link", "ar_marker_0"]);
+    command.args([t.x, t.y, t.z, r.x, r.y, r.z, r.w].map(|v| v.to_string()));
+    core.spawn("goal tf", command)
+}
+
+fn recorder(core: &Roscore, node: &str, cmd_vel: &str, chain: &Chain) -> Peer {
+    let mut command = core.python(repo("tests/scripts/node_recorder.py"));
+    command.args([node, cmd_vel]);
+    command.args(chain.joint_names());
+    let peer = core.spawn("recorder", command);
+    let deadline = Instant::now() + TIMEOUT;
+    while !peer.stdout().contains("\"ready\"") {
+        assert!(
+            Instant::now() < deadline,
+            "recorder not ready:\n{}",
+            peer.output()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    peer
+}
+
+/// The test binary is a debug build: Clarabel there is ~10× slower than in release,
+/// so the per-tick solver time limit (20 ms in config/mbot.yaml) is raised.
+const DEBUG_SOLVER_TIME: &str = "_solver_time_limit:=0.5";
+
+fn start_node(core: &Roscore, args: &[&str]) -> Peer {
+    let urdf = format!("_urdf_file:={}", repo("robots/mbot.urdf"));
+    let mut all = vec!["node", urdf.as_str(), DEBUG_SOLVER_TIME];
+    all.extend_from_slice(args);
+    core.spawn_node(NODE, all)
+}
+
+fn send_event(core: &Roscore, node: &str, event: &str) {
+    let mut command = core.command("rostopic");
+    command.args([
+        "pub",
+        "-1",
+        &format!("{node}/event_in"),
+        "std_msgs/String",
+        &format!("data: {event}"),
+    ]);
+    core.run(command, TIMEOUT)
+        .assert_success("rostopic pub event");
+}
+
+fn records(peer: &Peer) -> Vec<Value> {
+    peer.stdout()
+        .lines()
+        .filter_map(|line| serde_json::from_str(line).ok())
+        .collect()
+}
+
+fn wait_for(peer: &Peer, what: &str, node: &Peer, found: impl Fn(&[Value]) -> bool) -> Vec<Value> {
+    let deadline = Instant::now() + TIMEOUT;
+    loop {
+        let all = records(peer);
+        if found(&all) {
+            return all;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no {what}:\n{}\n{}",
+            peer.output(),
+            node.output()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn diag<'a>(r: &'a Value, key: &str) -> &'a str {
+    r["values"][key].as_str().unwrap_or("")
+}
+
+fn is_diag(r: &Value) -> bool {
+    r["topic"] == "diagnostics"
+}
+
+fn numbers(text: &str) -> Vec<f64> {
+    text.split(',')
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap())
+        .collect()
+}
+
+fn secs(text: &str) -> f64 {
+    text.parse().unwrap()
+}
+
+fn events(all: &[Value]) -> Vec<String> {
+    all.iter()
+        .filter(|r| r["topic"] == "event")
+        .map(|r| r["data"].as_str().unwrap().to_owned())
+        .collect()
+}
+
+fn wait_subscribed(core: &Roscore, node: &str, peer: &Peer) {
+    assert!(
+        core.wait_for_subscriber(&format!("{node}/event_in"), node, TIMEOUT),
+        "node did not come up:\n{}",
+        peer.output()
+    );
+}
+
+/// The end-effector velocity (base frame) a tick's command produces: arm part
+/// `J(q)·q̇` plus the base twist at the end effector.
+fn ee_velocity(chain: &Chain, q: &[f64], qd: &[f64], base: &[f64]) -> Vector3<f64> {
+    let mut ws = ChainWorkspace::new(chain);
+    let (p, jac) = compute_jacobian(chain, &mut ws, q).unwrap();
+    let mut v = Vector3::zeros();
+    for (c, qdi) in qd.iter().enumerate() {
+        v += Vector3::new(jac[(0, c)], jac[(1, c)], jac[(2, c)]) * *qdi;
+    }
+    let r = p.translation.vector;
+    v + Vector3::new(base[0] - base[2] * r.y, base[1] + base[2] * r.x, 0.0)
+}
+
+#[test]
+fn e_start_moves_toward_the_goal_and_stale_joint_states_give_zero() {
+    let core = Roscore::start();
+    let (chain, q) = pregrasp();
+    let ee = ee_pose(&chain, &q);
+    let goal = Isometry3::from_parts(
+        Translation3::new(0.1, -0.05, 0.03),
+        UnitQuaternion::identity(),
+    ) * ee;
+    let _goal = publish_goal(&core, &goal);
+    let mut joints = publish_joint_states(&core, &chain, &q);
+    let rec = recorder(&core, "/whole_body_servo", "/cmd_vel", &chain);
+    let node = start_node(&core, &[]);
+    wait_subscribed(&core, "/whole_body_servo", &node);
+    // Idle: diagnostics but no command.
+    let idle = wait_for(&rec, "idle diagnostics", &node, |all| {
+        all.iter().filter(|r| is_diag(r)).count() >= 3
+    });
+    assert!(
+        idle.iter()
+            .all(|r| r["topic"] != "cmd_vel" && r["topic"] != "joint"),
+        "commands while idle"
+    );
+    assert!(
+        idle.iter()
+            .filter(|r| is_diag(r))
+            .all(|r| diag(r, "phase") == "idle")
+    );
+
+    send_event(&core, "/whole_body_servo", "e_start");
+    let all = wait_for(&rec, "moving commands", &node, |all| {
+        all.iter()
+            .filter(|r| is_diag(r) && diag(r, "command") == "move")
+            .count()
+            >= 5
+            && all.iter().any(|r| r["topic"] == "cmd_vel")
+    });
+    let moving: Vec<&Value> = all
+        .iter()
+        .filter(|r| is_diag(r) && diag(r, "command") == "move")
+        .collect();
+    for r in &moving {
+        let qd = numbers(diag(r, "joint_velocities"));
+        let base = numbers(diag(r, "base_velocity"));
+        assert_eq!(qd.len(), 7);
+        assert!(qd.iter().chain(&base).all(|v| v.is_finite()));
+        assert!(qd.iter().chain(&base).any(|v| v.abs() > 1e-4), "{r}");
+        assert_eq!(numbers(diag(r, "q")), q, "the positions published");
+        let v = ee_velocity(&chain, &q, &qd, &base);
+        let toward = goal.translation.vector - ee.translation.vector;
+        assert!(
+            v.dot(&toward) > 0.5 * v.norm() * toward.norm(),
+            "end effector moves at {v} while the goal is at {toward}"
+        );
+        assert_eq!(diag(r, "goal_source"), "tf");
+        assert!(!diag(r, "goal_stamp").is_empty() && !diag(r, "joint_states_stamp").is_empty());
+    }
+    let commands: Vec<&Value> = all.iter().filter(|r| r["topic"] == "joint").collect();
+    assert!(
+        commands
+            .iter()
+            .any(|r| r["v"].as_f64().unwrap().abs() > 1e-4)
+    );
+    assert!(
+        commands
+            .iter()
+            .all(|r| r["v"].as_f64().unwrap().is_finite())
+    );
+
+    // Kill the joint_states publisher: zero commands once they are older than 0.25 s.
+    joints.stop();
+    let all = wait_for(
+        &rec,
+        "zero command after stale joint_states",
+        &node,
+        |all| {
+            all.iter()
+                .filter(|r| is_diag(r) && diag(r, "reason").contains("stale"))
+                .count()
+                >= 3
+        },
+    );
+    let mut first_zero_age = None;
+    for r in all
+        .iter()
+        .filter(|r| is_diag(r) && diag(r, "phase") == "running")
+    {
+        let age = r["stamp"].as_f64().unwrap() - secs(diag(r, "joint_states_stamp_newest"));
+        if diag(r, "command") == "move" {
+            assert!(age <= 0.25 + 1e-6, "moved on joint_states {age} s old");
+        } else if first_zero_age.is_none() && diag(r, "reason").contains("stale") {
+            first_zero_age = Some(age);
+        }
+    }
+    let first_zero_age = first_zero_age.unwrap();
+    // One 50 ms period after the 0.25 s timeout, plus scheduling slack on a loaded machine.
+    assert!(
+        first_zero_age <= 0.35,
+        "first zero command {first_zero_age} s after the last joint_states"
+    );
+    let last_cmd = all.iter().rev().find(|r| r["topic"] == "cmd_vel").unwrap();
+    assert_eq!(last_cmd["x"], 0.0);
+    assert_eq!(last_cmd["wz"], 0.0);
+    eprintln!("first zero command {first_zero_age:.3} s after the last joint_states message");
+}
+
+#[test]
+fn e_stop_gives_zero_and_e_stopped_and_remapping_works() {
+    let core = Roscore::start();
+    let (chain, q) = pregrasp();
+    let goal = Isometry3::from_parts(Translation3::new(0.2, 0.0, 0.0), UnitQuaternion::identity())
+        * ee_pose(&chain, &q);
+    let _goal = publish_goal(&core, &goal);
+    let _joints = publish_joint_states(&core, &chain, &q);
+    let rec = recorder(&core, "/servo", "/other", &chain);
+    let node = start_node(
+        &core,
+        &["__name:=servo", "/cmd_vel:=/other", "_autostart:=true"],
+    );
+    wait_subscribed(&core, "/servo", &node);
+    assert!(core.wait_for_publisher("/other", "/servo", TIMEOUT));
+    let state = core.system_state().unwrap();
+    assert!(
+        !state.publishers.iter().any(|(t, _)| t == "/cmd_vel"),
+        "{:?}",
+        state.publishers
+    );
+    // Autostart: moving without e_start, on the remapped topic.
+    wait_for(&rec, "commands on /other", &node, |all| {
+        all.iter().any(|r| r["topic"] == "cmd_vel")
+            && all
+                .iter()
+                .any(|r| r["topic"] == "joint" && r["v"].as_f64().unwrap().abs() > 1e-4)
+    });
+    send_event(&core, "/servo", "e_stop");
+    let all = wait_for(&rec, "e_stopped", &node, |all| {
+        events(all).contains(&"e_stopped".to_owned())
+            && all
+                .iter()
+                .filter(|r| is_diag(r) && diag(r, "phase") == "stopped")
+                .count()
+                >= 3
+    });
+    assert_eq!(events(&all), vec!["e_stopped"]);
+    let last_twist = all.iter().rev().find(|r| r["topic"] == "cmd_vel").unwrap();
+    assert_eq!(
+        (last_twist["x"].as_f64(), last_twist["y"].as_f64()),
+        (Some(0.0), Some(0.0))
+    );
+    for joint in chain.joint_names() {
+        let last = all
+            .iter()
+            .rev()
+            .find(|r| r["topic"] == "joint" && r["joint"] == joint)
+            .unwrap();
+        assert_eq!(last["v"].as_f64(), Some(0.0), "{joint}");
+    }
+    assert!(
+        all.iter()
+            .filter(|r| is_diag(r) && diag(r, "phase") == "stopped")
+            .all(|r| diag(r, "command") == "nothing")
+    );
+}
+
+#[test]
+fn missing_goal_frame_fails_after_the_hold_timeout_without_motion() {
+    let core = Roscore::start();
+    let (chain, q) = pregrasp();
+    let _joints = publish_joint_states(&core, &chain, &q);
+    let rec = recorder(&core, "/whole_body_servo", "/cmd_vel", &chain);
+    let node = start_node(
+        &core,
+        &["_goal_hold_timeout:=0.5", "_goal_frame:=no_such_marker"],
+    );
+    wait_subscribed(&core, "/whole_body_servo", &node);
+    send_event(&core, "/whole_body_servo", "e_start");
+    let all = wait_for(&rec, "e_failure", &node, |all| {
+        events(all).contains(&"e_failure".to_owned())
+    });
+    assert_eq!(events(&all), vec!["e_failure"]);
+    assert!(
+        all.iter()
+            .filter(|r| r["topic"] == "cmd_vel")
+            .all(|r| r["x"] == 0.0 && r["y"] == 0.0 && r["wz"] == 0.0)
+    );
+    assert!(
+        all.iter()
+            .filter(|r| r["topic"] == "joint")
+            .all(|r| r["v"] == 0.0)
+    );
+    let running: Vec<&Value> = all
+        .iter()
+        .filter(|r| is_diag(r) && diag(r, "phase") == "running")
+        .collect();
+    assert!(!running.is_empty());
+    assert!(
+        running
+            .iter()
+            .all(|r| diag(r, "command") == "zero" && diag(r, "reason").contains("waiting"))
+    );
+    let failed = all
+        .iter()
+        .find(|r| is_diag(r) && diag(r, "event") == "e_failure")
+        .unwrap();
+    assert!(
+        diag(failed, "reason").contains("no_such_marker"),
+        "{failed}"
+    );
+    let waited = failed["stamp"].as_f64().unwrap() - running[0]["stamp"].as_f64().unwrap();
+    assert!(waited >= 0.4, "failed after {waited} s");
+}
+
+fn run_expecting_error(core: &Roscore, args: &[&str], expected: &[&str]) {
+    let mut command: Command = core.command(NODE);
+    command.arg("node");
+    if !args.iter().any(|a| a.starts_with("_urdf_file:=")) {
+        command.arg(format!("_urdf_file:={}", repo("robots/mbot.urdf")));
+    }
+    command.args(args);
+    let done = core.run(command, TIMEOUT);
+    assert_eq!(done.status.code(), Some(2), "{args:?}: {done:?}");
+    for text in expected {
+        assert!(
+            done.stderr.contains(text),
+            "{args:?}: '{text}' not in:\n{}",
+            done.stderr
+        );
+    }
+}
+
+#[test]
+fn bad_parameters_are_rejected_at_start_up() {
+    let core = Roscore::start();
+    run_expecting_error(&core, &["__name:=a", "_rate:=-1"], &["'rate'"]);
+    run_expecting_error(
+        &core,
+        &["__name:=b", "_ee_source:=camera"],
+        &["'~ee_source'", "camera"],
+    );
+    run_expecting_error(
+        &core,
+        &["__name:=c", "_joint_state_timeout:=0"],
+        &["joint_state_timeout"],
+    );
+    run_expecting_error(
+        &core,
+        &["__name:=d", "_rat:=20"],
+        &["'rat'", "did you mean 'rate'"],
+    );
+    run_expecting_error(
+        &core,
+        &["__name:=e", "_urdf_file:=/nonexistent.urdf"],
+        &["/nonexistent.urdf"],
+    );
+    // Without ~urdf_file and /robot_description: a clear message too.
+    let mut command = core.command(NODE);
+    command.args(["node", "__name:=f"]);
+    let done = core.run(command, TIMEOUT);
+    assert_eq!(done.status.code(), Some(2), "{done:?}");
+    assert!(done.stderr.contains("robot_description"), "{}", done.stderr);
+}
