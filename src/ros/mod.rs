@@ -33,6 +33,7 @@
 pub mod dynamixel_node;
 pub mod joint_state_cache;
 pub mod msgs;
+pub mod node;
 pub mod params;
 mod stamp;
 pub mod tf;
