@@ -8,7 +8,8 @@ use whole_body_servo::ros::dynamixel_node;
 
 use super::UsageError;
 
-/// Arguments of `dynamixel`.
+/// Arguments of `dynamixel` (besides ROS's `name:=value` ones, which rosrust reads:
+/// `__name:=…`, `_port:=…`, remappings).
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
     /// Joint table (YAML); without it the `~config` parameter, else
@@ -16,19 +17,6 @@ pub(crate) struct Args {
     /// table's.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// ROS arguments (`__name:=…`, `_port:=…`, remappings `from:=to`), read by rosrust.
-    #[arg(value_parser = ros_argument, hide = true)]
-    ros_args: Vec<String>,
-}
-
-fn ros_argument(text: &str) -> Result<String, String> {
-    if text.contains(":=") {
-        Ok(text.to_owned())
-    } else {
-        Err(format!(
-            "{text:?} is not a ROS argument (name:=value); see --help"
-        ))
-    }
 }
 
 pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {

@@ -99,6 +99,8 @@ fn controller_drives_the_emulated_arm_through_the_driver_to_e_success() {
             "_goal_frame:=ar_marker_0",
             "_base_frame:=base_link",
             urdf.as_str(),
+            // A debug build: Clarabel is ~10× slower than in release (as tests/ros_node.rs).
+            "_solver_time_limit:=0.5",
         ],
     );
 
