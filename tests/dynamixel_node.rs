@@ -94,7 +94,7 @@ fn commands_move_the_emulated_joints_and_joint_states_show_it() {
 }
 
 #[test]
-fn a_command_older_than_the_timeout_stops_the_joint() {
+fn a_command_older_than_the_timeout_stops_the_joint_and_sigterm_stops_all() {
     let core = Roscore::start();
     let dir = tempfile::tempdir().unwrap();
     let table = test_table(dir.path());
@@ -104,7 +104,7 @@ fn a_command_older_than_the_timeout_stops_the_joint() {
         &["/joint_states:JointState", &format!("{STATUS}:String")],
     );
     let port = format!("_port:={}", emulator.link.display());
-    let _node = start_driver(&core, &["--config", table.to_str().unwrap(), &port]);
+    let mut node = start_driver(&core, &["--config", table.to_str().unwrap(), &port]);
     recorder.wait_string(STATUS, "state: running", TIMEOUT);
 
     // One message only (rostopic pub -1): the joint moves for command_timeout (0.25 s).
@@ -153,6 +153,26 @@ fn a_command_older_than_the_timeout_stops_the_joint() {
         "{seen:?}"
     );
     drop(once);
+
+    // SIGTERM while a joint moves: the node stops every servo and exits 0, like SIGINT.
+    let _moving = publish_velocity(&core, "left_arm_joint1", -0.3, 20);
+    recorder.wait_joint_states("/joint_states", TIMEOUT, "joint1 moving back", |s| {
+        s.last()
+            .is_some_and(|m| m.position_of("left_arm_joint1") < after.angle - 0.1)
+    });
+    let pid = i32::try_from(node.pid().unwrap()).unwrap();
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(pid),
+        nix::sys::signal::Signal::SIGTERM,
+    )
+    .unwrap();
+    let status = node
+        .wait_timeout(TIMEOUT)
+        .expect("the node exits on SIGTERM");
+    assert!(status.success(), "{status}:\n{}", node.output());
+    let servo = emulator.state(2);
+    assert!(servo.velocity.abs() <= HOLD_SPEED, "{servo:?}");
+    recorder.wait_string(STATUS, "state: stopped (shutdown)", TIMEOUT);
 }
 
 #[test]
