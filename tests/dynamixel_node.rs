@@ -374,3 +374,61 @@ fn the_launch_file_starts_the_driver_with_the_table_and_port() {
     );
     recorder.wait_string(STATUS, "state: stopped (shutdown)", TIMEOUT);
 }
+
+#[test]
+fn a_nan_command_is_refused_once_and_stops_the_joint() {
+    let core = Roscore::start();
+    let dir = tempfile::tempdir().unwrap();
+    // A long command timeout, so that only the refusal can stop the joint in time.
+    let table = test_table(dir.path());
+    let text = std::fs::read_to_string(&table).unwrap();
+    assert!(text.contains("command_timeout: 0.25"));
+    std::fs::write(
+        &table,
+        text.replace("command_timeout: 0.25", "command_timeout: 10.0"),
+    )
+    .unwrap();
+    let mut emulator = Emulator::start(&table, &dir.path().join("ttyCyton"));
+    let recorder = Recorder::start(
+        &core,
+        &["/joint_states:JointState", &format!("{STATUS}:String")],
+    );
+    let port = format!("_port:={}", emulator.link.display());
+    let _node = start_driver(&core, &["--config", table.to_str().unwrap(), &port]);
+    recorder.wait_string(STATUS, "state: running", TIMEOUT);
+    let mut good = publish_velocity(&core, "left_arm_joint5", 0.4, 20);
+    recorder.wait_joint_states("/joint_states", TIMEOUT, "joint5 moving", |s| {
+        s.last()
+            .is_some_and(|m| m.position_of("left_arm_joint5") > 0.1)
+    });
+    good.stop();
+    let last_good = std::time::Instant::now();
+    let _nan = publish_velocity(&core, "left_arm_joint5", f64::NAN, 20);
+    let line = recorder.wait_string(STATUS, "command refused", TIMEOUT);
+    assert_eq!(
+        line,
+        "event: command refused, joint stopped: joint left_arm_joint5: velocity NaN is not finite"
+    );
+    std::thread::sleep(Duration::from_millis(500));
+    let servo = emulator.state(6);
+    assert!(
+        last_good.elapsed() < Duration::from_secs(9),
+        "inconclusive: the NaN publisher took too long to start"
+    );
+    assert!(servo.velocity.abs() <= HOLD_SPEED, "{servo:?}");
+    assert!(
+        !recorder
+            .strings(STATUS)
+            .iter()
+            .any(|s| s.contains("timed out")),
+        "{:?}",
+        recorder.strings(STATUS)
+    );
+    // NaN keeps arriving at 20 Hz; it is reported once, not per message.
+    let refusals = recorder
+        .strings(STATUS)
+        .iter()
+        .filter(|s| s.contains("command refused"))
+        .count();
+    assert_eq!(refusals, 1, "{:?}", recorder.strings(STATUS));
+}

@@ -318,8 +318,15 @@ pub fn start_driver(core: &Roscore, args: &[&str]) -> Peer {
     node
 }
 
-/// `rostopic pub -r RATE topic std_msgs/Float64 "data: V"` in the background.
+/// `rostopic pub -r RATE /<joint>_velocity_controller/command std_msgs/Float64 "data: V"`
+/// in the background.
 pub fn publish_velocity(core: &Roscore, joint: &str, velocity: f64, rate: u32) -> Peer {
+    // YAML spells NaN `.nan` (`NaN` would be a string).
+    let value = if velocity.is_nan() {
+        ".nan".to_owned()
+    } else {
+        velocity.to_string()
+    };
     let mut command = core.command("rostopic");
     command.args([
         "pub".to_owned(),
@@ -327,7 +334,7 @@ pub fn publish_velocity(core: &Roscore, joint: &str, velocity: f64, rate: u32) -
         rate.to_string(),
         format!("/{joint}_velocity_controller/command"),
         "std_msgs/Float64".to_owned(),
-        format!("data: {velocity}"),
+        format!("data: {value}"),
     ]);
     core.spawn(&format!("rostopic pub {joint}"), command)
 }

@@ -123,12 +123,13 @@ fn serve(config: DriverConfig) -> Result<(), DynamixelNodeError> {
     };
 
     let period = Duration::from_secs_f64(1.0 / config.rate);
+    let mut refused = vec![false; config.joints.len()];
     let mut driver = Driver::new(config);
     let mut last_state: Option<DriverState> = None;
     let mut next = Instant::now();
     while rosrust::is_ok() {
         let now = start.elapsed();
-        apply_inputs(&mut driver, &inputs, &say);
+        apply_inputs(&mut driver, &inputs, &mut refused, &say);
         let report = driver.cycle(now);
         publish_report(&report, &mut last_state, &say);
         let states = driver.joint_states();
@@ -162,15 +163,29 @@ fn serve(config: DriverConfig) -> Result<(), DynamixelNodeError> {
 }
 
 /// Hands every received command and event to the driver.
-fn apply_inputs(driver: &mut Driver, inputs: &Receiver<Input>, say: &impl Fn(Severity, String)) {
+/// `refused[i]`: joint `i`'s last command was refused (reported once per run of
+/// refused commands, not at the command rate).
+fn apply_inputs(
+    driver: &mut Driver,
+    inputs: &Receiver<Input>,
+    refused: &mut [bool],
+    say: &impl Fn(Severity, String),
+) {
     while let Ok(input) = inputs.try_recv() {
         match input {
             Input::Velocity { index, value, at } => {
-                if let Err(e) = driver.set_velocity_at(index, value, at) {
-                    say(
-                        Severity::Warn,
-                        format!("event: command refused, joint stopped: {e}"),
-                    );
+                let result = driver.set_velocity_at(index, value, at);
+                let was_refused = refused.get(index).copied().unwrap_or(false);
+                if let Err(e) = &result {
+                    if !was_refused {
+                        say(
+                            Severity::Warn,
+                            format!("event: command refused, joint stopped: {e}"),
+                        );
+                    }
+                }
+                if let Some(flag) = refused.get_mut(index) {
+                    *flag = result.is_err();
                 }
             }
             Input::Event(event) => match event.as_str() {
