@@ -3,9 +3,13 @@
 //! (0 ok, 1 failure or check failed, 2 bad arguments / bad input).
 
 mod chain_args;
+#[cfg(feature = "ros")]
+mod dynamixel;
 mod dynamixel_emulator;
 mod experiment;
 mod kinematics;
+#[cfg(feature = "ros")]
+mod node;
 #[cfg(feature = "kdl")]
 mod parity;
 mod q_arg;
@@ -29,6 +33,9 @@ enum Command {
     Experiment(experiment::Args),
     /// Forward kinematics and Jacobian of a chain at one configuration, as JSON.
     Kinematics(kinematics::Args),
+    /// ROS node: Dynamixel servo velocity driver (per-joint commands in, joint_states out).
+    #[cfg(feature = "ros")]
+    Dynamixel(dynamixel::Args),
     /// Emulated Dynamixel servos of a joint table behind a pty (for tests).
     #[command(hide = true)]
     DynamixelEmulator(dynamixel_emulator::Args),
@@ -37,6 +44,9 @@ enum Command {
     Parity(parity::Args),
     /// One whole-body controller tick for a goal in the base frame, as JSON.
     Step(step::Args),
+    /// The controller as a ROS 1 node (ROS arguments `__name:=`, `a:=b`, `_p:=v` accepted).
+    #[cfg(feature = "ros")]
+    Node(node::Args),
 }
 
 /// An error that is the user's input: reported with exit code 2.
@@ -45,14 +55,22 @@ enum Command {
 pub(crate) struct UsageError(pub String);
 
 pub(crate) fn main() -> ExitCode {
+    // ROS arguments (`__name:=x`, `topic:=other`, `_param:=value`) are rosrust's.
+    #[cfg(feature = "ros")]
+    let cli = Cli::parse_from(rosrust::args());
+    #[cfg(not(feature = "ros"))]
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Experiment(args) => experiment::run(args),
         Command::Kinematics(args) => kinematics::run(args),
+        #[cfg(feature = "ros")]
+        Command::Dynamixel(args) => dynamixel::run(args),
         Command::DynamixelEmulator(args) => dynamixel_emulator::run(args),
         #[cfg(feature = "kdl")]
         Command::Parity(args) => parity::run(args),
         Command::Step(args) => step::run(args),
+        #[cfg(feature = "ros")]
+        Command::Node(args) => node::run(args),
     };
     match result {
         Ok(code) => code,

@@ -30,8 +30,10 @@
 //! * Parameters: `rosrust::param("~")?.get::<serde_norway::Value>()` returns the whole
 //!   private namespace ([`params::private_params_as_yaml`]). (tested)
 
+pub mod dynamixel_node;
 pub mod joint_state_cache;
 pub mod msgs;
+pub mod node;
 pub mod params;
 mod stamp;
 pub mod tf;
