@@ -10,6 +10,8 @@ mod node;
 #[cfg(feature = "kdl")]
 mod parity;
 mod q_arg;
+#[cfg(feature = "ros")]
+mod sim_node;
 
 use std::process::ExitCode;
 
@@ -38,6 +40,9 @@ enum Command {
     /// The controller as a ROS 1 node (ROS arguments `__name:=`, `a:=b`, `_p:=v` accepted).
     #[cfg(feature = "ros")]
     Node(node::Args),
+    /// The kinematic simulator as a ROS 1 node (stands in for MBot's Gazebo set-up).
+    #[cfg(feature = "ros")]
+    Sim(sim_node::Args),
 }
 
 /// An error that is the user's input: reported with exit code 2.
@@ -59,6 +64,8 @@ pub(crate) fn main() -> ExitCode {
         Command::Parity(args) => parity::run(args),
         #[cfg(feature = "ros")]
         Command::Node(args) => node::run(args),
+        #[cfg(feature = "ros")]
+        Command::Sim(args) => sim_node::run(args),
     };
     match result {
         Ok(code) => code,

@@ -34,6 +34,7 @@ pub mod joint_state_cache;
 pub mod msgs;
 pub mod node;
 pub mod params;
+pub mod sim_node;
 mod stamp;
 pub mod tf;
 

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """rospy peer for tests/ros_node.rs: records what the controller node publishes and
-prints one JSON object per message on stdout (flushed), until SIGINT:
+prints one JSON object per message (and /odom, when published) on stdout (flushed), until SIGINT:
 {"t": receive time (s), "topic": name, ...fields}.
 
 usage: node_recorder.py NODE_NAME CMD_VEL_TOPIC JOINT [JOINT...]
@@ -11,6 +11,7 @@ import sys
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64, String
 
 
@@ -32,6 +33,9 @@ def main():
     rospy.Subscriber(node + "/diagnostics", DiagnosticArray, lambda m: emit(
         "diagnostics", stamp=m.header.stamp.to_sec(),
         values={kv.key: kv.value for s in m.status for kv in s.values}))
+    rospy.Subscriber("/odom", Odometry, lambda m: emit(
+        "odom", x=m.pose.pose.position.x, y=m.pose.pose.position.y,
+        qz=m.pose.pose.orientation.z, qw=m.pose.pose.orientation.w))
     emit("ready")
     rospy.spin()
 

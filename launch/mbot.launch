@@ -1,0 +1,31 @@
+<?xml version="1.0"?>
+<!-- whole_body_servo on the real MBot: the controller only (the robot's drivers publish
+     /joint_states, the marker detector publishes the goal frame on /tf).
+     roslaunch whole_body_servo mbot.launch [goal_frame:=ar_marker_0] [mode:=arm_base] -->
+<launch>
+  <arg name="goal_frame" default="ar_marker_0"/>
+  <arg name="mode" default="arm_base"/>
+  <arg name="autostart" default="false"/>
+  <!-- Clarabel's time per tick (s); raise it for a debug build of the binary. -->
+  <arg name="solver_time_limit" default="0.02"/>
+  <!-- success tolerances (m, rad): the paper's real-robot values -->
+  <arg name="position_tolerance" default="0.05"/>
+  <arg name="orientation_tolerance" default="0.1"/>
+  <!-- false when the robot's bringup already loads /robot_description -->
+  <arg name="load_robot_description" default="true"/>
+
+  <param if="$(arg load_robot_description)" name="robot_description"
+         textfile="$(find whole_body_servo)/robots/mbot.urdf"/>
+
+  <node pkg="whole_body_servo" type="whole_body_servo_node" name="whole_body_servo" output="screen">
+    <rosparam command="load" file="$(find whole_body_servo)/config/mbot.yaml"/>
+    <!-- empty: the model comes from /robot_description -->
+    <param name="urdf_file" value=""/>
+    <param name="goal_frame" value="$(arg goal_frame)"/>
+    <param name="mode" value="$(arg mode)"/>
+    <param name="autostart" value="$(arg autostart)"/>
+    <param name="solver_time_limit" value="$(arg solver_time_limit)"/>
+    <param name="position_tolerance" value="$(arg position_tolerance)"/>
+    <param name="orientation_tolerance" value="$(arg orientation_tolerance)"/>
+  </node>
+</launch>

@@ -1,0 +1,400 @@
+//! The rosrust adapter of `whole_body_servo sim`: the kinematic simulator on ROS in
+//! place of MBot's Gazebo set-up. Subscribes `cmd_vel` (geometry_msgs/Twist) and
+//! `<joint>_velocity_controller/command` (std_msgs/Float64) for each chain joint;
+//! publishes `joint_states`, tf `odom → base_link`, `odom` (nav_msgs/Odometry) and the
+//! object marker as tf `odom → ar_marker_0` (or from the base frame). Real time on
+//! the ROS clock; each step integrates the time since the previous one.
+
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
+
+use nalgebra::{Isometry3, Vector3};
+use serde::Deserialize;
+
+use super::world::SimWorld;
+use crate::model::{BaseKind, RobotConfig, RobotModel};
+use crate::ros::Stamp;
+use crate::ros::msgs::{geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs};
+use crate::ros::node::NodeError;
+use crate::ros::node::settings::{SettingsError, isometry_from_xyz_rpy};
+use crate::ros::params::private_params_as_yaml;
+use crate::ros::tf::{isometry_from_pose_msg, transform_msg_from_isometry};
+use crate::sim::faults::{Occlusion, PerceptionFaults};
+
+/// The simulator's private parameters (units SI; poses `[x, y, z, roll, pitch, yaw]`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimSettings {
+    /// Robot model file; empty: `/robot_description`.
+    pub urdf_file: String,
+    /// Base frame (chain root).
+    pub base_frame: String,
+    /// End-effector frame (chain tip).
+    pub ee_frame: String,
+    /// Odometry frame.
+    pub odom_frame: String,
+    /// Base kinematics.
+    pub base_kind: BaseKind,
+    /// Simulation steps per second (Hz).
+    pub rate: f64,
+    /// Start joint positions, chain order (rad); empty: `start_configuration` or zeros.
+    pub start_positions: Vec<f64>,
+    /// A named configuration of `robot_config` (e.g. `pregrasp`).
+    pub start_configuration: String,
+    /// Robot config file with the named configurations (`robots/mbot.yaml`).
+    pub robot_config: String,
+    /// Other joints published at 0 on `joint_states` (e.g. `head_pan_joint`).
+    pub extra_joints: Vec<String>,
+    /// Commands older than this are zero (s), as MBot's base controller.
+    pub command_timeout: f64,
+    /// The object marker's tf frame.
+    pub marker_frame: String,
+    /// Parent of the marker tf: the odom frame or the base frame.
+    pub marker_parent: String,
+    /// Object pose in odom at start.
+    pub object_pose: [f64; 6],
+    /// Object velocity in odom (m/s).
+    pub object_velocity: [f64; 3],
+    /// Marker detections per second; 0: every step, exact (no faults at all).
+    pub marker_rate: f64,
+    /// Marker latency (s).
+    pub marker_latency: f64,
+    /// σ of the marker position noise (m).
+    pub marker_position_noise: f64,
+    /// σ of the marker orientation noise (rad).
+    pub marker_orientation_noise: f64,
+    /// `[mean visible, mean hidden]` spells (s) of random marker drop-outs; empty: none.
+    pub marker_dropout: Vec<f64>,
+    /// Seed of the perception noise.
+    pub seed: u64,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        Self {
+            urdf_file: String::new(),
+            base_frame: "base_link".into(),
+            ee_frame: "left_arm_virtual_endeffector".into(),
+            odom_frame: "odom".into(),
+            base_kind: BaseKind::Omnidirectional,
+            rate: 100.0,
+            start_positions: Vec::new(),
+            start_configuration: String::new(),
+            robot_config: String::new(),
+            extra_joints: Vec::new(),
+            command_timeout: 0.25,
+            marker_frame: "ar_marker_0".into(),
+            marker_parent: "odom".into(),
+            object_pose: [0.6, 0.1, 0.75, 0.0, -std::f64::consts::FRAC_PI_2, 0.0],
+            object_velocity: [0.0; 3],
+            marker_rate: 0.0,
+            marker_latency: 0.0,
+            marker_position_noise: 0.0,
+            marker_orientation_noise: 0.0,
+            marker_dropout: Vec::new(),
+            seed: 0,
+        }
+    }
+}
+
+impl SimSettings {
+    /// Parses and validates the private parameters.
+    ///
+    /// # Errors
+    /// [`SettingsError::Invalid`] naming the key.
+    pub fn from_yaml(value: &serde_norway::Value) -> Result<Self, SettingsError> {
+        let invalid = |key: &str, reason: String| SettingsError::Invalid {
+            key: key.into(),
+            reason,
+        };
+        let s: SimSettings =
+            serde_norway::from_value(value.clone()).map_err(|e| invalid("(sim)", e.to_string()))?;
+        if !(s.rate.is_finite() && s.rate > 0.0) {
+            return Err(invalid("rate", format!("{} Hz must be > 0", s.rate)));
+        }
+        if !(s.command_timeout.is_finite() && s.command_timeout > 0.0) {
+            return Err(invalid(
+                "command_timeout",
+                format!("{} s must be > 0", s.command_timeout),
+            ));
+        }
+        for (key, v) in [
+            ("marker_rate", s.marker_rate),
+            ("marker_latency", s.marker_latency),
+            ("marker_position_noise", s.marker_position_noise),
+            ("marker_orientation_noise", s.marker_orientation_noise),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(key, format!("{v} must be a finite number ≥ 0")));
+            }
+        }
+        if !(s.marker_dropout.is_empty()
+            || s.marker_dropout.len() == 2
+                && s.marker_dropout.iter().all(|v| v.is_finite() && *v > 0.0))
+        {
+            return Err(invalid(
+                "marker_dropout",
+                "must be [] or [mean_visible > 0, mean_hidden > 0] (s)".into(),
+            ));
+        }
+        if s.marker_parent != s.odom_frame && s.marker_parent != s.base_frame {
+            return Err(invalid(
+                "marker_parent",
+                format!(
+                    "'{}' must be the odom frame '{}' or the base frame '{}'",
+                    s.marker_parent, s.odom_frame, s.base_frame
+                ),
+            ));
+        }
+        if !s
+            .object_pose
+            .iter()
+            .chain(&s.object_velocity)
+            .all(|v| v.is_finite())
+        {
+            return Err(invalid("object_pose", "values must be finite".into()));
+        }
+        Ok(s)
+    }
+
+    fn faults(&self) -> Option<PerceptionFaults> {
+        let dropout = match self.marker_dropout.as_slice() {
+            [v, h] => Occlusion::Dropout {
+                mean_visible: *v,
+                mean_hidden: *h,
+            },
+            _ => Occlusion::None,
+        };
+        let any = self.marker_rate > 0.0
+            || self.marker_latency > 0.0
+            || self.marker_position_noise > 0.0
+            || self.marker_orientation_noise > 0.0
+            || dropout != Occlusion::None;
+        any.then_some(PerceptionFaults {
+            position_noise: self.marker_position_noise,
+            orientation_noise: self.marker_orientation_noise,
+            detection_rate: self.marker_rate,
+            rate_jitter: 0.0,
+            latency: self.marker_latency,
+            occlusion: dropout,
+            field_of_view: None,
+        })
+    }
+}
+
+fn now() -> Stamp {
+    Stamp::from_ros(rosrust::now())
+}
+
+fn ros_err(what: &str, e: impl std::fmt::Display) -> NodeError {
+    NodeError::Ros(format!("{what}: {e}"))
+}
+
+fn stamped(
+    parent: &str,
+    child: &str,
+    stamp: Stamp,
+    pose: &Isometry3<f64>,
+) -> geometry_msgs::TransformStamped {
+    geometry_msgs::TransformStamped {
+        header: std_msgs::Header {
+            stamp: stamp.to_ros(),
+            frame_id: parent.into(),
+            ..Default::default()
+        },
+        child_frame_id: child.into(),
+        transform: transform_msg_from_isometry(pose),
+    }
+}
+
+/// Runs the simulator node until SIGINT/SIGTERM.
+///
+/// # Errors
+/// [`NodeError`]: no master, bad parameters or model, ROS set-up.
+pub fn run(default_name: &str) -> Result<(), NodeError> {
+    rosrust::try_init(default_name).map_err(|e| NodeError::Init(e.to_string()))?;
+    let s = SimSettings::from_yaml(&private_params_as_yaml()?)?;
+    let model = if s.urdf_file.is_empty() {
+        let text: String = rosrust::param("robot_description")
+            .ok_or_else(|| NodeError::Model("bad name robot_description".into()))?
+            .get()
+            .map_err(|e| {
+                NodeError::Model(format!("no ~urdf_file and no /robot_description: {e}"))
+            })?;
+        RobotModel::from_urdf_str(&text).map_err(|e| NodeError::Model(e.to_string()))?
+    } else {
+        RobotModel::from_urdf_file(&s.urdf_file)
+            .map_err(|e| NodeError::Model(format!("{}: {e}", s.urdf_file)))?
+    };
+    let chain = model
+        .chain(&s.base_frame, &s.ee_frame)
+        .map_err(|e| NodeError::Model(e.to_string()))?;
+    let start = if !s.start_positions.is_empty() {
+        if s.start_positions.len() != chain.dof() {
+            return Err(SettingsError::Invalid {
+                key: "start_positions".into(),
+                reason: format!(
+                    "{} values for {} joints",
+                    s.start_positions.len(),
+                    chain.dof()
+                ),
+            }
+            .into());
+        }
+        s.start_positions.clone()
+    } else if !s.start_configuration.is_empty() {
+        RobotConfig::from_file(&s.robot_config)
+            .and_then(|c| c.configuration(&s.start_configuration, &chain))
+            .map_err(|e| {
+                NodeError::Model(format!(
+                    "~start_configuration '{}' from ~robot_config '{}': {e}",
+                    s.start_configuration, s.robot_config
+                ))
+            })?
+    } else {
+        vec![0.0; chain.dof()]
+    };
+    let world = Arc::new(Mutex::new(SimWorld::new(
+        &chain,
+        s.base_kind,
+        &start,
+        (
+            isometry_from_xyz_rpy(&s.object_pose),
+            Vector3::from(s.object_velocity),
+        ),
+        s.faults(),
+        s.command_timeout,
+        s.seed,
+    )));
+    let started = now();
+    let sim_time = move |stamp: Stamp| {
+        stamp
+            .checked_since(started)
+            .unwrap_or_default()
+            .as_secs_f64()
+    };
+
+    let joint_states = rosrust::publish::<sensor_msgs::JointState>("joint_states", 10)
+        .map_err(|e| ros_err("joint_states", e))?;
+    let tf_out =
+        rosrust::publish::<tf2_msgs::TFMessage>("/tf", 100).map_err(|e| ros_err("/tf", e))?;
+    let odom_out =
+        rosrust::publish::<nav_msgs::Odometry>("odom", 10).map_err(|e| ros_err("odom", e))?;
+    let _cmd_vel = {
+        let world = Arc::clone(&world);
+        rosrust::subscribe("cmd_vel", 10, move |m: geometry_msgs::Twist| {
+            let t = sim_time(now());
+            world
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .command_base([m.linear.x, m.linear.y, m.angular.z], t);
+        })
+        .map_err(|e| ros_err("cmd_vel", e))?
+    };
+    let _joint_commands = chain
+        .joint_names()
+        .enumerate()
+        .map(|(i, name)| {
+            let world = Arc::clone(&world);
+            let topic = format!("{name}_velocity_controller/command");
+            rosrust::subscribe(&topic, 10, move |m: std_msgs::Float64| {
+                let t = sim_time(now());
+                world
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner)
+                    .command_joint(i, m.data, t);
+            })
+            .map_err(|e| ros_err(&topic, e))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let _object = {
+        let world = Arc::clone(&world);
+        let (odom, base) = (s.odom_frame.clone(), s.base_frame.clone());
+        rosrust::subscribe("~object_pose", 10, move |m: geometry_msgs::PoseStamped| {
+            let frame = m.header.frame_id.trim_start_matches('/');
+            let Ok(pose) = isometry_from_pose_msg(&m.pose, frame, "object_pose") else {
+                rosrust::ros_warn!("~object_pose: not a valid pose");
+                return;
+            };
+            let mut w = world.lock().unwrap_or_else(PoisonError::into_inner);
+            let odom_t_object = if frame.is_empty() || frame == odom {
+                pose
+            } else if frame == base {
+                w.base().odom_t_base() * pose
+            } else {
+                rosrust::ros_warn!("~object_pose: frame '{frame}' must be '{odom}' or '{base}'");
+                return;
+            };
+            w.set_object(odom_t_object, Vector3::zeros());
+        })
+        .map_err(|e| ros_err("~object_pose", e))?
+    };
+    let mut names: Vec<String> = chain.joint_names().map(str::to_owned).collect();
+    names.extend(s.extra_joints.iter().cloned());
+    rosrust::ros_info!(
+        "sim: {} joints, object '{}' at {:?} in '{}'",
+        chain.dof(),
+        s.marker_frame,
+        s.object_pose,
+        s.odom_frame
+    );
+
+    let rate = rosrust::rate(s.rate);
+    let mut last = sim_time(now());
+    while rosrust::is_ok() {
+        let stamp = now();
+        let t = sim_time(stamp);
+        let (q, base, sighting) = {
+            let mut w = world.lock().unwrap_or_else(PoisonError::into_inner);
+            w.step(t, (t - last).max(0.0));
+            (w.joint_positions().to_vec(), w.base(), w.marker_sighting(t))
+        };
+        last = t;
+        let mut positions = q;
+        positions.resize(names.len(), 0.0);
+        let _ = joint_states.send(sensor_msgs::JointState {
+            header: std_msgs::Header {
+                stamp: stamp.to_ros(),
+                ..Default::default()
+            },
+            name: names.clone(),
+            position: positions,
+            ..Default::default()
+        });
+        let odom_t_base = base.odom_t_base();
+        let mut transforms = vec![stamped(&s.odom_frame, &s.base_frame, stamp, &odom_t_base)];
+        if let Some((image_time, odom_t_marker)) = sighting {
+            let marker_stamp = started.saturating_add(Duration::from_secs_f64(image_time.max(0.0)));
+            let (parent, pose) = if s.marker_parent == s.odom_frame {
+                (&s.odom_frame, odom_t_marker)
+            } else {
+                (&s.base_frame, odom_t_base.inverse() * odom_t_marker)
+            };
+            transforms.push(stamped(parent, &s.marker_frame, marker_stamp, &pose));
+        }
+        let _ = tf_out.send(tf2_msgs::TFMessage { transforms });
+        let t_msg = transform_msg_from_isometry(&odom_t_base);
+        let _ = odom_out.send(nav_msgs::Odometry {
+            header: std_msgs::Header {
+                stamp: stamp.to_ros(),
+                frame_id: s.odom_frame.clone(),
+                ..Default::default()
+            },
+            child_frame_id: s.base_frame.clone(),
+            pose: geometry_msgs::PoseWithCovariance {
+                pose: geometry_msgs::Pose {
+                    position: geometry_msgs::Point {
+                        x: t_msg.translation.x,
+                        y: t_msg.translation.y,
+                        z: 0.0,
+                    },
+                    orientation: t_msg.rotation,
+                },
+                ..Default::default()
+            },
+            ..Default::default()
+        });
+        rate.sleep();
+    }
+    Ok(())
+}
