@@ -16,7 +16,9 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use ros_harness::Roscore;
-use whole_body_servo::ros::msgs::{geometry_msgs, sensor_msgs, std_msgs, tf2_msgs};
+use whole_body_servo::ros::msgs::{
+    diagnostic_msgs, geometry_msgs, sensor_msgs, std_msgs, tf2_msgs,
+};
 
 const SAMPLES: usize = 3000;
 const WARM_UP: usize = 200;
@@ -45,7 +47,7 @@ fn main() {
     rosrust::try_init("wbs_latency_bench").expect("init rosrust");
     let names: Vec<String> = (0..7).map(|i| format!("left_arm_joint{i}")).collect();
     let q = [0.3843, -1.5306, 1.5536, -1.359, 1.2844, 0.8519, -1.2076];
-    let goal = rosrust::publish::<tf2_msgs::TFMessage>("/tf_static", 1).unwrap();
+    let mut goal = rosrust::publish::<tf2_msgs::TFMessage>("/tf_static", 1).unwrap();
     goal.set_latching(true);
     goal.send(tf2_msgs::TFMessage {
         transforms: vec![geometry_msgs::TransformStamped {
@@ -85,6 +87,26 @@ fn main() {
         )
         .unwrap()
     };
+    // The node's own tick time (controller: kinematics + Clarabel), from ~diagnostics.
+    let tick_times = Arc::new(Mutex::new(Vec::<f64>::new()));
+    let _diag = {
+        let tick_times = Arc::clone(&tick_times);
+        rosrust::subscribe(
+            "/whole_body_servo/diagnostics",
+            100,
+            move |m: diagnostic_msgs::DiagnosticArray| {
+                let value = m
+                    .status
+                    .iter()
+                    .flat_map(|s| &s.values)
+                    .find(|kv| kv.key == "tick_time");
+                if let Some(t) = value.and_then(|kv| kv.value.parse::<f64>().ok()) {
+                    tick_times.lock().unwrap().push(t);
+                }
+            },
+        )
+        .unwrap()
+    };
     let joints = rosrust::publish::<sensor_msgs::JointState>("/joint_states", 10).unwrap();
     let deadline = Instant::now() + Duration::from_secs(60);
     while joints.subscriber_count() == 0 || latencies.lock().unwrap().is_empty() {
@@ -118,6 +140,16 @@ fn main() {
         pct(0.99),
         pct(1.0)
     );
+    let mut ticks = tick_times.lock().unwrap().clone();
+    ticks.sort_by(f64::total_cmp);
+    if !ticks.is_empty() {
+        let p = |q: f64| ticks[((ticks.len() - 1) as f64 * q).round() as usize] * 1e3;
+        println!(
+            "of which the controller tick (kinematics + Clarabel): p50 {:.3} ms, p99 {:.3} ms",
+            p(0.5),
+            p(0.99)
+        );
+    }
 }
 
 fn send(p: &rosrust::Publisher<sensor_msgs::JointState>, names: &[String], q: &[f64]) {

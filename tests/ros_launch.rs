@@ -175,7 +175,7 @@ fn sim_launch_reaches_a_front_goal_set_on_the_object_topic() {
     // just above 1 cm from this goal (seen in the closed-loop tests too).
     let front = Isometry3::from_parts(
         Translation3::new(0.6, 0.1, 0.75),
-        UnitQuaternion::from_euler_angles(0.0, -1.5708, 0.0),
+        UnitQuaternion::from_euler_angles(0.0, -std::f64::consts::FRAC_PI_2, 0.0),
     );
     let (_core, _rec, _sim, all) = reaches(
         "[2.0, -1.5, 0.75, 0.0, -1.5708, 0.0]",
@@ -268,8 +268,8 @@ fn a_moving_object_is_followed() {
         let stamp = r["stamp"].as_f64().unwrap();
         let odom = all
             .iter()
-            .filter(|o| o["topic"] == "odom" && o["t"].as_f64().unwrap() <= stamp + 0.05)
-            .last()
+            .rev()
+            .find(|o| o["topic"] == "odom" && o["t"].as_f64().unwrap() <= stamp + 0.05)
             .unwrap();
         let base = Isometry3::from_parts(
             Translation3::new(
