@@ -443,3 +443,44 @@ fn bad_parameters_are_rejected_at_start_up() {
     assert_eq!(done.status.code(), Some(2), "{done:?}");
     assert!(done.stderr.contains("robot_description"), "{}", done.stderr);
 }
+
+#[test]
+fn namespace_group_command_and_arm_mode_shape_the_interface() {
+    let core = Roscore::start();
+    let node = start_node(
+        &core,
+        &["__ns:=/robot", "_joint_command:=group", "_mode:=arm"],
+    );
+    let name = "/robot/whole_body_servo";
+    assert!(
+        core.wait_for_subscriber("/robot/joint_states", name, TIMEOUT),
+        "{}",
+        node.output()
+    );
+    assert!(core.wait_for_publisher(
+        "/robot/joint_group_velocity_controller/command",
+        name,
+        TIMEOUT
+    ));
+    let state = core.system_state().unwrap();
+    assert!(state.has_subscriber("/tf", name) && state.has_subscriber("/tf_static", name));
+    assert!(state.has_subscriber("/robot/whole_body_servo/event_in", name));
+    assert!(state.has_publisher("/robot/whole_body_servo/diagnostics", name));
+    // Arm mode: no base command; group mode: no per-joint topics.
+    let published: Vec<&String> = state
+        .publishers
+        .iter()
+        .filter(|(_, nodes)| nodes.iter().any(|n| n == name))
+        .map(|(t, _)| t)
+        .collect();
+    assert!(
+        !published.iter().any(|t| t.ends_with("cmd_vel")),
+        "{published:?}"
+    );
+    assert!(
+        !published
+            .iter()
+            .any(|t| t.ends_with("_velocity_controller/command") && !t.contains("group")),
+        "{published:?}"
+    );
+}
