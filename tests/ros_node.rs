@@ -484,3 +484,35 @@ fn namespace_group_command_and_arm_mode_shape_the_interface() {
         "{published:?}"
     );
 }
+
+#[test]
+fn sigint_while_moving_ends_with_a_zero_command_and_exit_0() {
+    let core = Roscore::start();
+    let (chain, q) = pregrasp();
+    let goal = Isometry3::from_parts(Translation3::new(0.1, 0.0, 0.0), UnitQuaternion::identity())
+        * ee_pose(&chain, &q);
+    let _goal = publish_goal(&core, &goal);
+    let _joints = publish_joint_states(&core, &chain, &q);
+    let rec = recorder(&core, "/whole_body_servo", "/cmd_vel", &chain);
+    let mut node = start_node(&core, &["_autostart:=true"]);
+    wait_for(&rec, "moving commands", &node, |all| {
+        all.iter()
+            .any(|r| r["topic"] == "joint" && r["v"].as_f64().unwrap().abs() > 1e-4)
+    });
+    assert_eq!(node.stop(), "exit status: 0", "{}", node.output());
+    std::thread::sleep(Duration::from_millis(500));
+    let all = records(&rec);
+    for joint in chain.joint_names() {
+        let last = all
+            .iter()
+            .rev()
+            .find(|r| r["topic"] == "joint" && r["joint"] == joint)
+            .unwrap();
+        assert_eq!(last["v"].as_f64(), Some(0.0), "{joint}");
+    }
+    let last = all.iter().rev().find(|r| r["topic"] == "cmd_vel").unwrap();
+    assert_eq!(
+        (last["x"].as_f64(), last["wz"].as_f64()),
+        (Some(0.0), Some(0.0))
+    );
+}
