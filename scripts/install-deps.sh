@@ -11,7 +11,8 @@ PACKAGES=(
   # a TrueType font for the PNG plots of `experiment --out`
   fonts-dejavu-core
   # ROS 1 (Debian's packages): roscore, rospy peers, tf2 reference, message modules
-  ros-core python3-rospy python3-rostopic python3-tf2 python3-tf2-ros
+  ros-core python3-rospy python3-rostopic python3-roslaunch python3-tf2 python3-tf2-ros
+  ros-robot-state-publisher
   python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-tf2-msgs
   python3-visualization-msgs python3-nav-msgs python3-diagnostic-msgs
 )

@@ -443,3 +443,76 @@ fn bad_parameters_are_rejected_at_start_up() {
     assert_eq!(done.status.code(), Some(2), "{done:?}");
     assert!(done.stderr.contains("robot_description"), "{}", done.stderr);
 }
+
+#[test]
+fn namespace_group_command_and_arm_mode_shape_the_interface() {
+    let core = Roscore::start();
+    let node = start_node(
+        &core,
+        &["__ns:=/robot", "_joint_command:=group", "_mode:=arm"],
+    );
+    let name = "/robot/whole_body_servo";
+    assert!(
+        core.wait_for_subscriber("/robot/joint_states", name, TIMEOUT),
+        "{}",
+        node.output()
+    );
+    assert!(core.wait_for_publisher(
+        "/robot/joint_group_velocity_controller/command",
+        name,
+        TIMEOUT
+    ));
+    let state = core.system_state().unwrap();
+    assert!(state.has_subscriber("/tf", name) && state.has_subscriber("/tf_static", name));
+    assert!(state.has_subscriber("/robot/whole_body_servo/event_in", name));
+    assert!(state.has_publisher("/robot/whole_body_servo/diagnostics", name));
+    // Arm mode: no base command; group mode: no per-joint topics.
+    let published: Vec<&String> = state
+        .publishers
+        .iter()
+        .filter(|(_, nodes)| nodes.iter().any(|n| n == name))
+        .map(|(t, _)| t)
+        .collect();
+    assert!(
+        !published.iter().any(|t| t.ends_with("cmd_vel")),
+        "{published:?}"
+    );
+    assert!(
+        !published
+            .iter()
+            .any(|t| t.ends_with("_velocity_controller/command") && !t.contains("group")),
+        "{published:?}"
+    );
+}
+
+#[test]
+fn sigint_while_moving_ends_with_a_zero_command_and_exit_0() {
+    let core = Roscore::start();
+    let (chain, q) = pregrasp();
+    let goal = Isometry3::from_parts(Translation3::new(0.1, 0.0, 0.0), UnitQuaternion::identity())
+        * ee_pose(&chain, &q);
+    let _goal = publish_goal(&core, &goal);
+    let _joints = publish_joint_states(&core, &chain, &q);
+    let rec = recorder(&core, "/whole_body_servo", "/cmd_vel", &chain);
+    let mut node = start_node(&core, &["_autostart:=true"]);
+    wait_for(&rec, "moving commands", &node, |all| {
+        all.iter()
+            .any(|r| r["topic"] == "joint" && r["v"].as_f64().unwrap().abs() > 1e-4)
+    });
+    assert_eq!(node.stop(), "exit status: 0", "{}", node.output());
+    std::thread::sleep(Duration::from_millis(500));
+    let all = records(&rec);
+    for joint in chain.joint_names() {
+        let last = all
+            .iter()
+            .rev()
+            .find(|r| r["topic"] == "joint" && r["joint"] == joint)
+            .unwrap();
+        assert_eq!(last["v"].as_f64(), Some(0.0), "{joint}");
+    }
+    let last = all.iter().rev().find(|r| r["topic"] == "cmd_vel").unwrap();
+    assert_eq!(
+        (last["x"].as_f64(), last["wz"].as_f64()),
+        (Some(0.0), Some(0.0))
+    );
+}

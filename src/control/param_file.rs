@@ -36,6 +36,9 @@ pub const OTHER_LAYER_KEYS: &[&str] = &[
     "autostart",
     "joint_state_timeout",
     "goal_hold_timeout",
+    "fixed_frame",
+    "error_timeout",
+    "trigger",
 ];
 
 /// The controller keys, as in [`ControlParams`]'s fields.
