@@ -15,7 +15,9 @@ use super::goal_sampling::{OrientationRule, sample_goal};
 use super::scenario::{OrientationSpec, Scenario};
 use super::trial::{FailureCause, TrialResult, TrialSpec, run_trial};
 use crate::control::{ControlConfig, ControlError, ControlParams, Mode};
-use crate::kinematics::{ChainWorkspace, IkSettings, IkSolver, compute_forward_kinematics};
+use super::camera::{Camera, in_field_of_view, line_of_sight_blocked};
+use super::faults::{Occlusion, PerceptionFaults};
+use crate::kinematics::{ChainWorkspace, IkSettings, IkSolver, compute_forward_kinematics, compute_joint_frames};
 use crate::model::{BaseKind, Chain, ModelError, RobotConfig};
 
 /// What can stop an experiment before it runs.
@@ -187,6 +189,13 @@ pub fn draw_goal(
         .then(|| IkSolver::new(&setup.chain, IkSettings::default()));
     for _ in 0..MAX_GOAL_DRAWS {
         let goal = sample_goal(&scenario.boxes, &rule, &mut rng);
+        // With a camera in the loop a trial starts from a detection, as on the real
+        // robot: the marker must be in view and not behind the arm at the start.
+        if let (Some(p), Some(camera)) = (scenario.faults.perception, setup.camera.as_ref()) {
+            if !marker_visible_at_start(&setup.chain, camera, start, &goal, &p) {
+                continue;
+            }
+        }
         match ik.as_mut() {
             None => return Ok(goal),
             Some(ik) => {
@@ -200,6 +209,33 @@ pub fn draw_goal(
         scenario: scenario.name.to_owned(),
         attempts: MAX_GOAL_DRAWS,
     })
+}
+
+/// Whether the head camera, aimed at `goal`, sees it with the arm at `start`.
+fn marker_visible_at_start(
+    chain: &Chain,
+    camera: &Chain,
+    start: &[f64],
+    goal: &Isometry3<f64>,
+    faults: &PerceptionFaults,
+) -> bool {
+    let mut cam = Camera::new(camera.clone());
+    cam.aim_at(&goal.translation.vector);
+    let base_t_cam = cam.base_t_camera();
+    let cam_p = (base_t_cam.inverse() * goal).translation.vector;
+    if !in_field_of_view(&cam_p, faults.field_of_view) {
+        return false;
+    }
+    let Occlusion::ArmBetween { link_radius } = faults.occlusion else {
+        return true;
+    };
+    let mut ws = ChainWorkspace::new(chain);
+    let Ok((tip, frames)) = compute_joint_frames(chain, &mut ws, start) else {
+        return false;
+    };
+    let mut arm: Vec<Vector3<f64>> = frames.iter().skip(1).map(|f| f.translation.vector).collect();
+    arm.push(tip.translation.vector);
+    !line_of_sight_blocked(&base_t_cam.translation.vector, &goal.translation.vector, &arm, link_radius, 0.0)
 }
 
 /// The trial specification of trial `index`.

@@ -91,7 +91,7 @@ generic_draw!(success_rates(root, outcomes: &[ScenarioOutcome]) {
     let mut chart = ChartBuilder::on(root)
         .caption("Success rate per scenario (ours vs paper)", ("sans-serif", 22))
         .margin(12)
-        .x_label_area_size(140)
+        .x_label_area_size(200)
         .y_label_area_size(50)
         .build_cartesian_2d(0.0..n as f64, 0.0..105.0)?;
     chart
@@ -148,7 +148,7 @@ generic_draw!(time_to_goal(root, outcomes: &[ScenarioOutcome]) {
     let mut chart = ChartBuilder::on(root)
         .caption("Time to goal of successful trials (dots; bar = median)", ("sans-serif", 22))
         .margin(12)
-        .x_label_area_size(140)
+        .x_label_area_size(200)
         .y_label_area_size(50)
         .build_cartesian_2d(0.0..n as f64, 0.0..t_max)?;
     chart.configure_mesh().disable_x_mesh().x_labels(0).y_desc("simulated time (s)").draw()?;

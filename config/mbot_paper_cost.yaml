@@ -1,0 +1,68 @@
+# The paper's cost alone: config/mbot.yaml with posture_mode: fixed (no IK posture
+# planner). Used to compare, e.g.
+#   cargo run --release -- experiment --config config/mbot_paper_cost.yaml
+# tests/config_files.rs checks it differs from mbot.yaml in that one key only.
+# whole_body_servo controller parameters for MBot (flat keys = ROS private parameter
+# names of the node, ~rate etc.). Units SI: m, rad, s; heading angles in degrees.
+# Per-variable lists are [arm joints in chain order..., base x, base y, base yaw].
+
+# --- robot ---
+urdf_file: ../robots/mbot.urdf        # relative to this file; the ROS node may use /robot_description
+base_frame: base_link                 # chain root; goals are expressed in this frame
+ee_frame: left_arm_virtual_endeffector  # chain tip (end effector)
+
+# --- loop ---
+rate: 20.0                            # control rate (Hz); Δt = 1/rate
+mode: arm_base                        # arm (eq. 1, base still) | arm_base (eq. 4)
+base_kind: omnidirectional            # omnidirectional (mecanum) | differential (ḃy ≡ 0)
+
+# --- cost, eq. (4) ---
+position_error_weights: [1.0, 1.0, 1.0]     # weights of the squared x, y, z position errors
+orientation_error_weights: [1.0, 1.0, 1.0]  # weights of the squared orientation errors (about x, y, z)
+orientation_error: log                # log (SO(3) log, θ·axis) | quaternion (2·vec(q_g ⊗ q_c⁻¹))
+max_linear_speed: 0.3                 # tracked position error clamped to this × Δt (m/s)
+max_angular_speed: 0.8                # tracked orientation error clamped to this × Δt (rad/s)
+damping: 1.0e-3                       # ρ of ρ‖vΔt‖² (regularisation, damps singularities and chattering)
+posture_weight: 1.0e-4                # μ of the posture term μ‖q + q̇Δt − posture‖² (0 = off; not in the paper)
+posture_mode: fixed                      # fixed (posture above) | ik: on a stall, pull toward the nearest IK solution
+ik_posture_weight: 1.0                # μ while an IK target is followed (base held still meanwhile)
+ik_stall_time: 1.0                    # s without progress before an IK target is planned
+ik_replan_distance: 0.05              # m the goal may move before the IK target is dropped
+ik_replan_angle: 0.1                  # rad the goal may turn before the IK target is dropped
+ik_limit_margin: 0.01                 # IK targets stay this far inside the joint limits (rad)
+# posture: [...]                      # posture configuration (rad), default mid-range of each joint
+# W(v) = Σ wᵢ|vᵢ| (eq. 8): 7 arm joints (per rad/s), then base x, y (per m/s), yaw (per rad/s)
+velocity_weights: [0, 0, 0, 0, 0, 0, 0, 3.0e-4, 3.0e-4, 1.0e-3]
+
+# --- joint-limit barrier P, eq. (2) ---
+joint_limit_lambda: 1.0e-4            # λ: slope of −λ ln(distance to the limit after the step)
+joint_limit_beta: 0.0                 # β: constant shift (does not change the solution)
+joint_limit_margin: 0.2               # repulsion zones start this far inside each limit (rad)
+# joint_repulsion_low: [...]          # optional explicit q_L per joint (rad), overrides the margin
+# joint_repulsion_high: [...]         # optional explicit q_H per joint (rad)
+barrier_inactive_lambda: 1.0e-9       # slope of barrier cones outside the zones (≈ 0; solver_fixed_structure)
+
+# --- heading barrier B(γ), eq. (6–7), arm_base only ---
+heading_lambda: 1.0e-3                # λ_b of −λ_b ln(180 − |γ|)
+heading_beta: 0.0                     # β_b (constant)
+heading_min_distance: 0.1             # goal distance (m) below which γ's linearisation is capped
+
+# --- bounds ---
+joint_velocity_min: [-1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0]  # rad/s (URDF velocity limits)
+joint_velocity_max: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]         # rad/s
+base_velocity_min: [-1.1, -1.1, -2.0]  # ḃx, ḃy (m/s), ḃθ (rad/s): MBot base controller limits
+base_velocity_max: [1.1, 1.1, 2.0]
+
+# --- success / servo layer ---
+position_tolerance: 0.01              # goal reached below this position error (m)
+orientation_tolerance: 0.05           # and below this rotation angle (rad)
+timeout: 120.0                        # seconds before a goal counts as failed
+
+# --- Clarabel ---
+solver_max_iter: 50                   # interior-point iterations per tick
+solver_time_limit: 0.02               # seconds per tick
+solver_tolerance: 1.0e-7              # tol_gap_abs = tol_gap_rel = tol_feas
+solver_equilibrate: true              # equilibration at set-up, reused by data updates
+solver_reuse: true                    # update one solver's data each tick (false: rebuild each tick)
+solver_fixed_structure: false         # true: all joint-barrier cones always present; false: only
+                                      # those of joints in a repulsion zone (rebuilt when that set changes)
