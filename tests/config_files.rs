@@ -19,8 +19,14 @@ fn paper_cost_config_is_the_default_with_a_fixed_posture() {
     assert_eq!(a.len(), b.len());
     let differing: Vec<_> = a.iter().zip(&b).filter(|(x, y)| x != y).collect();
     assert_eq!(differing.len(), 1, "{differing:?}");
-    assert!(differing[0].0.starts_with("posture_mode: ik") && differing[0].1.starts_with("posture_mode: fixed"));
-    for (file, mode) in [("mbot.yaml", PostureMode::Ik), ("mbot_paper_cost.yaml", PostureMode::Fixed)] {
+    assert!(
+        differing[0].0.starts_with("posture_mode: ik")
+            && differing[0].1.starts_with("posture_mode: fixed")
+    );
+    for (file, mode) in [
+        ("mbot.yaml", PostureMode::Ik),
+        ("mbot_paper_cost.yaml", PostureMode::Fixed),
+    ] {
         let cfg = ControlConfig::from_yaml_file(format!("{DIR}/{file}")).unwrap();
         let (_, chain) = cfg.load_chain().unwrap();
         assert_eq!(cfg.params(&chain).unwrap().posture_mode, mode, "{file}");
@@ -36,6 +42,9 @@ fn node_keys_are_accepted_by_the_controller_loader() {
     use whole_body_servo::control::OTHER_LAYER_KEYS;
     use whole_body_servo::ros::node::settings::NODE_KEYS;
     for key in NODE_KEYS.iter().filter(|k| **k != "urdf_file") {
-        assert!(OTHER_LAYER_KEYS.contains(key), "node key {key} missing from OTHER_LAYER_KEYS");
+        assert!(
+            OTHER_LAYER_KEYS.contains(key),
+            "node key {key} missing from OTHER_LAYER_KEYS"
+        );
     }
 }

@@ -134,7 +134,9 @@ fn end_effector_marker_bypasses_calibration_error() {
     eprintln!("true error with FK: {:?}", fk_only.true_error);
     assert!(fk_only.true_error.0 > 0.02, "{:?}", fk_only.true_error);
     // … the marker-corrected end effector reaches the true goal, despite its latency.
-    let marker = run(EeSourceSetting::Marker, 0.05, true, 0.02);
+    // (The node stops at 1.5 cm measured: at that tick the correction is two ticks old,
+    // so the true error may differ from the measured one by a few millimetres.)
+    let marker = run(EeSourceSetting::Marker, 0.05, true, 0.015);
     assert_eq!(
         marker.event,
         Some(EventOut::Success),

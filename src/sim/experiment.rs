@@ -11,13 +11,15 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::camera::{Camera, in_field_of_view, line_of_sight_blocked};
+use super::faults::{Occlusion, PerceptionFaults};
 use super::goal_sampling::{OrientationRule, sample_goal};
 use super::scenario::{OrientationSpec, Scenario};
 use super::trial::{FailureCause, TrialResult, TrialSpec, run_trial};
 use crate::control::{ControlConfig, ControlError, ControlParams, Mode};
-use super::camera::{Camera, in_field_of_view, line_of_sight_blocked};
-use super::faults::{Occlusion, PerceptionFaults};
-use crate::kinematics::{ChainWorkspace, IkSettings, IkSolver, compute_forward_kinematics, compute_joint_frames};
+use crate::kinematics::{
+    ChainWorkspace, IkSettings, IkSolver, compute_forward_kinematics, compute_joint_frames,
+};
 use crate::model::{BaseKind, Chain, ModelError, RobotConfig};
 
 /// What can stop an experiment before it runs.
@@ -233,9 +235,19 @@ fn marker_visible_at_start(
     let Ok((tip, frames)) = compute_joint_frames(chain, &mut ws, start) else {
         return false;
     };
-    let mut arm: Vec<Vector3<f64>> = frames.iter().skip(1).map(|f| f.translation.vector).collect();
+    let mut arm: Vec<Vector3<f64>> = frames
+        .iter()
+        .skip(1)
+        .map(|f| f.translation.vector)
+        .collect();
     arm.push(tip.translation.vector);
-    !line_of_sight_blocked(&base_t_cam.translation.vector, &goal.translation.vector, &arm, link_radius, 0.0)
+    !line_of_sight_blocked(
+        &base_t_cam.translation.vector,
+        &goal.translation.vector,
+        &arm,
+        link_radius,
+        0.0,
+    )
 }
 
 /// The trial specification of trial `index`.
