@@ -185,17 +185,10 @@ pub(crate) fn variable_bounds(
         lo = lo.max((l.lower + LIMIT_CLEARANCE - q[i]) / dt).min(0.0);
         hi = hi.min((l.upper - LIMIT_CLEARANCE - q[i]) / dt).max(0.0);
         (lo, hi)
+    } else if base_locked {
+        (0.0, 0.0)
     } else {
-        let k = layout
-            .base_vars
-            .iter()
-            .position(|v| *v == Some(i))
-            .unwrap_or(0);
-        if base_locked {
-            (0.0, 0.0)
-        } else {
-            (params.base_velocity_min[k], params.base_velocity_max[k])
-        }
+        nominal_bounds(layout, params, i)
     }
 }
 

@@ -7,6 +7,7 @@ use rand::{Rng, RngExt};
 use whole_body_servo::control::{ControlParams, Controller, Mode, TickOutput};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
 use whole_body_servo::model::{BaseKind, Chain, RobotConfig};
+pub use whole_body_servo::sim::BasePose;
 
 pub fn mbot() -> (Chain, RobotConfig) {
     let cfg = RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml"))
@@ -53,40 +54,6 @@ pub fn fk(chain: &Chain, q: &[f64]) -> Isometry3<f64> {
     )
 }
 
-/// Planar base pose in the world: x, y (m), θ (rad).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct BasePose {
-    pub x: f64,
-    pub y: f64,
-    pub theta: f64,
-}
-
-impl BasePose {
-    pub fn isometry(&self) -> Isometry3<f64> {
-        Isometry3::from_parts(
-            Translation3::new(self.x, self.y, 0.0),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.theta),
-        )
-    }
-
-    /// Integrates a base-frame twist `[ẋ, ẏ, θ̇]` over `dt` (exact for constant twist).
-    pub fn integrate(&mut self, v: [f64; 3], dt: f64) {
-        let [vx, vy, w] = v;
-        let th = w * dt;
-        // body-frame displacement of a constant twist
-        let (dx, dy) = if th.abs() < 1e-9 {
-            (vx * dt, vy * dt)
-        } else {
-            let (s, c) = th.sin_cos();
-            ((vx * s - vy * (1.0 - c)) / w, (vx * (1.0 - c) + vy * s) / w)
-        };
-        let (s, c) = self.theta.sin_cos();
-        self.x += c * dx - s * dy;
-        self.y += s * dx + c * dy;
-        self.theta += th;
-    }
-}
-
 /// One closed-loop run: ideal joints (`q += q̇Δt`, clamped to the limits) and base.
 pub struct Run {
     pub q: Vec<f64>,
@@ -115,7 +82,7 @@ pub fn run_closed_loop(
     let mut max_base_speed: f64 = 0.0;
     let mut failures = 0;
     for tick in 0..max_ticks {
-        let goal = base.isometry().inverse() * world_goal;
+        let goal = base.odom_t_base().inverse() * world_goal;
         let out = ctl.tick(&q, &goal, None);
         each(&q, out);
         if !out.status.is_ok() {
