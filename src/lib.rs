@@ -12,13 +12,16 @@
 //! * [`dynamixel`]: servo velocity driver (Dynamixel protocol 1.0/2.0 bus, joint table,
 //!   safety rules) and an emulated servo bus on a pty;
 //! * `ros` (feature `ros`, on by default): rosrust message types, a tf2-compatible tf
-//!   buffer, joint-state merging, private parameters as YAML.
+//!   buffer, joint-state merging, private parameters as YAML;
+//! * `bag` (feature `ros`): offline replay of recorded runs through the node's logic.
 //!
 //! Units follow REP 103: metres, radians, seconds, right-handed frames;
 //! 6-D vectors are `[linear; angular]`.
 
 #![warn(missing_docs)]
 
+#[cfg(feature = "ros")]
+pub mod bag;
 pub mod control;
 pub mod dynamixel;
 pub mod kinematics;

@@ -14,6 +14,8 @@ mod node;
 mod parity;
 mod q_arg;
 #[cfg(feature = "ros")]
+mod replay;
+#[cfg(feature = "ros")]
 mod sim_node;
 mod step;
 
@@ -52,6 +54,9 @@ enum Command {
     /// The kinematic simulator as a ROS 1 node (stands in for MBot's Gazebo set-up).
     #[cfg(feature = "ros")]
     Sim(sim_node::Args),
+    /// Replay a recorded bag through the node's logic offline: CSV, JSON, comparison.
+    #[cfg(feature = "ros")]
+    Replay(replay::Args),
 }
 
 /// An error that is the user's input: reported with exit code 2.
@@ -78,6 +83,8 @@ pub(crate) fn main() -> ExitCode {
         Command::Node(args) => node::run(args),
         #[cfg(feature = "ros")]
         Command::Sim(args) => sim_node::run(args),
+        #[cfg(feature = "ros")]
+        Command::Replay(args) => replay::run(args),
     };
     match result {
         Ok(code) => code,

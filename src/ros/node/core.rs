@@ -48,6 +48,84 @@ pub struct TickReport {
     pub ee_marker_stamp: Option<Stamp>,
     /// The controller's output, when it ran this tick.
     pub controller: Option<TickOutput>,
+    /// How the tick's inputs were judged (diagnostics `input_status`).
+    pub input_status: InputStatus,
+    /// Why the inputs could not be used, before the supervisor's wording
+    /// (diagnostics `input_reason`; empty when used or not looked at).
+    pub input_reason: String,
+    /// Whether `end_effector` came from the end-effector marker (`true`) or from
+    /// forward kinematics on `q` (`false`).
+    pub end_effector_from_marker: bool,
+    /// The `~event_in` texts handled since the previous tick, with the ROS time each
+    /// was handled at (diagnostics `events_in`).
+    pub events_in: Vec<(String, Stamp)>,
+}
+
+/// How a tick's inputs were judged: which branch of the supervisor they took. With
+/// the recorded values this is all [`NodeCore::tick_recorded`] needs to replay a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputStatus {
+    /// Not looked at: not running, or the run timed out before.
+    NotUsed,
+    /// The chain's joint states were missing, stale or not finite.
+    JointsUnavailable,
+    /// The goal was not seen yet (within its hold timeout): zero, wait.
+    GoalWaiting,
+    /// The goal was lost beyond its hold timeout: the run fails.
+    GoalLost,
+    /// Forward kinematics failed on the joint positions.
+    KinematicsFailed,
+    /// Joint positions, goal and end effector went to the controller.
+    Used,
+}
+
+impl InputStatus {
+    /// snake_case name (diagnostics `input_status`).
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::NotUsed => "not_used",
+            Self::JointsUnavailable => "joints_unavailable",
+            Self::GoalWaiting => "goal_waiting",
+            Self::GoalLost => "goal_lost",
+            Self::KinematicsFailed => "kinematics_failed",
+            Self::Used => "used",
+        }
+    }
+
+    /// The status named `text` (the inverse of [`Self::as_str`]).
+    #[must_use]
+    pub fn parse(text: &str) -> Option<Self> {
+        [
+            Self::NotUsed,
+            Self::JointsUnavailable,
+            Self::GoalWaiting,
+            Self::GoalLost,
+            Self::KinematicsFailed,
+            Self::Used,
+        ]
+        .into_iter()
+        .find(|s| s.as_str() == text)
+    }
+}
+
+/// One tick's inputs as the live node recorded them on `~diagnostics`: what
+/// [`NodeCore::tick_recorded`] feeds to the supervisor and the controller instead of
+/// looking them up in a joint-state cache and a tf buffer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedInputs {
+    /// The branch the live tick took.
+    pub status: InputStatus,
+    /// The live tick's `input_reason` (for the error branches).
+    pub reason: String,
+    /// Joint positions (chain order, rad); used when `status` is `Used`, `GoalWaiting`
+    /// or `GoalLost`.
+    pub q: Vec<f64>,
+    /// The goal (base frame) for `Used`.
+    pub goal: Option<ResolvedGoal>,
+    /// The end-effector pose (base frame) when it came from the marker, else `None`
+    /// (forward kinematics on `q`).
+    pub end_effector_override: Option<Isometry3<f64>>,
 }
 
 /// The node's decision logic and controller.
@@ -63,6 +141,7 @@ pub struct NodeCore {
     ee_marker: EeMarkerCorrection,
     pose_goal: Option<PoseGoal>,
     q: Vec<f64>,
+    events_in: Vec<(String, Stamp)>,
     report: TickReport,
 }
 
@@ -114,6 +193,7 @@ impl NodeCore {
             ee_marker,
             pose_goal: None,
             q: vec![0.0; n],
+            events_in: Vec::new(),
             report: TickReport {
                 now,
                 phase: Phase::Idle,
@@ -128,6 +208,10 @@ impl NodeCore {
                 end_effector: None,
                 ee_marker_stamp: None,
                 controller: None,
+                input_status: InputStatus::NotUsed,
+                input_reason: String::new(),
+                end_effector_from_marker: false,
+                events_in: Vec::new(),
             },
             settings,
         };
@@ -188,6 +272,7 @@ impl NodeCore {
         text: &str,
         now: Stamp,
     ) -> Result<Option<EventOut>, UnknownEvent> {
+        self.events_in.push((text.to_owned(), now));
         let event = self.supervisor.handle_event(text, now)?;
         match self.supervisor.phase() {
             Phase::Running => self.goal.reset(),
@@ -197,8 +282,7 @@ impl NodeCore {
         Ok(event)
     }
 
-    /// One tick at `now`.
-    pub fn tick(&mut self, now: Stamp, joints: &JointStateCache, tf: &TfBuffer) -> &TickReport {
+    fn begin_tick(&mut self, now: Stamp) {
         let r = &mut self.report;
         r.now = now;
         r.event = None;
@@ -209,8 +293,18 @@ impl NodeCore {
         r.end_effector = None;
         r.controller = None;
         r.ee_marker_stamp = None;
+        r.input_status = InputStatus::NotUsed;
+        r.input_reason.clear();
+        r.end_effector_from_marker = false;
+        r.events_in.clear();
+        r.events_in.append(&mut self.events_in);
         r.joint_velocities.iter_mut().for_each(|v| *v = 0.0);
         r.base_velocity = [0.0; 3];
+    }
+
+    /// One tick at `now`.
+    pub fn tick(&mut self, now: Stamp, joints: &JointStateCache, tf: &TfBuffer) -> &TickReport {
+        self.begin_tick(now);
 
         // Joint positions (always recorded for the marker history when fresh).
         let max_age = Duration::from_secs_f64(self.settings.joint_state_timeout);
@@ -233,6 +327,24 @@ impl NodeCore {
             Some(decision) => decision,
             None => self.decide(now, tf, joint_result.map_err(|e| e.to_string())),
         };
+        self.finish_tick(decision)
+    }
+
+    /// One tick at `now` on inputs recorded by a live node (its `~diagnostics`),
+    /// instead of looking them up: the same supervisor, the same controller, so the
+    /// same sequence of recorded ticks gives the same commands (offline exact replay).
+    /// A recorded tick that did not use its inputs while this core is running counts
+    /// as an input error (the replay has diverged from the recording).
+    pub fn tick_recorded(&mut self, now: Stamp, inputs: &RecordedInputs) -> &TickReport {
+        self.begin_tick(now);
+        let decision = match self.supervisor.check_running(now) {
+            Some(decision) => decision,
+            None => self.decide_recorded(now, inputs),
+        };
+        self.finish_tick(decision)
+    }
+
+    fn finish_tick(&mut self, decision: super::state::Decision) -> &TickReport {
         let r = &mut self.report;
         r.phase = self.supervisor.phase();
         r.command = decision.command;
@@ -261,6 +373,76 @@ impl NodeCore {
         &self.report
     }
 
+    fn input_failed(
+        &mut self,
+        status: InputStatus,
+        reason: String,
+    ) -> (InputStatus, String) {
+        self.report.input_status = status;
+        self.report.input_reason.clone_from(&reason);
+        (status, reason)
+    }
+
+    fn decide_recorded(
+        &mut self,
+        now: Stamp,
+        inputs: &RecordedInputs,
+    ) -> super::state::Decision {
+        let reason = inputs.reason.clone();
+        match inputs.status {
+            InputStatus::NotUsed => {
+                let (_, reason) = self.input_failed(
+                    InputStatus::JointsUnavailable,
+                    "replay: the recorded tick did not use its inputs".into(),
+                );
+                return self.supervisor.input_error(now, reason);
+            }
+            InputStatus::JointsUnavailable => {
+                let (_, reason) = self.input_failed(inputs.status, reason);
+                return self.supervisor.input_error(now, reason);
+            }
+            _ => {}
+        }
+        if inputs.q.len() != self.q.len() {
+            let (_, reason) = self.input_failed(
+                InputStatus::JointsUnavailable,
+                format!(
+                    "replay: {} recorded joint positions for a chain of {}",
+                    inputs.q.len(),
+                    self.q.len()
+                ),
+            );
+            return self.supervisor.input_error(now, reason);
+        }
+        self.q.copy_from_slice(&inputs.q);
+        self.report.q = Some(self.q.clone());
+        match (inputs.status, inputs.goal) {
+            (InputStatus::GoalWaiting, _) => {
+                let (_, reason) = self.input_failed(inputs.status, reason);
+                self.supervisor.wait(reason)
+            }
+            (InputStatus::GoalLost, _) => {
+                let (_, reason) = self.input_failed(inputs.status, reason);
+                self.supervisor.goal_lost(reason)
+            }
+            (InputStatus::KinematicsFailed, _) => {
+                let (_, reason) = self.input_failed(inputs.status, reason);
+                self.supervisor.input_error(now, reason)
+            }
+            (_, None) => {
+                let (_, reason) = self.input_failed(
+                    InputStatus::GoalWaiting,
+                    "replay: the recorded tick has no goal".into(),
+                );
+                self.supervisor.wait(reason)
+            }
+            (_, Some(goal)) => {
+                self.report.goal = Some(goal);
+                self.run_controller(now, goal, inputs.end_effector_override)
+            }
+        }
+    }
+
     fn decide(
         &mut self,
         now: Stamp,
@@ -268,6 +450,7 @@ impl NodeCore {
         joints: Result<(), String>,
     ) -> super::state::Decision {
         if let Err(reason) = joints {
+            let (_, reason) = self.input_failed(InputStatus::JointsUnavailable, reason);
             return self.supervisor.input_error(now, reason);
         }
         self.report.q = Some(self.q.clone());
@@ -278,15 +461,25 @@ impl NodeCore {
             self.pose_goal.as_ref(),
         ) {
             Ok(goal) => goal,
-            Err(GoalUnavailable::Waiting(reason)) => return self.supervisor.wait(reason),
-            Err(GoalUnavailable::Lost(reason)) => return self.supervisor.goal_lost(reason),
+            Err(GoalUnavailable::Waiting(reason)) => {
+                let (_, reason) = self.input_failed(InputStatus::GoalWaiting, reason);
+                return self.supervisor.wait(reason);
+            }
+            Err(GoalUnavailable::Lost(reason)) => {
+                let (_, reason) = self.input_failed(InputStatus::GoalLost, reason);
+                return self.supervisor.goal_lost(reason);
+            }
         };
         self.report.goal = Some(goal);
-        let fk_now = match compute_forward_kinematics(&self.chain, &mut self.ws, &self.q) {
-            Ok(p) => to_isometry(p),
-            Err(e) => return self.supervisor.input_error(now, e.to_string()),
-        };
         let ee_override = if self.settings.ee_source == EeSourceSetting::Marker {
+            let fk_now = match compute_forward_kinematics(&self.chain, &mut self.ws, &self.q) {
+                Ok(p) => to_isometry(p),
+                Err(e) => {
+                    let (_, reason) =
+                        self.input_failed(InputStatus::KinematicsFailed, e.to_string());
+                    return self.supervisor.input_error(now, reason);
+                }
+            };
             let (chain, ws) = (&self.chain, &mut self.ws);
             self.ee_marker.update(tf, |q| {
                 compute_forward_kinematics(chain, ws, q)
@@ -298,7 +491,31 @@ impl NodeCore {
         } else {
             None
         };
-        self.report.end_effector = Some(ee_override.unwrap_or(fk_now));
+        self.run_controller(now, goal, ee_override)
+    }
+
+    /// Forward kinematics for the report (unless the marker gives the end effector),
+    /// then the controller and the supervisor's verdict on its output.
+    fn run_controller(
+        &mut self,
+        now: Stamp,
+        goal: ResolvedGoal,
+        ee_override: Option<Isometry3<f64>>,
+    ) -> super::state::Decision {
+        let end_effector = match ee_override {
+            Some(ee) => ee,
+            None => match compute_forward_kinematics(&self.chain, &mut self.ws, &self.q) {
+                Ok(p) => to_isometry(p),
+                Err(e) => {
+                    let (_, reason) =
+                        self.input_failed(InputStatus::KinematicsFailed, e.to_string());
+                    return self.supervisor.input_error(now, reason);
+                }
+            },
+        };
+        self.report.end_effector = Some(end_effector);
+        self.report.end_effector_from_marker = ee_override.is_some();
+        self.report.input_status = InputStatus::Used;
         let out = self
             .controller
             .tick(&self.q, &goal.base_t_goal, ee_override.as_ref());

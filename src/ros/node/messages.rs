@@ -30,6 +30,13 @@
 //! | `joint_velocities` / `base_velocity` | the command published (rad/s; m/s, rad/s) |
 //! | `tick_time` / `solve_time` | controller tick / Clarabel solve (s) |
 //! | `iterations` | Clarabel iterations |
+//! | `input_status` | the supervisor branch the inputs took: not_used / joints_unavailable / goal_waiting / goal_lost / kinematics_failed / used |
+//! | `input_reason` | why the inputs were not usable (before the supervisor's wording) |
+//! | `end_effector_source` | fk (forward kinematics on `q`) / marker, when `end_effector` is set |
+//! | `events_in` | the `~event_in` texts handled since the previous tick and when: JSON `[["e_start","sec.nanosec"],…]` |
+//!
+//! With `stamp`, `input_status`, `q`, `goal`, `end_effector(_source)` and `events_in`,
+//! a bag of the diagnostics replays the node's ticks exactly (`bag::replay`).
 
 use nalgebra::Isometry3;
 
@@ -84,6 +91,15 @@ fn pose_text(pose: &Isometry3<f64>) -> String {
     let t = pose.translation.vector;
     let q = pose.rotation.coords;
     list(&[t.x, t.y, t.z, q.x, q.y, q.z, q.w])
+}
+
+/// `[["text","sec.nanosec"],…]` (JSON, so any event text survives).
+fn events_text(events: &[(String, Stamp)]) -> String {
+    let list: Vec<[String; 2]> = events
+        .iter()
+        .map(|(text, stamp)| [text.clone(), stamp.to_string()])
+        .collect();
+    serde_json::to_string(&list).unwrap_or_default()
 }
 
 fn stamp_text(stamp: Option<Stamp>) -> String {
@@ -149,6 +165,17 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
         kv("ee_marker_stamp", stamp_text(report.ee_marker_stamp)),
         kv("joint_velocities", list(&report.joint_velocities)),
         kv("base_velocity", list(&report.base_velocity)),
+        kv("input_status", report.input_status.as_str().into()),
+        kv("input_reason", report.input_reason.clone()),
+        kv(
+            "end_effector_source",
+            match (&report.end_effector, report.end_effector_from_marker) {
+                (None, _) => String::new(),
+                (Some(_), false) => "fk".into(),
+                (Some(_), true) => "marker".into(),
+            },
+        ),
+        kv("events_in", events_text(&report.events_in)),
     ];
     if let Some(out) = &report.controller {
         values.extend([

@@ -14,5 +14,5 @@ pub mod settings;
 pub mod state;
 
 pub use adapter::{NodeError, run};
-pub use core::{NodeCore, TickReport};
+pub use core::{InputStatus, NodeCore, RecordedInputs, TickReport};
 pub use settings::NodeSettings;

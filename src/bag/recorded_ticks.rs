@@ -1,0 +1,173 @@
+//! [`RecordedTick`]: one tick of the live node as its `~diagnostics` recorded it (the
+//! keys are documented in `ros::node::messages`): the tick's time, the `~event_in`
+//! texts handled before it, its inputs, and the command it published.
+
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+
+use crate::ros::Stamp;
+use crate::ros::msgs::diagnostic_msgs::DiagnosticArray;
+use crate::ros::node::goal::{GoalSource, ResolvedGoal};
+use crate::ros::node::{InputStatus, RecordedInputs};
+
+/// One recorded tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedTick {
+    /// When the recorder received the diagnostics.
+    pub record_time: Stamp,
+    /// The tick's time (ROS clock of the live node).
+    pub stamp: Stamp,
+    /// `~event_in` texts handled before the tick, with their times.
+    pub events_in: Vec<(String, Stamp)>,
+    /// The inputs the tick used.
+    pub inputs: RecordedInputs,
+    /// Newest `/joint_states` stamp of the chain's joints.
+    pub joint_stamp: Option<Stamp>,
+    /// Phase after the tick (`idle`, `running`, …).
+    pub phase: String,
+    /// `nothing` / `zero` / `move`.
+    pub command: String,
+    /// The arm command published (rad/s, chain order).
+    pub joint_velocities: Vec<f64>,
+    /// The base command published `[ẋ, ẏ, θ̇]` (m/s, rad/s).
+    pub base_velocity: [f64; 3],
+    /// The controller's status, when it ran.
+    pub solver_status: Option<String>,
+}
+
+/// Seconds with nine decimals (`Stamp`'s text) back to a stamp.
+pub(crate) fn parse_stamp(text: &str) -> Result<Stamp, String> {
+    let (sec, nsec) = text.split_once('.').unwrap_or((text, "0"));
+    let sec: u64 = sec.parse().map_err(|_| format!("bad stamp '{text}'"))?;
+    if nsec.is_empty() || nsec.len() > 9 || !nsec.bytes().all(|b| b.is_ascii_digit()) {
+        return Err(format!("bad stamp '{text}'"));
+    }
+    let nsec: u64 = format!("{nsec:0<9}")
+        .parse()
+        .map_err(|_| format!("bad stamp '{text}'"))?;
+    sec.checked_mul(1_000_000_000)
+        .and_then(|n| n.checked_add(nsec))
+        .map(Stamp::from_nanos)
+        .ok_or_else(|| format!("stamp '{text}' out of range"))
+}
+
+fn numbers(key: &str, text: &str) -> Result<Vec<f64>, String> {
+    if text.is_empty() {
+        return Ok(Vec::new());
+    }
+    text.split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("{key}: bad number '{v}'"))
+        })
+        .collect()
+}
+
+fn pose(key: &str, text: &str) -> Result<Option<Isometry3<f64>>, String> {
+    let v = numbers(key, text)?;
+    match v.len() {
+        0 => Ok(None),
+        7 => Ok(Some(Isometry3::from_parts(
+            Translation3::new(v[0], v[1], v[2]),
+            // The live node printed a unit quaternion's exact coordinates.
+            UnitQuaternion::new_unchecked(Quaternion::new(v[6], v[3], v[4], v[5])),
+        ))),
+        n => Err(format!("{key}: {n} values, expected x,y,z,qx,qy,qz,qw")),
+    }
+}
+
+impl RecordedTick {
+    /// Parses the node's status in `message` (the first status named
+    /// `whole_body_servo`).
+    ///
+    /// # Errors
+    /// A missing key or a malformed value, named.
+    pub fn parse(record_time: Stamp, message: &DiagnosticArray) -> Result<Self, String> {
+        let status = message
+            .status
+            .iter()
+            .find(|s| s.name == "whole_body_servo")
+            .ok_or("no status named whole_body_servo")?;
+        let get = |key: &str| -> Result<&str, String> {
+            status
+                .values
+                .iter()
+                .find(|kv| kv.key == key)
+                .map(|kv| kv.value.as_str())
+                .ok_or_else(|| format!("no key '{key}'"))
+        };
+        let optional_stamp = |key: &str| -> Result<Option<Stamp>, String> {
+            match get(key)? {
+                "" => Ok(None),
+                text => parse_stamp(text).map(Some).map_err(|e| format!("{key}: {e}")),
+            }
+        };
+        let stamp = parse_stamp(get("stamp")?)?;
+        let input_status = InputStatus::parse(get("input_status")?)
+            .ok_or_else(|| format!("input_status: unknown '{}'", get("input_status").unwrap_or("")))?;
+        let events: Vec<[String; 2]> = match get("events_in")? {
+            "" => Vec::new(),
+            text => serde_json::from_str(text).map_err(|e| format!("events_in: {e}"))?,
+        };
+        let events_in = events
+            .into_iter()
+            .map(|[text, at]| parse_stamp(&at).map(|s| (text, s)))
+            .collect::<Result<_, _>>()?;
+        let goal = match pose("goal", get("goal")?)? {
+            None => None,
+            Some(base_t_goal) => Some(ResolvedGoal {
+                base_t_goal,
+                stamp: optional_stamp("goal_stamp")?.unwrap_or(Stamp::ZERO),
+                source: match get("goal_source")? {
+                    "tf" => GoalSource::Tf,
+                    "topic" => GoalSource::Topic,
+                    "held" => GoalSource::Held,
+                    other => return Err(format!("goal_source: unknown '{other}'")),
+                },
+            }),
+        };
+        let end_effector = pose("end_effector", get("end_effector")?)?;
+        let end_effector_override = match get("end_effector_source")? {
+            "marker" => end_effector,
+            _ => None,
+        };
+        let base = numbers("base_velocity", get("base_velocity")?)?;
+        let base_velocity: [f64; 3] = base
+            .try_into()
+            .map_err(|v: Vec<f64>| format!("base_velocity: {} values, expected 3", v.len()))?;
+        Ok(Self {
+            record_time,
+            stamp,
+            events_in,
+            inputs: RecordedInputs {
+                status: input_status,
+                reason: get("input_reason")?.to_owned(),
+                q: numbers("q", get("q")?)?,
+                goal,
+                end_effector_override,
+            },
+            joint_stamp: optional_stamp("joint_states_stamp_newest")?,
+            phase: get("phase")?.to_owned(),
+            command: get("command")?.to_owned(),
+            joint_velocities: numbers("joint_velocities", get("joint_velocities")?)?,
+            base_velocity,
+            solver_status: get("solver_status").ok().map(str::to_owned),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stamps_parse_back() {
+        let s = Stamp::from_sec_nsec(1_700_000_000, 5);
+        assert_eq!(parse_stamp(&s.to_string()), Ok(s));
+        assert_eq!(parse_stamp("12"), Ok(Stamp::from_nanos(12_000_000_000)));
+        assert_eq!(parse_stamp("1.5"), Ok(Stamp::from_nanos(1_500_000_000)));
+        assert!(parse_stamp("1.").is_err());
+        assert!(parse_stamp("x.1").is_err());
+        assert!(parse_stamp("1.1234567890").is_err());
+    }
+}
