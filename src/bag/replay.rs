@@ -59,6 +59,9 @@ pub struct ReplayOptions {
     pub mode: Option<Mode>,
     /// Overrides the config's `goal_frame`.
     pub goal_frame: Option<String>,
+    /// Further parameter overrides `(key, YAML value)`, applied last (e.g. what the
+    /// launch file set: `position_tolerance`, `solver_time_limit`).
+    pub set: Vec<(String, String)>,
     /// Exact / aligned.
     pub timing: Timing,
     /// The live node's name (resolves `~diagnostics`, `~event_in`, `~goal_pose`).
@@ -76,6 +79,7 @@ impl Default for ReplayOptions {
             urdf: None,
             mode: None,
             goal_frame: None,
+            set: Vec::new(),
             timing: Timing::Auto,
             node_name: "/whole_body_servo".into(),
             diagnostics_topic: None,
@@ -163,6 +167,15 @@ fn load_settings(
         if let Some(frame) = &options.goal_frame {
             map.insert("goal_frame".into(), frame.as_str().into());
         }
+        for (key, text) in &options.set {
+            let v: serde_norway::Value = serde_norway::from_str(text)
+                .map_err(|e| BagError::Config(format!("--set {key}={text}: {e}")))?;
+            map.insert(key.as_str().into(), v);
+        }
+    } else {
+        return Err(BagError::Config(
+            "the config file is not a mapping of parameter keys".into(),
+        ));
     }
     let (settings, config) = NodeSettings::from_private_params(&value).map_err(|e| {
         let file = options

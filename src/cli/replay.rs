@@ -48,6 +48,9 @@ pub(crate) struct Args {
     /// Overrides the config's goal_frame.
     #[arg(long)]
     goal_frame: Option<String>,
+    /// Parameter override KEY=VALUE (YAML value), as a launch file sets them; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
     /// How ticks are timed and fed.
     #[arg(long, value_enum, default_value = "auto")]
     timing: TimingArg,
@@ -69,7 +72,17 @@ pub(crate) struct Args {
 }
 
 pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let set = args
+        .set
+        .iter()
+        .map(|kv| {
+            kv.split_once('=')
+                .map(|(k, v)| (k.trim().to_owned(), v.to_owned()))
+                .ok_or_else(|| UsageError(format!("--set {kv}: expected KEY=VALUE")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let options = ReplayOptions {
+        set,
         config: Some(args.config),
         urdf: args.urdf,
         mode: args.mode.map(|m| match m {
