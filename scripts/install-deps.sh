@@ -13,6 +13,9 @@ PACKAGES=(
   # ROS 1 (Debian's packages): roscore, rospy peers, tf2 reference, message modules
   ros-core python3-rospy python3-rostopic python3-roslaunch python3-tf2 python3-tf2-ros
   ros-robot-state-publisher
+  # rosbag record/play (fixture bags, tests/bag_rosbag_play.rs) and the bag writer of
+  # tests/scripts/make_bad_bags.py
+  python3-rosbag
   python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-tf2-msgs
   python3-visualization-msgs python3-nav-msgs python3-diagnostic-msgs
 )

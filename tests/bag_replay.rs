@@ -9,7 +9,9 @@ use std::process::Command;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use whole_body_servo::bag::{BagError, BagFile, ReplayOptions, Summary, Timing, replay, replay_bag};
+use whole_body_servo::bag::{
+    BagError, BagFile, ReplayOptions, Summary, Timing, replay, replay_bag,
+};
 
 /// The fixtures and the launch arguments they were recorded with (record.sh).
 const BAGS: [(&str, f64); 3] = [("front", 0.02), ("side", 0.01), ("moving", 0.02)];
@@ -63,10 +65,16 @@ fn exact_replay_reproduces_the_live_commands() {
         assert!(r.exact);
         assert!(s.ticks > 20, "{name}: {s:?}");
         let diff = r.max_recorded_diff.unwrap();
-        assert!(diff <= 1e-9, "{name}: max difference to the diagnostics {diff}");
+        assert!(
+            diff <= 1e-9,
+            "{name}: max difference to the diagnostics {diff}"
+        );
         assert_eq!(r.mismatched_ticks, 0, "{name}");
         assert!(s.goal_reached, "{name}: {s:?}");
-        assert!(s.final_position_error.unwrap() <= tolerance, "{name}: {s:?}");
+        assert!(
+            s.final_position_error.unwrap() <= tolerance,
+            "{name}: {s:?}"
+        );
         assert_eq!(s.events.iter().filter(|(e, _)| e == "e_success").count(), 1);
         let c = s.comparison.unwrap();
         assert!(c.matched > 10, "{name}: {c:?}");
@@ -84,7 +92,11 @@ fn other_weights_change_the_commands_of_an_exact_replay() {
     let mut o = options(0.02, Timing::Exact);
     o.set.push(("damping".into(), "0.5".into()));
     let r = replay(bag("front"), &o).unwrap();
-    assert!(r.max_recorded_diff.unwrap() > 1e-3, "{:?}", r.max_recorded_diff);
+    assert!(
+        r.max_recorded_diff.unwrap() > 1e-3,
+        "{:?}",
+        r.max_recorded_diff
+    );
 }
 
 #[test]
@@ -97,7 +109,10 @@ fn aligned_replay_reports_figures_against_the_recorded_commands() {
         let s = Summary::of(&r);
         let c = s.comparison.clone().unwrap();
         assert!(c.matched > 10, "{name}: {c:?}");
-        assert!(c.max_abs_diff.is_finite() && c.rms_diff <= c.max_abs_diff, "{name}: {c:?}");
+        assert!(
+            c.max_abs_diff.is_finite() && c.rms_diff <= c.max_abs_diff,
+            "{name}: {c:?}"
+        );
         // Open loop on the recorded joint states, which did reach the goal.
         assert!(s.goal_reached, "{name}: {s:?}");
         assert!(s.max_recorded_diff.is_none());
@@ -107,10 +122,18 @@ fn aligned_replay_reports_figures_against_the_recorded_commands() {
 #[test]
 fn cli_writes_csv_and_json() {
     let dir = tempfile::tempdir().unwrap();
-    let (csv, json) = (dir.path().join("ticks.csv"), dir.path().join("summary.json"));
+    let (csv, json) = (
+        dir.path().join("ticks.csv"),
+        dir.path().join("summary.json"),
+    );
     let out = Command::new(env!("CARGO_BIN_EXE_whole_body_servo"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["replay", "tests/fixtures/bags/side.bag", "--compare-topic", "/cmd_vel"])
+        .args([
+            "replay",
+            "tests/fixtures/bags/side.bag",
+            "--compare-topic",
+            "/cmd_vel",
+        ])
         .args(["--set", "solver_time_limit=0.5", "--out"])
         .arg(&csv)
         .arg("--json")
@@ -118,8 +141,15 @@ fn cli_writes_csv_and_json() {
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("exact replay") && stdout.contains("goal reached"), "{stdout}");
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("exact replay") && stdout.contains("goal reached"),
+        "{stdout}"
+    );
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -173,12 +203,27 @@ fn bags_without_the_inputs_or_with_a_wrong_type_are_clear_errors() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
-    let e = replay(dir.path().join("no_inputs.bag"), &options(0.02, Timing::Auto)).unwrap_err();
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let e = replay(
+        dir.path().join("no_inputs.bag"),
+        &options(0.02, Timing::Auto),
+    )
+    .unwrap_err();
     let text = e.to_string();
     assert!(matches!(e, BagError::MissingTopics { .. }), "{text}");
-    assert!(text.contains("/joint_states") && text.contains("/chatter (std_msgs/String)"), "{text}");
-    let e = replay(dir.path().join("wrong_type.bag"), &options(0.02, Timing::Auto)).unwrap_err();
+    assert!(
+        text.contains("/joint_states") && text.contains("/chatter (std_msgs/String)"),
+        "{text}"
+    );
+    let e = replay(
+        dir.path().join("wrong_type.bag"),
+        &options(0.02, Timing::Auto),
+    )
+    .unwrap_err();
     let text = e.to_string();
     assert!(matches!(e, BagError::WrongType { .. }), "{text}");
     assert!(
@@ -191,7 +236,11 @@ fn bags_without_the_inputs_or_with_a_wrong_type_are_clear_errors() {
         assert_eq!(code, 1, "{name}: {stderr}");
     }
     // Exact timing demanded of a bag without diagnostics.
-    let e = replay(dir.path().join("wrong_type.bag"), &options(0.02, Timing::Exact)).unwrap_err();
+    let e = replay(
+        dir.path().join("wrong_type.bag"),
+        &options(0.02, Timing::Exact),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("diagnostics"), "{e}");
 }
 

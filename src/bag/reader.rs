@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use rosbag::{ChunkRecord, IndexRecord, MessageRecord, RosBag};
+use rosbag::{ChunkRecord, MessageRecord, RosBag};
 
 use super::error::BagError;
 use super::wire_check;
@@ -130,7 +130,10 @@ impl BagFile {
         let corrupt = |record: usize, e: rosbag::Error| BagError::Corrupt {
             path: path.clone(),
             record,
-            reason: e.to_string().trim_start_matches("rosbag::Error: ").to_owned(),
+            reason: e
+                .to_string()
+                .trim_start_matches("rosbag::Error: ")
+                .to_owned(),
         };
         let mut connections = BTreeMap::new();
         let mut messages = Vec::new();
@@ -170,16 +173,11 @@ impl BagFile {
                 }
             }
         }
-        for item in bag.index_records() {
-            if let Err(e) = item {
-                return Err(BagError::Truncated {
-                    path: path.clone(),
-                    reason: format!("the index section is unreadable: {e}"),
-                });
-            }
-            if let Ok(IndexRecord::Connection(_) | IndexRecord::ChunkInfo(_)) = item {
-                continue;
-            }
+        if let Some(Err(e)) = bag.index_records().find(Result::is_err) {
+            return Err(BagError::Truncated {
+                path: path.clone(),
+                reason: format!("the index section is unreadable: {e}"),
+            });
         }
         // Recorders write in arrival order; a stable sort keeps it for equal times.
         messages.sort_by_key(|m| m.time);
@@ -281,9 +279,8 @@ impl BagFile {
                 continue;
             }
             let index = out.len();
-            let decoded = wire_check::check(&kind, &message.data).and_then(|()| {
-                T::decode(message.data.as_slice()).map_err(|e| e.to_string())
-            });
+            let decoded = wire_check::check(&kind, &message.data)
+                .and_then(|()| T::decode(message.data.as_slice()).map_err(|e| e.to_string()));
             match decoded {
                 Ok(value) => out.push((message.time, value)),
                 Err(reason) => {

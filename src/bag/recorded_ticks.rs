@@ -99,12 +99,18 @@ impl RecordedTick {
         let optional_stamp = |key: &str| -> Result<Option<Stamp>, String> {
             match get(key)? {
                 "" => Ok(None),
-                text => parse_stamp(text).map(Some).map_err(|e| format!("{key}: {e}")),
+                text => parse_stamp(text)
+                    .map(Some)
+                    .map_err(|e| format!("{key}: {e}")),
             }
         };
         let stamp = parse_stamp(get("stamp")?)?;
-        let input_status = InputStatus::parse(get("input_status")?)
-            .ok_or_else(|| format!("input_status: unknown '{}'", get("input_status").unwrap_or("")))?;
+        let input_status = InputStatus::parse(get("input_status")?).ok_or_else(|| {
+            format!(
+                "input_status: unknown '{}'",
+                get("input_status").unwrap_or("")
+            )
+        })?;
         let events: Vec<[String; 2]> = match get("events_in")? {
             "" => Vec::new(),
             text => serde_json::from_str(text).map_err(|e| format!("events_in: {e}"))?,

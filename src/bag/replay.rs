@@ -211,10 +211,7 @@ fn load_model(
         let texts = bag.decode_topic::<std_msgs::String>("/robot_description")?;
         if let Some((_, text)) = texts.last() {
             return RobotModel::from_urdf_str(&text.data).map_err(|e| {
-                BagError::Config(format!(
-                    "{}: /robot_description: {e}",
-                    bag.path().display()
-                ))
+                BagError::Config(format!("{}: /robot_description: {e}", bag.path().display()))
             });
         }
     }
@@ -387,7 +384,13 @@ fn recorded_ticks(bag: &BagFile, topic: &str) -> Result<Vec<RecordedTick>, BagEr
     Ok(ticks)
 }
 
-fn feed(core: &mut NodeCore, cache: &mut JointStateCache, tf: &mut TfBuffer, t: Stamp, input: &Input) {
+fn feed(
+    core: &mut NodeCore,
+    cache: &mut JointStateCache,
+    tf: &mut TfBuffer,
+    t: Stamp,
+    input: &Input,
+) {
     match input {
         // Bad messages are ignored as the node's subscribers ignore them.
         Input::JointState(m) => {

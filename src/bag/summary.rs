@@ -64,7 +64,11 @@ impl Summary {
     pub fn of(replay: &Replay) -> Self {
         let first = replay.ticks.first().map_or(Stamp::ZERO, |t| t.time);
         let last = replay.ticks.last().map_or(Stamp::ZERO, |t| t.time);
-        let with_error = replay.ticks.iter().rev().find(|t| t.position_error.is_some());
+        let with_error = replay
+            .ticks
+            .iter()
+            .rev()
+            .find(|t| t.position_error.is_some());
         let success = replay
             .ticks
             .iter()

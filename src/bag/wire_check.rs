@@ -29,7 +29,9 @@ impl Walk<'_> {
     fn count(&mut self, element_size: usize, what: &str) -> Result<usize, String> {
         let at = self.pos;
         self.skip(4, what)?;
-        let bytes: [u8; 4] = self.data[at..at + 4].try_into().map_err(|_| what.to_owned())?;
+        let bytes: [u8; 4] = self.data[at..at + 4]
+            .try_into()
+            .map_err(|_| what.to_owned())?;
         let n = u32::from_le_bytes(bytes) as usize;
         if n.saturating_mul(element_size.max(1)) > self.left() {
             return Err(format!(

@@ -128,7 +128,10 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         Some(t) => println!("goal reached after {t:.2} s"),
         None => println!("goal not reached"),
     }
-    if let (Some(p), Some(o)) = (summary.final_position_error, summary.final_orientation_error) {
+    if let (Some(p), Some(o)) = (
+        summary.final_position_error,
+        summary.final_orientation_error,
+    ) {
         println!("final pose error: {p:.4} m, {o:.4} rad");
     }
     println!(

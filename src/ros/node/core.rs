@@ -373,38 +373,30 @@ impl NodeCore {
         &self.report
     }
 
-    fn input_failed(
-        &mut self,
-        status: InputStatus,
-        reason: String,
-    ) -> (InputStatus, String) {
+    fn input_failed(&mut self, status: InputStatus, reason: String) -> (InputStatus, String) {
         self.report.input_status = status;
         self.report.input_reason.clone_from(&reason);
         (status, reason)
     }
 
-    fn decide_recorded(
-        &mut self,
-        now: Stamp,
-        inputs: &RecordedInputs,
-    ) -> super::state::Decision {
+    fn decide_recorded(&mut self, now: Stamp, inputs: &RecordedInputs) -> super::state::Decision {
         let reason = inputs.reason.clone();
         match inputs.status {
             InputStatus::NotUsed => {
-                let (_, reason) = self.input_failed(
+                let reason = self.input_failed(
                     InputStatus::JointsUnavailable,
                     "replay: the recorded tick did not use its inputs".into(),
                 );
                 return self.supervisor.input_error(now, reason);
             }
             InputStatus::JointsUnavailable => {
-                let (_, reason) = self.input_failed(inputs.status, reason);
+                let reason = self.input_failed(inputs.status, reason);
                 return self.supervisor.input_error(now, reason);
             }
             _ => {}
         }
         if inputs.q.len() != self.q.len() {
-            let (_, reason) = self.input_failed(
+            let reason = self.input_failed(
                 InputStatus::JointsUnavailable,
                 format!(
                     "replay: {} recorded joint positions for a chain of {}",
@@ -418,19 +410,19 @@ impl NodeCore {
         self.report.q = Some(self.q.clone());
         match (inputs.status, inputs.goal) {
             (InputStatus::GoalWaiting, _) => {
-                let (_, reason) = self.input_failed(inputs.status, reason);
+                let reason = self.input_failed(inputs.status, reason);
                 self.supervisor.wait(reason)
             }
             (InputStatus::GoalLost, _) => {
-                let (_, reason) = self.input_failed(inputs.status, reason);
+                let reason = self.input_failed(inputs.status, reason);
                 self.supervisor.goal_lost(reason)
             }
             (InputStatus::KinematicsFailed, _) => {
-                let (_, reason) = self.input_failed(inputs.status, reason);
+                let reason = self.input_failed(inputs.status, reason);
                 self.supervisor.input_error(now, reason)
             }
             (_, None) => {
-                let (_, reason) = self.input_failed(
+                let reason = self.input_failed(
                     InputStatus::GoalWaiting,
                     "replay: the recorded tick has no goal".into(),
                 );
@@ -450,7 +442,7 @@ impl NodeCore {
         joints: Result<(), String>,
     ) -> super::state::Decision {
         if let Err(reason) = joints {
-            let (_, reason) = self.input_failed(InputStatus::JointsUnavailable, reason);
+            let reason = self.input_failed(InputStatus::JointsUnavailable, reason);
             return self.supervisor.input_error(now, reason);
         }
         self.report.q = Some(self.q.clone());
@@ -462,11 +454,11 @@ impl NodeCore {
         ) {
             Ok(goal) => goal,
             Err(GoalUnavailable::Waiting(reason)) => {
-                let (_, reason) = self.input_failed(InputStatus::GoalWaiting, reason);
+                let reason = self.input_failed(InputStatus::GoalWaiting, reason);
                 return self.supervisor.wait(reason);
             }
             Err(GoalUnavailable::Lost(reason)) => {
-                let (_, reason) = self.input_failed(InputStatus::GoalLost, reason);
+                let reason = self.input_failed(InputStatus::GoalLost, reason);
                 return self.supervisor.goal_lost(reason);
             }
         };
