@@ -45,8 +45,7 @@ pub enum BagError {
     },
     /// A topic the replay reads carries another message type than it expects.
     #[error(
-        "{path}: topic {topic}: expected message type {expected} (md5sum {expected_md5}), \
-         found {found} (md5sum {found_md5})",
+        "{path}: topic {topic}: expected message type {expected}, found {found}",
         path = path.display()
     )]
     WrongType {
@@ -54,14 +53,10 @@ pub enum BagError {
         path: PathBuf,
         /// The topic.
         topic: String,
-        /// The type the replay decodes.
+        /// The type the replay decodes, with its md5sum: `pkg/Name (md5sum …)`.
         expected: String,
-        /// Its md5sum.
-        expected_md5: String,
-        /// The connection's `type`.
+        /// The connection's `type` and `md5sum`, same layout.
         found: String,
-        /// The connection's `md5sum`.
-        found_md5: String,
     },
     /// A message's bytes do not decode as its type.
     #[error(

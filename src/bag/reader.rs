@@ -252,10 +252,8 @@ impl BagFile {
                 return Err(BagError::WrongType {
                     path: self.path.clone(),
                     topic: topic.to_owned(),
-                    expected,
-                    expected_md5,
-                    found: c.kind.clone(),
-                    found_md5: c.md5sum.clone(),
+                    expected: format!("{expected} (md5sum {expected_md5})"),
+                    found: format!("{} (md5sum {})", c.kind, c.md5sum),
                 });
             }
         }

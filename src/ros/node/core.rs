@@ -373,10 +373,11 @@ impl NodeCore {
         &self.report
     }
 
-    fn input_failed(&mut self, status: InputStatus, reason: String) -> (InputStatus, String) {
+    /// Records why the inputs were unusable; returns the reason for the supervisor.
+    fn input_failed(&mut self, status: InputStatus, reason: String) -> String {
         self.report.input_status = status;
         self.report.input_reason.clone_from(&reason);
-        (status, reason)
+        reason
     }
 
     fn decide_recorded(&mut self, now: Stamp, inputs: &RecordedInputs) -> super::state::Decision {
@@ -467,8 +468,7 @@ impl NodeCore {
             let fk_now = match compute_forward_kinematics(&self.chain, &mut self.ws, &self.q) {
                 Ok(p) => to_isometry(p),
                 Err(e) => {
-                    let (_, reason) =
-                        self.input_failed(InputStatus::KinematicsFailed, e.to_string());
+                    let reason = self.input_failed(InputStatus::KinematicsFailed, e.to_string());
                     return self.supervisor.input_error(now, reason);
                 }
             };
@@ -499,8 +499,7 @@ impl NodeCore {
             None => match compute_forward_kinematics(&self.chain, &mut self.ws, &self.q) {
                 Ok(p) => to_isometry(p),
                 Err(e) => {
-                    let (_, reason) =
-                        self.input_failed(InputStatus::KinematicsFailed, e.to_string());
+                    let reason = self.input_failed(InputStatus::KinematicsFailed, e.to_string());
                     return self.supervisor.input_error(now, reason);
                 }
             },
