@@ -70,6 +70,7 @@ fn exact_replay_reproduces_the_live_commands() {
             "{name}: max difference to the diagnostics {diff}"
         );
         assert_eq!(r.mismatched_ticks, 0, "{name}");
+        assert_eq!(r.time_limited_ticks, 0, "{name}");
         assert!(s.goal_reached, "{name}: {s:?}");
         assert!(
             s.final_position_error.unwrap() <= tolerance,

@@ -133,8 +133,12 @@ pub struct Replay {
     /// Exact mode: largest command difference to the recorded diagnostics, over all
     /// ticks (rad/s, m/s).
     pub max_recorded_diff: Option<f64>,
-    /// Exact mode: ticks whose phase or command kind differ from the recorded ones.
+    /// Exact mode: ticks whose phase, command kind or solver status differ from the
+    /// recorded ones.
     pub mismatched_ticks: usize,
+    /// Exact mode: live ticks whose solve Clarabel's wall-clock `solver_time_limit`
+    /// cut (`solver_status: time_limit`); such ticks need not replay exactly.
+    pub time_limited_ticks: usize,
     /// `--compare-topic` figures.
     pub comparison: Option<Comparison>,
     /// Wall time the replay took (reading the bag excluded).
@@ -251,6 +255,7 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
     let mut ticks = Vec::new();
     let started = Instant::now();
     let (joint_names, max_recorded_diff, mismatched_ticks);
+    let mut time_limited_ticks = 0;
     if exact {
         let recorded = recorded_ticks(bag, &diagnostics_topic)?;
         let first = recorded.first().map_or(Stamp::ZERO, |t| t.stamp);
@@ -283,7 +288,14 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
                 CommandKind::Zero => "zero",
                 CommandKind::Move => "move",
             };
-            if report.phase.as_str() != tick.phase || command != tick.command {
+            let status = report.controller.as_ref().map(|o| o.status.as_str());
+            if tick.solver_status.as_deref() == Some("time_limit") {
+                time_limited_ticks += 1;
+            }
+            if report.phase.as_str() != tick.phase
+                || command != tick.command
+                || status != tick.solver_status.as_deref()
+            {
                 mismatched += 1;
             }
             row.recorded_diff = Some(diff);
@@ -354,6 +366,7 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
         ticks,
         max_recorded_diff,
         mismatched_ticks,
+        time_limited_ticks,
         comparison,
         wall_time,
         bag_duration,

@@ -44,8 +44,11 @@ pub struct Summary {
     pub max_base_angular_velocity: f64,
     /// Exact mode: largest difference to the recorded commands (rad/s, m/s).
     pub max_recorded_diff: Option<f64>,
-    /// Exact mode: ticks whose phase or command kind differ from the recording.
+    /// Exact mode: ticks whose phase, command kind or solver status differ from the
+    /// recording.
     pub mismatched_ticks: usize,
+    /// Exact mode: live ticks cut by the wall-clock `solver_time_limit`.
+    pub time_limited_ticks: usize,
     /// `--compare-topic` figures.
     pub comparison: Option<Comparison>,
     /// Wall time of the replay (s).
@@ -110,6 +113,7 @@ impl Summary {
             max_base_angular_velocity: angular,
             max_recorded_diff: replay.max_recorded_diff,
             mismatched_ticks: replay.mismatched_ticks,
+            time_limited_ticks: replay.time_limited_ticks,
             comparison: replay.comparison.clone(),
             wall_time: wall,
             real_time_factor: if wall > 0.0 {

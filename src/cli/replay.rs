@@ -145,6 +145,13 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
             "vs the recorded diagnostics: max command difference {d:.3e}, {} mismatched ticks",
             summary.mismatched_ticks
         );
+        if summary.time_limited_ticks > 0 {
+            println!(
+                "warning: {} live solves were cut by the wall-clock solver_time_limit: \
+                 they need not replay exactly",
+                summary.time_limited_ticks
+            );
+        }
     }
     if let Some(c) = &summary.comparison {
         println!(
