@@ -298,3 +298,39 @@ fn flipped_bytes_never_panic() {
     }
     assert!(errors > 0 && oks > 0, "errors {errors}, ok {oks}");
 }
+
+#[test]
+fn bad_options_exit_with_code_2() {
+    for args in [
+        &["--set", "damping=-1"][..],
+        &["--set", "no_such_parameter=1"],
+        &["--config", "no/such/config.yaml"],
+        &["--urdf", "no/such/robot.urdf"],
+        &["--compare-topic", "/whole_body_servo/event_in"],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_whole_body_servo"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(["replay", "tests/fixtures/bags/front.bag"])
+            .args(args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.starts_with("error: ") && !stderr.contains("panicked"),
+            "{stderr}"
+        );
+    }
+}
+
+#[test]
+fn a_wrong_goal_frame_never_reaches_the_goal() {
+    // Aligned replay looks the goal up in the recorded tf: an unknown frame waits,
+    // then fails after the goal hold timeout.
+    let mut o = options(0.02, Timing::Aligned);
+    o.goal_frame = Some("no_such_marker".into());
+    let s = Summary::of(&replay(bag("front"), &o).unwrap());
+    assert!(!s.goal_reached, "{s:?}");
+    assert!(s.events.iter().any(|(e, _)| e == "e_failure"), "{s:?}");
+    assert_eq!(s.max_joint_velocity, 0.0, "{s:?}");
+}
