@@ -25,11 +25,12 @@ max_angular_speed: 0.8                # tracked orientation error clamped to thi
 damping: 1.0e-3                       # ρ of ρ‖vΔt‖² (regularisation, damps singularities and chattering)
 posture_weight: 1.0e-4                # μ of the posture term μ‖q + q̇Δt − posture‖² (0 = off; not in the paper)
 posture_mode: fixed                      # fixed (posture above) | ik: on a stall, pull toward the nearest IK solution
-ik_posture_weight: 1.0                # μ while an IK target is followed (base held still meanwhile)
+ik_posture_weight: 1.0                # μ while an IK target is followed (base held still for an arm-only plan)
 ik_stall_time: 1.0                    # s without progress before an IK target is planned
 ik_replan_distance: 0.05              # m the goal may move before the IK target is dropped
 ik_replan_angle: 0.1                  # rad the goal may turn before the IK target is dropped
 ik_limit_margin: 0.01                 # IK targets stay this far inside the joint limits (rad)
+ik_move_base: true                    # arm_base: if the arm alone cannot reach from here, plan arm + base (base pulled to its planned pose)
 # posture: [...]                      # posture configuration (rad), default mid-range of each joint
 # W(v) = Σ wᵢ|vᵢ| (eq. 8): 7 arm joints (per rad/s), then base x, y (per m/s), yaw (per rad/s)
 velocity_weights: [0, 0, 0, 0, 0, 0, 0, 3.0e-4, 3.0e-4, 1.0e-3]

@@ -30,6 +30,10 @@ pub struct Controller {
     ws: ChainWorkspace,
     ext: ExtendedJacobian,
     problem: ConicProblem,
+    /// The program without barrier cones, solved when `problem` fails numerically.
+    fallback: ConicProblem,
+    /// Whether the last tick's command came from `fallback`.
+    used_fallback: bool,
     out: TickOutput,
     tracked_error: [f64; 6],
     q_last: Vec<f64>,
@@ -45,6 +49,8 @@ pub struct Controller {
     posture_weight: f64,
     /// Whether the last tick followed an arm-only IK plan, with the base held still.
     base_locked: bool,
+    /// The base displacement a whole-body IK plan pulled toward in the last tick.
+    base_target: Option<[f64; 3]>,
 }
 
 /// The conic program of the last tick and its solution, for checks outside Clarabel
@@ -110,11 +116,15 @@ impl Controller {
         };
         let problem = ConicProblem::new(&chain, &params, &barriers);
         let planner = PosturePlanner::new(&chain, &params);
+        let fallback = ConicProblem::without_barriers(&chain, &params);
         let mut c = Self {
+            fallback,
+            used_fallback: false,
             planner,
             posture_target: params.posture.clone(),
             posture_weight: params.posture_weight,
             base_locked: false,
+            base_target: None,
             out: TickOutput::new(n),
             q_last: q0.clone(),
             chain,
@@ -140,6 +150,7 @@ impl Controller {
             posture: &c.posture_target,
             posture_weight: c.posture_weight,
             base_locked: false,
+            base_target: None,
         };
         c.problem.fill(&c.limits, &c.params, &data);
         c.problem.build_solver().map_err(ControlError::Solver)?;
@@ -252,8 +263,10 @@ impl Controller {
             .update(&self.params, q, goal, (pos_norm, angle));
         self.posture_target.copy_from_slice(target);
         self.posture_weight = weight;
-        // The plan reaches the goal with the arm alone: the base waits meanwhile.
-        self.base_locked = self.planner.has_plan();
+        // An arm-only plan reaches the goal with the arm alone: the base waits meanwhile;
+        // a whole-body plan pulls the base toward its planned pose.
+        self.base_locked = self.planner.locks_base();
+        self.base_target = self.planner.base_target();
         if !self.params.solver_fixed_structure {
             self.barriers.clear();
             for &j in &self.limited {
@@ -279,18 +292,40 @@ impl Controller {
             posture: &self.posture_target,
             posture_weight: self.posture_weight,
             base_locked: self.base_locked,
+            base_target: self.base_target,
         };
         self.problem.fill(&self.limits, &self.params, &data);
-        let (status, iterations, solve_time) = self.problem.solve();
+        let (mut status, mut iterations, mut solve_time) = self.problem.solve();
+        self.used_fallback = false;
+        if matches!(
+            status,
+            TickStatus::NumericalError | TickStatus::IterationLimit
+        ) {
+            // Near-degenerate barrier cones (a joint a hair from its limit) can defeat the
+            // interior-point method; the bounds alone still keep the joints inside.
+            self.fallback.fill(&self.limits, &self.params, &data);
+            let (s, i, t) = self.fallback.solve();
+            iterations += i;
+            solve_time += t;
+            if s.is_ok() {
+                status = TickStatus::SolvedWithoutBarriers;
+                self.used_fallback = true;
+            }
+        }
         self.out.iterations = iterations;
         self.out.solve_time = solve_time;
         if !status.is_ok() {
             return status;
         }
-        let Some((x, _, _)) = self.problem.solution() else {
+        let problem = if self.used_fallback {
+            &self.fallback
+        } else {
+            &self.problem
+        };
+        let Some((x, _, _)) = problem.solution() else {
             return TickStatus::SolverSetupFailed;
         };
-        let nv = self.problem.layout.nv;
+        let nv = problem.layout.nv;
         if x[..nv].iter().any(|v| !v.is_finite()) {
             return TickStatus::NonFiniteSolution;
         }
@@ -380,6 +415,13 @@ impl Controller {
                 * (0..layout.n)
                     .map(|i| (self.q_last[i] + v[i] * dt - self.posture_target[i]).powi(2))
                     .sum::<f64>();
+            if let Some(target) = self.base_target {
+                for (var, goal) in layout.base_vars.iter().zip(target) {
+                    if let Some(var) = var {
+                        t.posture += self.posture_weight * (v[*var] * dt - goal).powi(2);
+                    }
+                }
+            }
         }
         t.velocity_weights = v
             .iter()
@@ -479,9 +521,15 @@ impl Controller {
             .collect()
     }
 
-    /// A copy of the last tick's conic program and Clarabel's solution (allocates; for checks).
+    /// A copy of the last tick's conic program and Clarabel's solution (allocates; for
+    /// checks): the barrier-free program after a [`TickStatus::SolvedWithoutBarriers`] tick.
     pub fn conic_snapshot(&self) -> Option<ConicSnapshot> {
-        let (x, z, s) = self.problem.solution()?;
+        let problem = if self.used_fallback {
+            &self.fallback
+        } else {
+            &self.problem
+        };
+        let (x, z, s) = problem.solution()?;
         let triplets = |m: &clarabel::algebra::CscMatrix<f64>| {
             let mut t = Vec::with_capacity(m.nzval.len());
             for c in 0..m.n {
@@ -493,14 +541,14 @@ impl Controller {
         };
         let dt = self.params.dt();
         Some(ConicSnapshot {
-            nx: self.problem.layout.nx,
-            m: self.problem.layout.m,
-            p: triplets(&self.problem.p),
-            q: self.problem.q.clone(),
-            a: triplets(&self.problem.a),
-            b: self.problem.b.clone(),
-            n_nonneg: self.problem.layout.n_lin,
-            n_exp: self.problem.cones.len() - 1,
+            nx: problem.layout.nx,
+            m: problem.layout.m,
+            p: triplets(&problem.p),
+            q: problem.q.clone(),
+            a: triplets(&problem.a),
+            b: problem.b.clone(),
+            n_nonneg: problem.layout.n_lin,
+            n_exp: problem.cones.len() - 1,
             x: x.to_vec(),
             z: z.to_vec(),
             s: s.to_vec(),

@@ -16,8 +16,9 @@ pub enum TickInput {
     EndEffector,
 }
 
-/// The outcome of a tick. Anything but [`TickStatus::Solved`] and
-/// [`TickStatus::AlmostSolved`] comes with a zero command.
+/// The outcome of a tick. Anything but [`TickStatus::Solved`],
+/// [`TickStatus::AlmostSolved`] and [`TickStatus::SolvedWithoutBarriers`] comes with a
+/// zero command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
@@ -29,6 +30,10 @@ pub enum TickStatus {
     Solved,
     /// Clarabel returned a solution of reduced accuracy; it is used (clamped to the bounds).
     AlmostSolved,
+    /// The full program failed numerically (or hit the iteration limit); the command
+    /// solves it without its barrier terms (joint-limit and heading barriers), the
+    /// velocity bounds still keeping every joint inside its limits.
+    SolvedWithoutBarriers,
     /// An input has the wrong length (the command is zero).
     WrongInputLength {
         /// Which input.
@@ -58,9 +63,13 @@ pub enum TickStatus {
 }
 
 impl TickStatus {
-    /// Whether the command comes from a solution (Solved or AlmostSolved).
+    /// Whether the command comes from a solution (Solved, AlmostSolved or
+    /// SolvedWithoutBarriers).
     pub fn is_ok(self) -> bool {
-        matches!(self, Self::Solved | Self::AlmostSolved)
+        matches!(
+            self,
+            Self::Solved | Self::AlmostSolved | Self::SolvedWithoutBarriers
+        )
     }
 
     /// A short snake_case name, as printed by the CLI and published in diagnostics.
@@ -69,6 +78,7 @@ impl TickStatus {
             Self::NotRun => "not_run",
             Self::Solved => "solved",
             Self::AlmostSolved => "almost_solved",
+            Self::SolvedWithoutBarriers => "solved_without_barriers",
             Self::WrongInputLength { .. } => "wrong_input_length",
             Self::NonFiniteInput { .. } => "non_finite_input",
             Self::Infeasible => "infeasible",

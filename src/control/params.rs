@@ -134,6 +134,10 @@ pub struct ControlParams {
     pub ik_stall_time: f64,
     /// IK targets stay this far inside each joint limit (rad or m). Default 0.01.
     pub ik_limit_margin: f64,
+    /// In `arm_base` mode, when no arm-only IK solution reaches the goal from where the
+    /// base stands, plan a whole-body one (arm + base displacement) and pull the base
+    /// toward it too ([`PostureMode::Ik`] only). Default true.
+    pub ik_move_base: bool,
     /// Slope `λ` of the joint-limit barrier (eq. 2). Default 1e-4.
     pub joint_limit_lambda: f64,
     /// Shift `β` of the joint-limit barrier (eq. 2); a constant, it does not change the
@@ -248,6 +252,7 @@ impl ControlParams {
             ik_replan_angle: 0.1,
             ik_stall_time: 1.0,
             ik_limit_margin: 0.01,
+            ik_move_base: true,
             posture: limits
                 .iter()
                 .map(|l| {

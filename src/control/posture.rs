@@ -9,14 +9,21 @@
 //! the much larger `ik_posture_weight`: a straight joint-space path between two
 //! configurations inside the limits stays inside them. Near that configuration
 //! (or when the goal moves) the plan is dropped and Cartesian tracking finishes.
+//!
+//! In `arm_base` mode with `ik_move_base`, when no arm-only solution reaches the goal
+//! from where the base stands (the base stopped too far, too close or beside it), the
+//! planner solves a whole-body IK instead ([`WholeBodyIk`]: arm joints plus a planar
+//! base displacement; straight ahead only for a differential base) and pulls the base
+//! toward its planned pose with the same weight. That pose is kept relative to the
+//! goal, so the base target stays put in the world while the base moves.
 
 use nalgebra::Isometry3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::{ControlParams, PostureMode};
-use crate::kinematics::{IkSettings, IkSolver};
-use crate::model::Chain;
+use crate::kinematics::{BaseMotion, IkSettings, IkSolver, WholeBodyIk, planar_pose};
+use crate::model::{BaseKind, Chain};
 
 /// Starts of one planning attempt (the first from the current configuration).
 const IK_STARTS: usize = 12;
@@ -32,9 +39,15 @@ const ARRIVED: f64 = 0.05;
 #[derive(Debug, Clone)]
 pub(crate) struct PosturePlanner {
     ik: IkSolver,
+    /// Whole-body IK (`arm_base` mode with `ik_move_base` only).
+    whole_body: Option<WholeBodyIk>,
     rng: ChaCha8Rng,
     /// The IK target, when one is held.
     target: Option<Vec<f64>>,
+    /// With a whole-body plan: the planned base pose relative to the goal (`goal_T_base`).
+    goal_t_base: Option<Isometry3<f64>>,
+    /// The base displacement `[x, y, θ]` still to go (current base frame), this tick.
+    base_target: Option<[f64; 3]>,
     /// The goal the target was planned for (base frame).
     planned_for: Option<Isometry3<f64>>,
     /// Best pose error seen since the last progress, and ticks since then.
@@ -50,8 +63,18 @@ impl PosturePlanner {
             limit_margin: params.ik_limit_margin,
             ..IkSettings::default()
         };
+        let motion = match (params.mode, params.base_kind) {
+            (super::Mode::ArmBase, BaseKind::Omnidirectional) => Some(BaseMotion::Planar),
+            (super::Mode::ArmBase, BaseKind::Differential) => Some(BaseMotion::Forward),
+            _ => None,
+        };
         Self {
             ik: IkSolver::new(chain, settings),
+            whole_body: motion
+                .filter(|_| params.ik_move_base)
+                .map(|m| WholeBodyIk::new(chain, settings, m)),
+            goal_t_base: None,
+            base_target: None,
             // Fixed seed: the same inputs give the same commands (bag replay relies on it).
             rng: ChaCha8Rng::seed_from_u64(0x0057_0a11),
             target: None,
@@ -61,9 +84,16 @@ impl PosturePlanner {
         }
     }
 
-    /// Whether an IK plan is held (it reaches the goal with the base where it is).
-    pub(crate) fn has_plan(&self) -> bool {
-        self.target.is_some()
+    /// Whether an arm-only IK plan is held (it reaches the goal with the base where it
+    /// is: the base waits meanwhile).
+    pub(crate) fn locks_base(&self) -> bool {
+        self.target.is_some() && self.goal_t_base.is_none()
+    }
+
+    /// With a whole-body plan: the base displacement `[x, y, θ]` (m, m, rad; current
+    /// base frame) still to go, weighted like the arm's target.
+    pub(crate) fn base_target(&self) -> Option<[f64; 3]> {
+        self.base_target
     }
 
     /// The posture target and weight for this tick at positions `q`, with the
@@ -84,15 +114,24 @@ impl PosturePlanner {
                 || g.rotation.angle_to(&goal.rotation) > params.ik_replan_angle
         });
         if moved {
-            self.target = None;
+            self.drop_plan();
             self.planned_for = None;
-            self.best = f64::INFINITY;
         }
+        self.base_target = self.goal_t_base.map(|g| {
+            let b = goal * g;
+            [
+                b.translation.x,
+                b.translation.y,
+                b.rotation.euler_angles().2,
+            ]
+        });
         if let Some(t) = &self.target {
-            let arrived = t.iter().zip(q).all(|(a, b)| (a - b).abs() < ARRIVED);
-            if arrived {
-                self.target = None;
-                self.best = f64::INFINITY;
+            let arm_there = t.iter().zip(q).all(|(a, b)| (a - b).abs() < ARRIVED);
+            let base_there = self
+                .base_target
+                .is_none_or(|d| d.iter().all(|v| v.abs() < ARRIVED));
+            if arm_there && base_there {
+                self.drop_plan();
             }
         }
         let error = position_error + 0.2 * orientation_error;
@@ -107,6 +146,13 @@ impl PosturePlanner {
             && orientation_error <= params.orientation_tolerance;
         if self.target.is_none() && stalled && !reached {
             self.target = self.nearest_solution(goal, q);
+            if self.target.is_none() {
+                if let Some((arm, base)) = self.nearest_whole_body_solution(goal, q) {
+                    self.target = Some(arm);
+                    self.goal_t_base = Some(goal.inverse() * planar_pose(base));
+                    self.base_target = Some(base);
+                }
+            }
             self.planned_for = Some(*goal);
             // Whether or not a plan was found, wait a full stall period before the next attempt.
             self.stalled_ticks = 0;
@@ -116,6 +162,41 @@ impl PosturePlanner {
             Some(t) => (t, params.ik_posture_weight),
             None => (&params.posture, params.posture_weight),
         }
+    }
+
+    /// Drops the plan and the progress record.
+    fn drop_plan(&mut self) {
+        self.target = None;
+        self.goal_t_base = None;
+        self.base_target = None;
+        self.best = f64::INFINITY;
+    }
+
+    /// The whole-body solution (arm, base `[x, y, θ]`) nearest to `q` and the base
+    /// where it is (max-norm over joints and base coordinates), over all starts.
+    fn nearest_whole_body_solution(
+        &mut self,
+        goal: &Isometry3<f64>,
+        q: &[f64],
+    ) -> Option<(Vec<f64>, [f64; 3])> {
+        let ik = self.whole_body.as_mut()?;
+        let mut best: Option<(f64, Vec<f64>, [f64; 3])> = None;
+        for start in 0..IK_STARTS {
+            let seed = if start == 0 { q } else { &[] };
+            if let Some(sol) = ik.solve_once(goal, seed, &mut self.rng) {
+                let d = sol
+                    .q
+                    .iter()
+                    .zip(q)
+                    .map(|(a, b)| (a - b).abs())
+                    .chain(sol.base.iter().map(|b| b.abs()))
+                    .fold(0.0, f64::max);
+                if best.as_ref().is_none_or(|(bd, _, _)| d < *bd) {
+                    best = Some((d, sol.q, sol.base));
+                }
+            }
+        }
+        best.map(|(_, q, b)| (q, b))
     }
 
     /// The IK solution nearest to `q` (max-norm) over all starts that converge.

@@ -51,6 +51,16 @@ pub(crate) struct Layout {
 impl Layout {
     /// The layout for `chain`, with barrier cones for `barriers` ((joint, high side?) pairs).
     pub fn new(chain: &Chain, params: &ControlParams, barriers: &[(usize, bool)]) -> Self {
+        Self::with_heading(chain, params, barriers, params.mode == Mode::ArmBase)
+    }
+
+    /// As [`Self::new`], with the heading barrier present or not.
+    fn with_heading(
+        chain: &Chain,
+        params: &ControlParams,
+        barriers: &[(usize, bool)],
+        heading: bool,
+    ) -> Self {
         let n = chain.dof();
         let nb = params.base_dof();
         let nv = n + nb;
@@ -65,7 +75,7 @@ impl Layout {
             base_vars,
             l1: Vec::new(),
             barriers: barriers.to_vec(),
-            heading: params.mode == Mode::ArmBase,
+            heading,
             a0: nv,
             t0: 0,
             h: 0,
@@ -154,6 +164,9 @@ pub(crate) struct TickData<'a> {
     pub posture_weight: f64,
     /// Base velocities bounded to 0 this tick (an arm-only IK plan is being followed).
     pub base_locked: bool,
+    /// A whole-body IK plan's base displacement `[x, y, θ]` still to go (base frame),
+    /// pulled toward with `posture_weight`: `μ‖ḃΔt − d‖²` per base variable.
+    pub base_target: Option<[f64; 3]>,
 }
 
 /// Heading linearisation: `γ(v) ≈ γ₀ + gᵀ[ḃx, ḃy, ḃθ]` (degrees).
@@ -210,7 +223,17 @@ impl ConicProblem {
     /// Lays out the program for `chain` and `params` with the given barrier cones
     /// (structure only; data is filled by [`Self::fill`], the solver built by [`Self::solve`]).
     pub fn new(chain: &Chain, params: &ControlParams, barriers: &[(usize, bool)]) -> Self {
-        let layout = Layout::new(chain, params, barriers);
+        Self::from_layout(Layout::new(chain, params, barriers), params)
+    }
+
+    /// The program without its exponential cones (no joint-limit or heading barrier):
+    /// a QP whose velocity bounds still keep every joint inside its limits. The
+    /// controller falls back to it when the full program fails numerically.
+    pub fn without_barriers(chain: &Chain, params: &ControlParams) -> Self {
+        Self::from_layout(Layout::with_heading(chain, params, &[], false), params)
+    }
+
+    fn from_layout(layout: Layout, params: &ControlParams) -> Self {
         let (nv, nx, m) = (layout.nv, layout.nx, layout.m);
         let dt = params.dt();
 
@@ -356,7 +379,7 @@ impl ConicProblem {
                 }
                 if r == c {
                     s += params.damping;
-                    if c < l.n {
+                    if c < l.n || d.base_target.is_some() {
                         s += d.posture_weight;
                     }
                 }
@@ -374,6 +397,13 @@ impl ConicProblem {
             self.q[c] = -2.0 * s / dt;
             if c < l.n && d.posture_weight > 0.0 {
                 self.q[c] += 2.0 * d.posture_weight * (d.q[c] - d.posture[c]) / dt;
+            }
+        }
+        if let Some(target) = d.base_target {
+            for (var, goal) in l.base_vars.iter().zip(target) {
+                if let Some(var) = var {
+                    self.q[*var] -= 2.0 * d.posture_weight * goal / dt;
+                }
             }
         }
         for (k, &i) in l.l1.iter().enumerate() {
@@ -466,6 +496,21 @@ impl ConicProblem {
         if !updated && self.build_solver().is_err() {
             return (TickStatus::SolverSetupFailed, 0, Default::default());
         }
+        let (mut status, mut iterations, mut time) = self.solve_cached();
+        if updated && status == TickStatus::NumericalError {
+            // A solver refilled over many ticks can lose numerical accuracy in its KKT
+            // factors (seen on near-degenerate exponential cones): build a fresh one once.
+            if self.build_solver().is_err() {
+                return (TickStatus::SolverSetupFailed, iterations, time);
+            }
+            let (s, i, t) = self.solve_cached();
+            (status, iterations, time) = (s, iterations + i, time + t);
+        }
+        (status, iterations, time)
+    }
+
+    /// Runs the cached solver on its current data.
+    fn solve_cached(&mut self) -> (TickStatus, u32, std::time::Duration) {
         let Some(solver) = self.solver.as_mut() else {
             return (TickStatus::SolverSetupFailed, 0, Default::default());
         };

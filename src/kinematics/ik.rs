@@ -52,8 +52,58 @@ pub struct IkSolver {
     q: Vec<f64>,
 }
 
+/// The joint limits IK solutions stay within: the chain's, continuous joints cut to
+/// `[−π, π]`, each shrunk by `margin` (a margin larger than half the range collapses
+/// to the middle).
+pub(super) fn ik_limits(chain: &Chain, margin: f64) -> Vec<PositionLimits> {
+    chain
+        .position_limits()
+        .into_iter()
+        .map(|l| {
+            let (lower, upper) = (
+                l.lower.max(-std::f64::consts::PI),
+                l.upper.min(std::f64::consts::PI),
+            );
+            let m = margin.max(0.0).min(0.5 * (upper - lower));
+            PositionLimits {
+                lower: lower + m,
+                upper: upper - m,
+            }
+        })
+        .collect()
+}
+
+/// Fills `q` from `seed` (clamped into `limits`) when it has one value per joint,
+/// otherwise uniformly at random within `limits`.
+pub(super) fn start_configuration(
+    q: &mut [f64],
+    seed: &[f64],
+    limits: &[PositionLimits],
+    rng: &mut impl RngExt,
+) {
+    if seed.len() == q.len() {
+        for (q, (s, l)) in q.iter_mut().zip(seed.iter().zip(limits)) {
+            *q = l.clamp(*s);
+        }
+    } else {
+        for (q, l) in q.iter_mut().zip(limits) {
+            *q = l.lower + (l.upper - l.lower) * rng.random::<f64>();
+        }
+    }
+}
+
+/// The first success of `once` over `starts` starts: the first from `seed`, the
+/// others from random configurations (`once` gets an empty seed).
+pub(super) fn multi_start<T>(
+    starts: usize,
+    seed: &[f64],
+    mut once: impl FnMut(&[f64]) -> Option<T>,
+) -> Option<T> {
+    (0..starts).find_map(|start| once(if start == 0 { seed } else { &[] }))
+}
+
 /// The pose error `[p_goal − p; log(R_goal·Rᵀ)]` (m, rad), root frame.
-fn pose_error(goal: &Isometry3<f64>, current: &Isometry3<f64>) -> Vector6<f64> {
+pub(super) fn pose_error(goal: &Isometry3<f64>, current: &Isometry3<f64>) -> Vector6<f64> {
     let dp = goal.translation.vector - current.translation.vector;
     let dr = (goal.rotation * current.rotation.inverse()).scaled_axis();
     Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
@@ -74,26 +124,10 @@ impl IkSolver {
     /// assert!(ik.solve(&far, &[0.0; 7], &mut rng).is_none());
     /// ```
     pub fn new(chain: &Chain, settings: IkSettings) -> Self {
-        let limits = chain
-            .position_limits()
-            .into_iter()
-            .map(|l| {
-                let (lower, upper) = (
-                    l.lower.max(-std::f64::consts::PI),
-                    l.upper.min(std::f64::consts::PI),
-                );
-                // A margin larger than half the range collapses to the middle.
-                let m = settings.limit_margin.max(0.0).min(0.5 * (upper - lower));
-                PositionLimits {
-                    lower: lower + m,
-                    upper: upper - m,
-                }
-            })
-            .collect();
         Self {
             ws: ChainWorkspace::new(chain),
             chain: chain.clone(),
-            limits,
+            limits: ik_limits(chain, settings.limit_margin),
             settings,
             q: vec![0.0; chain.dof()],
         }
@@ -107,21 +141,9 @@ impl IkSolver {
         seed: &[f64],
         rng: &mut impl RngExt,
     ) -> Option<Vec<f64>> {
-        for start in 0..self.settings.starts {
-            if start == 0 && seed.len() == self.q.len() {
-                for (q, (s, l)) in self.q.iter_mut().zip(seed.iter().zip(&self.limits)) {
-                    *q = l.clamp(*s);
-                }
-            } else {
-                for (q, l) in self.q.iter_mut().zip(&self.limits) {
-                    *q = l.lower + (l.upper - l.lower) * rng.random::<f64>();
-                }
-            }
-            if self.descend(goal) {
-                return Some(self.q.clone());
-            }
-        }
-        None
+        multi_start(self.settings.starts, seed, |s| {
+            self.solve_once(goal, s, rng)
+        })
     }
 
     /// One start: from `seed` (clamped into the limits) when it has one value per
@@ -132,15 +154,7 @@ impl IkSolver {
         seed: &[f64],
         rng: &mut impl RngExt,
     ) -> Option<Vec<f64>> {
-        if seed.len() == self.q.len() {
-            for (q, (s, l)) in self.q.iter_mut().zip(seed.iter().zip(&self.limits)) {
-                *q = l.clamp(*s);
-            }
-        } else {
-            for (q, l) in self.q.iter_mut().zip(&self.limits) {
-                *q = l.lower + (l.upper - l.lower) * rng.random::<f64>();
-            }
-        }
+        start_configuration(&mut self.q, seed, &self.limits, rng);
         self.descend(goal).then(|| self.q.clone())
     }
 

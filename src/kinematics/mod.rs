@@ -24,6 +24,7 @@ mod forward;
 mod ik;
 mod jacobian;
 mod joint_step;
+mod whole_body_ik;
 mod workspace;
 
 pub use error::KinematicsError;
@@ -31,4 +32,5 @@ pub use extended_jacobian::ExtendedJacobian;
 pub use forward::{compute_forward_kinematics, compute_joint_frames, joint_motion};
 pub use ik::{IkSettings, IkSolver};
 pub use jacobian::compute_jacobian;
+pub use whole_body_ik::{BaseMotion, WholeBodyIk, WholeBodySolution, planar_pose};
 pub use workspace::ChainWorkspace;

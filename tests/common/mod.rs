@@ -75,6 +75,17 @@ pub fn run_closed_loop(
     max_ticks: usize,
     mut each: impl FnMut(&[f64], &TickOutput),
 ) -> Run {
+    run_closed_loop_observed(ctl, q0, world_goal, max_ticks, |_, q, out| each(q, out))
+}
+
+/// [`run_closed_loop`], the observer also seeing the controller after each tick.
+pub fn run_closed_loop_observed(
+    ctl: &mut Controller,
+    q0: &[f64],
+    world_goal: &Isometry3<f64>,
+    max_ticks: usize,
+    mut each: impl FnMut(&Controller, &[f64], &TickOutput),
+) -> Run {
     let dt = ctl.params().dt();
     let limits = ctl.chain().position_limits();
     let mut q = q0.to_vec();
@@ -83,8 +94,9 @@ pub fn run_closed_loop(
     let mut failures = 0;
     for tick in 0..max_ticks {
         let goal = base.odom_t_base().inverse() * world_goal;
-        let out = ctl.tick(&q, &goal, None);
-        each(&q, out);
+        ctl.tick(&q, &goal, None);
+        let out = ctl.output();
+        each(ctl, &q, out);
         if !out.status.is_ok() {
             failures += 1;
         }

@@ -1,0 +1,230 @@
+//! Whole-body inverse kinematics of a mobile manipulator: arm joint positions and a
+//! planar displacement of the base that together put the tip at a goal pose.
+//!
+//! Damped least squares as in [`super::IkSolver`], on the arm joints plus the base's
+//! planar pose `(x, y, θ)` relative to where the base is now (the root frame of the
+//! chain, REP 103: x forward, z up). An omnidirectional base may move in `x`, `y` and
+//! turn; a differential base only drives straight along its heading (`x`), a motion it
+//! can follow exactly without turning first.
+
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Translation3, UnitQuaternion, Vector3};
+use rand::RngExt;
+
+use super::ik::{ik_limits, multi_start, pose_error, start_configuration};
+use super::{ChainWorkspace, IkSettings, compute_jacobian};
+use crate::model::{Chain, PositionLimits};
+
+/// The base motions a [`WholeBodyIk`] solution may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BaseMotion {
+    /// Translation in `x` and `y` and rotation about `z` (omnidirectional base).
+    Planar,
+    /// Translation along the base's `x` axis only (differential base).
+    Forward,
+}
+
+impl BaseMotion {
+    /// Number of base variables in the IK (3 or 1).
+    #[must_use]
+    pub fn dof(self) -> usize {
+        match self {
+            Self::Planar => 3,
+            Self::Forward => 1,
+        }
+    }
+}
+
+/// A whole-body IK solution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WholeBodySolution {
+    /// Arm joint positions (rad or m, chain order), inside the limits.
+    pub q: Vec<f64>,
+    /// The base's new planar pose `[x, y, θ]` in the current base frame (m, m, rad).
+    pub base: [f64; 3],
+}
+
+impl WholeBodySolution {
+    /// The new base pose as an isometry of the current base frame (a rotation about z).
+    #[must_use]
+    pub fn base_pose(&self) -> Isometry3<f64> {
+        planar_pose(self.base)
+    }
+}
+
+/// The planar pose `[x, y, θ]` as an isometry (translation in the xy-plane, yaw θ).
+#[must_use]
+pub fn planar_pose([x, y, theta]: [f64; 3]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(x, y, 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta),
+    )
+}
+
+/// Multi-start damped-least-squares IK over the arm joints and the base.
+#[derive(Debug, Clone)]
+pub struct WholeBodyIk {
+    chain: Chain,
+    ws: ChainWorkspace,
+    limits: Vec<PositionLimits>,
+    settings: IkSettings,
+    motion: BaseMotion,
+    /// Largest base translation per iteration (m).
+    max_base_step: f64,
+    q: Vec<f64>,
+    base: [f64; 3],
+    jac: DMatrix<f64>,
+}
+
+impl WholeBodyIk {
+    /// A solver for `chain` (root = the mobile base frame) with base `motion`. Each start
+    /// begins with the base where it is; base steps are bounded by `settings.max_step`
+    /// (m or rad) like the joints'.
+    ///
+    /// ```
+    /// use whole_body_servo::kinematics::*;
+    /// use whole_body_servo::model::RobotModel;
+    /// use rand::SeedableRng;
+    /// let model = RobotModel::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.urdf")).unwrap();
+    /// let chain = model.chain("base_link", "left_arm_virtual_endeffector").unwrap();
+    /// let q = [0.0, 0.5, 0.0, 1.0, 0.0, 0.5, 0.0];
+    /// let mut ws = ChainWorkspace::new(&chain);
+    /// let tip = compute_forward_kinematics(&chain, &mut ws, &q).unwrap();
+    /// let here = nalgebra::Isometry3::from_parts(
+    ///     tip.translation,
+    ///     nalgebra::UnitQuaternion::from_rotation_matrix(&tip.rotation),
+    /// );
+    /// // The same pose 2.5 m ahead: out of the arm's reach, not of the whole body's.
+    /// let far = planar_pose([2.5, 0.0, 0.0]) * here;
+    /// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    /// assert!(IkSolver::new(&chain, IkSettings::default()).solve(&far, &q, &mut rng).is_none());
+    /// let mut ik = WholeBodyIk::new(&chain, IkSettings::default(), BaseMotion::Forward);
+    /// let sol = ik.solve(&far, &q, &mut rng).unwrap();
+    /// assert!(sol.base[0] > 1.5 && sol.base[1] == 0.0);
+    /// ```
+    #[must_use]
+    pub fn new(chain: &Chain, settings: IkSettings, motion: BaseMotion) -> Self {
+        let n = chain.dof();
+        Self {
+            ws: ChainWorkspace::new(chain),
+            chain: chain.clone(),
+            limits: ik_limits(chain, settings.limit_margin),
+            settings,
+            motion,
+            max_base_step: settings.max_step,
+            q: vec![0.0; n],
+            base: [0.0; 3],
+            jac: DMatrix::zeros(6, n + motion.dof()),
+        }
+    }
+
+    /// Arm joint positions and a base pose that put the tip at `goal` (current base
+    /// frame) within the tolerances, or `None` if no start converged. The first start
+    /// is the arm at `seed` (when it has one value per joint), the others uniform.
+    pub fn solve(
+        &mut self,
+        goal: &Isometry3<f64>,
+        seed: &[f64],
+        rng: &mut impl RngExt,
+    ) -> Option<WholeBodySolution> {
+        multi_start(self.settings.starts, seed, |s| {
+            self.solve_once(goal, s, rng)
+        })
+    }
+
+    /// One start: the arm at `seed` (clamped into the limits) when it has one value per
+    /// joint, otherwise uniform within them; the base where it is.
+    pub fn solve_once(
+        &mut self,
+        goal: &Isometry3<f64>,
+        seed: &[f64],
+        rng: &mut impl RngExt,
+    ) -> Option<WholeBodySolution> {
+        start_configuration(&mut self.q, seed, &self.limits, rng);
+        self.base = [0.0; 3];
+        self.descend(goal).then(|| WholeBodySolution {
+            q: self.q.clone(),
+            base: self.base,
+        })
+    }
+
+    fn descend(&mut self, goal: &Isometry3<f64>) -> bool {
+        let s = self.settings;
+        let n = self.q.len();
+        for _ in 0..s.max_iterations {
+            let Ok((tip, arm_jac)) = compute_jacobian(&self.chain, &mut self.ws, &self.q) else {
+                return false;
+            };
+            let base = planar_pose(self.base);
+            let local = Isometry3::from_parts(
+                tip.translation,
+                UnitQuaternion::from_rotation_matrix(&tip.rotation),
+            );
+            let current = base * local;
+            let e = pose_error(goal, &current);
+            if e.fixed_rows::<3>(0).norm() < s.position_tolerance
+                && e.fixed_rows::<3>(3).norm() < s.orientation_tolerance
+            {
+                return true;
+            }
+            // Arm columns rotated into the current base frame; base columns for
+            // increments of [x, y, θ] (θ about the base origin's z).
+            let r = base.rotation.to_rotation_matrix();
+            for c in 0..n {
+                let lin = r * arm_jac.fixed_view::<3, 1>(0, c);
+                let ang = r * arm_jac.fixed_view::<3, 1>(3, c);
+                for k in 0..3 {
+                    self.jac[(k, c)] = lin[k];
+                    self.jac[(k + 3, c)] = ang[k];
+                }
+            }
+            let p = current.translation.vector;
+            let (c0, s0) = (self.base[2].cos(), self.base[2].sin());
+            let columns: &[[f64; 6]] = match self.motion {
+                BaseMotion::Planar => &[
+                    [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+                    [
+                        -(p.y - self.base[1]),
+                        p.x - self.base[0],
+                        0.0,
+                        0.0,
+                        0.0,
+                        1.0,
+                    ],
+                ],
+                BaseMotion::Forward => &[[c0, s0, 0.0, 0.0, 0.0, 0.0]],
+            };
+            for (k, col) in columns.iter().enumerate() {
+                for (row, v) in col.iter().enumerate() {
+                    self.jac[(row, n + k)] = *v;
+                }
+            }
+            let jjt: Matrix6<f64> =
+                &self.jac * self.jac.transpose() + Matrix6::identity() * (s.damping * s.damping);
+            let Some(chol) = jjt.cholesky() else {
+                return false;
+            };
+            let dv: DVector<f64> = self.jac.transpose() * chol.solve(&e);
+            if dv.iter().any(|v| !v.is_finite()) {
+                return false;
+            }
+            let scale = (s.max_step / dv.rows(0, n).amax())
+                .min(self.max_base_step / dv.rows(n, self.motion.dof()).amax())
+                .min(1.0);
+            for ((q, d), l) in self.q.iter_mut().zip(dv.iter()).zip(&self.limits) {
+                *q = l.clamp(*q + scale * d);
+            }
+            match self.motion {
+                BaseMotion::Planar => {
+                    for k in 0..3 {
+                        self.base[k] += scale * dv[n + k];
+                    }
+                }
+                BaseMotion::Forward => {
+                    self.base[0] += scale * dv[n];
+                }
+            }
+        }
+        false
+    }
+}
