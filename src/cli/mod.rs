@@ -59,10 +59,21 @@ enum Command {
 #[error("{0}")]
 pub(crate) struct UsageError(pub String);
 
+/// Whether `subcommand` runs a ROS node (whose arguments rosrust filters).
+#[cfg(feature = "ros")]
+fn is_ros_node_command(subcommand: Option<&str>) -> bool {
+    matches!(subcommand, Some("node" | "sim" | "dynamixel"))
+}
+
 pub(crate) fn main() -> ExitCode {
-    // ROS arguments (`__name:=x`, `topic:=other`, `_param:=value`) are rosrust's.
+    // ROS arguments (`__name:=x`, `topic:=other`, `_param:=value`) are rosrust's, for
+    // the ROS node subcommands only: the others see every argument as given.
     #[cfg(feature = "ros")]
-    let cli = Cli::parse_from(rosrust::args());
+    let cli = if is_ros_node_command(std::env::args().nth(1).as_deref()) {
+        Cli::parse_from(rosrust::args())
+    } else {
+        Cli::parse()
+    };
     #[cfg(not(feature = "ros"))]
     let cli = Cli::parse();
     let result = match cli.command {
