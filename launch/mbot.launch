@@ -11,6 +11,9 @@
   <!-- success tolerances (m, rad): the paper's real-robot values -->
   <arg name="position_tolerance" default="0.05"/>
   <arg name="orientation_tolerance" default="0.1"/>
+  <!-- end effector from forward kinematics (fk) or from a marker fixed to it (marker) -->
+  <arg name="ee_source" default="fk"/>
+  <arg name="ee_marker_frame" default="ee_marker"/>
   <!-- false when the robot's bringup already loads /robot_description -->
   <arg name="load_robot_description" default="true"/>
 
@@ -27,5 +30,7 @@
     <param name="solver_time_limit" value="$(arg solver_time_limit)"/>
     <param name="position_tolerance" value="$(arg position_tolerance)"/>
     <param name="orientation_tolerance" value="$(arg orientation_tolerance)"/>
+    <param name="ee_source" value="$(arg ee_source)"/>
+    <param name="ee_marker_frame" value="$(arg ee_marker_frame)"/>
   </node>
 </launch>

@@ -16,6 +16,24 @@
   <arg name="object_velocity" default="[0.0, 0.0, 0.0]"/>
   <arg name="start_configuration" default="pregrasp"/>
   <arg name="rviz" default="false"/>
+  <!-- end effector from fk or from the end-effector marker the simulated camera sees -->
+  <arg name="ee_source" default="fk"/>
+  <arg name="ee_marker" default="true"/>
+  <arg name="ee_marker_frame" default="ee_marker"/>
+  <!-- the head camera and its perception faults; the defaults are ideal perception -->
+  <arg name="camera_frame" default="head_camera_optical_frame"/>
+  <arg name="camera_fov" default="[]"/>             <!-- [h, v] full angles (rad), e.g. [1.012, 0.785] -->
+  <arg name="camera_range" default="0.0"/>          <!-- m; 0: unlimited -->
+  <arg name="occlusion_radius" default="0.0"/>      <!-- m; arm links hide markers; 0: off -->
+  <arg name="marker_rate" default="0.0"/>           <!-- Hz; 0: every step -->
+  <arg name="marker_latency" default="0.0"/>        <!-- s -->
+  <arg name="marker_position_noise" default="0.0"/> <!-- m -->
+  <arg name="marker_orientation_noise" default="0.0"/> <!-- rad -->
+  <arg name="marker_dropout" default="[]"/>         <!-- [mean visible, mean hidden] s -->
+  <arg name="calibration_joint_offset" default="0.0"/>       <!-- rad (σ) -->
+  <arg name="calibration_camera_position" default="0.0"/>    <!-- m (σ) -->
+  <arg name="calibration_camera_orientation" default="0.0"/> <!-- rad (σ) -->
+  <arg name="seed" default="0"/>
 
   <include file="$(find whole_body_servo)/launch/mbot.launch">
     <arg name="goal_frame" value="$(arg goal_frame)"/>
@@ -24,6 +42,8 @@
     <arg name="solver_time_limit" value="$(arg solver_time_limit)"/>
     <arg name="position_tolerance" value="$(arg position_tolerance)"/>
     <arg name="orientation_tolerance" value="$(arg orientation_tolerance)"/>
+    <arg name="ee_source" value="$(arg ee_source)"/>
+    <arg name="ee_marker_frame" value="$(arg ee_marker_frame)"/>
   </include>
 
   <node pkg="whole_body_servo" type="whole_body_servo_sim" name="sim" output="screen">
@@ -33,7 +53,21 @@
     <param name="marker_frame" value="$(arg goal_frame)"/>
     <rosparam param="object_pose" subst_value="true">$(arg object_pose)</rosparam>
     <rosparam param="object_velocity" subst_value="true">$(arg object_velocity)</rosparam>
-    <rosparam param="extra_joints">[head_pan_joint]</rosparam>
+    <param name="ee_marker" value="$(arg ee_marker)"/>
+    <param name="ee_marker_frame" value="$(arg ee_marker_frame)"/>
+    <param name="camera_frame" value="$(arg camera_frame)"/>
+    <rosparam param="camera_fov" subst_value="true">$(arg camera_fov)</rosparam>
+    <param name="camera_range" value="$(arg camera_range)"/>
+    <param name="occlusion_radius" value="$(arg occlusion_radius)"/>
+    <param name="marker_rate" value="$(arg marker_rate)"/>
+    <param name="marker_latency" value="$(arg marker_latency)"/>
+    <param name="marker_position_noise" value="$(arg marker_position_noise)"/>
+    <param name="marker_orientation_noise" value="$(arg marker_orientation_noise)"/>
+    <rosparam param="marker_dropout" subst_value="true">$(arg marker_dropout)</rosparam>
+    <param name="calibration_joint_offset" value="$(arg calibration_joint_offset)"/>
+    <param name="calibration_camera_position" value="$(arg calibration_camera_position)"/>
+    <param name="calibration_camera_orientation" value="$(arg calibration_camera_orientation)"/>
+    <param name="seed" value="$(arg seed)"/>
   </node>
 
   <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>

@@ -1,9 +1,11 @@
 //! The rosrust adapter of `whole_body_servo sim`: the kinematic simulator on ROS in
 //! place of MBot's Gazebo set-up. Subscribes `cmd_vel` (geometry_msgs/Twist) and
 //! `<joint>_velocity_controller/command` (std_msgs/Float64) for each chain joint;
-//! publishes `joint_states`, tf `odom → base_link`, `odom` (nav_msgs/Odometry) and the
-//! object marker as tf `odom → ar_marker_0` (or from the base frame). Real time on
-//! the ROS clock; each step integrates the time since the previous one.
+//! publishes `joint_states` (the arm and the head camera's pan joint), tf `odom →
+//! base_link`, `odom` (nav_msgs/Odometry), and what the head camera sees: the object
+//! marker (tf `head_camera_optical_frame → ar_marker_0`) and optionally the
+//! end-effector marker (`→ ee_marker`), stamped with the image time. Real time on the
+//! ROS clock; each step integrates the time since the previous one.
 
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
@@ -11,7 +13,8 @@ use std::time::Duration;
 use nalgebra::{Isometry3, Vector3};
 use serde::Deserialize;
 
-use super::world::SimWorld;
+use super::camera_view::ViewLimits;
+use super::world::{SimWorld, WorldConfig};
 use crate::model::{BaseKind, RobotConfig, RobotModel};
 use crate::ros::Stamp;
 use crate::ros::msgs::{geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs};
@@ -19,7 +22,7 @@ use crate::ros::node::NodeError;
 use crate::ros::node::settings::{SettingsError, isometry_from_xyz_rpy};
 use crate::ros::params::private_params_as_yaml;
 use crate::ros::tf::{isometry_from_pose_msg, transform_msg_from_isometry};
-use crate::sim::faults::{Occlusion, PerceptionFaults};
+use crate::sim::faults::{CalibrationFaults, Occlusion, PerceptionFaults};
 
 /// The simulator's private parameters (units SI; poses `[x, y, z, roll, pitch, yaw]`).
 #[derive(Debug, Clone, Deserialize)]
@@ -43,29 +46,52 @@ pub struct SimSettings {
     pub start_configuration: String,
     /// Robot config file with the named configurations (`robots/mbot.yaml`).
     pub robot_config: String,
-    /// Other joints published at 0 on `joint_states` (e.g. `head_pan_joint`).
+    /// Other joints published at 0 on `joint_states` (e.g. a tilt joint); the camera
+    /// chain's joints are published with their simulated positions anyway.
     pub extra_joints: Vec<String>,
     /// Commands older than this are zero (s), as MBot's base controller.
     pub command_timeout: f64,
+    /// The head camera's (optical) frame in the URDF: the markers are published in it.
+    pub camera_frame: String,
+    /// Full horizontal and vertical field of view of the camera (rad); empty: unlimited.
+    pub camera_fov: Vec<f64>,
+    /// Largest camera-to-marker distance at which a marker is detected (m); 0: unlimited.
+    pub camera_range: f64,
+    /// Capsule radius of the arm links hiding a marker behind them (m); 0: no occlusion.
+    pub occlusion_radius: f64,
+    /// Arm parts within this distance of a marker do not hide it (m).
+    pub occlusion_clearance: f64,
     /// The object marker's tf frame.
     pub marker_frame: String,
-    /// Parent of the marker tf: the odom frame or the base frame.
+    /// Parent of the marker tf: empty = `camera_frame`, or the odom or base frame.
     pub marker_parent: String,
     /// Object pose in odom at start.
     pub object_pose: [f64; 6],
     /// Object velocity in odom (m/s).
     pub object_velocity: [f64; 3],
-    /// Marker detections per second; 0: every step, exact (no faults at all).
+    /// Publish the end-effector marker (`ee_marker_frame`, in `camera_frame`).
+    pub ee_marker: bool,
+    /// The end-effector marker's tf frame.
+    pub ee_marker_frame: String,
+    /// The end effector in the marker frame (`marker_T_ee`), as the controller's.
+    pub ee_marker_offset: [f64; 6],
+    /// Marker detections per second; 0: every step.
     pub marker_rate: f64,
     /// Marker latency (s).
     pub marker_latency: f64,
-    /// σ of the marker position noise (m).
+    /// σ of the marker position noise (m, camera frame).
     pub marker_position_noise: f64,
     /// σ of the marker orientation noise (rad).
     pub marker_orientation_noise: f64,
     /// `[mean visible, mean hidden]` spells (s) of random marker drop-outs; empty: none.
     pub marker_dropout: Vec<f64>,
-    /// Seed of the perception noise.
+    /// σ of the true arm's joint zero offsets from the model (rad).
+    pub calibration_joint_offset: f64,
+    /// σ of the true camera mount's position error per axis (m).
+    pub calibration_camera_position: f64,
+    /// σ of the true camera mount's orientation error per axis (rad).
+    pub calibration_camera_orientation: f64,
+    /// Seed of the perception noise and the calibration draw.
     pub seed: u64,
 }
 
@@ -83,15 +109,26 @@ impl Default for SimSettings {
             robot_config: String::new(),
             extra_joints: Vec::new(),
             command_timeout: 0.25,
+            camera_frame: "head_camera_optical_frame".into(),
+            camera_fov: Vec::new(),
+            camera_range: 0.0,
+            occlusion_radius: 0.0,
+            occlusion_clearance: 0.1,
             marker_frame: "ar_marker_0".into(),
-            marker_parent: "odom".into(),
+            marker_parent: String::new(),
             object_pose: [0.6, 0.1, 0.75, 0.0, -std::f64::consts::FRAC_PI_2, 0.0],
             object_velocity: [0.0; 3],
+            ee_marker: false,
+            ee_marker_frame: "ee_marker".into(),
+            ee_marker_offset: [0.0; 6],
             marker_rate: 0.0,
             marker_latency: 0.0,
             marker_position_noise: 0.0,
             marker_orientation_noise: 0.0,
             marker_dropout: Vec::new(),
+            calibration_joint_offset: 0.0,
+            calibration_camera_position: 0.0,
+            calibration_camera_orientation: 0.0,
             seed: 0,
         }
     }
@@ -123,6 +160,15 @@ impl SimSettings {
             ("marker_latency", s.marker_latency),
             ("marker_position_noise", s.marker_position_noise),
             ("marker_orientation_noise", s.marker_orientation_noise),
+            ("camera_range", s.camera_range),
+            ("occlusion_radius", s.occlusion_radius),
+            ("occlusion_clearance", s.occlusion_clearance),
+            ("calibration_joint_offset", s.calibration_joint_offset),
+            ("calibration_camera_position", s.calibration_camera_position),
+            (
+                "calibration_camera_orientation",
+                s.calibration_camera_orientation,
+            ),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(invalid(key, format!("{v} must be a finite number ≥ 0")));
@@ -137,12 +183,31 @@ impl SimSettings {
                 "must be [] or [mean_visible > 0, mean_hidden > 0] (s)".into(),
             ));
         }
-        if s.marker_parent != s.odom_frame && s.marker_parent != s.base_frame {
+        if !(s.camera_fov.is_empty()
+            || s.camera_fov.len() == 2
+                && s.camera_fov
+                    .iter()
+                    .all(|v| v.is_finite() && *v > 0.0 && *v < std::f64::consts::PI))
+        {
+            return Err(invalid(
+                "camera_fov",
+                "must be [] or [horizontal, vertical] full angles in (0, π) rad".into(),
+            ));
+        }
+        if s.camera_frame.is_empty() {
+            return Err(invalid("camera_frame", "must name a frame".into()));
+        }
+        if !(s.marker_parent.is_empty()
+            || s.marker_parent == s.camera_frame
+            || s.marker_parent == s.odom_frame
+            || s.marker_parent == s.base_frame)
+        {
             return Err(invalid(
                 "marker_parent",
                 format!(
-                    "'{}' must be the odom frame '{}' or the base frame '{}'",
-                    s.marker_parent, s.odom_frame, s.base_frame
+                    "'{}' must be empty (the camera frame '{}'), the odom frame '{}' or the \
+                     base frame '{}'",
+                    s.marker_parent, s.camera_frame, s.odom_frame, s.base_frame
                 ),
             ));
         }
@@ -154,31 +219,59 @@ impl SimSettings {
         {
             return Err(invalid("object_pose", "values must be finite".into()));
         }
+        if !s.ee_marker_offset.iter().all(|v| v.is_finite()) {
+            return Err(invalid("ee_marker_offset", "values must be finite".into()));
+        }
         Ok(s)
     }
 
-    fn faults(&self) -> Option<PerceptionFaults> {
-        let dropout = match self.marker_dropout.as_slice() {
+    /// The world's perception, view and calibration set-up from these parameters.
+    fn world_config(&self, start: Vec<f64>) -> WorldConfig {
+        let occlusion = match self.marker_dropout.as_slice() {
             [v, h] => Occlusion::Dropout {
                 mean_visible: *v,
                 mean_hidden: *h,
             },
             _ => Occlusion::None,
         };
-        let any = self.marker_rate > 0.0
-            || self.marker_latency > 0.0
-            || self.marker_position_noise > 0.0
-            || self.marker_orientation_noise > 0.0
-            || dropout != Occlusion::None;
-        any.then_some(PerceptionFaults {
-            position_noise: self.marker_position_noise,
-            orientation_noise: self.marker_orientation_noise,
-            detection_rate: self.marker_rate,
-            rate_jitter: 0.0,
-            latency: self.marker_latency,
-            occlusion: dropout,
-            field_of_view: None,
-        })
+        WorldConfig {
+            base_kind: self.base_kind,
+            start,
+            object: isometry_from_xyz_rpy(&self.object_pose),
+            object_velocity: Vector3::from(self.object_velocity),
+            command_timeout: self.command_timeout,
+            perception: PerceptionFaults {
+                position_noise: self.marker_position_noise,
+                orientation_noise: self.marker_orientation_noise,
+                detection_rate: self.marker_rate,
+                rate_jitter: 0.0,
+                latency: self.marker_latency,
+                occlusion,
+                field_of_view: None,
+            },
+            view: ViewLimits {
+                field_of_view: match self.camera_fov.as_slice() {
+                    [h, v] => Some([*h, *v]),
+                    _ => None,
+                },
+                max_range: if self.camera_range > 0.0 {
+                    self.camera_range
+                } else {
+                    f64::INFINITY
+                },
+                occlusion_radius: self.occlusion_radius,
+            },
+            occlusion_clearance: self.occlusion_clearance,
+            ee_marker: self
+                .ee_marker
+                .then(|| isometry_from_xyz_rpy(&self.ee_marker_offset)),
+            calibration: CalibrationFaults {
+                joint_offset: self.calibration_joint_offset,
+                camera_position: self.calibration_camera_position,
+                camera_orientation: self.calibration_camera_orientation,
+            },
+            seed: self.seed,
+        }
     }
 }
 
@@ -254,17 +347,16 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     } else {
         vec![0.0; chain.dof()]
     };
+    let camera_chain = model.chain(&s.base_frame, &s.camera_frame).map_err(|e| {
+        NodeError::Model(format!(
+            "~camera_frame '{}' from ~base_frame '{}': {e}",
+            s.camera_frame, s.base_frame
+        ))
+    })?;
     let world = Arc::new(Mutex::new(SimWorld::new(
         &chain,
-        s.base_kind,
-        &start,
-        (
-            isometry_from_xyz_rpy(&s.object_pose),
-            Vector3::from(s.object_velocity),
-        ),
-        s.faults(),
-        s.command_timeout,
-        s.seed,
+        camera_chain,
+        &s.world_config(start),
     )));
     let started = now();
     let sim_time = move |stamp: Stamp| {
@@ -330,13 +422,37 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         .map_err(|e| ros_err("~object_pose", e))?
     };
     let mut names: Vec<String> = chain.joint_names().map(str::to_owned).collect();
-    names.extend(s.extra_joints.iter().cloned());
+    let camera_joints: Vec<String> = world
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner)
+        .camera_joint_states()
+        .map(|(n, _)| n.to_owned())
+        .filter(|n| !names.contains(n))
+        .collect();
+    names.extend(camera_joints.iter().cloned());
+    names.extend(
+        s.extra_joints
+            .iter()
+            .filter(|n| !camera_joints.contains(n) && !chain.joint_names().any(|c| c == *n))
+            .cloned(),
+    );
+    let marker_parent = if s.marker_parent.is_empty() {
+        s.camera_frame.clone()
+    } else {
+        s.marker_parent.clone()
+    };
     rosrust::ros_info!(
-        "sim: {} joints, object '{}' at {:?} in '{}'",
+        "sim: {} joints, object '{}' at {:?} in '{}', published in '{}'{}",
         chain.dof(),
         s.marker_frame,
         s.object_pose,
-        s.odom_frame
+        s.odom_frame,
+        marker_parent,
+        if s.ee_marker {
+            format!(", end-effector marker '{}'", s.ee_marker_frame)
+        } else {
+            String::new()
+        }
     );
 
     let rate = rosrust::rate(s.rate);
@@ -344,13 +460,16 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     while rosrust::is_ok() {
         let stamp = now();
         let t = sim_time(stamp);
-        let (q, base, sighting) = {
+        let (positions, base, base_t_camera, seen) = {
             let mut w = world.lock().unwrap_or_else(PoisonError::into_inner);
             w.step(t, (t - last).max(0.0));
-            (w.joint_positions().to_vec(), w.base(), w.marker_sighting(t))
+            let seen = w.perceive(t);
+            let mut positions = w.joint_positions().to_vec();
+            positions.extend(w.camera_joint_states().map(|(_, q)| q));
+            (positions, w.base(), w.base_t_camera_model(), seen)
         };
         last = t;
-        let mut positions = q;
+        let mut positions = positions;
         positions.resize(names.len(), 0.0);
         let _ = joint_states.send(sensor_msgs::JointState {
             header: std_msgs::Header {
@@ -363,14 +482,38 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         });
         let odom_t_base = base.odom_t_base();
         let mut transforms = vec![stamped(&s.odom_frame, &s.base_frame, stamp, &odom_t_base)];
-        if let Some((image_time, odom_t_marker)) = sighting {
-            let marker_stamp = started.saturating_add(Duration::from_secs_f64(image_time.max(0.0)));
-            let (parent, pose) = if s.marker_parent == s.odom_frame {
-                (&s.odom_frame, odom_t_marker)
+        // The image time as a stamp: exactly this step's stamp when there is no latency.
+        let image_stamp = |image_time: f64| {
+            if (image_time - t).abs() < 1e-9 {
+                stamp
             } else {
-                (&s.base_frame, odom_t_base.inverse() * odom_t_marker)
+                started.saturating_add(Duration::from_secs_f64(image_time.max(0.0)))
+            }
+        };
+        if let Some((image_time, camera_t_marker)) = seen.object {
+            // From the camera frame to the parent: the camera pose at image time is not
+            // kept, so a non-camera parent uses the current one (exact without latency).
+            let pose = if marker_parent == s.camera_frame {
+                camera_t_marker
+            } else if marker_parent == s.base_frame {
+                base_t_camera * camera_t_marker
+            } else {
+                odom_t_base * base_t_camera * camera_t_marker
             };
-            transforms.push(stamped(parent, &s.marker_frame, marker_stamp, &pose));
+            transforms.push(stamped(
+                &marker_parent,
+                &s.marker_frame,
+                image_stamp(image_time),
+                &pose,
+            ));
+        }
+        if let Some((image_time, camera_t_marker)) = seen.ee_marker {
+            transforms.push(stamped(
+                &s.camera_frame,
+                &s.ee_marker_frame,
+                image_stamp(image_time),
+                &camera_t_marker,
+            ));
         }
         let _ = tf_out.send(tf2_msgs::TFMessage { transforms });
         let t_msg = transform_msg_from_isometry(&odom_t_base);

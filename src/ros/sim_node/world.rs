@@ -1,61 +1,180 @@
 //! [`SimWorld`]: the kinematic robot ([`SimRobot`]) driven by velocity commands as
 //! MBot's Gazebo controllers take them (per-joint velocities, base twist, each
-//! zeroed when older than the command timeout), and the object marker seen through
-//! optional perception faults. Plain Rust on simulated seconds since start.
+//! zeroed when older than the command timeout), the object, and what the head camera
+//! sees of the object marker and of the end-effector marker: `camera_T_marker` at the
+//! image time, through the offline simulator's perception faults (field of view,
+//! arm occlusion, rate, latency, noise, drop-outs) and calibration error. Plain Rust
+//! on simulated seconds since start.
 
-use nalgebra::{Isometry3, Translation3, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use super::camera_view::{CameraView, ViewLimits};
+use crate::kinematics::{ChainWorkspace, compute_joint_frames};
 use crate::model::{BaseKind, Chain};
-use crate::sim::faults::{PerceptionFaults, noisy_pose};
+use crate::sim::faults::{CalibrationFaults, Occlusion, PerceptionFaults, noisy_pose};
 use crate::sim::marker_tracker::MarkerTracker;
 use crate::sim::{BasePose, SimRobot};
+
+/// How the simulated world is set up (units SI, poses in odom).
+#[derive(Debug, Clone)]
+pub struct WorldConfig {
+    /// Base kinematics.
+    pub base_kind: BaseKind,
+    /// Start joint positions (rad, chain order; clamped into the limits).
+    pub start: Vec<f64>,
+    /// `odom_T_object` at start: the object marker's pose.
+    pub object: Isometry3<f64>,
+    /// Linear velocity of the object in odom (m/s).
+    pub object_velocity: Vector3<f64>,
+    /// Commands older than this count as zero (s).
+    pub command_timeout: f64,
+    /// Detector faults of both markers: noise (camera frame), rate, jitter, latency,
+    /// random drop-outs (`occlusion: Dropout`, object marker only); the field of view
+    /// is taken from [`Self::view`].
+    pub perception: PerceptionFaults,
+    /// Field of view, range and arm occlusion of the camera.
+    pub view: ViewLimits,
+    /// Arm parts within this distance of a marker do not hide it (m): the hand at
+    /// the object, the hand carrying the end-effector marker.
+    pub occlusion_clearance: f64,
+    /// `marker_T_ee` of the end-effector marker; `None`: no end-effector marker.
+    pub ee_marker: Option<Isometry3<f64>>,
+    /// Calibration error magnitudes, drawn once from `seed`: the true arm's joint zero
+    /// offsets and the true camera mount differ from the model (URDF) by them.
+    pub calibration: CalibrationFaults,
+    /// Seed of the perception noise and the calibration draw.
+    pub seed: u64,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        Self {
+            base_kind: BaseKind::Omnidirectional,
+            start: Vec::new(),
+            object: Isometry3::identity(),
+            object_velocity: Vector3::zeros(),
+            command_timeout: 0.25,
+            perception: PerceptionFaults::default(),
+            view: ViewLimits::default(),
+            occlusion_clearance: 0.1,
+            ee_marker: None,
+            calibration: CalibrationFaults::default(),
+            seed: 0,
+        }
+    }
+}
+
+/// A marker detection to publish: image time (s since start) and `camera_T_marker`
+/// (the head camera's frame as the model has it).
+pub type MarkerSighting = (f64, Isometry3<f64>);
+
+/// What the camera delivers at one step: each marker's newest detection not yet
+/// returned.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sightings {
+    /// The object marker.
+    pub object: Option<MarkerSighting>,
+    /// The end-effector marker.
+    pub ee_marker: Option<MarkerSighting>,
+}
+
+/// Detection timeline of one marker and the stamp last handed out.
+#[derive(Debug, Clone)]
+struct MarkerChannel {
+    tracker: MarkerTracker,
+    last_published: Option<f64>,
+}
+
+impl MarkerChannel {
+    fn new(faults: PerceptionFaults) -> Self {
+        Self {
+            tracker: MarkerTracker::new(faults),
+            last_published: None,
+        }
+    }
+
+    /// The newest detection available at `t` if not handed out yet.
+    fn take_new(&mut self, t: f64) -> Option<MarkerSighting> {
+        let latest = self.tracker.latest(t).copied()?;
+        if self.last_published == Some(latest.stamp) {
+            return None;
+        }
+        self.last_published = Some(latest.stamp);
+        // The tracker's pose slot carries `camera_T_marker` here.
+        Some((latest.stamp, latest.odom_t_marker))
+    }
+}
 
 /// The simulated world.
 #[derive(Debug, Clone)]
 pub struct SimWorld {
     robot: SimRobot,
+    true_chain: Chain,
+    ws: ChainWorkspace,
+    arm_points: Vec<Vector3<f64>>,
+    camera: CameraView,
     joint_commands: Vec<(f64, f64)>,
     base_command: ([f64; 3], f64),
     command_timeout: f64,
     object: Isometry3<f64>,
     object_velocity: Vector3<f64>,
-    tracker: Option<MarkerTracker>,
-    faults: Option<PerceptionFaults>,
+    perception: PerceptionFaults,
+    occlusion_clearance: f64,
+    ee_marker: Option<Isometry3<f64>>,
+    object_channel: MarkerChannel,
+    ee_channel: MarkerChannel,
+    /// Where the camera last saw the object (odom): the pan joint aims there.
+    aim_odom: Option<Vector3<f64>>,
     rng: ChaCha8Rng,
-    last_published: Option<f64>,
 }
 
-/// A marker detection to publish: image time (s since start) and `odom_T_marker`.
-pub type MarkerSighting = (f64, Isometry3<f64>);
+fn to_isometry(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        p.translation,
+        UnitQuaternion::from_rotation_matrix(&p.rotation),
+    )
+}
 
 impl SimWorld {
-    /// A robot with `chain`'s joints at `start` (clamped), base at the odom origin, the
-    /// object at `odom_t_object` moving at `object_velocity` (`object`; m/s, odom); `faults`
-    /// (`None`: the marker is published exactly at every step); commands older than
-    /// `command_timeout` s count as zero.
+    /// The robot of `chain` (the model: what `/joint_states` report is its joint
+    /// positions) with its base at the odom origin, and the head camera at the tip of
+    /// `camera_chain` (`base → camera frame` of the same model), set up by `config`.
     #[must_use]
-    pub fn new(
-        chain: &Chain,
-        base_kind: BaseKind,
-        start: &[f64],
-        (odom_t_object, object_velocity): (Isometry3<f64>, Vector3<f64>),
-        faults: Option<PerceptionFaults>,
-        command_timeout: f64,
-        seed: u64,
-    ) -> Self {
+    pub fn new(chain: &Chain, camera_chain: Chain, config: &WorldConfig) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let calib = config.calibration.draw(chain.dof(), &mut rng);
+        let true_chain = chain
+            .with_joint_offsets(&calib.joint_offsets)
+            .unwrap_or_else(|| chain.clone());
+        let mut start = config.start.clone();
+        start.resize(chain.dof(), 0.0);
+        let perception = PerceptionFaults {
+            field_of_view: config.view.field_of_view,
+            ..config.perception
+        };
         Self {
-            robot: SimRobot::new(chain.position_limits(), base_kind, start, 0.0),
+            robot: SimRobot::new(chain.position_limits(), config.base_kind, &start, 0.0),
+            ws: ChainWorkspace::new(&true_chain),
+            true_chain,
+            arm_points: Vec::with_capacity(chain.dof() + 1),
+            camera: CameraView::new(camera_chain, config.view, calib.camera_offset),
             joint_commands: vec![(0.0, f64::NEG_INFINITY); chain.dof()],
             base_command: ([0.0; 3], f64::NEG_INFINITY),
-            command_timeout,
-            object: odom_t_object,
-            object_velocity,
-            tracker: faults.map(MarkerTracker::new),
-            faults,
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            last_published: None,
+            command_timeout: config.command_timeout,
+            object: config.object,
+            object_velocity: config.object_velocity,
+            perception,
+            occlusion_clearance: config.occlusion_clearance,
+            ee_marker: config.ee_marker,
+            object_channel: MarkerChannel::new(perception),
+            ee_channel: MarkerChannel::new(PerceptionFaults {
+                occlusion: Occlusion::None,
+                ..perception
+            }),
+            aim_odom: None,
+            rng,
         }
     }
 
@@ -95,10 +214,20 @@ impl SimWorld {
         self.object.translation = Translation3::from(self.object.translation.vector + v);
     }
 
-    /// Joint positions (rad, chain order).
+    /// Joint positions (rad, chain order): what the encoders read.
     #[must_use]
     pub fn joint_positions(&self) -> &[f64] {
         self.robot.joint_positions()
+    }
+
+    /// The camera chain's movable joints and positions (rad), to publish with the arm's.
+    pub fn camera_joint_states(&self) -> impl Iterator<Item = (&str, f64)> {
+        self.camera.joint_states()
+    }
+
+    /// `base_T_camera` as the model (URDF, tf) has it at the current pan.
+    pub fn base_t_camera_model(&mut self) -> Isometry3<f64> {
+        self.camera.base_t_camera_model()
     }
 
     /// The base pose in odom.
@@ -113,28 +242,92 @@ impl SimWorld {
         self.object
     }
 
-    /// The newest marker detection not yet returned (image time, measured
-    /// `odom_T_marker`): every step without faults; with faults at the detection rate,
-    /// with noise, latency and random drop-outs.
-    pub fn marker_sighting(&mut self, t: f64) -> Option<MarkerSighting> {
-        let (Some(tracker), Some(faults)) = (&mut self.tracker, self.faults) else {
-            return Some((t, self.object));
-        };
-        if tracker.due(t, &mut self.rng) && tracker.dropout_allows(t, &mut self.rng) {
+    /// The true end-effector pose in the base frame (the arm with its calibration error).
+    #[must_use]
+    pub fn true_end_effector(&mut self) -> Isometry3<f64> {
+        self.update_arm().unwrap_or_else(Isometry3::identity)
+    }
+
+    /// True FK: refreshes the arm polyline (base frame) and returns `base_T_ee`.
+    fn update_arm(&mut self) -> Option<Isometry3<f64>> {
+        let (tip, frames) =
+            compute_joint_frames(&self.true_chain, &mut self.ws, self.robot.joint_positions())
+                .ok()?;
+        self.arm_points.clear();
+        self.arm_points
+            .extend(frames.iter().skip(1).map(|f| f.translation.vector));
+        self.arm_points.push(tip.translation.vector);
+        Some(to_isometry(tip))
+    }
+
+    /// One camera step at time `t` (call after [`Self::step`]): aims the pan joint at
+    /// where the object was last seen (its true place before), takes an image when the
+    /// detector is due, and returns the detections that became available. Each marker
+    /// is seen when its origin is in the field of view and range and, with an
+    /// occlusion radius, no arm link crosses the line of sight; the measurement is
+    /// `camera_T_marker` of the true camera with noise, published in the model's
+    /// camera frame (so a mount error shifts what tf makes of it).
+    pub fn perceive(&mut self, t: f64) -> Sightings {
+        let odom_t_base = self.robot.base().odom_t_base();
+        let base_t_object = odom_t_base.inverse() * self.object;
+        let aim = self
+            .aim_odom
+            .map(|p| odom_t_base.inverse_transform_point(&Point3::from(p)).coords)
+            .unwrap_or(base_t_object.translation.vector);
+        self.camera.aim_at(&aim);
+        let base_t_cam = self.camera.base_t_camera_true();
+        let base_t_ee = self.update_arm();
+        let p = self.perception;
+        let clearance = self.occlusion_clearance;
+
+        let channel = &mut self.object_channel;
+        if channel.tracker.due(t, &mut self.rng)
+            && channel.tracker.dropout_allows(t, &mut self.rng)
+            && self.camera.sees(
+                &base_t_cam,
+                &base_t_object.translation.vector,
+                &self.arm_points,
+                clearance,
+            )
+        {
+            let cam_t_object = base_t_cam.inverse() * base_t_object;
             let measured = noisy_pose(
-                &self.object,
-                faults.position_noise,
-                faults.orientation_noise,
+                &cam_t_object,
+                p.position_noise,
+                p.orientation_noise,
                 &mut self.rng,
             );
-            tracker.record(t, measured);
+            channel.tracker.record(t, measured);
+            let model_cam = self.camera.base_t_camera_model();
+            self.aim_odom = Some((odom_t_base * model_cam * measured).translation.vector);
         }
-        let latest = tracker.latest(t).copied()?;
-        if self.last_published == Some(latest.stamp) {
-            return None;
-        }
-        self.last_published = Some(latest.stamp);
-        Some((latest.stamp, latest.odom_t_marker))
+        let object = channel.take_new(t);
+
+        let ee_marker = match (self.ee_marker, base_t_ee) {
+            (Some(marker_t_ee), Some(base_t_ee)) => {
+                let base_t_marker = base_t_ee * marker_t_ee.inverse();
+                let channel = &mut self.ee_channel;
+                if channel.tracker.due(t, &mut self.rng)
+                    && self.camera.sees(
+                        &base_t_cam,
+                        &base_t_marker.translation.vector,
+                        &self.arm_points,
+                        clearance,
+                    )
+                {
+                    let measured = noisy_pose(
+                        &(base_t_cam.inverse() * base_t_marker),
+                        p.position_noise,
+                        p.orientation_noise,
+                        &mut self.rng,
+                    );
+                    channel.tracker.record(t, measured);
+                }
+                channel.take_new(t)
+            }
+            _ => None,
+        };
+        Sightings { object, ee_marker }
     }
 }
 
@@ -143,69 +336,216 @@ mod tests {
     use nalgebra::UnitQuaternion;
 
     use super::*;
+    use crate::kinematics::compute_forward_kinematics;
     use crate::model::RobotConfig;
-    use crate::sim::faults::Occlusion;
 
-    fn chain() -> Chain {
+    const CAMERA: &str = "head_camera_optical_frame";
+
+    /// The arm chain, the camera chain and the pregrasp configuration of MBot.
+    fn mbot() -> (Chain, Chain, Vec<f64>) {
         let cfg = RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml"))
             .unwrap();
-        cfg.load_chain().unwrap().1
+        let (model, chain) = cfg.load_chain().unwrap();
+        let camera = model.chain("base_link", CAMERA).unwrap();
+        let pregrasp = cfg.configuration("pregrasp", &chain).unwrap();
+        (chain, camera, pregrasp)
+    }
+
+    fn at(x: f64, y: f64, z: f64) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(x, y, z),
+            UnitQuaternion::from_euler_angles(0.0, -std::f64::consts::FRAC_PI_2, 0.0),
+        )
+    }
+
+    fn world(object: Isometry3<f64>, tweak: impl FnOnce(&mut WorldConfig)) -> (SimWorld, Chain) {
+        let (chain, camera, pregrasp) = mbot();
+        let mut config = WorldConfig {
+            start: pregrasp,
+            object,
+            ee_marker: Some(Isometry3::identity()),
+            ..WorldConfig::default()
+        };
+        tweak(&mut config);
+        (SimWorld::new(&chain, camera.clone(), &config), camera)
+    }
+
+    /// `base_T_camera` composed independently: FK of the camera chain at the pan
+    /// angle the world publishes on `/joint_states`.
+    fn base_t_camera_from_joint_states(w: &SimWorld, camera: &Chain) -> Isometry3<f64> {
+        let q: Vec<f64> = w.camera_joint_states().map(|(_, q)| q).collect();
+        assert_eq!(q.len(), camera.dof());
+        let mut ws = ChainWorkspace::new(camera);
+        to_isometry(compute_forward_kinematics(camera, &mut ws, &q).unwrap())
+    }
+
+    fn assert_close(a: &Isometry3<f64>, b: &Isometry3<f64>, what: &str) {
+        let (p, r) = crate::sim::pose_distance(a, b);
+        assert!(p < 1e-9 && r < 1e-9, "{what}: {p} m, {r} rad\n{a}\n{b}");
     }
 
     #[test]
     fn commands_move_the_robot_until_they_time_out() {
-        let chain = chain();
-        let object =
-            Isometry3::from_parts(Translation3::new(1.0, 0.0, 0.7), UnitQuaternion::identity());
-        let mut w = SimWorld::new(
-            &chain,
-            BaseKind::Omnidirectional,
-            &[0.0; 7],
-            (object, Vector3::new(0.1, 0.0, 0.0)),
-            None,
-            0.25,
-            1,
-        );
+        let (mut w, _) = world(at(1.0, 0.0, 0.7), |c| {
+            c.object_velocity = Vector3::new(0.1, 0.0, 0.0);
+        });
+        let q0 = w.joint_positions()[0];
         w.command_joint(0, 0.5, 0.0);
         w.command_base([0.2, 0.0, 0.0], 0.0);
         w.step(0.1, 0.1);
-        assert!((w.joint_positions()[0] - 0.05).abs() < 1e-12);
+        assert!((w.joint_positions()[0] - q0 - 0.05).abs() < 1e-12);
         assert!((w.base().x - 0.02).abs() < 1e-12);
         // 0.3 s after the last command: stale, no motion.
         w.step(0.3, 0.1);
-        assert!((w.joint_positions()[0] - 0.05).abs() < 1e-12);
+        assert!((w.joint_positions()[0] - q0 - 0.05).abs() < 1e-12);
         assert!((w.object().translation.x - 1.02).abs() < 1e-12);
-        assert_eq!(w.marker_sighting(0.3).map(|s| s.0), Some(0.3));
+        assert_eq!(w.perceive(0.3).object.map(|s| s.0), Some(0.3));
+    }
+
+    #[test]
+    fn the_markers_in_the_camera_frame_are_the_fk_composed_truth() {
+        let object = at(0.6, 0.25, 0.72);
+        let (mut w, camera) = world(object, |_| {});
+        // Move the base (forward, turning) and an arm joint, then look.
+        w.command_base([0.1, 0.05, 0.2], 0.0);
+        w.command_joint(2, 0.3, 0.0);
+        for k in 1..=10 {
+            w.step(f64::from(k) * 0.01, 0.01);
+        }
+        let seen = w.perceive(0.1);
+        let odom_t_base = w.base().odom_t_base();
+        let base_t_cam = base_t_camera_from_joint_states(&w, &camera);
+        // The pan turned toward the object (it is on the left).
+        let pan = w.camera_joint_states().next().unwrap().1;
+        assert!(pan > 0.1, "pan {pan}");
+        let (stamp, cam_t_object) = seen.object.expect("object in view");
+        assert_eq!(stamp, 0.1);
+        assert_close(
+            &(odom_t_base * base_t_cam * cam_t_object),
+            &w.object(),
+            "object",
+        );
+        let (chain, _, _) = mbot();
+        let mut ws = ChainWorkspace::new(&chain);
+        let fk =
+            to_isometry(compute_forward_kinematics(&chain, &mut ws, w.joint_positions()).unwrap());
+        let (_, cam_t_ee) = seen.ee_marker.expect("end-effector marker in view");
+        assert_close(&(base_t_cam * cam_t_ee), &fk, "end-effector marker");
+        // Published once per image.
+        assert_eq!(w.perceive(0.1), Sightings::default());
+    }
+
+    #[test]
+    fn the_field_of_view_and_range_cut_the_object_marker() {
+        let fov = |c: &mut WorldConfig| {
+            c.view.field_of_view = Some([1.012, 0.785]);
+        };
+        // Behind the robot: the pan stops at its limit (π/2), 90° away from the object.
+        let (mut w, _) = world(at(-1.0, 0.0, 0.7), fov);
+        assert_eq!(w.perceive(0.0).object, None);
+        assert!(
+            (w.camera_joint_states().next().unwrap().1 - std::f64::consts::FRAC_PI_2).abs() < 1e-12
+        );
+        // Unlimited field of view: seen.
+        let (mut w, _) = world(at(-1.0, 0.0, 0.7), |_| {});
+        assert!(w.perceive(0.0).object.is_some());
+        // Above the camera (pitched 35° down, 22.5° half angle): not seen; in front: seen.
+        let (mut w, _) = world(at(0.6, 0.0, 1.6), fov);
+        assert_eq!(w.perceive(0.0).object, None);
+        let (mut w, _) = world(at(0.6, 0.1, 0.75), fov);
+        assert!(w.perceive(0.0).object.is_some());
+        // Farther than the range.
+        let (mut w, _) = world(at(0.6, 0.1, 0.75), |c| c.view.max_range = 0.3);
+        assert_eq!(w.perceive(0.0).object, None);
+        let (mut w, _) = world(at(-1.0, 0.0, 0.7), |c| c.view.max_range = 3.0);
+        assert!(w.perceive(0.0).object.is_some());
+    }
+
+    #[test]
+    fn the_arm_between_camera_and_object_hides_the_marker_not_the_hand_its_own() {
+        // The object behind the end effector on the camera's line of sight.
+        let (mut w, _) = world(at(0.6, 0.1, 0.75), |_| {});
+        let ee = w.true_end_effector().translation.vector;
+        let pan_origin = Vector3::new(0.05, 0.0, 0.0);
+        let mut d = ee - pan_origin;
+        d.z = 0.0;
+        // Aim first in the end effector's direction, then read the camera position.
+        w.set_object(at(ee.x + d.x, ee.y + d.y, ee.z), Vector3::zeros());
+        assert!(w.perceive(0.0).object.is_some());
+        let eye = w.base_t_camera_model().translation.vector;
+        let behind = eye + (ee - eye) * 2.0;
+        for (radius, visible) in [(0.0, true), (0.04, false)] {
+            let (mut w, _) = world(at(behind.x, behind.y, behind.z), |c| {
+                c.view.occlusion_radius = radius;
+            });
+            let seen = w.perceive(0.0);
+            assert_eq!(seen.object.is_some(), visible, "radius {radius}");
+            // The end-effector marker is on the hand: the hand does not hide it.
+            assert!(seen.ee_marker.is_some(), "radius {radius}");
+        }
     }
 
     #[test]
     fn faulty_marker_comes_at_its_rate_with_latency() {
-        let chain = chain();
-        let faults = PerceptionFaults {
-            detection_rate: 10.0,
-            latency: 0.05,
-            position_noise: 0.001,
-            occlusion: Occlusion::None,
-            ..PerceptionFaults::default()
-        };
-        let mut w = SimWorld::new(
-            &chain,
-            BaseKind::Omnidirectional,
-            &[0.0; 7],
-            (Isometry3::identity(), Vector3::zeros()),
-            Some(faults),
-            0.25,
-            7,
-        );
+        let object = at(0.6, 0.1, 0.75);
+        let (mut w, _) = world(object, |c| {
+            c.perception = PerceptionFaults {
+                detection_rate: 10.0,
+                latency: 0.05,
+                position_noise: 0.001,
+                ..PerceptionFaults::default()
+            };
+            c.seed = 7;
+        });
         let mut seen = Vec::new();
         for k in 0..100 {
             let t = f64::from(k) * 0.01;
-            if let Some((stamp, pose)) = w.marker_sighting(t) {
+            if let Some((stamp, cam_t_object)) = w.perceive(t).object {
                 assert!(t - stamp >= 0.05 - 1e-9, "latency");
-                assert!(pose.translation.vector.norm() < 0.01);
+                let base_t_object = w.base_t_camera_model() * cam_t_object;
+                let e = (base_t_object.translation.vector - object.translation.vector).norm();
+                assert!(e < 0.01 && e > 0.0, "noise {e}");
                 seen.push(stamp);
             }
         }
         assert!((9..=11).contains(&seen.len()), "{seen:?}");
+    }
+
+    #[test]
+    fn calibration_error_shows_in_the_end_effector_marker_not_in_fk() {
+        let (mut w, camera) = world(at(0.6, 0.1, 0.75), |c| {
+            c.calibration.joint_offset = 0.05;
+            c.seed = 3;
+        });
+        let seen = w.perceive(0.0);
+        let base_t_cam = base_t_camera_from_joint_states(&w, &camera);
+        let (_, cam_t_ee) = seen.ee_marker.unwrap();
+        let truth = w.true_end_effector();
+        assert_close(&(base_t_cam * cam_t_ee), &truth, "true end effector");
+        let (chain, _, _) = mbot();
+        let mut ws = ChainWorkspace::new(&chain);
+        let fk =
+            to_isometry(compute_forward_kinematics(&chain, &mut ws, w.joint_positions()).unwrap());
+        let (p, _) = crate::sim::pose_distance(&fk, &truth);
+        assert!(
+            p > 0.005,
+            "the model's FK is off the true end effector by {p} m"
+        );
+        // A camera-mount error moves both markers alike (tf uses the model's camera).
+        let (mut w, camera) = world(at(0.6, 0.1, 0.75), |c| {
+            c.calibration.camera_position = 0.02;
+            c.seed = 3;
+        });
+        let seen = w.perceive(0.0);
+        let base_t_cam = base_t_camera_from_joint_states(&w, &camera);
+        let object = base_t_cam * seen.object.unwrap().1;
+        let (p, _) = crate::sim::pose_distance(&object, &w.object());
+        assert!(p > 0.005, "object seen {p} m off");
+        let ee = base_t_cam * seen.ee_marker.unwrap().1;
+        let (po, _) = crate::sim::pose_distance(
+            &(ee.inverse() * object),
+            &(w.true_end_effector().inverse() * w.object()),
+        );
+        assert!(po < 1e-3, "relative pose off by {po} m");
     }
 }
