@@ -91,19 +91,52 @@ fn run_to_success(core: &Roscore, rec: &Peer, sim: &Peer, n: usize) -> Vec<Value
         "std_msgs/String",
         "data: e_start",
     );
+    wait_for_success(rec, sim, n)
+}
+
+/// The last running ticks' errors, for failure messages.
+fn error_summary(all: &[Value]) -> String {
+    let running: Vec<&Value> = all
+        .iter()
+        .filter(|r| r["topic"] == "diagnostics" && !diag(r, "position_error").is_empty())
+        .collect();
+    running
+        .iter()
+        .skip(running.len().saturating_sub(12))
+        .map(|r| {
+            format!(
+                "{:.2} {} p {} r {} reason '{}'\n",
+                r["stamp"].as_f64().unwrap_or(0.0),
+                diag(r, "phase"),
+                diag(r, "position_error"),
+                diag(r, "orientation_error"),
+                diag(r, "reason")
+            )
+        })
+        .collect()
+}
+
+/// Waits for the `n`-th e_success (fails on e_failure or after [`RUN_TIMEOUT`]).
+fn wait_for_success(rec: &Peer, sim: &Peer, n: usize) -> Vec<Value> {
     let deadline = Instant::now() + RUN_TIMEOUT;
     loop {
         let all = records(rec);
         assert_eq!(
             count_events(&all, "e_failure"),
             0,
-            "failed:\n{}",
+            "failed:\n{}\n{}",
+            error_summary(&all),
             sim.output()
         );
         if count_events(&all, "e_success") >= n {
             return all;
         }
-        assert!(Instant::now() < deadline, "no e_success:\n{}", sim.output());
+        assert!(
+            Instant::now() < deadline,
+            "no e_success:\n{}\n{}",
+            error_summary(&all),
+            sim.output()
+        );
         std::thread::sleep(Duration::from_millis(200));
     }
 }
@@ -156,6 +189,11 @@ fn reaches(
         .iter()
         .find(|r| r["topic"] == "diagnostics" && diag(r, "event") == "e_success")
         .unwrap();
+    eprintln!(
+        "e_success: position error {} m, orientation error {} rad",
+        diag(success, "position_error"),
+        diag(success, "orientation_error")
+    );
     assert!(
         numbers(diag(success, "position_error"))[0] <= position_tolerance,
         "{success}"
@@ -181,7 +219,7 @@ fn sim_launch_reaches_a_front_goal_set_on_the_object_topic() {
         "[2.0, -1.5, 0.75, 0.0, -1.5708, 0.0]",
         "pregrasp",
         Some(&front),
-        0.02,
+        0.01,
     );
     let success = all
         .iter()
@@ -228,7 +266,7 @@ fn a_moving_object_is_followed() {
         &[
             "object_pose:=[0.6, 0.1, 0.75, 0.0, -1.5708, 0.0]",
             "object_velocity:=[0.01, 0.01, 0.0]",
-            "position_tolerance:=0.02",
+            "position_tolerance:=0.01",
             "autostart:=true",
         ],
     );
