@@ -2,7 +2,9 @@
 //! `robot_state_publisher` and the controller, found by roslaunch through
 //! `package.xml` (ROS_PACKAGE_PATH = this repository) and the `nodes/` wrappers, which
 //! run this build's binary (`WBS_BINARY`). `e_start` → `e_success` for a front and a
-//! side goal; a moving object is followed.
+//! side goal; a moving object is followed; the end-effector marker bypasses a
+//! calibration error that FK cannot; an object outside the camera's field of view is
+//! not seen (the run fails after the hold timeout without motion).
 #![cfg(feature = "ros")]
 
 mod support;
@@ -14,6 +16,10 @@ use serde_json::Value;
 use support::ros_harness::{Peer, Roscore};
 
 const TIMEOUT: Duration = Duration::from_secs(60);
+/// The controller's success tolerances in sim.launch (its defaults, the paper's
+/// simulation values), m and rad.
+const POSITION_TOLERANCE: f64 = 0.01;
+const ORIENTATION_TOLERANCE: f64 = 0.05;
 /// Simulated runs go at wall-clock speed; a goal takes some 10–40 s.
 const RUN_TIMEOUT: Duration = Duration::from_secs(150);
 const JOINTS: [&str; 7] = [
@@ -91,7 +97,8 @@ fn run_to_success(core: &Roscore, rec: &Peer, sim: &Peer, n: usize) -> Vec<Value
         "std_msgs/String",
         "data: e_start",
     );
-    wait_for_success(rec, sim, n)
+    let before = count_events(&records(rec), "e_failure");
+    wait_for_success(rec, sim, n, before)
 }
 
 /// The last running ticks' errors, for failure messages.
@@ -116,14 +123,15 @@ fn error_summary(all: &[Value]) -> String {
         .collect()
 }
 
-/// Waits for the `n`-th e_success (fails on e_failure or after [`RUN_TIMEOUT`]).
-fn wait_for_success(rec: &Peer, sim: &Peer, n: usize) -> Vec<Value> {
+/// Waits for the `n`-th e_success (fails on a new e_failure after the `failures`
+/// already seen, or after [`RUN_TIMEOUT`]).
+fn wait_for_success(rec: &Peer, sim: &Peer, n: usize, failures: usize) -> Vec<Value> {
     let deadline = Instant::now() + RUN_TIMEOUT;
     loop {
         let all = records(rec);
         assert_eq!(
             count_events(&all, "e_failure"),
-            0,
+            failures,
             "failed:\n{}\n{}",
             error_summary(&all),
             sim.output()
@@ -158,7 +166,6 @@ fn reaches(
     object_pose: &str,
     start: &str,
     moved_to: Option<&Isometry3<f64>>,
-    position_tolerance: f64,
 ) -> (Roscore, Peer, Peer, Vec<Value>) {
     let core = Roscore::start();
     let rec = recorder(&core);
@@ -167,7 +174,6 @@ fn reaches(
         &[
             &format!("object_pose:={object_pose}"),
             &format!("start_configuration:={start}"),
-            &format!("position_tolerance:={position_tolerance}"),
         ],
     );
     if let Some(pose) = moved_to {
@@ -195,11 +201,11 @@ fn reaches(
         diag(success, "orientation_error")
     );
     assert!(
-        numbers(diag(success, "position_error"))[0] <= position_tolerance,
+        numbers(diag(success, "position_error"))[0] <= POSITION_TOLERANCE,
         "{success}"
     );
     assert!(
-        numbers(diag(success, "orientation_error"))[0] <= 0.05,
+        numbers(diag(success, "orientation_error"))[0] <= ORIENTATION_TOLERANCE,
         "{success}"
     );
     assert_eq!(diag(success, "goal_source"), "tf");
@@ -209,8 +215,9 @@ fn reaches(
 #[test]
 fn sim_launch_reaches_a_front_goal_set_on_the_object_topic() {
     // Launched with the object far away; ~object_pose moves it in front of the robot.
-    // Tolerance 2 cm: from pregrasp the current controller tuning sometimes settles
-    // just above 1 cm from this goal (seen in the closed-loop tests too).
+    // The node's default tolerance, 1 cm / 0.05 rad (the 2 cm this test once used
+    // dated from before the controller's IK posture planner, which gets it out of the
+    // stall just above 1 cm it showed from pregrasp).
     let front = Isometry3::from_parts(
         Translation3::new(0.6, 0.1, 0.75),
         UnitQuaternion::from_euler_angles(0.0, -std::f64::consts::FRAC_PI_2, 0.0),
@@ -219,7 +226,6 @@ fn sim_launch_reaches_a_front_goal_set_on_the_object_topic() {
         "[2.0, -1.5, 0.75, 0.0, -1.5708, 0.0]",
         "pregrasp",
         Some(&front),
-        0.01,
     );
     let success = all
         .iter()
@@ -236,12 +242,8 @@ fn sim_launch_reaches_a_front_goal_set_on_the_object_topic() {
 fn sim_launch_reaches_a_side_goal_with_the_base() {
     // The object on the robot's left, approached along +y, from the candle pose (as
     // the paper's base-side scenario): the base has to move.
-    let (_core, _rec, _sim, all) = reaches(
-        "[0.0, 1.1, 0.65, 0.0, -1.5708, 1.5708]",
-        "candle",
-        None,
-        0.01,
-    );
+    let (_core, _rec, _sim, all) =
+        reaches("[0.0, 1.1, 0.65, 0.0, -1.5708, 1.5708]", "candle", None);
     let odom = all.iter().rev().find(|r| r["topic"] == "odom").unwrap();
     let moved = odom["x"]
         .as_f64()
@@ -259,14 +261,16 @@ fn sim_launch_reaches_a_side_goal_with_the_base() {
 fn a_moving_object_is_followed() {
     let core = Roscore::start();
     let rec = recorder(&core);
-    // Running from start-up (autostart) while the object moves at 1.4 cm/s; success
-    // within 2 cm (the controller tracks with a lag of a few millimetres per tick).
+    // Running from start-up (autostart) toward an object some 60 cm from the end
+    // effector on the right that moves left at 4 cm/s (the base has to help); success
+    // within the node's default 1 cm: the controller corrects the whole error each
+    // tick (up to its speed limits), so once it has caught up it lags the object by
+    // about its speed × (Δt + the loop's delays), some 4 cm/s × 0.1 s ≈ 4 mm.
     let sim = launch(
         &core,
         &[
-            "object_pose:=[0.6, 0.1, 0.75, 0.0, -1.5708, 0.0]",
-            "object_velocity:=[0.01, 0.01, 0.0]",
-            "position_tolerance:=0.01",
+            "object_pose:=[0.75, -0.25, 0.75, 0.0, -1.5708, 0.0]",
+            "object_velocity:=[0.0, 0.04, 0.0]",
             "autostart:=true",
         ],
     );
@@ -294,13 +298,6 @@ fn a_moving_object_is_followed() {
         })
         .collect();
     let t0 = running[0]["stamp"].as_f64().unwrap();
-    for r in running
-        .iter()
-        .filter(|r| r["stamp"].as_f64().unwrap() > t0 + 5.0)
-    {
-        let e = numbers(diag(r, "position_error"))[0];
-        assert!(e < 0.1, "error {e} m at {}", r["stamp"]);
-    }
     // The goal reached is where the object had moved to, in odom.
     let goal_odom = |r: &Value| {
         let stamp = r["stamp"].as_f64().unwrap();
@@ -330,15 +327,181 @@ fn a_moving_object_is_followed() {
         .iter()
         .find(|r| r["topic"] == "diagnostics" && diag(r, "event") == "e_success")
         .unwrap();
+    // The true end effector is at the moving object (the simulator's ground truth).
+    let event = all
+        .iter()
+        .find(|r| r["topic"] == "event" && r["data"] == "e_success")
+        .unwrap();
+    let truth = true_error_before(&all, event["t"].as_f64().unwrap());
+    eprintln!(
+        "e_success: measured {} m, true {truth:?} (m, rad)",
+        diag(success, "position_error")
+    );
+    assert!(
+        truth.0 <= POSITION_TOLERANCE + 0.003 && truth.1 <= ORIENTATION_TOLERANCE,
+        "true error {truth:?}"
+    );
+    // At every tick the goal used is where the object has moved to since the first.
+    let v = Vector3::new(0.0, 0.04, 0.0);
+    for r in &running {
+        let dt = r["stamp"].as_f64().unwrap() - t0;
+        let off = (goal_odom(r) - goal_odom(running[0]) - v * dt).norm();
+        assert!(off < 0.01, "goal {off} m off the object at {dt} s");
+    }
     let travelled = goal_odom(success) - goal_odom(running[0]);
     let elapsed = success["stamp"].as_f64().unwrap() - t0;
-    let expected = Vector3::new(0.01, 0.01, 0.0) * elapsed;
+    let expected = v * elapsed;
     assert!(
-        travelled.norm() > 0.01,
+        travelled.norm() > 0.05,
         "goal moved {travelled} in {elapsed} s"
     );
+    // The goal's travel against the object's, within 1 cm: the goal is put in odom
+    // with the /odom pose the recorder received up to 50 ms around the tick while the
+    // base may move, and the elapsed time comes from the tick stamps, not the goal's
+    // tf stamps (measured: 1–2 mm).
+    eprintln!(
+        "goal travelled {:?}, the object {:?}: {} m apart",
+        travelled.as_slice(),
+        expected.as_slice(),
+        (travelled - expected).norm()
+    );
     assert!(
-        (travelled - expected).norm() < 0.02,
+        (travelled - expected).norm() < 0.01,
         "goal moved {travelled} in {elapsed} s, the object {expected}"
     );
+}
+
+/// The simulator's true end-effector error (m, rad) last recorded before receive time `t`.
+fn true_error_before(all: &[Value], t: f64) -> (f64, f64) {
+    let r = all
+        .iter()
+        .rev()
+        .find(|r| r["topic"] == "true_error" && r["t"].as_f64().unwrap() <= t)
+        .expect("no /sim/true_error");
+    (r["p"].as_f64().unwrap(), r["r"].as_f64().unwrap())
+}
+
+/// Runs the front goal from pregrasp with `ee_source` on an arm whose joint zeros are
+/// off (σ 0.05 rad, seeded) and the camera with the experiments' field of view and arm
+/// occlusion; returns the true error (m, rad) at `e_success` and the success record.
+fn front_goal_with_calibration_error(ee_source: &str) -> ((f64, f64), Value) {
+    let core = Roscore::start();
+    let rec = recorder(&core);
+    let sim = launch(
+        &core,
+        &[
+            "object_pose:=[0.6, 0.1, 0.75, 0.0, -1.5708, 0.0]",
+            &format!("ee_source:={ee_source}"),
+            "calibration_joint_offset:=0.05",
+            "seed:=5",
+            "camera_fov:=[1.012, 0.785]",
+            "occlusion_radius:=0.04",
+        ],
+    );
+    let all = run_to_success(&core, &rec, &sim, 1);
+    let success = all
+        .iter()
+        .find(|r| r["topic"] == "event" && r["data"] == "e_success")
+        .unwrap();
+    let report = all
+        .iter()
+        .find(|r| r["topic"] == "diagnostics" && diag(r, "event") == "e_success")
+        .unwrap()
+        .clone();
+    let truth = true_error_before(&all, success["t"].as_f64().unwrap());
+    eprintln!(
+        "ee_source {ee_source}: measured {} m, true {:?} (m, rad)",
+        diag(&report, "position_error"),
+        truth
+    );
+    (truth, report)
+}
+
+#[test]
+fn the_end_effector_marker_bypasses_a_calibration_error_fk_cannot() {
+    // FK on the miscalibrated model: the controller reports success where the model
+    // believes the goal is; the true end effector is centimetres off.
+    let (fk_truth, fk_report) = front_goal_with_calibration_error("fk");
+    assert!(diag(&fk_report, "ee_marker_stamp").is_empty());
+    assert!(fk_truth.0 > 0.015, "true error with fk {fk_truth:?}");
+    // The end-effector marker seen by the same camera: the true error is the measured
+    // one (within the 1 cm tolerance) up to the joint motion between the marker's
+    // image and the tick (a millimetre allowed).
+    let (marker_truth, marker_report) = front_goal_with_calibration_error("marker");
+    assert!(!diag(&marker_report, "ee_marker_stamp").is_empty());
+    assert!(
+        marker_truth.0 <= POSITION_TOLERANCE + 0.001 && marker_truth.1 <= ORIENTATION_TOLERANCE,
+        "true error with the marker {marker_truth:?}"
+    );
+    assert!(marker_truth.0 < fk_truth.0);
+}
+
+#[test]
+fn an_object_outside_the_field_of_view_is_not_seen() {
+    let core = Roscore::start();
+    let rec = recorder(&core);
+    // Behind the robot: the head pans to its limit (90°) and still does not see it.
+    let sim = launch(
+        &core,
+        &[
+            "object_pose:=[-1.0, 0.0, 0.7, 0.0, -1.5708, 0.0]",
+            "camera_fov:=[1.012, 0.785]",
+        ],
+    );
+    pub_once(
+        &core,
+        "/whole_body_servo/event_in",
+        "std_msgs/String",
+        "data: e_start",
+    );
+    let deadline = Instant::now() + TIMEOUT;
+    let all = loop {
+        let all = records(&rec);
+        assert_eq!(count_events(&all, "e_success"), 0, "{}", sim.output());
+        if count_events(&all, "e_failure") >= 1 {
+            break all;
+        }
+        assert!(Instant::now() < deadline, "no e_failure:\n{}", sim.output());
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let reports: Vec<&Value> = all
+        .iter()
+        .filter(|r| r["topic"] == "diagnostics" && diag(r, "phase") != "idle")
+        .collect();
+    let failure = reports
+        .iter()
+        .find(|r| diag(r, "event") == "e_failure")
+        .unwrap();
+    assert!(
+        diag(failure, "reason").contains("goal frame 'ar_marker_0'"),
+        "{failure}"
+    );
+    // After the goal hold timeout (1 s), never seen: no goal was ever used.
+    let started = reports[0]["stamp"].as_f64().unwrap();
+    assert!(failure["stamp"].as_f64().unwrap() - started >= 1.0 - 0.06);
+    assert!(reports.iter().all(|r| diag(r, "goal").is_empty()));
+    // No motion: every command published was zero, the base did not move.
+    for r in &all {
+        match r["topic"].as_str() {
+            Some("joint") => assert_eq!(r["v"].as_f64(), Some(0.0), "{r}"),
+            Some("cmd_vel") => {
+                assert_eq!((r["x"].as_f64(), r["wz"].as_f64()), (Some(0.0), Some(0.0)));
+            }
+            _ => {}
+        }
+    }
+    let odom = all.iter().rev().find(|r| r["topic"] == "odom").unwrap();
+    assert_eq!(
+        (odom["x"].as_f64(), odom["y"].as_f64()),
+        (Some(0.0), Some(0.0))
+    );
+    // The same object moved into view is seen and reached.
+    pub_once(
+        &core,
+        "/sim/object_pose",
+        "geometry_msgs/PoseStamped",
+        "{header: {frame_id: odom}, pose: {position: {x: 0.6, y: 0.1, z: 0.75}, \
+         orientation: {x: 0.0, y: -0.7071068, z: 0.0, w: 0.7071068}}}",
+    );
+    run_to_success(&core, &rec, &sim, 1);
 }

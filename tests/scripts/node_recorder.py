@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """rospy peer for tests/ros_node.rs: records what the controller node publishes and
 prints one JSON object per message (and /odom, when published) on stdout (flushed), until SIGINT:
-{"t": receive time (s), "topic": name, ...fields}.
+{"t": receive time (s), "topic": name, ...fields}; with sim.launch also the simulator's
+/sim/true_error (topic "true_error": p m, r rad).
 
 usage: node_recorder.py NODE_NAME CMD_VEL_TOPIC JOINT [JOINT...]
 (per-joint commands on /<JOINT>_velocity_controller/command)."""
@@ -12,7 +13,7 @@ import rospy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from std_msgs.msg import Float64, String
+from std_msgs.msg import Float64, Float64MultiArray, String
 
 
 def emit(topic, **fields):
@@ -36,6 +37,8 @@ def main():
     rospy.Subscriber("/odom", Odometry, lambda m: emit(
         "odom", x=m.pose.pose.position.x, y=m.pose.pose.position.y,
         qz=m.pose.pose.orientation.z, qw=m.pose.pose.orientation.w))
+    rospy.Subscriber("/sim/true_error", Float64MultiArray, lambda m: emit(
+        "true_error", p=m.data[0], r=m.data[1]))
     emit("ready")
     rospy.spin()
 

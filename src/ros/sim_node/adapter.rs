@@ -4,7 +4,8 @@
 //! publishes `joint_states` (the arm and the head camera's pan joint), tf `odom →
 //! base_link`, `odom` (nav_msgs/Odometry), and what the head camera sees: the object
 //! marker (tf `head_camera_optical_frame → ar_marker_0`) and optionally the
-//! end-effector marker (`→ ee_marker`), stamped with the image time. Real time on the
+//! end-effector marker (`→ ee_marker`), stamped with the image time, and `~true_error`
+//! (the true end effector's distance to the object, m and rad). Real time on the
 //! ROS clock; each step integrates the time since the previous one.
 
 use std::sync::{Arc, Mutex, PoisonError};
@@ -23,6 +24,7 @@ use crate::ros::node::settings::{SettingsError, isometry_from_xyz_rpy};
 use crate::ros::params::private_params_as_yaml;
 use crate::ros::tf::{isometry_from_pose_msg, transform_msg_from_isometry};
 use crate::sim::faults::{CalibrationFaults, Occlusion, PerceptionFaults};
+use crate::sim::pose_distance;
 
 /// The simulator's private parameters (units SI; poses `[x, y, z, roll, pitch, yaw]`).
 #[derive(Debug, Clone, Deserialize)]
@@ -372,6 +374,8 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         rosrust::publish::<tf2_msgs::TFMessage>("/tf", 100).map_err(|e| ros_err("/tf", e))?;
     let odom_out =
         rosrust::publish::<nav_msgs::Odometry>("odom", 10).map_err(|e| ros_err("odom", e))?;
+    let true_error_out = rosrust::publish::<std_msgs::Float64MultiArray>("~true_error", 10)
+        .map_err(|e| ros_err("~true_error", e))?;
     let _cmd_vel = {
         let world = Arc::clone(&world);
         rosrust::subscribe("cmd_vel", 10, move |m: geometry_msgs::Twist| {
@@ -460,14 +464,26 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     while rosrust::is_ok() {
         let stamp = now();
         let t = sim_time(stamp);
-        let (positions, base, base_t_camera, seen) = {
+        let (positions, base, base_t_camera, seen, true_error) = {
             let mut w = world.lock().unwrap_or_else(PoisonError::into_inner);
             w.step(t, (t - last).max(0.0));
             let seen = w.perceive(t);
             let mut positions = w.joint_positions().to_vec();
             positions.extend(w.camera_joint_states().map(|(_, q)| q));
-            (positions, w.base(), w.base_t_camera_model(), seen)
+            let odom_t_ee = w.base().odom_t_base() * w.true_end_effector();
+            let true_error = pose_distance(&odom_t_ee, &w.object());
+            (
+                positions,
+                w.base(),
+                w.base_t_camera_model(),
+                seen,
+                true_error,
+            )
         };
+        let _ = true_error_out.send(std_msgs::Float64MultiArray {
+            data: vec![true_error.0, true_error.1],
+            ..Default::default()
+        });
         last = t;
         let mut positions = positions;
         positions.resize(names.len(), 0.0);
