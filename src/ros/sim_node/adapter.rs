@@ -557,3 +557,70 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<SimSettings, SettingsError> {
+        SimSettings::from_yaml(&serde_norway::from_str(text).unwrap())
+    }
+
+    fn rejected_key(text: &str) -> String {
+        match parse(text) {
+            Err(SettingsError::Invalid { key, .. }) => key,
+            other => panic!("{text}: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn defaults_are_ideal_perception_from_the_head_camera() {
+        let s = parse("{}").unwrap();
+        assert_eq!(s.camera_frame, "head_camera_optical_frame");
+        let c = s.world_config(vec![]);
+        assert_eq!(c.perception, PerceptionFaults::default());
+        assert_eq!(c.view, ViewLimits::default());
+        assert_eq!(c.calibration, CalibrationFaults::default());
+        assert!(c.ee_marker.is_none());
+    }
+
+    #[test]
+    fn camera_parameters_are_read_and_checked() {
+        let s = parse(
+            "{camera_fov: [1.0, 0.8], camera_range: 2.5, occlusion_radius: 0.04, \
+             ee_marker: true, ee_marker_offset: [0, 0, 0.05, 0, 0, 0], marker_dropout: [2, 0.5]}",
+        )
+        .unwrap();
+        let c = s.world_config(vec![]);
+        assert_eq!(c.view.field_of_view, Some([1.0, 0.8]));
+        assert_eq!(c.view.max_range, 2.5);
+        assert_eq!(c.view.occlusion_radius, 0.04);
+        assert_eq!(
+            c.ee_marker.map(|m| m.translation.vector.z),
+            Some(0.05),
+            "marker_T_ee"
+        );
+        assert_eq!(
+            c.perception.occlusion,
+            Occlusion::Dropout {
+                mean_visible: 2.0,
+                mean_hidden: 0.5
+            }
+        );
+        assert_eq!(rejected_key("{camera_fov: [1.0]}"), "camera_fov");
+        assert_eq!(rejected_key("{camera_fov: [4.0, 1.0]}"), "camera_fov");
+        assert_eq!(rejected_key("{camera_range: -1.0}"), "camera_range");
+        assert_eq!(rejected_key("{occlusion_radius: .nan}"), "occlusion_radius");
+        assert_eq!(
+            rejected_key("{calibration_joint_offset: -0.1}"),
+            "calibration_joint_offset"
+        );
+        assert_eq!(rejected_key("{marker_parent: map}"), "marker_parent");
+        assert_eq!(rejected_key("{camera_frame: ''}"), "camera_frame");
+        assert_eq!(
+            rejected_key("{ee_marker_offset: [0, 0, .inf, 0, 0, 0]}"),
+            "ee_marker_offset"
+        );
+        assert_eq!(rejected_key("{camera_fovv: []}"), "(sim)");
+    }
+}
