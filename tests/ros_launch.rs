@@ -215,9 +215,11 @@ fn reaches(
 #[test]
 fn sim_launch_reaches_a_front_goal_set_on_the_object_topic() {
     // Launched with the object far away; ~object_pose moves it in front of the robot.
-    // The node's default tolerance, 1 cm / 0.05 rad (the 2 cm this test once used
-    // dated from before the controller's IK posture planner, which gets it out of the
-    // stall just above 1 cm it showed from pregrasp).
+    // The node's default tolerance, 1 cm / 0.05 rad. (The 2 cm this test once used
+    // dated from the controller's earlier tuning — damping 1e-4, no posture term, base
+    // L1 weights 1e-3: near the goal the QP became ill-conditioned, Clarabel returned
+    // numerical_error and the commands were zero just above 1 cm; with that tuning
+    // restored the side goal below still fails that way at 1.01 cm.)
     let front = Isometry3::from_parts(
         Translation3::new(0.6, 0.1, 0.75),
         UnitQuaternion::from_euler_angles(0.0, -std::f64::consts::FRAC_PI_2, 0.0),
