@@ -126,17 +126,16 @@ fn reaches_the_goal_in_closed_loop() {
 
 #[test]
 fn end_effector_marker_bypasses_calibration_error() {
-    // Tolerance 2 cm: with this goal and the current controller tuning the corrected
-    // end effector settles about 1.02 cm from the goal (it does not creep below 1 cm).
-    // FK on a miscalibrated model stops where the model believes the goal is …
-    let fk_only = run(EeSourceSetting::Fk, 0.05, true, 0.02);
+    // The node's default 1 cm tolerance. FK on a miscalibrated model stops where the
+    // model believes the goal is (measured: 4.9 cm / 0.11 rad from the true goal) …
+    let fk_only = run(EeSourceSetting::Fk, 0.05, true, 0.01);
     assert_eq!(fk_only.event, Some(EventOut::Success));
     eprintln!("true error with FK: {:?}", fk_only.true_error);
     assert!(fk_only.true_error.0 > 0.02, "{:?}", fk_only.true_error);
     // … the marker-corrected end effector reaches the true goal, despite its latency.
-    // (The node stops at 1.5 cm measured: at that tick the correction is two ticks old,
-    // so the true error may differ from the measured one by a few millimetres.)
-    let marker = run(EeSourceSetting::Marker, 0.05, true, 0.015);
+    // (At the tick it stops the correction is two ticks old, so the true error may
+    // differ from the measured one by a millimetre or so; measured 0.92 cm.)
+    let marker = run(EeSourceSetting::Marker, 0.05, true, 0.01);
     assert_eq!(
         marker.event,
         Some(EventOut::Success),
@@ -144,7 +143,7 @@ fn end_effector_marker_bypasses_calibration_error() {
         marker.ticks
     );
     assert!(
-        marker.true_error.0 <= 0.02 && marker.true_error.1 <= 0.05,
+        marker.true_error.0 <= 0.01 && marker.true_error.1 <= 0.05,
         "{:?}",
         marker.true_error
     );
