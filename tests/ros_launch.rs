@@ -302,11 +302,14 @@ fn a_moving_object_is_followed() {
     let t0 = running[0]["stamp"].as_f64().unwrap();
     // The goal reached is where the object had moved to, in odom.
     let goal_odom = |r: &Value| {
+        // The base pose at the tick: the /odom message stamped nearest to it (the
+        // receive times lag by the recorder's own scheduling on a loaded machine).
         let stamp = r["stamp"].as_f64().unwrap();
+        let gap = |o: &Value| (o["stamp"].as_f64().unwrap() - stamp).abs();
         let odom = all
             .iter()
-            .rev()
-            .find(|o| o["topic"] == "odom" && o["t"].as_f64().unwrap() <= stamp + 0.05)
+            .filter(|o| o["topic"] == "odom")
+            .min_by(|a, b| gap(a).total_cmp(&gap(b)))
             .unwrap();
         let base = Isometry3::from_parts(
             Translation3::new(
@@ -358,9 +361,9 @@ fn a_moving_object_is_followed() {
         "goal moved {travelled} in {elapsed} s"
     );
     // The goal's travel against the object's, within 1 cm: the goal is put in odom
-    // with the /odom pose the recorder received up to 50 ms around the tick while the
-    // base may move, and the elapsed time comes from the tick stamps, not the goal's
-    // tf stamps (measured: 1–2 mm).
+    // with the /odom pose stamped nearest the tick (the sim steps at its own rate), and
+    // the elapsed time comes from the tick stamps, not the goal's tf stamps (measured:
+    // 1–2 mm).
     eprintln!(
         "goal travelled {:?}, the object {:?}: {} m apart",
         travelled.as_slice(),

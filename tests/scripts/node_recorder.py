@@ -35,7 +35,8 @@ def main():
         "diagnostics", stamp=m.header.stamp.to_sec(),
         values={kv.key: kv.value for s in m.status for kv in s.values}))
     rospy.Subscriber("/odom", Odometry, lambda m: emit(
-        "odom", x=m.pose.pose.position.x, y=m.pose.pose.position.y,
+        "odom", stamp=m.header.stamp.to_sec(),
+        x=m.pose.pose.position.x, y=m.pose.pose.position.y,
         qz=m.pose.pose.orientation.z, qw=m.pose.pose.orientation.w))
     rospy.Subscriber("/sim/true_error", Float64MultiArray, lambda m: emit(
         "true_error", p=m.data[0], r=m.data[1]))

@@ -276,8 +276,14 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             });
             rosrust::ros_info!("{event}: {}", report.reason);
         }
-        let _ = diagnostics_out.send(diagnostics(report, &node_name));
-        let _ = markers_out.send(markers(report, &base_frame));
+        // Built and sent only when someone listens (as roscpp nodes check
+        // getNumSubscribers()): keeps the tick → command path free of that work.
+        if diagnostics_out.subscriber_count() > 0 {
+            let _ = diagnostics_out.send(diagnostics(report, &node_name));
+        }
+        if markers_out.subscriber_count() > 0 {
+            let _ = markers_out.send(markers(report, &base_frame));
+        }
     };
 
     let period = Duration::from_secs_f64(core.params().dt());
