@@ -14,7 +14,7 @@ use whole_body_servo::bag::{
 };
 
 /// The fixtures and the launch arguments they were recorded with (record.sh).
-const BAGS: [(&str, f64); 3] = [("front", 0.02), ("side", 0.01), ("moving", 0.02)];
+const BAGS: [(&str, f64); 3] = [("front", 0.01), ("side", 0.01), ("moving", 0.01)];
 
 fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
@@ -56,6 +56,44 @@ fn fixture_bags_are_small_and_use_every_chunk_codec() {
 }
 
 #[test]
+fn the_parameters_the_live_node_published_are_replayed_by_default() {
+    // No --config: the node's latched ~parameters in the bag (config/mbot.yaml and
+    // sim.launch's overrides, as the live node read them) give an exact replay.
+    for (name, _) in BAGS {
+        let r = replay(bag(name), &ReplayOptions::default()).unwrap();
+        assert_eq!(
+            r.parameters_source,
+            "the bag's /whole_body_servo/parameters"
+        );
+        assert_eq!(r.max_recorded_diff, Some(0.0), "{name}");
+        assert_eq!(r.mismatched_ticks, 0, "{name}");
+    }
+    // An explicit --config wins over them (here: without sim.launch's
+    // solver_time_limit override, which does not change these solves) …
+    let o = ReplayOptions {
+        config: Some(repo("config/mbot.yaml")),
+        ..ReplayOptions::default()
+    };
+    let r = replay(bag("side"), &o).unwrap();
+    assert!(
+        r.parameters_source.ends_with("config/mbot.yaml"),
+        "{}",
+        r.parameters_source
+    );
+    // … and --set applies on top of the bag's: other weights, other commands.
+    let o = ReplayOptions {
+        set: vec![("damping".into(), "0.5".into())],
+        ..ReplayOptions::default()
+    };
+    let r = replay(bag("side"), &o).unwrap();
+    assert!(
+        r.max_recorded_diff.unwrap() > 1e-3,
+        "{:?}",
+        r.max_recorded_diff
+    );
+}
+
+#[test]
 fn exact_replay_reproduces_the_live_commands() {
     for (name, tolerance) in BAGS {
         let mut o = options(tolerance, Timing::Exact);
@@ -90,7 +128,7 @@ fn exact_replay_reproduces_the_live_commands() {
 #[test]
 fn other_weights_change_the_commands_of_an_exact_replay() {
     // Regression-testing new weights: the same recorded inputs, another config.
-    let mut o = options(0.02, Timing::Exact);
+    let mut o = options(0.01, Timing::Exact);
     o.set.push(("damping".into(), "0.5".into()));
     let r = replay(bag("front"), &o).unwrap();
     assert!(
@@ -183,7 +221,7 @@ fn a_truncated_bag_is_a_clear_error() {
     let bytes = std::fs::read(bag("front")).unwrap();
     let cut = dir.path().join("cut.bag");
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
-    let e = replay(&cut, &options(0.02, Timing::Auto)).unwrap_err();
+    let e = replay(&cut, &options(0.01, Timing::Auto)).unwrap_err();
     assert!(matches!(e, BagError::Truncated { .. }), "{e}");
     assert!(e.to_string().contains("cut.bag: truncated bag"), "{e}");
     let (code, stderr) = cli_error(&cut);
@@ -211,7 +249,7 @@ fn bags_without_the_inputs_or_with_a_wrong_type_are_clear_errors() {
     );
     let e = replay(
         dir.path().join("no_inputs.bag"),
-        &options(0.02, Timing::Auto),
+        &options(0.01, Timing::Auto),
     )
     .unwrap_err();
     let text = e.to_string();
@@ -222,7 +260,7 @@ fn bags_without_the_inputs_or_with_a_wrong_type_are_clear_errors() {
     );
     let e = replay(
         dir.path().join("wrong_type.bag"),
-        &options(0.02, Timing::Auto),
+        &options(0.01, Timing::Auto),
     )
     .unwrap_err();
     let text = e.to_string();
@@ -239,7 +277,7 @@ fn bags_without_the_inputs_or_with_a_wrong_type_are_clear_errors() {
     // Exact timing demanded of a bag without diagnostics.
     let e = replay(
         dir.path().join("wrong_type.bag"),
-        &options(0.02, Timing::Exact),
+        &options(0.01, Timing::Exact),
     )
     .unwrap_err();
     assert!(e.to_string().contains("diagnostics"), "{e}");
@@ -251,7 +289,7 @@ fn flipped_bytes_never_panic() {
     // compressed) and reads and decodes every topic the replay reads; a few cases
     // run the whole replay. Errors are fine, panics are not.
     let mut rng = ChaCha8Rng::seed_from_u64(6);
-    let o = options(0.02, Timing::Auto);
+    let o = options(0.01, Timing::Auto);
     let (mut errors, mut oks) = (0, 0);
     for (name, _) in BAGS {
         let original = std::fs::read(bag(name)).unwrap();
@@ -327,7 +365,7 @@ fn bad_options_exit_with_code_2() {
 fn a_wrong_goal_frame_never_reaches_the_goal() {
     // Aligned replay looks the goal up in the recorded tf: an unknown frame waits,
     // then fails after the goal hold timeout.
-    let mut o = options(0.02, Timing::Aligned);
+    let mut o = options(0.01, Timing::Aligned);
     o.goal_frame = Some("no_such_marker".into());
     let s = Summary::of(&replay(bag("front"), &o).unwrap());
     assert!(!s.goal_reached, "{s:?}");

@@ -166,7 +166,7 @@ fn play_into_a_fresh_node(name: &str, position_tolerance: f64) {
 /// to change the fresh node's timing.
 #[test]
 fn rosbag_play_of_the_inputs_into_a_fresh_node_reproduces_the_commands() {
-    play_into_a_fresh_node("front", 0.02);
+    play_into_a_fresh_node("front", 0.01);
     play_into_a_fresh_node("side", 0.01);
-    play_into_a_fresh_node("moving", 0.02);
+    play_into_a_fresh_node("moving", 0.01);
 }

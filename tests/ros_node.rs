@@ -466,6 +466,16 @@ fn namespace_group_command_and_arm_mode_shape_the_interface() {
     assert!(state.has_subscriber("/tf", name) && state.has_subscriber("/tf_static", name));
     assert!(state.has_subscriber("/robot/whole_body_servo/event_in", name));
     assert!(state.has_publisher("/robot/whole_body_servo/diagnostics", name));
+    // The parameters it runs with, latched, as YAML (what `replay` takes from a bag).
+    let mut echo = core.command("rostopic");
+    echo.args(["echo", "-n", "1", "/robot/whole_body_servo/parameters"]);
+    let echoed = core.run(echo, TIMEOUT);
+    echoed.assert_success("rostopic echo ~parameters");
+    assert!(
+        echoed.stdout.contains("joint_command: group") && echoed.stdout.contains("mode: arm"),
+        "{}",
+        echoed.stdout
+    );
     // Arm mode: no base command; group mode: no per-joint topics.
     let published: Vec<&String> = state
         .publishers

@@ -50,8 +50,13 @@ pub enum Timing {
 /// What to replay and how.
 #[derive(Debug, Clone)]
 pub struct ReplayOptions {
-    /// The node's YAML parameters (`config/mbot.yaml`); `None`: the defaults.
+    /// The node's YAML parameters (`config/mbot.yaml`); `None`: those the live node
+    /// published on its latched `~parameters` topic when the bag has it, else
+    /// `default_config`.
     pub config: Option<PathBuf>,
+    /// The parameter file when neither `config` nor the bag gives parameters; `None`:
+    /// the built-in defaults.
+    pub default_config: Option<PathBuf>,
     /// The URDF; `None`: the bag's `/robot_description` topic if it has one, else the
     /// config's `urdf_file`, else `robots/mbot.urdf`.
     pub urdf: Option<PathBuf>,
@@ -76,6 +81,7 @@ impl Default for ReplayOptions {
     fn default() -> Self {
         Self {
             config: None,
+            default_config: None,
             urdf: None,
             mode: None,
             goal_frame: None,
@@ -145,24 +151,67 @@ pub struct Replay {
     pub wall_time: Duration,
     /// Seconds of bag replayed (first to last tick).
     pub bag_duration: f64,
+    /// Where the parameters came from: `--config FILE`, the bag's `~parameters`
+    /// topic (what the live node ran with), or the defaults; `--set` applies on top.
+    pub parameters_source: String,
 }
 
 fn config_error(e: impl std::fmt::Display) -> BagError {
     BagError::Config(e.to_string())
 }
 
-/// Node settings and controller configuration from the YAML file with the overrides.
-fn load_settings(
-    options: &ReplayOptions,
-) -> Result<(NodeSettings, crate::control::ControlConfig, Option<PathBuf>), BagError> {
-    let mut value = match &options.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| BagError::Config(format!("--config {}: {e}", path.display())))?;
-            serde_norway::from_str::<serde_norway::Value>(&text)
-                .map_err(|e| BagError::Config(format!("--config {}: {e}", path.display())))?
-        }
-        None => serde_norway::Value::Mapping(serde_norway::Mapping::new()),
+/// The live node's parameters, recorded from its latched `~parameters` topic (the
+/// last message), as YAML.
+fn recorded_parameters(
+    bag: &BagFile,
+    topic: &str,
+) -> Result<Option<serde_norway::Value>, BagError> {
+    if !bag.has_topic(topic) {
+        return Ok(None);
+    }
+    let Some((_, text)) = bag.decode_topic::<std_msgs::String>(topic)?.pop() else {
+        return Ok(None);
+    };
+    serde_norway::from_str(&text.data)
+        .map(Some)
+        .map_err(|e| BagError::Config(format!("{}: {topic}: {e}", bag.path().display())))
+}
+
+/// Node settings and controller configuration — from `--config`, else the bag's
+/// `~parameters` (what the live node ran with), else the defaults — with the
+/// overrides; and where they came from.
+type LoadedSettings = (
+    NodeSettings,
+    crate::control::ControlConfig,
+    Option<PathBuf>,
+    String,
+);
+
+fn load_settings(bag: &BagFile, options: &ReplayOptions) -> Result<LoadedSettings, BagError> {
+    let parameters_topic = resolve(&options.node_name, "~parameters");
+    // (parameters, where they came from, the folder relative `urdf_file`s start from)
+    let read = |path: &Path| -> Result<(serde_norway::Value, String, Option<PathBuf>), BagError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| BagError::Config(format!("--config {}: {e}", path.display())))?;
+        let value = serde_norway::from_str::<serde_norway::Value>(&text)
+            .map_err(|e| BagError::Config(format!("--config {}: {e}", path.display())))?;
+        Ok((
+            value,
+            path.display().to_string(),
+            path.parent().map(Path::to_path_buf),
+        ))
+    };
+    let (mut value, source, config_dir) = match (&options.config, &options.default_config) {
+        (Some(path), _) => read(path)?,
+        (None, fallback) => match (recorded_parameters(bag, &parameters_topic)?, fallback) {
+            (Some(value), _) => (value, format!("the bag's {parameters_topic}"), None),
+            (None, Some(path)) => read(path)?,
+            (None, None) => (
+                serde_norway::Value::Mapping(serde_norway::Mapping::new()),
+                "defaults".to_owned(),
+                None,
+            ),
+        },
     };
     if let serde_norway::Value::Mapping(map) = &mut value {
         if let Some(mode) = options.mode {
@@ -181,22 +230,17 @@ fn load_settings(
             "the config file is not a mapping of parameter keys".into(),
         ));
     }
-    let (settings, config) = NodeSettings::from_private_params(&value).map_err(|e| {
-        let file = options
-            .config
-            .as_ref()
-            .map_or("defaults".into(), |p| p.display().to_string());
-        BagError::Config(format!("{file}: {e}"))
-    })?;
+    let (settings, config) = NodeSettings::from_private_params(&value)
+        .map_err(|e| BagError::Config(format!("{source}: {e}")))?;
     // The node's `urdf_file`, relative to the config file like the controller's loader.
     let urdf = settings.urdf_file.as_ref().map(|u| {
         let u = PathBuf::from(u);
-        match options.config.as_ref().and_then(|c| c.parent()) {
+        match &config_dir {
             Some(dir) if u.is_relative() => dir.join(u),
             _ => u,
         }
     });
-    Ok((settings, config, urdf))
+    Ok((settings, config, urdf, source))
 }
 
 fn load_model(
@@ -237,7 +281,7 @@ pub fn replay(path: impl AsRef<Path>, options: &ReplayOptions) -> Result<Replay,
 /// # Errors
 /// As [`replay`].
 pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagError> {
-    let (mut settings, config, config_urdf) = load_settings(options)?;
+    let (mut settings, config, config_urdf, parameters_source) = load_settings(bag, options)?;
     let model = load_model(bag, options, config_urdf)?;
     let chain = model
         .chain(config.base_frame(), config.ee_frame())
@@ -370,6 +414,7 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
         comparison,
         wall_time,
         bag_duration,
+        parameters_source,
     })
 }
 

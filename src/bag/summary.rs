@@ -18,6 +18,8 @@ pub struct Summary {
     pub bag: String,
     /// `exact` or `aligned`.
     pub timing: &'static str,
+    /// Where the parameters came from (`--config` file, the bag's `~parameters`, defaults).
+    pub parameters: String,
     /// Ticks replayed.
     pub ticks: usize,
     /// First tick (bag clock, s).
@@ -90,6 +92,7 @@ impl Summary {
         Self {
             bag: replay.bag.display().to_string(),
             timing: if replay.exact { "exact" } else { "aligned" },
+            parameters: replay.parameters_source.clone(),
             ticks: replay.ticks.len(),
             start: secs(first),
             end: secs(last),

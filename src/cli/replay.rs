@@ -35,9 +35,11 @@ pub(crate) struct Args {
     /// The bag (`rosbag record` of /joint_states, /tf, /tf_static, ~event_in, and
     /// ideally ~diagnostics and the command topics).
     bag: PathBuf,
-    /// The node's YAML parameters (as the launch file loads them).
-    #[arg(long, default_value = "config/mbot.yaml")]
-    config: PathBuf,
+    /// The node's YAML parameters (as the launch file loads them). Default: the
+    /// parameters the live node ran with, when the bag recorded its latched
+    /// `~parameters` topic, else config/mbot.yaml.
+    #[arg(long)]
+    config: Option<PathBuf>,
     /// URDF (default: the bag's /robot_description topic, else the config's
     /// urdf_file, else robots/mbot.urdf).
     #[arg(long)]
@@ -83,7 +85,8 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         .collect::<Result<Vec<_>, _>>()?;
     let options = ReplayOptions {
         set,
-        config: Some(args.config),
+        config: args.config,
+        default_config: Some(PathBuf::from("config/mbot.yaml")).filter(|p| p.exists()),
         urdf: args.urdf,
         mode: args.mode.map(|m| match m {
             ModeArg::Arm => Mode::Arm,
@@ -124,6 +127,7 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         summary.wall_time,
         summary.real_time_factor
     );
+    println!("parameters: {}", summary.parameters);
     match summary.goal_reached_after {
         Some(t) => println!("goal reached after {t:.2} s"),
         None => println!("goal not reached"),

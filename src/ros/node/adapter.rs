@@ -134,7 +134,8 @@ impl Commands {
 /// [`NodeError`]: no master, invalid parameters or model, ROS set-up failures.
 pub fn run(default_name: &str) -> Result<(), NodeError> {
     rosrust::try_init(default_name).map_err(|e| NodeError::Init(e.to_string()))?;
-    let (settings, config) = NodeSettings::from_private_params(&private_params_as_yaml()?)?;
+    let private = private_params_as_yaml()?;
+    let (settings, config) = NodeSettings::from_private_params(&private)?;
     let chain = load_chain(&settings, config.base_frame(), config.ee_frame())?;
     let params = config.params(&chain)?;
     let mut core = NodeCore::new(chain, params, settings.clone(), now())?;
@@ -174,6 +175,14 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         .map_err(|e| ros_err("~diagnostics", e))?;
     let markers_out = rosrust::publish::<visualization_msgs::MarkerArray>("~markers", 1)
         .map_err(|e| ros_err("~markers", e))?;
+    // The private parameters the node runs with, latched: a bag that records them
+    // replays with them (`whole_body_servo replay`).
+    let mut parameters_out = rosrust::publish::<std_msgs::String>("~parameters", 1)
+        .map_err(|e| ros_err("~parameters", e))?;
+    parameters_out.set_latching(true);
+    let _ = parameters_out.send(std_msgs::String {
+        data: serde_norway::to_string(&private).unwrap_or_default(),
+    });
 
     let cache = Arc::new(Mutex::new(JointStateCache::new()));
     let tf = Arc::new(Mutex::new(TfBuffer::default()));
