@@ -47,10 +47,6 @@ pub struct Controller {
     /// The posture target and weight of the last tick.
     posture_target: Vec<f64>,
     posture_weight: f64,
-    /// Whether the last tick followed an arm-only IK plan, with the base held still.
-    base_locked: bool,
-    /// The base displacement a whole-body IK plan pulled toward in the last tick.
-    base_target: Option<[f64; 3]>,
 }
 
 /// The conic program of the last tick and its solution, for checks outside Clarabel
@@ -95,16 +91,7 @@ impl Controller {
             Mode::ArmBase => params.base_kind,
         };
         let limits = chain.position_limits();
-        let q0: Vec<f64> = limits
-            .iter()
-            .map(|l| {
-                if l.lower.is_finite() && l.upper.is_finite() {
-                    0.5 * (l.lower + l.upper)
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let q0: Vec<f64> = limits.iter().map(PositionLimits::middle_or_zero).collect();
         let ws = ChainWorkspace::new(&chain);
         let ext = ExtendedJacobian::new(n, base);
         let all = Layout::all_barriers(&chain);
@@ -123,8 +110,6 @@ impl Controller {
             planner,
             posture_target: params.posture.clone(),
             posture_weight: params.posture_weight,
-            base_locked: false,
-            base_target: None,
             out: TickOutput::new(n),
             q_last: q0.clone(),
             chain,
@@ -263,10 +248,6 @@ impl Controller {
             .update(&self.params, q, goal, (pos_norm, angle));
         self.posture_target.copy_from_slice(target);
         self.posture_weight = weight;
-        // An arm-only plan reaches the goal with the arm alone: the base waits meanwhile;
-        // a whole-body plan pulls the base toward its planned pose.
-        self.base_locked = self.planner.locks_base();
-        self.base_target = self.planner.base_target();
         if !self.params.solver_fixed_structure {
             self.barriers.clear();
             for &j in &self.limited {
@@ -291,8 +272,10 @@ impl Controller {
             goal_xy: self.goal_xy,
             posture: &self.posture_target,
             posture_weight: self.posture_weight,
-            base_locked: self.base_locked,
-            base_target: self.base_target,
+            // An arm-only plan reaches the goal with the arm alone: the base waits
+            // meanwhile; a whole-body plan pulls the base toward its planned pose.
+            base_locked: self.planner.locks_base(),
+            base_target: self.planner.base_target(),
         };
         self.problem.fill(&self.limits, &self.params, &data);
         let (mut status, mut iterations, mut solve_time) = self.problem.solve();
@@ -338,8 +321,14 @@ impl Controller {
             .zip(&x[..n])
             .enumerate()
         {
-            let (lo, hi) =
-                variable_bounds(layout, &self.params, &self.limits, q, i, self.base_locked);
+            let (lo, hi) = variable_bounds(
+                layout,
+                &self.params,
+                &self.limits,
+                q,
+                i,
+                self.planner.locks_base(),
+            );
             *out = xi.clamp(lo, hi);
         }
         self.out.base_velocity = [0.0; 3];
@@ -351,7 +340,7 @@ impl Controller {
                     &self.limits,
                     q,
                     *var,
-                    self.base_locked,
+                    self.planner.locks_base(),
                 );
                 self.out.base_velocity[k] = x[*var].clamp(lo, hi);
             }
@@ -392,14 +381,7 @@ impl Controller {
         let layout = &self.problem.layout;
         let dt = p.dt();
         let j = self.ext.matrix();
-        let w6 = [
-            p.position_error_weights[0],
-            p.position_error_weights[1],
-            p.position_error_weights[2],
-            p.orientation_error_weights[0],
-            p.orientation_error_weights[1],
-            p.orientation_error_weights[2],
-        ];
+        let w6 = p.pose_error_weights();
         let mut t = CostTerms::default();
         for k in 0..6 {
             let mut jv = 0.0;
@@ -415,7 +397,7 @@ impl Controller {
                 * (0..layout.n)
                     .map(|i| (self.q_last[i] + v[i] * dt - self.posture_target[i]).powi(2))
                     .sum::<f64>();
-            if let Some(target) = self.base_target {
+            if let Some(target) = self.planner.base_target() {
                 for (var, goal) in layout.base_vars.iter().zip(target) {
                     if let Some(var) = var {
                         t.posture += self.posture_weight * (v[*var] * dt - goal).powi(2);
@@ -515,7 +497,7 @@ impl Controller {
                     &self.limits,
                     q,
                     i,
-                    self.base_locked,
+                    self.planner.locks_base(),
                 )
             })
             .collect()

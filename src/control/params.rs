@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use super::ControlError;
-use crate::model::{BaseKind, Chain};
+use crate::model::{BaseKind, Chain, PositionLimits};
 
 /// Which velocities the controller decides.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -253,16 +253,7 @@ impl ControlParams {
             ik_stall_time: 1.0,
             ik_limit_margin: 0.01,
             ik_move_base: true,
-            posture: limits
-                .iter()
-                .map(|l| {
-                    if l.lower.is_finite() && l.upper.is_finite() {
-                        0.5 * (l.lower + l.upper)
-                    } else {
-                        0.0
-                    }
-                })
-                .collect(),
+            posture: limits.iter().map(PositionLimits::middle_or_zero).collect(),
             joint_limit_lambda: 1e-4,
             joint_limit_beta: 0.0,
             joint_limit_margin: margin,
@@ -300,6 +291,14 @@ impl ControlParams {
     /// The tick period `Δt = 1/rate` (s).
     pub fn dt(&self) -> f64 {
         1.0 / self.rate
+    }
+
+    /// The weights of the six pose-error components `[x, y, z, rx, ry, rz]`
+    /// (`position_error_weights` then `orientation_error_weights`).
+    pub fn pose_error_weights(&self) -> [f64; 6] {
+        let [px, py, pz] = self.position_error_weights;
+        let [ox, oy, oz] = self.orientation_error_weights;
+        [px, py, pz, ox, oy, oz]
     }
 
     /// The number of base velocity variables the optimisation has (0 in arm mode).

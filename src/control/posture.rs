@@ -126,7 +126,7 @@ impl PosturePlanner {
             ]
         });
         if let Some(t) = &self.target {
-            let arm_there = t.iter().zip(q).all(|(a, b)| (a - b).abs() < ARRIVED);
+            let arm_there = max_abs_diff(t, q) < ARRIVED;
             let base_there = self
                 .base_target
                 .is_none_or(|d| d.iter().all(|v| v.abs() < ARRIVED));
@@ -180,41 +180,47 @@ impl PosturePlanner {
         q: &[f64],
     ) -> Option<(Vec<f64>, [f64; 3])> {
         let ik = self.whole_body.as_mut()?;
-        let mut best: Option<(f64, Vec<f64>, [f64; 3])> = None;
-        for start in 0..IK_STARTS {
-            let seed = if start == 0 { q } else { &[] };
-            if let Some(sol) = ik.solve_once(goal, seed, &mut self.rng) {
-                let d = sol
-                    .q
-                    .iter()
-                    .zip(q)
-                    .map(|(a, b)| (a - b).abs())
-                    .chain(sol.base.iter().map(|b| b.abs()))
-                    .fold(0.0, f64::max);
-                if best.as_ref().is_none_or(|(bd, _, _)| d < *bd) {
-                    best = Some((d, sol.q, sol.base));
-                }
-            }
-        }
-        best.map(|(_, q, b)| (q, b))
+        let rng = &mut self.rng;
+        let best = nearest_of_starts(
+            q,
+            |seed| ik.solve_once(goal, seed, rng),
+            |sol| max_abs_diff(&sol.q, q).max(sol.base.iter().fold(0.0, |m, b| m.max(b.abs()))),
+        )?;
+        Some((best.q, best.base))
     }
 
     /// The IK solution nearest to `q` (max-norm) over all starts that converge.
     fn nearest_solution(&mut self, goal: &Isometry3<f64>, q: &[f64]) -> Option<Vec<f64>> {
-        let mut best: Option<(f64, Vec<f64>)> = None;
-        for start in 0..IK_STARTS {
-            let seed = if start == 0 { q } else { &[] };
-            if let Some(sol) = self.ik.solve_once(goal, seed, &mut self.rng) {
-                let d = sol
-                    .iter()
-                    .zip(q)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max);
-                if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
-                    best = Some((d, sol));
-                }
+        let (ik, rng) = (&mut self.ik, &mut self.rng);
+        nearest_of_starts(
+            q,
+            |seed| ik.solve_once(goal, seed, rng),
+            |sol| max_abs_diff(sol, q),
+        )
+    }
+}
+
+/// The largest `|a_i − b_i|`.
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
+}
+
+/// Over [`IK_STARTS`] starts of `once` (the first seeded with `q`, the others with an
+/// empty seed: random), the solution with the smallest `distance`.
+fn nearest_of_starts<T>(
+    q: &[f64],
+    mut once: impl FnMut(&[f64]) -> Option<T>,
+    distance: impl Fn(&T) -> f64,
+) -> Option<T> {
+    let mut best: Option<(f64, T)> = None;
+    for start in 0..IK_STARTS {
+        let seed = if start == 0 { q } else { &[] };
+        if let Some(sol) = once(seed) {
+            let d = distance(&sol);
+            if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
+                best = Some((d, sol));
             }
         }
-        best.map(|(_, s)| s)
     }
+    best.map(|(_, s)| s)
 }

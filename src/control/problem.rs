@@ -358,14 +358,7 @@ impl ConicProblem {
         let nv = l.nv;
         let dt = params.dt();
         let kappa = 1.0 / (dt * dt);
-        let w6 = [
-            params.position_error_weights[0],
-            params.position_error_weights[1],
-            params.position_error_weights[2],
-            params.orientation_error_weights[0],
-            params.orientation_error_weights[1],
-            params.orientation_error_weights[2],
-        ];
+        let w6 = params.pose_error_weights();
         let j = d.jacobian;
 
         // P = 2 (Jᵀ W J + ρ I) on the v-block (κ·2Δt² = 2).

@@ -43,6 +43,15 @@ impl PositionLimits {
     pub fn clamp(&self, q: f64) -> f64 {
         q.clamp(self.lower, self.upper)
     }
+
+    /// The middle of the range, or 0 when a limit is infinite (continuous joints).
+    pub fn middle_or_zero(&self) -> f64 {
+        if self.lower.is_finite() && self.upper.is_finite() {
+            0.5 * (self.lower + self.upper)
+        } else {
+            0.0
+        }
+    }
 }
 
 /// One movable joint of a chain, in chain order.
