@@ -471,11 +471,13 @@ fn namespace_group_command_and_arm_mode_shape_the_interface() {
     echo.args(["echo", "-n", "1", "/robot/whole_body_servo/parameters"]);
     let echoed = core.run(echo, TIMEOUT);
     echoed.assert_success("rostopic echo ~parameters");
-    assert!(
-        echoed.stdout.contains("joint_command: group") && echoed.stdout.contains("mode: arm"),
-        "{}",
-        echoed.stdout
+    let parameters = echoed_parameters(&echoed.stdout);
+    assert_eq!(
+        parameters["joint_command"].as_str(),
+        Some("group"),
+        "{parameters:?}"
     );
+    assert_eq!(parameters["mode"].as_str(), Some("arm"), "{parameters:?}");
     // Arm mode: no base command; group mode: no per-joint topics.
     let published: Vec<&String> = state
         .publishers
@@ -493,6 +495,29 @@ fn namespace_group_command_and_arm_mode_shape_the_interface() {
             .any(|t| t.ends_with("_velocity_controller/command") && !t.contains("group")),
         "{published:?}"
     );
+}
+
+/// The parameters YAML inside the first `std_msgs/String` that `rostopic echo` printed.
+/// rostopic prints the message as YAML and folds a long `data` string over lines (where
+/// depends on the paths and key order inside), so it is parsed, never matched as text.
+fn echoed_parameters(stdout: &str) -> serde_norway::Value {
+    let message = stdout.split("\n---").next().unwrap_or_default();
+    let message: serde_norway::Value = serde_norway::from_str(message)
+        .unwrap_or_else(|e| panic!("rostopic output is not YAML ({e}): {stdout}"));
+    let data = message["data"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no data: {message:?}"));
+    serde_norway::from_str(data).unwrap_or_else(|e| panic!("~parameters is not YAML ({e}): {data}"))
+}
+
+#[test]
+fn echoed_parameters_survive_rostopic_line_folding() {
+    // Verbatim from a CI run where the fold fell inside `joint_command: group`.
+    let stdout = "data: \"urdf_file: /check/work/main/robots/mbot.urdf\\nsolver_time_limit: 0.5\\njoint_command:\\\n  \\ group\\nmode: arm\\n\"\n---\n";
+    let parameters = echoed_parameters(stdout);
+    assert_eq!(parameters["joint_command"].as_str(), Some("group"));
+    assert_eq!(parameters["mode"].as_str(), Some("arm"));
+    assert_eq!(parameters["solver_time_limit"].as_f64(), Some(0.5));
 }
 
 #[test]
