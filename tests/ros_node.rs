@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde_json::Value;
-use support::ros_harness::{Peer, Roscore};
+use support::ros_harness::{Peer, Roscore, SystemState};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_jacobian};
 use whole_body_servo::model::{Chain, RobotConfig};
 
@@ -462,10 +462,22 @@ fn namespace_group_command_and_arm_mode_shape_the_interface() {
         name,
         TIMEOUT
     ));
+    // The node registers its topics one after the other: wait for all of them.
+    let interface = |state: &SystemState| {
+        state.has_subscriber("/tf", name)
+            && state.has_subscriber("/tf_static", name)
+            && state.has_subscriber("/robot/whole_body_servo/event_in", name)
+            && state.has_subscriber("/robot/whole_body_servo/goal_pose", name)
+            && state.has_publisher("/robot/whole_body_servo/diagnostics", name)
+            && state.has_publisher("/robot/whole_body_servo/parameters", name)
+    };
+    assert!(
+        core.wait_for(TIMEOUT, interface),
+        "{:?}\n{}",
+        core.system_state(),
+        node.output()
+    );
     let state = core.system_state().unwrap();
-    assert!(state.has_subscriber("/tf", name) && state.has_subscriber("/tf_static", name));
-    assert!(state.has_subscriber("/robot/whole_body_servo/event_in", name));
-    assert!(state.has_publisher("/robot/whole_body_servo/diagnostics", name));
     // The parameters it runs with, latched, as YAML (what `replay` takes from a bag).
     let mut echo = core.command("rostopic");
     echo.args(["echo", "-n", "1", "/robot/whole_body_servo/parameters"]);

@@ -4,7 +4,7 @@
 //! report. All decisions are in [`NodeCore`]; this file only moves messages.
 
 use std::sync::mpsc::{self, RecvTimeoutError};
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::time::{Duration, Instant};
 
 use super::core::{NodeCore, TickReport};
@@ -55,7 +55,6 @@ impl NodeError {
 }
 
 enum Wake {
-    Joints,
     Event(String),
     Pose(PoseGoal),
 }
@@ -127,6 +126,87 @@ impl Commands {
     }
 }
 
+/// Locks `m`, also after a panic in another holder (the data stays usable: every
+/// writer leaves it consistent between statements).
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Everything the node publishes, shared by the loop thread and the `/joint_states`
+/// callback (which ticks in place with `trigger: joint_states`).
+struct Outputs {
+    commands: Commands,
+    event_out: rosrust::Publisher<std_msgs::String>,
+    diagnostics_out: rosrust::Publisher<diagnostic_msgs::DiagnosticArray>,
+    markers_out: rosrust::Publisher<visualization_msgs::MarkerArray>,
+    node_name: String,
+    base_frame: String,
+}
+
+impl Outputs {
+    /// Publishes a tick's commands first, then its event, then diagnostics and markers.
+    fn publish(&self, report: &TickReport) {
+        match report.command {
+            CommandKind::Nothing => {}
+            CommandKind::Zero | CommandKind::Move => {
+                self.commands
+                    .send(&report.joint_velocities, report.base_velocity);
+            }
+        }
+        if let Some(event) = report.event {
+            self.event(event);
+            rosrust::ros_info!("{event}: {}", report.reason);
+        }
+        // Built and sent only when someone listens (as roscpp nodes check
+        // getNumSubscribers()): keeps the tick → command path free of that work.
+        if self.diagnostics_out.subscriber_count() > 0 {
+            let _ = self
+                .diagnostics_out
+                .send(diagnostics(report, &self.node_name));
+        }
+        if self.markers_out.subscriber_count() > 0 {
+            let _ = self.markers_out.send(markers(report, &self.base_frame));
+        }
+    }
+
+    fn event(&self, event: EventOut) {
+        let _ = self.event_out.send(std_msgs::String {
+            data: event.as_str().into(),
+        });
+    }
+}
+
+/// The node's state behind one lock: the core, and when the next timer tick is due.
+struct Ticker {
+    core: NodeCore,
+    period: Duration,
+    next: Instant,
+    /// `trigger: joint_states`: each message ticks; the timer only ticks when they stop.
+    js_trigger: bool,
+    /// Set at shutdown, before the final zero commands: no tick publishes after them.
+    shut_down: bool,
+}
+
+impl Ticker {
+    /// One tick on the current inputs, published.
+    fn tick(&mut self, cache: &Mutex<JointStateCache>, tf: &Mutex<TfBuffer>, out: &Outputs) {
+        if self.shut_down {
+            return;
+        }
+        let wall = Instant::now();
+        self.next = if self.js_trigger || self.next + self.period < wall {
+            wall + self.period
+        } else {
+            self.next + self.period
+        };
+        let report = {
+            let (cache, tf) = (lock(cache), lock(tf));
+            self.core.tick(now(), &cache, &tf)
+        };
+        out.publish(report);
+    }
+}
+
 /// Runs the controller node until SIGINT/SIGTERM (rosrust's handler) and then sends
 /// a zero command. `default_name` is the node name unless `__name:=` is given.
 ///
@@ -138,7 +218,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     let (settings, config) = NodeSettings::from_private_params(&private)?;
     let chain = load_chain(&settings, config.base_frame(), config.ee_frame())?;
     let params = config.params(&chain)?;
-    let mut core = NodeCore::new(chain, params, settings.clone(), now())?;
+    let core = NodeCore::new(chain, params, settings.clone(), now())?;
     let n = core.joint_names().len();
     let base_frame = core.params().base_frame.clone();
     let node_name = rosrust::name();
@@ -169,12 +249,15 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             JointCommand::PerJoint => None,
         },
     };
-    let event_out = rosrust::publish::<std_msgs::String>("~event_out", 10)
-        .map_err(|e| ros_err("~event_out", e))?;
-    let diagnostics_out = rosrust::publish::<diagnostic_msgs::DiagnosticArray>("~diagnostics", 10)
-        .map_err(|e| ros_err("~diagnostics", e))?;
-    let markers_out = rosrust::publish::<visualization_msgs::MarkerArray>("~markers", 1)
-        .map_err(|e| ros_err("~markers", e))?;
+    let out = Arc::new(Outputs {
+        commands,
+        event_out: rosrust::publish("~event_out", 10).map_err(|e| ros_err("~event_out", e))?,
+        diagnostics_out: rosrust::publish("~diagnostics", 10)
+            .map_err(|e| ros_err("~diagnostics", e))?,
+        markers_out: rosrust::publish("~markers", 1).map_err(|e| ros_err("~markers", e))?,
+        node_name,
+        base_frame,
+    });
     // The private parameters the node runs with, latched: a bag that records them
     // replays with them (`whole_body_servo replay`).
     let mut parameters_out = rosrust::publish::<std_msgs::String>("~parameters", 1)
@@ -188,18 +271,28 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     let tf = Arc::new(Mutex::new(TfBuffer::default()));
     let (wake, woken) = mpsc::channel::<Wake>();
     let js_trigger = settings.trigger == Trigger::JointStates;
+    let period = Duration::from_secs_f64(core.params().dt());
+    let ticker = Arc::new(Mutex::new(Ticker {
+        core,
+        period,
+        next: Instant::now() + period,
+        js_trigger,
+        shut_down: false,
+    }));
     let _joint_states = {
-        let (cache, wake) = (Arc::clone(&cache), wake.clone());
+        let (cache, tf, ticker, out) = (
+            Arc::clone(&cache),
+            Arc::clone(&tf),
+            Arc::clone(&ticker),
+            Arc::clone(&out),
+        );
         let throttle = Throttle::default();
         rosrust::subscribe("joint_states", 20, move |msg: sensor_msgs::JointState| {
-            let result = cache
-                .lock()
-                .unwrap_or_else(PoisonError::into_inner)
-                .update_from_msg(&msg, now());
+            let result = lock(&cache).update_from_msg(&msg, now());
             match result {
-                Ok(()) if js_trigger => {
-                    let _ = wake.send(Wake::Joints);
-                }
+                // Ticks here, in rosrust's callback thread: handing the message to the
+                // loop thread would add a thread wake-up to every command's latency.
+                Ok(()) if js_trigger => lock(&ticker).tick(&cache, &tf, &out),
                 Ok(()) => {}
                 Err(e) if throttle.due() => {
                     rosrust::ros_warn!("joint_states ignored: {e}");
@@ -259,92 +352,67 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         .map_err(|e| ros_err(&settings.goal_pose_topic, e))?
     };
     drop(wake);
-    rosrust::ros_info!(
-        "{node_name}: {} joints, mode {}, {} Hz, goal frame '{}' in '{base_frame}', {}",
-        n,
-        core.params().mode.as_str(),
-        core.params().rate,
-        settings.goal_frame,
-        if settings.autostart {
-            "running (autostart)"
-        } else {
-            "idle until e_start"
-        }
-    );
-
-    let publish = |report: &TickReport| {
-        match report.command {
-            CommandKind::Nothing => {}
-            CommandKind::Zero | CommandKind::Move => {
-                commands.send(&report.joint_velocities, report.base_velocity);
+    {
+        let ticker = lock(&ticker);
+        let params = ticker.core.params();
+        rosrust::ros_info!(
+            "{}: {n} joints, mode {}, {} Hz ({}), goal frame '{}' in '{}', {}",
+            out.node_name,
+            params.mode.as_str(),
+            params.rate,
+            if js_trigger {
+                "ticking on each /joint_states"
+            } else {
+                "timer"
+            },
+            settings.goal_frame,
+            out.base_frame,
+            if settings.autostart {
+                "running (autostart)"
+            } else {
+                "idle until e_start"
             }
-        }
-        if let Some(event) = report.event {
-            let _ = event_out.send(std_msgs::String {
-                data: event.as_str().into(),
-            });
-            rosrust::ros_info!("{event}: {}", report.reason);
-        }
-        // Built and sent only when someone listens (as roscpp nodes check
-        // getNumSubscribers()): keeps the tick → command path free of that work.
-        if diagnostics_out.subscriber_count() > 0 {
-            let _ = diagnostics_out.send(diagnostics(report, &node_name));
-        }
-        if markers_out.subscriber_count() > 0 {
-            let _ = markers_out.send(markers(report, &base_frame));
-        }
-    };
+        );
+    }
 
-    let period = Duration::from_secs_f64(core.params().dt());
-    let mut next = Instant::now() + period;
     while rosrust::is_ok() {
-        let wait = next
+        let wait = lock(&ticker)
+            .next
             .saturating_duration_since(Instant::now())
             .min(Duration::from_millis(100));
-        let mut tick = false;
         match woken.recv_timeout(wait) {
-            Ok(Wake::Joints) => tick = true,
-            Ok(Wake::Event(text)) => match core.handle_event(&text, now()) {
-                Ok(Some(EventOut::Stopped)) => {
-                    commands.zero(n);
-                    let _ = event_out.send(std_msgs::String {
-                        data: EventOut::Stopped.as_str().into(),
-                    });
-                    rosrust::ros_info!("e_stopped");
+            Ok(Wake::Event(text)) => {
+                let mut ticker = lock(&ticker);
+                match ticker.core.handle_event(&text, now()) {
+                    Ok(Some(EventOut::Stopped)) => {
+                        out.commands.zero(n);
+                        out.event(EventOut::Stopped);
+                        rosrust::ros_info!("e_stopped");
+                    }
+                    Ok(_) => {
+                        rosrust::ros_info!("{text}: {}", ticker.core.phase().as_str());
+                    }
+                    Err(e) => {
+                        rosrust::ros_warn!("{e}");
+                    }
                 }
-                Ok(_) => {
-                    rosrust::ros_info!("{text}: {}", core.phase().as_str());
-                }
-                Err(e) => {
-                    rosrust::ros_warn!("{e}");
-                }
-            },
-            Ok(Wake::Pose(goal)) => core.set_pose_goal(goal),
+            }
+            Ok(Wake::Pose(goal)) => lock(&ticker).core.set_pose_goal(goal),
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => break,
         }
-        let wall = Instant::now();
-        if wall >= next {
-            tick = true;
+        // The timer tick (with `trigger: joint_states`, only when they stop coming: the
+        // stale-input check still runs and commands zero).
+        let mut ticker = lock(&ticker);
+        if Instant::now() >= ticker.next {
+            ticker.tick(&cache, &tf, &out);
         }
-        if !tick {
-            continue;
-        }
-        next = if js_trigger || next + period < wall {
-            wall + period
-        } else {
-            next + period
-        };
-        let report = {
-            let cache = cache.lock().unwrap_or_else(PoisonError::into_inner);
-            let tf = tf.lock().unwrap_or_else(PoisonError::into_inner);
-            core.tick(now(), &cache, &tf)
-        };
-        publish(report);
     }
-    // Shutdown (SIGINT/SIGTERM): publishers still work; command zero a few times.
+    // Shutdown (SIGINT/SIGTERM): publishers still work; no tick publishes any more;
+    // command zero a few times.
+    lock(&ticker).shut_down = true;
     for _ in 0..3 {
-        commands.zero(n);
+        out.commands.zero(n);
         std::thread::sleep(Duration::from_millis(30));
     }
     std::thread::sleep(Duration::from_millis(150));
