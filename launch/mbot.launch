@@ -6,6 +6,8 @@
   <arg name="goal_frame" default="ar_marker_0"/>
   <arg name="mode" default="arm_base"/>
   <arg name="autostart" default="false"/>
+  <!-- true: after e_success keep servoing the (moving) goal until e_stop -->
+  <arg name="follow" default="false"/>
   <!-- Clarabel's time per tick (s); raise it for a debug build of the binary. -->
   <arg name="solver_time_limit" default="0.02"/>
   <!-- success tolerances (m, rad): the paper's real-robot values -->
@@ -27,6 +29,7 @@
     <param name="goal_frame" value="$(arg goal_frame)"/>
     <param name="mode" value="$(arg mode)"/>
     <param name="autostart" value="$(arg autostart)"/>
+    <param name="follow" value="$(arg follow)"/>
     <param name="solver_time_limit" value="$(arg solver_time_limit)"/>
     <param name="position_tolerance" value="$(arg position_tolerance)"/>
     <param name="orientation_tolerance" value="$(arg orientation_tolerance)"/>

@@ -7,6 +7,8 @@
   <arg name="goal_frame" default="ar_marker_0"/>
   <arg name="mode" default="arm_base"/>
   <arg name="autostart" default="false"/>
+  <!-- true: after e_success keep servoing the (moving) goal until e_stop -->
+  <arg name="follow" default="false"/>
   <arg name="solver_time_limit" default="0.02"/>
   <!-- success tolerances (m, rad): the paper's simulation values -->
   <arg name="position_tolerance" default="0.01"/>
@@ -39,6 +41,7 @@
     <arg name="goal_frame" value="$(arg goal_frame)"/>
     <arg name="mode" value="$(arg mode)"/>
     <arg name="autostart" value="$(arg autostart)"/>
+    <arg name="follow" value="$(arg follow)"/>
     <arg name="solver_time_limit" value="$(arg solver_time_limit)"/>
     <arg name="position_tolerance" value="$(arg position_tolerance)"/>
     <arg name="orientation_tolerance" value="$(arg orientation_tolerance)"/>

@@ -2,7 +2,7 @@
 //! `robot_state_publisher` and the controller, found by roslaunch through
 //! `package.xml` (ROS_PACKAGE_PATH = this repository) and the `nodes/` wrappers, which
 //! run this build's binary (`WBS_BINARY`). `e_start` → `e_success` for a front and a
-//! side goal; a moving object is followed; the end-effector marker bypasses a
+//! side goal; a moving object is reached and then followed (`follow`); the end-effector marker bypasses a
 //! calibration error that FK cannot; an object outside the camera's field of view is
 //! not seen (the run fails after the hold timeout without motion).
 #![cfg(feature = "ros")]
@@ -267,13 +267,15 @@ fn a_moving_object_is_followed() {
     // effector on the right that moves left at 4 cm/s (the base has to help); success
     // within the node's default 1 cm: the controller corrects the whole error each
     // tick (up to its speed limits), so once it has caught up it lags the object by
-    // about its speed × (Δt + the loop's delays), some 4 cm/s × 0.1 s ≈ 4 mm.
+    // about its speed × (Δt + the loop's delays), some 4 cm/s × 0.1 s ≈ 4 mm. With
+    // `follow` it says e_success once and keeps following the object.
     let sim = launch(
         &core,
         &[
             "object_pose:=[0.75, -0.25, 0.75, 0.0, -1.5708, 0.0]",
             "object_velocity:=[0.0, 0.04, 0.0]",
             "autostart:=true",
+            "follow:=true",
         ],
     );
     let deadline = Instant::now() + RUN_TIMEOUT;
@@ -291,6 +293,62 @@ fn a_moving_object_is_followed() {
         assert!(Instant::now() < deadline, "no e_success:\n{}", sim.output());
         std::thread::sleep(Duration::from_millis(200));
     };
+    // Following: for FOLLOW_TIME after e_success (the object moves another 12 cm) the
+    // node keeps running and commanding, the true end effector stays on the object,
+    // and there is no second e_success and no e_failure.
+    const FOLLOW_TIME: f64 = 3.0;
+    let reached_at = all
+        .iter()
+        .find(|r| r["topic"] == "event" && r["data"] == "e_success")
+        .and_then(|r| r["t"].as_f64())
+        .unwrap();
+    let followed = loop {
+        let all = records(&rec);
+        let last = all.iter().filter_map(|r| r["t"].as_f64()).fold(0.0, f64::max);
+        if last > reached_at + FOLLOW_TIME + 0.5 {
+            break all;
+        }
+        assert!(Instant::now() < deadline, "records stopped:\n{}", sim.output());
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    assert_eq!(count_events(&followed, "e_success"), 1, "{}", sim.output());
+    assert_eq!(count_events(&followed, "e_failure"), 0, "{}", sim.output());
+    let window = |r: &&Value| {
+        r["t"]
+            .as_f64()
+            .is_some_and(|t| t > reached_at + 0.5 && t <= reached_at + FOLLOW_TIME)
+    };
+    let truths: Vec<(f64, f64)> = followed
+        .iter()
+        .filter(window)
+        .filter(|r| r["topic"] == "true_error")
+        .map(|r| (r["p"].as_f64().unwrap(), r["r"].as_f64().unwrap()))
+        .collect();
+    assert!(truths.len() > 10, "{} true-error samples", truths.len());
+    let worst = truths
+        .iter()
+        .fold((0.0_f64, 0.0_f64), |(p, r), t| (p.max(t.0), r.max(t.1)));
+    eprintln!("following for {FOLLOW_TIME} s: worst true error {worst:?} (m, rad)");
+    assert!(
+        worst.0 <= POSITION_TOLERANCE + 0.005 && worst.1 <= ORIENTATION_TOLERANCE,
+        "lost the object while following: worst true error {worst:?}"
+    );
+    let phases: Vec<&str> = followed
+        .iter()
+        .filter(window)
+        .filter(|r| r["topic"] == "diagnostics")
+        .map(|r| diag(r, "phase"))
+        .collect();
+    assert!(
+        !phases.is_empty() && phases.iter().all(|p| *p == "running"),
+        "{phases:?}"
+    );
+    let moving = followed
+        .iter()
+        .filter(window)
+        .filter(|r| r["topic"] == "cmd_vel" || r["topic"] == "joint")
+        .count();
+    assert!(moving > 10, "{moving} commands while following");
     let running: Vec<&Value> = all
         .iter()
         .filter(|r| {

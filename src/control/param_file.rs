@@ -34,6 +34,7 @@ pub const OTHER_LAYER_KEYS: &[&str] = &[
     "joint_command",
     "joint_group_command_topic",
     "autostart",
+    "follow",
     "joint_state_timeout",
     "goal_hold_timeout",
     "fixed_frame",

@@ -167,7 +167,8 @@ impl NodeCore {
         if params.mode == crate::control::Mode::Arm {
             params.base_kind = crate::model::BaseKind::None;
         }
-        let supervisor = Supervisor::new(params.timeout, settings.error_timeout);
+        let supervisor =
+            Supervisor::new(params.timeout, settings.error_timeout).following(settings.follow);
         let goal = GoalTracker::new(
             &params.base_frame,
             &settings.goal_frame,

@@ -69,6 +69,9 @@ pub struct NodeSettings {
     pub joint_group_command_topic: String,
     /// `~autostart`: run at once instead of waiting for `e_start`.
     pub autostart: bool,
+    /// `~follow`: after reaching the goal, say `e_success` once and keep servoing it
+    /// (a moving object, a handover) until `e_stop`, instead of going idle.
+    pub follow: bool,
     /// `~joint_state_timeout`: joint positions older than this give a zero command (s).
     pub joint_state_timeout: f64,
     /// `~goal_hold_timeout`: how long the last goal is kept while it is not seen (s).
@@ -96,6 +99,7 @@ impl Default for NodeSettings {
             joint_command: JointCommand::PerJoint,
             joint_group_command_topic: "joint_group_velocity_controller/command".into(),
             autostart: false,
+            follow: false,
             joint_state_timeout: 0.25,
             goal_hold_timeout: 1.0,
             error_timeout: 1.0,
@@ -117,6 +121,7 @@ pub const NODE_KEYS: &[&str] = &[
     "joint_command",
     "joint_group_command_topic",
     "autostart",
+    "follow",
     "joint_state_timeout",
     "goal_hold_timeout",
     "error_timeout",
@@ -137,6 +142,7 @@ struct RawNodeSettings {
     joint_command: Option<JointCommand>,
     joint_group_command_topic: Option<String>,
     autostart: Option<bool>,
+    follow: Option<bool>,
     joint_state_timeout: Option<f64>,
     goal_hold_timeout: Option<f64>,
     error_timeout: Option<f64>,
@@ -229,6 +235,7 @@ impl NodeSettings {
             joint_command,
             joint_group_command_topic,
             autostart,
+            follow,
             joint_state_timeout,
             goal_hold_timeout,
             error_timeout,

@@ -10,6 +10,10 @@
 //!    │   e_stop (any phase) ─────────────────────────▶ Stopped     (zero, e_stopped)
 //!    └── e_start from Succeeded / Failed / Stopped starts a new run.
 //! ```
+//!
+//! With `follow` (the node's `~follow`), reaching the goal publishes `e_success` once and
+//! the run goes on: the node keeps servoing the (moving) goal until `e_stop`, a lost
+//! goal or persistent errors; the run timeout applies only until the goal is reached.
 
 use std::fmt;
 use std::time::Duration;
@@ -116,6 +120,10 @@ pub struct UnknownEvent(pub String);
 pub struct Supervisor {
     timeout: f64,
     error_timeout: f64,
+    /// Keep servoing after the goal is reached (see the module docs).
+    follow: bool,
+    /// The current run has reached its goal (and said `e_success`).
+    reached: bool,
     phase: Phase,
     run_started: Stamp,
     error_since: Option<Stamp>,
@@ -135,16 +143,32 @@ impl Supervisor {
         Self {
             timeout,
             error_timeout,
+            follow: false,
+            reached: false,
             phase: Phase::Idle,
             run_started: Stamp::ZERO,
             error_since: None,
         }
     }
 
+    /// With `follow`, a run that reaches its goal says `e_success` once and keeps
+    /// servoing it (see the module docs).
+    #[must_use]
+    pub fn following(mut self, follow: bool) -> Self {
+        self.follow = follow;
+        self
+    }
+
     /// The current phase.
     #[must_use]
     pub fn phase(&self) -> Phase {
         self.phase
+    }
+
+    /// Whether the current (or last) run has reached its goal.
+    #[must_use]
+    pub fn reached(&self) -> bool {
+        self.reached
     }
 
     /// When the current (or last) run started.
@@ -164,6 +188,7 @@ impl Supervisor {
         self.phase = Phase::Running;
         self.run_started = now;
         self.error_since = None;
+        self.reached = false;
     }
 
     /// Handles an `~event_in` text: `e_start` starts a run (no event out), `e_stop`
@@ -198,7 +223,7 @@ impl Supervisor {
             return Some(Decision::new(CommandKind::Nothing, None, ""));
         }
         let elapsed = self.run_time(now);
-        if elapsed > self.timeout {
+        if elapsed > self.timeout && !self.reached {
             return Some(self.fail(format!(
                 "timeout: goal not reached within {} s",
                 self.timeout
@@ -235,10 +260,23 @@ impl Supervisor {
     }
 
     /// The controller produced a command; `within_tolerance` ends the run successfully
-    /// (zero once, `e_success`).
+    /// (zero once, `e_success`). With `follow` the run goes on: `e_success` the first
+    /// time, and the command is published every tick.
     pub fn solved(&mut self, within_tolerance: bool) -> Decision {
         self.error_since = None;
+        if within_tolerance && self.follow {
+            if !self.reached {
+                self.reached = true;
+                return Decision::new(
+                    CommandKind::Move,
+                    Some(EventOut::Success),
+                    "goal reached; following it",
+                );
+            }
+            return Decision::new(CommandKind::Move, None, "");
+        }
         if within_tolerance {
+            self.reached = true;
             self.phase = Phase::Succeeded;
             return Decision::new(CommandKind::Zero, Some(EventOut::Success), "goal reached");
         }
@@ -279,6 +317,41 @@ mod tests {
             s.check_running(at(2.3)).unwrap().command,
             CommandKind::Nothing
         );
+    }
+
+    #[test]
+    fn following_says_success_once_keeps_moving_and_outlives_the_timeout() {
+        let mut s = Supervisor::new(10.0, 1.0).following(true);
+        s.start(at(0.0));
+        assert_eq!(s.solved(false).event, None);
+        let reached = s.solved(true);
+        assert_eq!(
+            (reached.command, reached.event),
+            (CommandKind::Move, Some(EventOut::Success))
+        );
+        assert_eq!(s.phase(), Phase::Running);
+        assert!(s.reached());
+        // Within or outside the tolerance afterwards: moving, no second e_success.
+        for within in [true, false, true] {
+            let d = s.solved(within);
+            assert_eq!((d.command, d.event), (CommandKind::Move, None));
+        }
+        // The run timeout no longer applies; a lost goal and e_stop still end it.
+        assert!(s.check_running(at(30.0)).is_none());
+        assert_eq!(s.goal_lost("gone").event, Some(EventOut::Failure));
+        s.start(at(40.0));
+        assert!(!s.reached());
+        assert_eq!(
+            s.check_running(at(50.1)).unwrap().event,
+            Some(EventOut::Failure)
+        );
+        s.start(at(60.0));
+        s.solved(true);
+        assert_eq!(
+            s.handle_event("e_stop", at(61.0)),
+            Ok(Some(EventOut::Stopped))
+        );
+        assert_eq!(s.phase(), Phase::Stopped);
     }
 
     #[test]
