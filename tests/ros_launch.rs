@@ -304,11 +304,18 @@ fn a_moving_object_is_followed() {
         .unwrap();
     let followed = loop {
         let all = records(&rec);
-        let last = all.iter().filter_map(|r| r["t"].as_f64()).fold(0.0, f64::max);
+        let last = all
+            .iter()
+            .filter_map(|r| r["t"].as_f64())
+            .fold(0.0, f64::max);
         if last > reached_at + FOLLOW_TIME + 0.5 {
             break all;
         }
-        assert!(Instant::now() < deadline, "records stopped:\n{}", sim.output());
+        assert!(
+            Instant::now() < deadline,
+            "records stopped:\n{}",
+            sim.output()
+        );
         std::thread::sleep(Duration::from_millis(200));
     };
     assert_eq!(count_events(&followed, "e_success"), 1, "{}", sim.output());
