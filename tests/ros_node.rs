@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde_json::Value;
-use support::ros_harness::{Peer, Roscore, SystemState};
+use support::ros_harness::{Peer, Roscore, SystemState, first_echoed_message};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_jacobian};
 use whole_body_servo::model::{Chain, RobotConfig};
 
@@ -513,9 +513,7 @@ fn namespace_group_command_and_arm_mode_shape_the_interface() {
 /// rostopic prints the message as YAML and folds a long `data` string over lines (where
 /// depends on the paths and key order inside), so it is parsed, never matched as text.
 fn echoed_parameters(stdout: &str) -> serde_norway::Value {
-    let message = stdout.split("\n---").next().unwrap_or_default();
-    let message: serde_norway::Value = serde_norway::from_str(message)
-        .unwrap_or_else(|e| panic!("rostopic output is not YAML ({e}): {stdout}"));
+    let message = first_echoed_message(stdout);
     let data = message["data"]
         .as_str()
         .unwrap_or_else(|| panic!("no data: {message:?}"));

@@ -10,7 +10,7 @@ mod support;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use support::ros_harness::{Roscore, is_test_child, process_alive};
+use support::ros_harness::{Roscore, first_echoed_message, is_test_child, process_alive};
 use whole_body_servo::ros::Stamp;
 use whole_body_servo::ros::joint_state_cache::JointStateCache;
 use whole_body_servo::ros::msgs::{geometry_msgs, sensor_msgs, tf2_msgs};
@@ -83,11 +83,10 @@ fn rosrust_publisher_reaches_rostopic_echo() {
     );
     let echoed = echo.wait_finished(TIMEOUT);
     echoed.assert_success("rostopic echo -n 1");
-    let first = echoed.stdout.split("---").next().unwrap();
-    let twist: serde_norway::Value = serde_norway::from_str(first).unwrap();
-    assert_eq!(twist["linear"]["x"].as_f64(), Some(0.25), "{first}");
-    assert_eq!(twist["linear"]["y"].as_f64(), Some(-0.5), "{first}");
-    assert_eq!(twist["angular"]["z"].as_f64(), Some(1.125), "{first}");
+    let twist = first_echoed_message(&echoed.stdout);
+    assert_eq!(twist["linear"]["x"].as_f64(), Some(0.25), "{twist:?}");
+    assert_eq!(twist["linear"]["y"].as_f64(), Some(-0.5), "{twist:?}");
+    assert_eq!(twist["angular"]["z"].as_f64(), Some(1.125), "{twist:?}");
     // SIGINT is a clean shutdown for a rosrust node: the child's loop ends, exit 0.
     let deadline = Instant::now() + TIMEOUT;
     while !recorder.stdout().contains("x: 0.25") {

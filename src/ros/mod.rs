@@ -32,6 +32,7 @@
 
 pub mod dynamixel_node;
 pub mod joint_state_cache;
+mod lock;
 pub mod msgs;
 pub mod node;
 pub mod params;

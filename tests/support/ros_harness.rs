@@ -400,6 +400,18 @@ impl Finished {
     }
 }
 
+/// The first message a `rostopic echo` printed (`stdout`), parsed as the YAML rostopic
+/// writes: never match its text, rostopic folds long strings over lines.
+///
+/// # Panics
+/// When the output is not YAML.
+#[must_use]
+pub fn first_echoed_message(stdout: &str) -> serde_norway::Value {
+    let first = stdout.split("\n---").next().unwrap_or_default();
+    serde_norway::from_str(first)
+        .unwrap_or_else(|e| panic!("rostopic output is not YAML ({e}): {stdout}"))
+}
+
 impl Peer {
     /// The OS process id.
     #[must_use]

@@ -4,7 +4,7 @@
 //! report. All decisions are in [`NodeCore`]; this file only moves messages.
 
 use std::sync::mpsc::{self, RecvTimeoutError};
-use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use super::core::{NodeCore, TickReport};
@@ -16,6 +16,7 @@ use crate::control::{ControlError, Mode};
 use crate::model::{Chain, RobotModel};
 use crate::ros::Stamp;
 use crate::ros::joint_state_cache::JointStateCache;
+use crate::ros::lock::lock;
 use crate::ros::msgs::{
     diagnostic_msgs, geometry_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
 };
@@ -124,12 +125,6 @@ impl Commands {
     fn zero(&self, n: usize) {
         self.send(&vec![0.0; n], [0.0; 3]);
     }
-}
-
-/// Locks `m`, also after a panic in another holder (the data stays usable: every
-/// writer leaves it consistent between statements).
-fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 /// Everything the node publishes, shared by the loop thread and the `/joint_states`
@@ -308,10 +303,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             let tf = Arc::clone(&tf);
             let throttle = Throttle::default();
             rosrust::subscribe(topic, 100, move |msg: tf2_msgs::TFMessage| {
-                let errors = tf
-                    .lock()
-                    .unwrap_or_else(PoisonError::into_inner)
-                    .insert_tf_message(&msg, is_static);
+                let errors = lock(&tf).insert_tf_message(&msg, is_static);
                 for e in errors {
                     if throttle.due() {
                         rosrust::ros_warn!("{topic}: {e}");

@@ -8,7 +8,7 @@
 //! (the true end effector's distance to the object, m and rad). Real time on the
 //! ROS clock; each step integrates the time since the previous one.
 
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use nalgebra::{Isometry3, Vector3};
@@ -18,6 +18,7 @@ use super::camera_view::ViewLimits;
 use super::world::{SimWorld, WorldConfig};
 use crate::model::{BaseKind, RobotConfig, RobotModel};
 use crate::ros::Stamp;
+use crate::ros::lock::lock;
 use crate::ros::msgs::{geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs};
 use crate::ros::node::NodeError;
 use crate::ros::node::settings::{SettingsError, isometry_from_xyz_rpy};
@@ -380,10 +381,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         let world = Arc::clone(&world);
         rosrust::subscribe("cmd_vel", 10, move |m: geometry_msgs::Twist| {
             let t = sim_time(now());
-            world
-                .lock()
-                .unwrap_or_else(PoisonError::into_inner)
-                .command_base([m.linear.x, m.linear.y, m.angular.z], t);
+            lock(&world).command_base([m.linear.x, m.linear.y, m.angular.z], t);
         })
         .map_err(|e| ros_err("cmd_vel", e))?
     };
@@ -395,10 +393,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             let topic = format!("{name}_velocity_controller/command");
             rosrust::subscribe(&topic, 10, move |m: std_msgs::Float64| {
                 let t = sim_time(now());
-                world
-                    .lock()
-                    .unwrap_or_else(PoisonError::into_inner)
-                    .command_joint(i, m.data, t);
+                lock(&world).command_joint(i, m.data, t);
             })
             .map_err(|e| ros_err(&topic, e))
         })
@@ -412,7 +407,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
                 rosrust::ros_warn!("~object_pose: not a valid pose");
                 return;
             };
-            let mut w = world.lock().unwrap_or_else(PoisonError::into_inner);
+            let mut w = lock(&world);
             let odom_t_object = if frame.is_empty() || frame == odom {
                 pose
             } else if frame == base {
@@ -426,9 +421,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         .map_err(|e| ros_err("~object_pose", e))?
     };
     let mut names: Vec<String> = chain.joint_names().map(str::to_owned).collect();
-    let camera_joints: Vec<String> = world
-        .lock()
-        .unwrap_or_else(PoisonError::into_inner)
+    let camera_joints: Vec<String> = lock(&world)
         .camera_joint_states()
         .map(|(n, _)| n.to_owned())
         .filter(|n| !names.contains(n))
@@ -465,7 +458,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         let stamp = now();
         let t = sim_time(stamp);
         let (positions, base, base_t_camera, seen, true_error) = {
-            let mut w = world.lock().unwrap_or_else(PoisonError::into_inner);
+            let mut w = lock(&world);
             w.step(t, (t - last).max(0.0));
             let seen = w.perceive(t);
             let mut positions = w.joint_positions().to_vec();
