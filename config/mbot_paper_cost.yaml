@@ -54,6 +54,27 @@ joint_velocity_max: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]         # rad/s
 base_velocity_min: [-1.1, -1.1, -2.0]  # ḃx, ḃy (m/s), ḃθ (rad/s): MBot base controller limits
 base_velocity_max: [1.1, 1.1, 2.0]
 
+# --- safety: acceleration limits (|v − v_prev| ≤ a·Δt each tick; .inf switches one off) ---
+# Cyton Gamma 1500 joints: 2.0 rad/s² each — the URDF's 1.0 rad/s velocity limit reached in
+# 0.5 s (10 ticks at 20 Hz). The Dynamixel MX servos can accelerate much harder unloaded;
+# this is the value for a smooth arm carrying a gripper and object, chosen with the
+# closed-loop experiments (success and time to goal unchanged against unlimited).
+joint_acceleration_limits: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0]
+base_acceleration_limits: [2.5, 2.5, 1.0]  # ax, ay (m/s²), aθ (rad/s²): MBot base controller limits
+max_linear_acceleration: 0.5          # end effector: tracked speed ramps up by a·Δt per tick and brakes as √(2·a·‖e_p‖) (m/s²)
+max_angular_acceleration: 1.5         # the same for the orientation (rad/s²)
+
+# --- safety: singularities ---
+singularity_threshold: 0.04           # ε: below this σ_min of the arm Jacobian the damping grows
+singularity_damping: 0.05             # ρ₁: extra damping at σ_min = 0 (ρ = damping + ρ₁(1 − (σ/ε)²))
+
+# --- safety: collision avoidance (velocity dampers) ---
+self_collision: true                  # keep the arm out of the robot's own body (URDF <collision>)
+collision_safety_distance: 0.02       # d_safe (m): no pair of bodies gets closer
+collision_detection_distance: 0.2     # d_detect (m): pairs nearer than this get a damper row
+collision_damper_gain: 0.4            # ξ (m/s): approach speed allowed at d_detect, 0 at d_safe
+collision_max_pairs: 16               # damper rows per tick (the nearest pairs)
+
 # --- success / servo layer ---
 position_tolerance: 0.01              # goal reached below this position error (m)
 orientation_tolerance: 0.05           # and below this rotation angle (rad)

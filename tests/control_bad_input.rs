@@ -108,7 +108,7 @@ fn unreachable_and_extreme_goals_give_bounded_finite_commands() {
             let g = Isometry3::from_parts(goal, UnitQuaternion::from_euler_angles(3.0, -1.0, 2.0));
             let out = ctl.tick(&q, &g, None).clone();
             assert!(out.status.is_ok(), "{mode:?} {goal:?}: {:?}", out.status);
-            let bounds = ctl.velocity_bounds(&q);
+            let bounds = ctl.velocity_bounds();
             for (v, (lo, hi)) in out.joint_velocities.iter().zip(&bounds) {
                 assert!(v.is_finite() && *v >= *lo && *v <= *hi);
             }

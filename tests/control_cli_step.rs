@@ -15,14 +15,65 @@ fn step(args: &[&str]) -> std::process::Output {
         .expect("run binary")
 }
 
+/// `config/mbot.yaml` without the end effector's Cartesian ramp (a deadbeat first tick).
+fn deadbeat_config(dir: &tempfile::TempDir) -> String {
+    let text = std::fs::read_to_string(CONFIG)
+        .unwrap()
+        .replace(
+            "urdf_file: ../robots/mbot.urdf",
+            &format!("urdf_file: {}/robots/mbot.urdf", env!("CARGO_MANIFEST_DIR")),
+        )
+        .replace(
+            "max_linear_acceleration: 0.5",
+            "max_linear_acceleration: .inf",
+        )
+        .replace(
+            "max_angular_acceleration: 1.5",
+            "max_angular_acceleration: .inf",
+        );
+    let path = dir.path().join("deadbeat.yaml");
+    std::fs::write(&path, text).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn a_tick_from_rest_starts_with_the_arm() {
+    // From rest the Cartesian ramp asks for 0.5 m/s² × Δt of end-effector speed: the arm
+    // alone gives it, the base (L1 weights) stays still even for a far goal.
+    let out = step(&[
+        "--config",
+        CONFIG,
+        "--q",
+        PREGRASP,
+        "--goal",
+        "1.2,0.0,0.5,0,0.7071068,0,0.7071068",
+        "--mode",
+        "arm_base",
+    ]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let b = v["base_velocity"].as_array().unwrap();
+    assert!(b.iter().all(|x| x.as_f64().unwrap().abs() < 1e-6), "{b:?}");
+    let jv = v["joint_velocities"].as_array().unwrap();
+    let dt = 1.0 / 20.0;
+    // No joint changes by more than its acceleration limit (2 rad/s²) × Δt from rest.
+    assert!(
+        jv.iter()
+            .all(|x| x.as_f64().unwrap().abs() <= 2.0 * dt + 1e-9)
+    );
+    assert!(jv.iter().any(|x| x.as_f64().unwrap().abs() > 1e-3));
+}
+
 #[test]
 fn step_prints_one_json_tick() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = deadbeat_config(&dir);
     for (mode, goal) in [
         ("arm", "0.45,0.1,0.6,0,0.7071068,0,0.7071068"),
         ("arm_base", "1.2,0.0,0.5,0,0.7071068,0,0.7071068"),
     ] {
         let out = step(&[
-            "--config", CONFIG, "--q", PREGRASP, "--goal", goal, "--mode", mode,
+            "--config", &config, "--q", PREGRASP, "--goal", goal, "--mode", mode,
         ]);
         assert!(
             out.status.success(),

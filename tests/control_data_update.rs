@@ -47,6 +47,9 @@ fn updated_solver_matches_fresh_solver_along_a_trajectory() {
                 random_q(&chain, &mut rng, 0.02)
             };
             for _ in 0..60 {
+                // The same previous command (the acceleration rows' reference) for both.
+                let prev = a.previous_command().to_vec();
+                assert!(b.set_previous_command(&prev));
                 let oa = a.tick(&q, &goal, None).clone();
                 let ob = b.tick(&q, &goal, None).clone();
                 assert!(

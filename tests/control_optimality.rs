@@ -43,7 +43,17 @@ fn cost(ctl: &Controller, q: &[f64], goal: &Isometry3<f64>, v: &[f64]) -> Option
         let jv: f64 = (0..v.len()).map(|c| j[(k, c)] * v[c]).sum();
         f += w6[k] * (e[k] - jv * dt).powi(2);
     }
-    f += p.damping * dt * dt * v.iter().map(|x| x * x).sum::<f64>();
+    // The damping of the tick: `damping`, raised near singularities by the schedule of
+    // `singularity_threshold` / `singularity_damping` (recomputed from the reported σ_min).
+    let out = ctl.output();
+    let eps = p.singularity_threshold;
+    let rho = if out.sigma_min < eps {
+        p.damping + p.singularity_damping * (1.0 - (out.sigma_min / eps).powi(2))
+    } else {
+        p.damping
+    };
+    assert!((rho - out.damping).abs() <= 1e-15 * rho.max(1.0));
+    f += rho * dt * dt * v.iter().map(|x| x * x).sum::<f64>();
     f += p.posture_weight
         * (0..n)
             .map(|i| (q[i] + v[i] * dt - p.posture[i]).powi(2))
@@ -68,11 +78,25 @@ fn cost(ctl: &Controller, q: &[f64], goal: &Isometry3<f64>, v: &[f64]) -> Option
         if next <= l.lower || next >= l.upper {
             return None;
         }
+        // The C¹ barrier (`joint_limit_barrier_smooth`): −λ ln s + λ s/s_L + β.
+        let smooth = |s: f64, width: f64| {
+            if p.joint_limit_barrier_smooth {
+                p.joint_limit_lambda * s / width
+            } else {
+                0.0
+            }
+        };
         if q[i] < p.joint_repulsion_low[i] {
-            f += -p.joint_limit_lambda * (next - l.lower).ln() + p.joint_limit_beta;
+            let s = next - l.lower;
+            f += -p.joint_limit_lambda * s.ln()
+                + smooth(s, p.joint_repulsion_low[i] - l.lower)
+                + p.joint_limit_beta;
         }
         if q[i] > p.joint_repulsion_high[i] {
-            f += -p.joint_limit_lambda * (l.upper - next).ln() + p.joint_limit_beta;
+            let s = l.upper - next;
+            f += -p.joint_limit_lambda * s.ln()
+                + smooth(s, l.upper - p.joint_repulsion_high[i])
+                + p.joint_limit_beta;
         }
     }
     if p.mode == Mode::ArmBase {
@@ -143,7 +167,13 @@ fn no_random_feasible_perturbation_has_lower_cost() {
                 "{f0} vs {:?}",
                 out.cost_terms
             );
-            let bounds = ctl.velocity_bounds(&q);
+            // The feasible box: velocity/position bounds ∩ the acceleration box.
+            let bounds: Vec<(f64, f64)> = ctl
+                .velocity_bounds()
+                .into_iter()
+                .zip(ctl.acceleration_bounds())
+                .map(|((lo, hi), acc)| acc.map_or((lo, hi), |(l, u)| (l.max(lo), u.min(hi))))
+                .collect();
             let mut tried = 0;
             for k in 0..400 {
                 let scale = [1e-1, 1e-2, 1e-3, 1e-4][k % 4];

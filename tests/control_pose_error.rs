@@ -65,6 +65,9 @@ fn log_error_converges_faster_than_quaternion_error_for_a_large_rotation() {
         p.max_angular_speed = 100.0;
         p.joint_velocity_min = vec![-100.0; 7];
         p.joint_velocity_max = vec![100.0; 7];
+        // … and no acceleration limits or Cartesian ramp: one deadbeat tick.
+        p.joint_acceleration_limits = vec![f64::INFINITY; 7];
+        p.max_angular_acceleration = f64::INFINITY;
         let dt = p.dt();
         let mut ctl = Controller::new(chain.clone(), p).unwrap();
         let out = ctl.tick(&q0, &goal, None);

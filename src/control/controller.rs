@@ -4,12 +4,14 @@ use std::time::Instant;
 
 use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion};
 
+use super::bounds::{VariableBounds, compute_bounds};
+use super::collision_rows::DamperRows;
 use super::pose_error::{is_valid_pose, pose_error};
 use super::posture::PosturePlanner;
 use super::problem::{
-    ConicProblem, LIMIT_CLEARANCE, Layout, TickData, heading_linearisation, variable_bounds,
-    velocity_weight, zone,
+    ConicProblem, LIMIT_CLEARANCE, Layout, TickData, heading_linearisation, velocity_weight, zone,
 };
+use super::singularity::{damping_at, singular_measures};
 use super::{ControlError, ControlParams, CostTerms, Mode, TickInput, TickOutput, TickStatus};
 use crate::kinematics::{ChainWorkspace, ExtendedJacobian, compute_jacobian};
 use crate::model::{BaseKind, Chain, PositionLimits};
@@ -47,6 +49,37 @@ pub struct Controller {
     /// The posture target and weight of the last tick.
     posture_target: Vec<f64>,
     posture_weight: f64,
+    /// The previous command in decision order (what the acceleration rows are relative to).
+    v_prev: Vec<f64>,
+    /// Scratch: this tick's bounds per decision variable.
+    bounds: Vec<VariableBounds>,
+    /// This tick's collision damper rows.
+    dampers: DamperRows,
+    /// The damping ρ of the last tick.
+    damping: f64,
+    /// Whether the last tick was a braking tick ([`Self::tick_stop`]).
+    braking: bool,
+    /// Linear (m/s) and angular (rad/s) speed of the error tracked in the last tick: the
+    /// Cartesian ramp's state (the tracked speed grows by at most `a·Δt` per tick).
+    tracked_speed: [f64; 2],
+}
+
+/// The damping ρ of a braking tick's joint-space objective `ρ‖vΔt‖²` (its only term
+/// besides the L1 weights and the barriers): unit size keeps the program well scaled.
+const BRAKING_DAMPING: f64 = 1.0;
+
+/// What a tick tracks.
+#[derive(Debug, Clone, Copy)]
+enum Target<'a> {
+    /// A goal pose (base frame), the end effector optionally measured from outside.
+    Pose {
+        goal: &'a Isometry3<f64>,
+        ee_override: Option<&'a Isometry3<f64>>,
+    },
+    /// An end-effector twist `[v (m/s); ω (rad/s)]` in the base frame.
+    Twist([f64; 6]),
+    /// Come to rest as fast as the acceleration limits allow (every safety row active).
+    Stop,
 }
 
 /// The conic program of the last tick and its solution, for checks outside Clarabel
@@ -101,10 +134,18 @@ impl Controller {
         } else {
             active_barriers(&params, &limited, &q0)
         };
-        let problem = ConicProblem::new(&chain, &params, &barriers);
+        let n_dampers = 0;
+        let problem = ConicProblem::new(&chain, &params, &barriers, n_dampers);
         let planner = PosturePlanner::new(&chain, &params);
-        let fallback = ConicProblem::without_barriers(&chain, &params);
+        let fallback = ConicProblem::without_barriers(&chain, &params, n_dampers);
+        let nv = problem.layout.nv;
         let mut c = Self {
+            v_prev: vec![0.0; nv],
+            bounds: vec![VariableBounds::default(); nv],
+            dampers: DamperRows::new(nv, n_dampers),
+            damping: params.damping,
+            braking: false,
+            tracked_speed: [0.0; 2],
             fallback,
             used_fallback: false,
             planner,
@@ -127,6 +168,15 @@ impl Controller {
         let p = pose.translation.vector;
         c.ext.update(jac, &p)?;
         let err = [0.0; 6];
+        compute_bounds(
+            &c.problem.layout,
+            &c.params,
+            &c.limits,
+            &q0,
+            &c.v_prev,
+            false,
+            &mut c.bounds,
+        );
         let data = TickData {
             jacobian: c.ext.matrix(),
             error: &err,
@@ -134,15 +184,18 @@ impl Controller {
             goal_xy: [p.x, p.y],
             posture: &c.posture_target,
             posture_weight: c.posture_weight,
-            base_locked: false,
             base_target: None,
+            bounds: &c.bounds,
+            damping: c.params.damping,
+            braking: false,
+            dampers: &c.dampers,
         };
         c.problem.fill(&c.limits, &c.params, &data);
         c.problem.build_solver().map_err(ControlError::Solver)?;
         Ok(c)
     }
 
-    /// One control tick.
+    /// One control tick toward a goal pose.
     ///
     /// * `q`: joint positions in chain order (rad or m);
     /// * `goal`: the goal pose of the end effector in the base (chain root) frame;
@@ -150,36 +203,96 @@ impl Controller {
     ///   from outside (e.g. an end-effector marker); `None` uses FK at `q`. The Jacobian
     ///   always comes from `q`.
     ///
+    /// The command differs from the previous one ([`Self::previous_command`]) by at most
+    /// `a·Δt` per variable unless a safety row needed more (reported in
+    /// [`TickOutput::acceleration_conflict`]).
+    ///
     /// Never panics: bad inputs and solver failures give a zero command and an error
-    /// [`TickStatus`]. Allocates nothing in kinematics or in the problem data; a rebuild
-    /// (see [`Controller`]) allocates, and Clarabel's solve may allocate a little internally.
+    /// [`TickStatus`] (and the next tick accelerates from rest). Allocates nothing in
+    /// kinematics or in the problem data; a rebuild (see [`Controller`]) allocates, and
+    /// Clarabel's solve may allocate a little internally.
     pub fn tick(
         &mut self,
         q: &[f64],
         goal: &Isometry3<f64>,
         ee_override: Option<&Isometry3<f64>>,
     ) -> &TickOutput {
+        self.run(q, Target::Pose { goal, ee_override })
+    }
+
+    /// One control tick toward an end-effector velocity: `twist = [v (m/s); ω (rad/s)]`
+    /// of the end effector in the base frame (clamped to `max_linear_speed` and
+    /// `max_angular_speed`). The tracking term becomes `‖twist·Δt − J_ext v Δt‖²`; every
+    /// barrier, bound, acceleration and collision row applies as in [`Self::tick`].
+    pub fn tick_twist(&mut self, q: &[f64], twist: &[f64; 6]) -> &TickOutput {
+        self.run(q, Target::Twist(*twist))
+    }
+
+    /// One tick of braking: the command closest to rest that the acceleration limits
+    /// allow, with the joint-limit and collision rows still active (a ramp-down at
+    /// `e_success` or `e_stop`). [`TickOutput::at_rest`] says when it has reached zero.
+    pub fn tick_stop(&mut self, q: &[f64]) -> &TickOutput {
+        self.run(q, Target::Stop)
+    }
+
+    /// The previous command in decision order (`[q̇…, base…]`, see [`Self::decision_dof`]):
+    /// the acceleration rows of the next tick are relative to it.
+    pub fn previous_command(&self) -> &[f64] {
+        &self.v_prev
+    }
+
+    /// Sets the previous command (decision order) — e.g. to what was actually published
+    /// when a layer above the controller replaced its command. Entries that are not
+    /// finite are taken as 0; a wrong length leaves it unchanged and returns false.
+    pub fn set_previous_command(&mut self, v: &[f64]) -> bool {
+        if v.len() != self.v_prev.len() {
+            return false;
+        }
+        for (p, x) in self.v_prev.iter_mut().zip(v) {
+            *p = if x.is_finite() { *x } else { 0.0 };
+        }
+        true
+    }
+
+    /// The robot was stopped outside the controller (a zero command was published):
+    /// the next tick accelerates from rest.
+    pub fn reset_motion(&mut self) {
+        self.v_prev.iter_mut().for_each(|v| *v = 0.0);
+        self.tracked_speed = [0.0; 2];
+    }
+
+    fn run(&mut self, q: &[f64], target: Target<'_>) -> &TickOutput {
         let start = Instant::now();
-        let status = self.tick_inner(q, goal, ee_override);
+        let status = self.tick_inner(q, target);
         if status.is_ok() {
             self.out.status = status;
         } else {
             self.out.zero_command(status);
+            self.tracked_speed = [0.0; 2];
         }
+        // The next tick's acceleration rows start from what was commanded.
+        let n = self.chain.dof();
+        self.v_prev[..n].copy_from_slice(&self.out.joint_velocities);
+        for (k, var) in self.problem.layout.base_vars.iter().enumerate() {
+            if let Some(var) = var {
+                self.v_prev[*var] = self.out.base_velocity[k];
+            }
+        }
+        self.out.at_rest = self.v_prev.iter().all(|v| *v == 0.0);
         self.out.tick_time = start.elapsed();
         &self.out
     }
 
-    fn tick_inner(
-        &mut self,
-        q: &[f64],
-        goal: &Isometry3<f64>,
-        ee_override: Option<&Isometry3<f64>>,
-    ) -> TickStatus {
+    fn tick_inner(&mut self, q: &[f64], target: Target<'_>) -> TickStatus {
         let n = self.chain.dof();
         self.out.cost_terms = CostTerms::default();
         self.out.iterations = 0;
         self.out.solve_time = Default::default();
+        self.out.acceleration_conflict = false;
+        self.out.acceleration_relaxation = 0.0;
+        self.out.collision_rows = 0;
+        self.out.collision_rows_dropped = 0;
+        self.out.limiting_collision_row = None;
         if q.len() != n {
             return TickStatus::WrongInputLength {
                 input: TickInput::JointPositions,
@@ -192,17 +305,27 @@ impl Controller {
                 input: TickInput::JointPositions,
             };
         }
-        if !is_valid_pose(goal) {
-            return TickStatus::NonFiniteInput {
-                input: TickInput::Goal,
-            };
-        }
-        if let Some(ee) = ee_override {
-            if !is_valid_pose(ee) {
-                return TickStatus::NonFiniteInput {
-                    input: TickInput::EndEffector,
-                };
+        match target {
+            Target::Pose { goal, ee_override } => {
+                if !is_valid_pose(goal) {
+                    return TickStatus::NonFiniteInput {
+                        input: TickInput::Goal,
+                    };
+                }
+                if ee_override.is_some_and(|ee| !is_valid_pose(ee)) {
+                    return TickStatus::NonFiniteInput {
+                        input: TickInput::EndEffector,
+                    };
+                }
             }
+            Target::Twist(t) => {
+                if t.iter().any(|v| !v.is_finite()) {
+                    return TickStatus::NonFiniteInput {
+                        input: TickInput::Twist,
+                    };
+                }
+            }
+            Target::Stop => {}
         }
         let Ok((pose, jac)) = compute_jacobian(&self.chain, &mut self.ws, q) else {
             return TickStatus::NonFiniteInput {
@@ -214,40 +337,89 @@ impl Controller {
             Translation3::from(p),
             UnitQuaternion::from_rotation_matrix(&pose.rotation),
         );
+        let (sigma_min, manipulability) = singular_measures(jac, n);
+        self.out.sigma_min = sigma_min;
+        self.out.manipulability = manipulability;
+        self.damping = damping_at(&self.params, sigma_min);
+        self.out.damping = self.damping;
         if self.ext.update(jac, &p).is_err() {
             return TickStatus::SolverSetupFailed;
         }
-        let current = ee_override.unwrap_or(&fk);
-        let (e, angle) = pose_error(goal, current, self.params.orientation_error);
-        self.out.pose_error = e;
-        let pos_norm = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
-        let rot_norm = (e[3] * e[3] + e[4] * e[4] + e[5] * e[5]).sqrt();
-        self.out.position_error_norm = pos_norm;
-        self.out.orientation_error_norm = angle;
-        self.out.within_tolerance = pos_norm <= self.params.position_tolerance
-            && angle <= self.params.orientation_tolerance;
-
-        // The error tracked this tick, clamped to what the end effector may do in Δt.
         let dt = self.params.dt();
-        let sp = (self.params.max_linear_speed * dt / pos_norm.max(1e-300)).min(1.0);
-        let sr = (self.params.max_angular_speed * dt / rot_norm.max(1e-300)).min(1.0);
-        for k in 0..3 {
-            self.tracked_error[k] = e[k] * sp;
-            self.tracked_error[k + 3] = e[k + 3] * sr;
+        self.q_last.copy_from_slice(q);
+        match target {
+            Target::Pose { goal, ee_override } => {
+                let current = ee_override.unwrap_or(&fk);
+                let (e, angle) = pose_error(goal, current, self.params.orientation_error);
+                self.out.pose_error = e;
+                let pos_norm = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+                let rot_norm = (e[3] * e[3] + e[4] * e[4] + e[5] * e[5]).sqrt();
+                self.out.position_error_norm = pos_norm;
+                self.out.orientation_error_norm = angle;
+                self.out.within_tolerance = pos_norm <= self.params.position_tolerance
+                    && angle <= self.params.orientation_tolerance;
+                // The error tracked this tick, clamped to what the end effector may do in
+                // Δt: a trapezoid of speed — ramping up from the previous command's
+                // end-effector speed, braking as √(2·a·‖e‖) into the goal.
+                let [lin_prev, ang_prev] = self.tracked_speed;
+                let (a_lin, a_ang) = (
+                    self.params.max_linear_acceleration,
+                    self.params.max_angular_acceleration,
+                );
+                let lin = self
+                    .params
+                    .max_linear_speed
+                    .min((2.0 * a_lin * pos_norm).sqrt())
+                    .min(lin_prev + a_lin * dt);
+                let ang = self
+                    .params
+                    .max_angular_speed
+                    .min((2.0 * a_ang * rot_norm).sqrt())
+                    .min(ang_prev + a_ang * dt);
+                let sp = (lin * dt / pos_norm.max(1e-300)).min(1.0);
+                let sr = (ang * dt / rot_norm.max(1e-300)).min(1.0);
+                self.tracked_speed = [pos_norm * sp / dt, rot_norm * sr / dt];
+                for k in 0..3 {
+                    self.tracked_error[k] = e[k] * sp;
+                    self.tracked_error[k + 3] = e[k + 3] * sr;
+                }
+                let gt = goal.translation.vector;
+                self.goal_xy = [gt.x, gt.y];
+                let (target, weight) =
+                    self.planner
+                        .update(&self.params, q, goal, (pos_norm, angle));
+                self.posture_target.copy_from_slice(target);
+                self.posture_weight = weight;
+            }
+            Target::Twist(_) | Target::Stop => {
+                let twist = match target {
+                    Target::Twist(t) => t,
+                    _ => [0.0; 6],
+                };
+                let lin = (twist[0].powi(2) + twist[1].powi(2) + twist[2].powi(2)).sqrt();
+                let ang = (twist[3].powi(2) + twist[4].powi(2) + twist[5].powi(2)).sqrt();
+                let sp = (self.params.max_linear_speed / lin.max(1e-300)).min(1.0);
+                let sr = (self.params.max_angular_speed / ang.max(1e-300)).min(1.0);
+                self.tracked_speed = [lin * sp, ang * sr];
+                for k in 0..3 {
+                    self.tracked_error[k] = twist[k] * sp * dt;
+                    self.tracked_error[k + 3] = twist[k + 3] * sr * dt;
+                }
+                self.out.pose_error = [0.0; 6];
+                self.out.position_error_norm = 0.0;
+                self.out.orientation_error_norm = 0.0;
+                self.out.within_tolerance = false;
+                // The heading barrier keeps the end effector (not a goal) in front.
+                self.goal_xy = [p.x, p.y];
+                // No posture pull while jogging or braking: only the commanded motion.
+                self.posture_weight = 0.0;
+            }
         }
-        let gt = goal.translation.vector;
-        self.goal_xy = [gt.x, gt.y];
         self.out.heading_deg = if self.params.mode == Mode::ArmBase {
             heading_linearisation(&self.params, self.goal_xy).0
         } else {
             0.0
         };
-        self.q_last.copy_from_slice(q);
-        let (target, weight) = self
-            .planner
-            .update(&self.params, q, goal, (pos_norm, angle));
-        self.posture_target.copy_from_slice(target);
-        self.posture_weight = weight;
         if !self.params.solver_fixed_structure {
             self.barriers.clear();
             for &j in &self.limited {
@@ -261,10 +433,41 @@ impl Controller {
             }
             if self.barriers != self.problem.layout.barriers {
                 // The set of joints in their repulsion zones changed: new structure.
-                self.problem = ConicProblem::new(&self.chain, &self.params, &self.barriers);
+                self.problem = ConicProblem::new(
+                    &self.chain,
+                    &self.params,
+                    &self.barriers,
+                    self.dampers.capacity(),
+                );
             }
         }
 
+        let posing = matches!(target, Target::Pose { .. });
+        self.braking = matches!(target, Target::Stop);
+        if self.braking {
+            self.damping = BRAKING_DAMPING;
+        }
+        self.out.damping = self.damping;
+        // An arm-only plan reaches the goal with the arm alone: the base comes to rest
+        // meanwhile; a whole-body plan pulls the base toward its planned pose.
+        let base_locked = posing && self.planner.locks_base();
+        let base_target = if posing {
+            self.planner.base_target()
+        } else {
+            None
+        };
+        compute_bounds(
+            &self.problem.layout,
+            &self.params,
+            &self.limits,
+            q,
+            &self.v_prev,
+            base_locked,
+            &mut self.bounds,
+        );
+        self.out.acceleration_conflict = self.bounds.iter().any(|b| b.conflict);
+        self.out.collision_rows = self.dampers.len();
+        self.out.collision_rows_dropped = self.dampers.dropped();
         let data = TickData {
             jacobian: self.ext.matrix(),
             error: &self.tracked_error,
@@ -272,10 +475,11 @@ impl Controller {
             goal_xy: self.goal_xy,
             posture: &self.posture_target,
             posture_weight: self.posture_weight,
-            // An arm-only plan reaches the goal with the arm alone: the base waits
-            // meanwhile; a whole-body plan pulls the base toward its planned pose.
-            base_locked: self.planner.locks_base(),
-            base_target: self.planner.base_target(),
+            base_target,
+            bounds: &self.bounds,
+            damping: self.damping,
+            braking: self.braking,
+            dampers: &self.dampers,
         };
         self.problem.fill(&self.limits, &self.params, &data);
         let (mut status, mut iterations, mut solve_time) = self.problem.solve();
@@ -308,12 +512,18 @@ impl Controller {
         let Some((x, _, _)) = problem.solution() else {
             return TickStatus::SolverSetupFailed;
         };
-        let nv = problem.layout.nv;
+        let layout = &problem.layout;
+        let nv = layout.nv;
         if x[..nv].iter().any(|v| !v.is_finite()) {
             return TickStatus::NonFiniteSolution;
         }
+        // The acceleration rows' relaxation (0 unless a safety row needed more).
+        let relax = layout.relax.map_or(0.0, |r| x[r].max(0.0));
+        // Below this the relaxation is the solver's tolerance, not a conflict.
+        let relax = if relax < 1e-6 { 0.0 } else { relax };
+        self.out.acceleration_relaxation = relax;
+        self.out.acceleration_conflict |= relax > 0.0;
         // Copy out, clamped to the bounds (they hold at the solution up to the tolerance).
-        let layout = &self.problem.layout;
         for (i, (out, xi)) in self
             .out
             .joint_velocities
@@ -321,29 +531,37 @@ impl Controller {
             .zip(&x[..n])
             .enumerate()
         {
-            let (lo, hi) = variable_bounds(
-                layout,
-                &self.params,
-                &self.limits,
-                q,
-                i,
-                self.planner.locks_base(),
-            );
-            *out = xi.clamp(lo, hi);
+            *out = self.bounds[i].clamp(*xi, relax);
         }
         self.out.base_velocity = [0.0; 3];
         for (k, var) in layout.base_vars.iter().enumerate() {
             if let Some(var) = var {
-                let (lo, hi) = variable_bounds(
-                    layout,
-                    &self.params,
-                    &self.limits,
-                    q,
-                    *var,
-                    self.planner.locks_base(),
-                );
-                self.out.base_velocity[k] = x[*var].clamp(lo, hi);
+                self.out.base_velocity[k] = self.bounds[*var].clamp(x[*var], relax);
             }
+        }
+        if self.braking {
+            // What separates a braking command from the slowest speed its box allows
+            // (0 once in reach) is the solver's tolerance: snap to it.
+            for (i, x) in self.out.joint_velocities.iter_mut().enumerate() {
+                let rest = self.bounds[i].clamp(0.0, relax);
+                if (*x - rest).abs() < 1e-6 {
+                    *x = rest;
+                }
+            }
+            for (k, var) in layout.base_vars.iter().enumerate() {
+                if let Some(var) = var {
+                    let rest = self.bounds[*var].clamp(0.0, relax);
+                    let x = &mut self.out.base_velocity[k];
+                    if (*x - rest).abs() < 1e-6 {
+                        *x = rest;
+                    }
+                }
+            }
+        }
+        let mut v = [0.0; 16];
+        if nv <= v.len() {
+            self.fill_v(&mut v[..nv]);
+            self.out.limiting_collision_row = self.dampers.active_at(&v[..nv], 1e-6);
         }
         self.out.cost_terms = self.cost_of_output();
         status
@@ -381,7 +599,8 @@ impl Controller {
         let layout = &self.problem.layout;
         let dt = p.dt();
         let j = self.ext.matrix();
-        let w6 = p.pose_error_weights();
+        let tracking = if self.braking { 0.0 } else { 1.0 };
+        let w6 = p.pose_error_weights().map(|w| w * tracking);
         let mut t = CostTerms::default();
         for k in 0..6 {
             let mut jv = 0.0;
@@ -391,7 +610,7 @@ impl Controller {
             let r = self.tracked_error[k] - jv * dt;
             t.tracking += w6[k] * r * r;
         }
-        t.damping = p.damping * dt * dt * v.iter().map(|x| x * x).sum::<f64>();
+        t.damping = self.damping * dt * dt * v.iter().map(|x| x * x).sum::<f64>();
         if self.posture_weight > 0.0 {
             t.posture = self.posture_weight
                 * (0..layout.n)
@@ -415,21 +634,34 @@ impl Controller {
             let qe =
                 self.q_last[jj].clamp(lim.lower + LIMIT_CLEARANCE, lim.upper - LIMIT_CLEARANCE);
             let (lo, hi) = zone(p, jj, self.q_last[jj]);
-            let barrier = |s: f64| {
-                if s > 0.0 {
-                    -p.joint_limit_lambda * s.ln() + p.joint_limit_beta
-                } else {
-                    f64::INFINITY
+            if self.braking {
+                continue;
+            }
+            let barrier = |s: f64, width: f64| {
+                if s <= 0.0 {
+                    return f64::INFINITY;
                 }
+                let smooth = if p.joint_limit_barrier_smooth {
+                    p.joint_limit_lambda * s / width.max(LIMIT_CLEARANCE)
+                } else {
+                    0.0
+                };
+                -p.joint_limit_lambda * s.ln() + smooth + p.joint_limit_beta
             };
             if lo {
-                t.joint_limits += barrier(qe - lim.lower + dt * v[jj]);
+                t.joint_limits += barrier(
+                    qe - lim.lower + dt * v[jj],
+                    p.joint_repulsion_low[jj] - lim.lower,
+                );
             }
             if hi {
-                t.joint_limits += barrier(lim.upper - qe - dt * v[jj]);
+                t.joint_limits += barrier(
+                    lim.upper - qe - dt * v[jj],
+                    lim.upper - p.joint_repulsion_high[jj],
+                );
             }
         }
-        if layout.heading {
+        if layout.heading && !self.braking {
             let (g0, g) = heading_linearisation(p, self.goal_xy);
             let mut gamma = g0;
             for (k, var) in layout.base_vars.iter().enumerate() {
@@ -484,22 +716,21 @@ impl Controller {
         &self.tracked_error
     }
 
-    /// The velocity bounds `(lo, hi)` of each decision variable at joint positions `q`
-    /// (parameter bounds; outward motion closed for a joint at or beyond a limit; base
-    /// bounds 0 while an arm-only IK plan is followed).
-    /// `q` must have one value per joint.
-    pub fn velocity_bounds(&self, q: &[f64]) -> Vec<(f64, f64)> {
-        (0..self.problem.layout.nv)
-            .map(|i| {
-                variable_bounds(
-                    &self.problem.layout,
-                    &self.params,
-                    &self.limits,
-                    q,
-                    i,
-                    self.planner.locks_base(),
-                )
-            })
+    /// The hard velocity bounds `(lo, hi)` of each decision variable in the last tick
+    /// (parameter bounds; outward motion closed for a joint at or beyond a limit and
+    /// limited to what can still brake before it; base bounds 0 while an arm-only IK plan
+    /// is followed without base acceleration limits).
+    pub fn velocity_bounds(&self) -> Vec<(f64, f64)> {
+        self.bounds.iter().map(|b| (b.lo, b.hi)).collect()
+    }
+
+    /// The acceleration box `(l, u)` of each decision variable in the last tick:
+    /// `[v_prev − aΔt, v_prev + aΔt]` moved inside the hard bounds; `None` for a
+    /// variable without an acceleration limit.
+    pub fn acceleration_bounds(&self) -> Vec<Option<(f64, f64)>> {
+        self.bounds
+            .iter()
+            .map(|b| b.accel.map(|(l, u, _)| (l, u)))
             .collect()
     }
 

@@ -16,7 +16,29 @@
 //! + Σ_{i: qᵢ > q_Hᵢ} −λ ln(q_maxᵢ − qᵢ − q̇ᵢΔt) + β      P, eq. 2 (high zone)
 //! + −λ_b ln(180 − |γ₀ + gᵀ ḃ|) + β_b            B(γ), eq. 6–7, arm_base mode only
 //! subject to  v_min ≤ v ≤ v_max,  q_min + c ≤ q + q̇ Δt ≤ q_max − c,
+//!             |v − v_prev| ≤ a·Δt (1 + r), r ≥ 0       acceleration rows (+ κ·M·r in the cost)
+//!             rₖᵀ v ≥ −ξ·max(dₖ − d_safe, 0)/(d_detect − d_safe)   collision dampers
 //! ```
+//!
+//! The safety rows (beyond the paper; all linear, so the program stays one conic solve):
+//!
+//! * **acceleration** (`src/control/bounds.rs`): `v_prev` is the last
+//!   command; the acceleration box is moved inside the hard velocity/position box when
+//!   they do not overlap (the position limit wins), and the hard box also keeps every
+//!   joint able to brake before its limit. The relaxation `r` (exact penalty, weight
+//!   `M`) lets a collision row win over the acceleration limits, so the program is never
+//!   infeasible (`v = 0` always satisfies the hard rows); a tick that needed either says
+//!   so in [`TickOutput::acceleration_conflict`];
+//! * **collision** (`src/control/collision_rows.rs`): velocity dampers on the distance
+//!   rate of each close pair of bodies ([`DamperRows`]);
+//! * **singularity** (`src/control/singularity.rs`): the damping ρ grows smoothly as the
+//!   arm Jacobian's smallest singular value falls below `singularity_threshold`.
+//!
+//! The tracked error is also clamped to the approach-braking profile `√(2·a_dec·‖e‖)·Δt`
+//! (`max_linear_acceleration`, `max_angular_acceleration`), so the command slows down
+//! over the last centimetres within the acceleration limits. [`Controller::tick_twist`]
+//! tracks an end-effector velocity instead of a pose, and [`Controller::tick_stop`]
+//! brakes to rest with every safety row active.
 //!
 //! where `e` is the pose error of the goal against the current end effector, both in the
 //! current base frame ([`pose_error`]), clamped per tick to `max_linear_speed·Δt` (m) and
@@ -34,16 +56,19 @@
 //!   min ½ xᵀ P x + qᵀ x   s.t.  A x + s = b,  s ∈ K = R₊^{m_lin} × K_exp × … × K_exp
 //! ```
 //!
-//! with `x = [v (nv), a (one per vᵢ with wᵢ > 0), t (one per barrier cone), h, t_b]`
-//! (`h, t_b` only in arm_base mode), the objective multiplied by `κ = 1/Δt²` (same
+//! with `x = [v (nv), a (one per vᵢ with wᵢ > 0), t (one per barrier cone), h, t_b, r]`
+//! (`h, t_b` only in arm_base mode, `r` only with acceleration limits), the objective multiplied by `κ = 1/Δt²` (same
 //! minimiser, data near unit size for the absolute tolerances) and constants dropped:
 //!
 //! * `P = 2 (J_extᵀ W J_ext + ρ I + μ I_arm)` on the v-block, 0 elsewhere;
 //! * `q_v = −(2/Δt) J_extᵀ W e + (2μ/Δt)(q − q_posture)`, `q_a = κ w`, `q_t = κ λ`,
-//!   `q_h = 0`, `q_tb = κ λ_b`;
+//!   `q_h = 0`, `q_tb = κ λ_b`, `q_r = κ M`;
 //! * nonnegative rows: `v ≤ v_max`, `−v ≤ −v_min` (both tightened by the limits), per
 //!   weighted variable `v − a ≤ 0`, `−v − a ≤ 0` (so `a ≥ |v|`) and `a ≤ max|v_bound|`,
-//!   and `gᵀḃ − h ≤ −γ₀`, `−gᵀḃ − h ≤ γ₀` (`h ≥ |γ|`);
+//!   `gᵀḃ − h ≤ −γ₀`, `−gᵀḃ − h ≤ γ₀` (`h ≥ |γ|`), per variable with an acceleration
+//!   limit `v − aΔt·r ≤ u`, `−v − aΔt·r ≤ −l` (`[l, u]` the acceleration box), `−r ≤ 0`,
+//!   and per damper row `−rₖᵀv ≤ ξ·max(dₖ − d_safe, 0)/(d_detect − d_safe)` (a fixed
+//!   number of rows, `collision_max_pairs`; unused ones are `0ᵀv ≤ 1`);
 //! * exponential cones `K_exp = cl{(x, y, z): y e^{x/y} ≤ z, y > 0}`:
 //!   `(−t, 1, q − q_min + Δt q̇) ∈ K_exp` ⇔ `t ≥ −ln(q − q_min + Δt q̇)` for a joint in its
 //!   low zone, `(−t, 1, q_max − q − Δt q̇) ∈ K_exp` in its high zone, and
@@ -82,6 +107,8 @@
 //! assert!(out.joint_velocities.iter().all(|v| *v == 0.0));
 //! ```
 
+mod bounds;
+mod collision_rows;
 mod controller;
 mod error;
 mod output;
@@ -90,7 +117,9 @@ mod params;
 mod pose_error;
 mod posture;
 mod problem;
+mod singularity;
 
+pub use collision_rows::DamperRows;
 pub use controller::{ConicSnapshot, Controller};
 pub use error::ControlError;
 pub use output::{CostTerms, TickInput, TickOutput, TickStatus};

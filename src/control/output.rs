@@ -14,6 +14,8 @@ pub enum TickInput {
     Goal,
     /// The externally measured end-effector pose.
     EndEffector,
+    /// The commanded end-effector twist.
+    Twist,
 }
 
 /// The outcome of a tick. Anything but [`TickStatus::Solved`],
@@ -138,6 +140,27 @@ pub struct TickOutput {
     pub solve_time: Duration,
     /// The whole tick: kinematics, problem data, solve, extraction.
     pub tick_time: Duration,
+    /// Smallest singular value of the arm's 6 × n Jacobian (base frame, mixed units:
+    /// m/rad and 1), see [`super::ControlParams::singularity_threshold`].
+    pub sigma_min: f64,
+    /// Manipulability `√det(J Jᵀ)` of the arm Jacobian.
+    pub manipulability: f64,
+    /// The damping ρ used (raised near singularities).
+    pub damping: f64,
+    /// A safety row (position limit or collision damper) needed more than the
+    /// acceleration limits allow: the command may differ from the previous one by more
+    /// than `a·Δt` this tick.
+    pub acceleration_conflict: bool,
+    /// How far the acceleration rows were relaxed, in multiples of `a·Δt` (0 normally).
+    pub acceleration_relaxation: f64,
+    /// Collision damper rows in the program this tick.
+    pub collision_rows: usize,
+    /// Pairs within the detection distance beyond the row capacity (nearest kept).
+    pub collision_rows_dropped: usize,
+    /// The damper row that holds with equality at the command (limits the motion), if any.
+    pub limiting_collision_row: Option<usize>,
+    /// The command is exactly zero (after [`super::Controller::tick_stop`]: braking is over).
+    pub at_rest: bool,
 }
 
 impl TickOutput {

@@ -143,6 +143,12 @@ pub struct ControlParams {
     /// Shift `β` of the joint-limit barrier (eq. 2); a constant, it does not change the
     /// solution. Default 0.
     pub joint_limit_beta: f64,
+    /// Make the joint-limit barrier C¹ at its zone edge (true, default): inside a zone it is
+    /// `−λ ln(s) + λ s/s_L + β` (`s` the distance to the limit after the step, `s_L` the
+    /// zone's width), whose slope is 0 where the zone starts, so a joint resting at the
+    /// edge (a goal beyond reach) does not chatter in and out of the zone. false: the
+    /// paper's eq. (2) as written, whose slope jumps from 0 to `λ/s_L` at the edge.
+    pub joint_limit_barrier_smooth: bool,
     /// Distance of the repulsion start points from the limits (rad or m):
     /// `q_L = q_min + margin`, `q_H = q_max − margin` unless given explicitly. Default 0.2.
     pub joint_limit_margin: f64,
@@ -170,6 +176,43 @@ pub struct ControlParams {
     pub base_velocity_min: [f64; 3],
     /// Upper base velocity bounds. Default MBot `[1.1, 1.1, 2.0]`.
     pub base_velocity_max: [f64; 3],
+    /// Acceleration limit of each arm joint (rad/s² or m/s², chain order): each tick adds
+    /// `|q̇ − q̇_prev| ≤ a·Δt` (q̇_prev = the last command). `.inf` switches a joint's limit
+    /// off. Default twice the joint's velocity bound per second (full speed in 0.5 s).
+    pub joint_acceleration_limits: Vec<f64>,
+    /// Acceleration limits of the base `[ax, ay (m/s²), aθ (rad/s²)]`, as for the joints.
+    /// Default MBot's base controller `[2.5, 2.5, 1.0]`.
+    pub base_acceleration_limits: [f64; 3],
+    /// The end effector's Cartesian acceleration (m/s²) along the tracked motion: the
+    /// position error tracked in one tick is also clamped to `(v_prev + a·Δt)·Δt`
+    /// (`v_prev` the end-effector speed of the previous command: a ramp up) and to
+    /// `√(2·a·‖e_p‖)·Δt` (braking into the goal), so the commanded Cartesian speed
+    /// follows a trapezoid the joints' acceleration limits can follow, instead of a
+    /// deadbeat step that jumps at the start and stops dead at the goal. `.inf` switches
+    /// it off. Default 0.5 (the MBot arm at 2 rad/s² follows it; a faster ramp leaves
+    /// residuals that the base takes up, against the L1 weights).
+    pub max_linear_acceleration: f64,
+    /// As `max_linear_acceleration`, for the orientation error (rad/s²). Default 1.5.
+    pub max_angular_acceleration: f64,
+    /// Singularity threshold `ε` on the smallest singular value `σ_min` of the arm's
+    /// 6 × n geometric Jacobian (base frame, `[linear (m/rad); angular (1)]`): below it the
+    /// damping grows smoothly, `ρ = damping + singularity_damping·(1 − (σ_min/ε)²)`.
+    /// Default 0.04.
+    pub singularity_threshold: f64,
+    /// Extra damping `ρ₁` reached at `σ_min = 0` (unitless, as `damping`). Default 0.05.
+    pub singularity_damping: f64,
+    /// Self-collision avoidance between the robot's own links (needs collision geometry
+    /// in the URDF). Default true.
+    pub self_collision: bool,
+    /// `d_safe` (m): pairs of bodies may not get closer than this. Default 0.02.
+    pub collision_safety_distance: f64,
+    /// `d_detect` (m): pairs nearer than this get a damper row. Default 0.2.
+    pub collision_detection_distance: f64,
+    /// `ξ` (m/s): the approach speed allowed at `d_detect`, falling linearly to 0 at
+    /// `d_safe`. `ξ·Δt ≤ d_detect − d_safe` (no overshoot in one tick). Default 0.4.
+    pub collision_damper_gain: f64,
+    /// Capacity of the damper rows per tick (the nearest pairs are kept). Default 16.
+    pub collision_max_pairs: usize,
     /// Position error (m) below which the goal counts as reached. Default 0.01.
     pub position_tolerance: f64,
     /// Orientation error (rotation angle, rad) below which the goal counts as reached. Default 0.05.
@@ -211,6 +254,10 @@ impl ControlParams {
     pub const DIFFERENTIAL_BASE_WEIGHTS: [f64; 3] = [3e-4, 0.0, 3e-4];
     /// MBot's base velocity limits `[ḃx, ḃy (m/s), ḃθ (rad/s)]`.
     pub const MBOT_BASE_VELOCITY_LIMITS: [f64; 3] = [1.1, 1.1, 2.0];
+    /// MBot's base acceleration limits `[ax, ay (m/s²), aθ (rad/s²)]` (its base controller's).
+    pub const MBOT_BASE_ACCELERATION_LIMITS: [f64; 3] = [2.5, 2.5, 1.0];
+    /// Default joint acceleration limit per unit of velocity bound (1/s): full speed in 0.5 s.
+    pub const DEFAULT_ACCELERATION_PER_VELOCITY: f64 = 2.0;
 
     /// The defaults for `chain` (velocity bounds from the URDF, repulsion points a
     /// margin inside each limit) in `mode` with a `base` of that kind.
@@ -256,6 +303,7 @@ impl ControlParams {
             posture: limits.iter().map(PositionLimits::middle_or_zero).collect(),
             joint_limit_lambda: 1e-4,
             joint_limit_beta: 0.0,
+            joint_limit_barrier_smooth: true,
             joint_limit_margin: margin,
             joint_repulsion_low: limits
                 .iter()
@@ -270,9 +318,23 @@ impl ControlParams {
             heading_beta: 0.0,
             heading_min_distance: 0.1,
             joint_velocity_min: vel.iter().map(|v| -v).collect(),
-            joint_velocity_max: vel,
+            joint_velocity_max: vel.clone(),
             base_velocity_min: [-l[0], -l[1], -l[2]],
             base_velocity_max: l,
+            joint_acceleration_limits: vel
+                .iter()
+                .map(|v| Self::DEFAULT_ACCELERATION_PER_VELOCITY * v)
+                .collect(),
+            base_acceleration_limits: Self::MBOT_BASE_ACCELERATION_LIMITS,
+            max_linear_acceleration: 0.5,
+            max_angular_acceleration: 1.5,
+            singularity_threshold: 0.04,
+            singularity_damping: 0.05,
+            self_collision: true,
+            collision_safety_distance: 0.02,
+            collision_detection_distance: 0.2,
+            collision_damper_gain: 0.4,
+            collision_max_pairs: 16,
             position_tolerance: 0.01,
             orientation_tolerance: 0.05,
             timeout: 120.0,
@@ -450,6 +512,68 @@ impl ControlParams {
                 self.base_velocity_max[k],
             )?;
         }
+        length(
+            "joint_acceleration_limits",
+            self.joint_acceleration_limits.len(),
+            n,
+            "one per arm joint (rad/s²)",
+        )?;
+        for (i, (joint, &a)) in chain
+            .joints()
+            .iter()
+            .zip(&self.joint_acceleration_limits)
+            .enumerate()
+        {
+            positive_or_inf(
+                &format!("joint_acceleration_limits[{i}] ({})", joint.name()),
+                a,
+            )?;
+        }
+        for (k, axis) in ["x", "y", "theta"].iter().enumerate() {
+            positive_or_inf(
+                &format!("base_acceleration_limits[{k}] ({axis})"),
+                self.base_acceleration_limits[k],
+            )?;
+        }
+        positive_or_inf("max_linear_acceleration", self.max_linear_acceleration)?;
+        positive_or_inf("max_angular_acceleration", self.max_angular_acceleration)?;
+        non_negative("singularity_threshold", self.singularity_threshold)?;
+        non_negative("singularity_damping", self.singularity_damping)?;
+        non_negative("collision_safety_distance", self.collision_safety_distance)?;
+        positive(
+            "collision_detection_distance",
+            self.collision_detection_distance,
+        )?;
+        positive("collision_damper_gain", self.collision_damper_gain)?;
+        let span = self.collision_detection_distance - self.collision_safety_distance;
+        if span <= 0.0 {
+            return Err(ControlError::invalid(
+                "collision_detection_distance",
+                format!(
+                    "{} must be larger than collision_safety_distance {}",
+                    self.collision_detection_distance, self.collision_safety_distance
+                ),
+            ));
+        }
+        if self.collision_damper_gain * self.dt() > span {
+            return Err(ControlError::invalid(
+                "collision_damper_gain",
+                format!(
+                    "{} m/s × Δt = {} m exceeds collision_detection_distance − collision_safety_distance = {span} m (a pair could pass d_safe in one tick)",
+                    self.collision_damper_gain,
+                    self.collision_damper_gain * self.dt()
+                ),
+            ));
+        }
+        if self.collision_max_pairs > 256 {
+            return Err(ControlError::invalid(
+                "collision_max_pairs",
+                format!(
+                    "{} is more than 256 rows per tick",
+                    self.collision_max_pairs
+                ),
+            ));
+        }
         positive("position_tolerance", self.position_tolerance)?;
         positive("orientation_tolerance", self.orientation_tolerance)?;
         positive("timeout", self.timeout)?;
@@ -504,6 +628,14 @@ fn finite_or_inf(name: &str, v: f64) -> Result<(), ControlError> {
     } else {
         Ok(())
     }
+}
+
+/// `> 0`, `+∞` allowed (a limit switched off).
+fn positive_or_inf(name: &str, v: f64) -> Result<(), ControlError> {
+    if v == f64::INFINITY {
+        return Ok(());
+    }
+    positive(name, v)
 }
 
 fn positive(name: &str, v: f64) -> Result<(), ControlError> {

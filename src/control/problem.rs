@@ -5,6 +5,8 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::Matrix6xX;
 
+use super::bounds::{ACCELERATION_RELAXATION_WEIGHT, VariableBounds, acceleration_limit};
+use super::collision_rows::DamperRows;
 use super::{ControlParams, Mode, TickStatus};
 use crate::model::{BaseKind, Chain};
 
@@ -40,6 +42,12 @@ pub(crate) struct Layout {
     pub h: usize,
     /// See `h`.
     pub tb: usize,
+    /// Variables with a finite acceleration limit: each has two acceleration rows.
+    pub accel: Vec<usize>,
+    /// The acceleration rows' relaxation variable `r ≥ 0` (present when `accel` is not empty).
+    pub relax: Option<usize>,
+    /// Collision damper rows (a fixed capacity; unused rows are `0·v ≤ 1`).
+    pub dampers: usize,
     /// Number of variables.
     pub nx: usize,
     /// Rows of the nonnegative cone.
@@ -49,9 +57,21 @@ pub(crate) struct Layout {
 }
 
 impl Layout {
-    /// The layout for `chain`, with barrier cones for `barriers` ((joint, high side?) pairs).
-    pub fn new(chain: &Chain, params: &ControlParams, barriers: &[(usize, bool)]) -> Self {
-        Self::with_heading(chain, params, barriers, params.mode == Mode::ArmBase)
+    /// The layout for `chain`, with barrier cones for `barriers` ((joint, high side?) pairs)
+    /// and room for `dampers` collision damper rows.
+    pub fn new(
+        chain: &Chain,
+        params: &ControlParams,
+        barriers: &[(usize, bool)],
+        dampers: usize,
+    ) -> Self {
+        Self::with_heading(
+            chain,
+            params,
+            barriers,
+            params.mode == Mode::ArmBase,
+            dampers,
+        )
     }
 
     /// As [`Self::new`], with the heading barrier present or not.
@@ -60,6 +80,7 @@ impl Layout {
         params: &ControlParams,
         barriers: &[(usize, bool)],
         heading: bool,
+        dampers: usize,
     ) -> Self {
         let n = chain.dof();
         let nb = params.base_dof();
@@ -80,6 +101,9 @@ impl Layout {
             t0: 0,
             h: 0,
             tb: 0,
+            accel: Vec::new(),
+            relax: None,
+            dampers,
             nx: 0,
             n_lin: 0,
             m: 0,
@@ -96,7 +120,19 @@ impl Layout {
         } else {
             layout.h
         };
-        layout.n_lin = 2 * nv + 3 * nl1 + if layout.heading { 2 } else { 0 };
+        layout.accel = (0..nv)
+            .filter(|&i| acceleration_limit(&layout, params, i).is_finite())
+            .collect();
+        if !layout.accel.is_empty() {
+            layout.relax = Some(layout.nx);
+            layout.nx += 1;
+        }
+        layout.n_lin = 2 * nv
+            + 3 * nl1
+            + if layout.heading { 2 } else { 0 }
+            + 2 * layout.accel.len()
+            + usize::from(layout.relax.is_some())
+            + layout.dampers;
         layout.m = layout.n_lin + 3 * (barriers.len() + usize::from(layout.heading));
         layout
     }
@@ -115,6 +151,17 @@ impl Layout {
     /// Row of the heading rows (`h ≥ ±γ`).
     fn heading_row(&self) -> usize {
         2 * self.nv + 3 * self.l1.len()
+    }
+
+    /// First acceleration row (`v − aΔt·r ≤ u`, `−v − aΔt·r ≤ −l` per entry of `accel`,
+    /// then `−r ≤ 0`).
+    fn accel_row(&self) -> usize {
+        self.heading_row() + if self.heading { 2 } else { 0 }
+    }
+
+    /// First collision damper row (`−rowᵀv ≤ allowed approach rate`).
+    pub fn damper_row(&self) -> usize {
+        self.accel_row() + 2 * self.accel.len() + usize::from(self.relax.is_some())
     }
 
     /// Row of the first component of exponential cone `k` (joint cones first, low then high).
@@ -137,6 +184,8 @@ pub(crate) struct ConicProblem {
     reuse: bool,
     /// nzval indices of the heading rows' coefficients, per base component: (row +, row −).
     heading_nz: [Option<(usize, usize)>; 3],
+    /// nzval index of each damper row's coefficients (`k·nv + i`).
+    damper_nz: Vec<usize>,
 }
 
 impl std::fmt::Debug for ConicProblem {
@@ -162,11 +211,19 @@ pub(crate) struct TickData<'a> {
     pub posture: &'a [f64],
     /// Weight μ of the posture term this tick.
     pub posture_weight: f64,
-    /// Base velocities bounded to 0 this tick (an arm-only IK plan is being followed).
-    pub base_locked: bool,
     /// A whole-body IK plan's base displacement `[x, y, θ]` still to go (base frame),
     /// pulled toward with `posture_weight`: `μ‖ḃΔt − d‖²` per base variable.
     pub base_target: Option<[f64; 3]>,
+    /// The bounds of each decision variable ([`super::bounds::compute_bounds`]).
+    pub bounds: &'a [VariableBounds],
+    /// The damping `ρ` this tick (`damping`, raised near singularities).
+    pub damping: f64,
+    /// A braking tick: no tracking term and no barrier slopes, so that the objective is
+    /// `ρ‖vΔt‖²` (+ L1): every variable brakes toward 0, none speeds up to cancel another's
+    /// motion (the bounds, acceleration and collision rows still hold).
+    pub braking: bool,
+    /// Collision damper rows this tick.
+    pub dampers: &'a DamperRows,
 }
 
 /// Heading linearisation: `γ(v) ≈ γ₀ + gᵀ[ḃx, ḃy, ḃθ]` (degrees).
@@ -179,58 +236,27 @@ pub(crate) fn heading_linearisation(params: &ControlParams, goal_xy: [f64; 2]) -
     (gamma0, [deg * dt * y / r2, -deg * dt * x / r2, -deg * dt])
 }
 
-/// Velocity bounds of variable `i` at positions `q`: the parameter bounds, with the
-/// outward direction closed for a joint at (or beyond) a limit.
-pub(crate) fn variable_bounds(
-    layout: &Layout,
-    params: &ControlParams,
-    limits: &[crate::model::PositionLimits],
-    q: &[f64],
-    i: usize,
-    base_locked: bool,
-) -> (f64, f64) {
-    if i < layout.n {
-        let dt = params.dt();
-        let (mut lo, mut hi) = (params.joint_velocity_min[i], params.joint_velocity_max[i]);
-        let l = limits[i];
-        // The next position stays at least LIMIT_CLEARANCE inside the limits; a joint
-        // already closer (or outside) may only move inwards.
-        lo = lo.max((l.lower + LIMIT_CLEARANCE - q[i]) / dt).min(0.0);
-        hi = hi.min((l.upper - LIMIT_CLEARANCE - q[i]) / dt).max(0.0);
-        (lo, hi)
-    } else if base_locked {
-        (0.0, 0.0)
-    } else {
-        nominal_bounds(layout, params, i)
-    }
-}
-
-/// The nominal bounds of variable `i` (no limit adjustment): `(lo, hi)`.
-fn nominal_bounds(layout: &Layout, params: &ControlParams, i: usize) -> (f64, f64) {
-    if i < layout.n {
-        (params.joint_velocity_min[i], params.joint_velocity_max[i])
-    } else {
-        let k = layout
-            .base_vars
-            .iter()
-            .position(|v| *v == Some(i))
-            .unwrap_or(0);
-        (params.base_velocity_min[k], params.base_velocity_max[k])
-    }
-}
-
 impl ConicProblem {
     /// Lays out the program for `chain` and `params` with the given barrier cones
     /// (structure only; data is filled by [`Self::fill`], the solver built by [`Self::solve`]).
-    pub fn new(chain: &Chain, params: &ControlParams, barriers: &[(usize, bool)]) -> Self {
-        Self::from_layout(Layout::new(chain, params, barriers), params)
+    pub fn new(
+        chain: &Chain,
+        params: &ControlParams,
+        barriers: &[(usize, bool)],
+        dampers: usize,
+    ) -> Self {
+        Self::from_layout(Layout::new(chain, params, barriers, dampers), params)
     }
 
     /// The program without its exponential cones (no joint-limit or heading barrier):
-    /// a QP whose velocity bounds still keep every joint inside its limits. The
+    /// a QP whose velocity bounds still keep every joint inside its limits (and whose
+    /// acceleration and collision rows are those of the full program). The
     /// controller falls back to it when the full program fails numerically.
-    pub fn without_barriers(chain: &Chain, params: &ControlParams) -> Self {
-        Self::from_layout(Layout::with_heading(chain, params, &[], false), params)
+    pub fn without_barriers(chain: &Chain, params: &ControlParams, dampers: usize) -> Self {
+        Self::from_layout(
+            Layout::with_heading(chain, params, &[], false, dampers),
+            params,
+        )
     }
 
     fn from_layout(layout: Layout, params: &ControlParams) -> Self {
@@ -276,6 +302,24 @@ impl ConicProblem {
             trip.push((hp, layout.h, -1.0));
             trip.push((hm, layout.h, -1.0));
         }
+        if let Some(r) = layout.relax {
+            let row0 = layout.accel_row();
+            for (k, &i) in layout.accel.iter().enumerate() {
+                let c = acceleration_limit(&layout, params, i) * dt;
+                trip.push((row0 + 2 * k, i, 1.0)); // v_i − aΔt r ≤ u_i
+                trip.push((row0 + 2 * k, r, -c));
+                trip.push((row0 + 2 * k + 1, i, -1.0)); // −v_i − aΔt r ≤ −l_i
+                trip.push((row0 + 2 * k + 1, r, -c));
+            }
+            trip.push((row0 + 2 * layout.accel.len(), r, -1.0)); // −r ≤ 0
+        }
+        let damper0 = layout.damper_row();
+        for k in 0..layout.dampers {
+            for i in 0..nv {
+                // Coefficients refilled each tick (explicit zeros stay in the pattern).
+                trip.push((damper0 + k, i, 0.0));
+            }
+        }
         for (k, &(j, high)) in layout.barriers.iter().enumerate() {
             // low: (−t, 1, q − q_min + Δt v_j); high: (−t, 1, q_max − q − Δt v_j)
             let r = layout.cone_row(k);
@@ -299,6 +343,11 @@ impl ConicProblem {
         let rowval: Vec<usize> = trip.iter().map(|t| t.0).collect();
         let nzval: Vec<f64> = trip.iter().map(|t| t.2).collect();
         let find = |row: usize, col: usize| trip.iter().position(|t| t.0 == row && t.1 == col);
+        // nzval index of damper row k's coefficient of v_i: k·nv + i (rows are dense).
+        let damper_nz: Vec<usize> = (0..layout.dampers)
+            .flat_map(|k| (0..nv).map(move |i| (damper0 + k, i)))
+            .map(|(r, c)| find(r, c).unwrap_or(0))
+            .collect();
         let mut heading_nz = [None; 3];
         if layout.heading {
             for (k, var) in layout.base_vars.iter().enumerate() {
@@ -342,6 +391,7 @@ impl ConicProblem {
             solver: None,
             reuse: params.solver_reuse,
             heading_nz,
+            damper_nz,
         }
     }
 
@@ -358,7 +408,8 @@ impl ConicProblem {
         let nv = l.nv;
         let dt = params.dt();
         let kappa = 1.0 / (dt * dt);
-        let w6 = params.pose_error_weights();
+        let tracking = if d.braking { 0.0 } else { 1.0 };
+        let w6 = params.pose_error_weights().map(|w| w * tracking);
         let j = d.jacobian;
 
         // P = 2 (Jᵀ W J + ρ I) on the v-block (κ·2Δt² = 2).
@@ -371,7 +422,7 @@ impl ConicProblem {
                     s += w6[k] * j[(k, r)] * j[(k, c)];
                 }
                 if r == c {
-                    s += params.damping;
+                    s += d.damping;
                     if c < l.n || d.base_target.is_some() {
                         s += d.posture_weight;
                     }
@@ -405,27 +456,63 @@ impl ConicProblem {
         let eps = params.barrier_inactive_lambda;
         for (k, &(jj, high)) in l.barriers.iter().enumerate() {
             let (lo_active, hi_active) = zone(params, jj, d.q[jj]);
-            let active = if high { hi_active } else { lo_active };
-            self.q[l.t0 + k] = kappa
-                * if active {
-                    params.joint_limit_lambda.max(eps)
+            let active = !d.braking && if high { hi_active } else { lo_active };
+            let lambda = if active {
+                params.joint_limit_lambda.max(eps)
+            } else {
+                eps
+            };
+            self.q[l.t0 + k] = kappa * lambda;
+            if active && params.joint_limit_barrier_smooth {
+                // + λ s/s_L: the barrier's slope vanishes at the zone edge (C¹).
+                let lim = chain_limits[jj];
+                let width = if high {
+                    lim.upper - params.joint_repulsion_high[jj]
                 } else {
-                    eps
+                    params.joint_repulsion_low[jj] - lim.lower
                 };
+                let ds_dv = if high { -dt } else { dt };
+                self.q[jj] += kappa * lambda * ds_dv / width.max(LIMIT_CLEARANCE);
+            }
         }
         if l.heading {
             self.q[l.h] = 0.0;
-            self.q[l.tb] = kappa * params.heading_lambda.max(eps);
+            self.q[l.tb] = kappa
+                * if d.braking {
+                    eps
+                } else {
+                    params.heading_lambda.max(eps)
+                };
         }
 
         // b: bounds, L1 caps, heading rows, cone constants.
-        for i in 0..nv {
-            let (lo, hi) = variable_bounds(l, params, chain_limits, d.q, i, d.base_locked);
-            self.b[i] = hi;
-            self.b[nv + i] = -lo;
+        for (i, bounds) in d.bounds.iter().enumerate().take(nv) {
+            self.b[i] = bounds.hi;
+            self.b[nv + i] = -bounds.lo;
+        }
+        if let Some(r) = l.relax {
+            self.q[r] = kappa * ACCELERATION_RELAXATION_WEIGHT;
+            let row0 = l.accel_row();
+            for (k, &i) in l.accel.iter().enumerate() {
+                let (lo, hi) = match d.bounds[i].accel {
+                    Some((lo, hi, _)) => (lo, hi),
+                    None => (d.bounds[i].lo, d.bounds[i].hi),
+                };
+                self.b[row0 + 2 * k] = hi;
+                self.b[row0 + 2 * k + 1] = -lo;
+            }
+            self.b[row0 + 2 * l.accel.len()] = 0.0;
+        }
+        let damper0 = l.damper_row();
+        for k in 0..l.dampers {
+            let row = d.dampers.row(k);
+            for i in 0..nv {
+                self.a.nzval[self.damper_nz[k * nv + i]] = row.map_or(0.0, |(c, _)| -c[i]);
+            }
+            self.b[damper0 + k] = row.map_or(1.0, |(_, allowed)| allowed);
         }
         for (k, &i) in l.l1.iter().enumerate() {
-            let (nlo, nhi) = nominal_bounds(l, params, i);
+            let (nlo, nhi) = super::bounds::nominal_bounds(l, params, i);
             let r = 2 * nv + 3 * k;
             self.b[r] = 0.0;
             self.b[r + 1] = 0.0;

@@ -129,6 +129,11 @@ pub struct ScenarioSummary {
     pub p95_time_s: Option<f64>,
     /// Failure cause → count.
     pub failures: BTreeMap<String, usize>,
+    /// The largest `|Δv| / (a·Δt)` over every command of every trial, joints and base
+    /// (≤ 1: within the acceleration limits).
+    pub max_acceleration_ratio: f64,
+    /// Commands over all trials for which a safety row overrode the acceleration limits.
+    pub acceleration_conflicts: usize,
 }
 
 /// A scenario's results: its summary and the traces kept.
@@ -359,5 +364,10 @@ pub fn summarise(scenario: &Scenario, results: &[TrialResult]) -> ScenarioSummar
         median_time_s: quantile(&times, 0.5),
         p95_time_s: quantile(&times, 0.95),
         failures,
+        max_acceleration_ratio: results
+            .iter()
+            .map(|r| r.max_acceleration_ratio)
+            .fold(0.0, f64::max),
+        acceleration_conflicts: results.iter().map(|r| r.acceleration_conflicts).sum(),
     }
 }

@@ -19,5 +19,6 @@ mod trial;
 
 pub use robot_state::{BasePose, SimRobot, wrap_angle};
 pub use trial::{
-    EeSource, FailureCause, Faults, TraceSample, TrialResult, TrialSpec, pose_distance, run_trial,
+    AccelerationMeter, EeSource, FailureCause, Faults, TraceSample, TrialResult, TrialSpec,
+    pose_distance, run_trial,
 };

@@ -125,6 +125,13 @@ pub struct TrialResult {
     pub final_orientation_error: f64,
     /// Controller ticks run.
     pub ticks: usize,
+    /// The largest `|v − v_prev| / (a·Δt)` over the commands of the trial (arm joints and
+    /// base axes with a finite acceleration limit; `v_prev` the command applied before,
+    /// zero after a fault); ≤ 1 means within the limits. Ticks with a zero command from a
+    /// fault do not count (they stop at once by design).
+    pub max_acceleration_ratio: f64,
+    /// Ticks whose command needed more than the acceleration limits (a safety row won).
+    pub acceleration_conflicts: usize,
     /// Per-tick trace, if asked for.
     pub trace: Vec<TraceSample>,
 }
@@ -185,6 +192,8 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
                 final_position_error: f64::NAN,
                 final_orientation_error: f64::NAN,
                 ticks: 0,
+                max_acceleration_ratio: 0.0,
+                acceleration_conflicts: 0,
                 trace: Vec::new(),
             };
         }
@@ -206,6 +215,7 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
     let mut error_since: Option<f64> = None;
     let mut t = 0.0;
     let mut ticks = 0;
+    let mut accel = AccelerationMeter::new(&spec.params);
 
     let (failure, p_err, r_err, success) = loop {
         // Truth.
@@ -367,6 +377,12 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
             let failure = (!tol_ok).then_some(FailureCause::Calibration);
             break (failure, p_err, r_err, tol_ok);
         }
+        accel.record(
+            &out.joint_velocities,
+            out.base_velocity,
+            out.status.is_ok(),
+            out.acceleration_conflict,
+        );
         if out.status.is_ok() {
             error_since = None;
         } else if t - *error_since.get_or_insert(t) > 1.0 {
@@ -383,6 +399,68 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
         final_position_error: p_err,
         final_orientation_error: r_err,
         ticks,
+        max_acceleration_ratio: accel.max_ratio,
+        acceleration_conflicts: accel.conflicts,
         trace,
+    }
+}
+
+/// Measures how far each applied command differs from the one before, against the
+/// acceleration limits (independently of the controller's own bookkeeping).
+#[derive(Debug, Clone)]
+pub struct AccelerationMeter {
+    /// Per-tick velocity change allowed per arm joint, then base x, y, θ: `a·Δt`.
+    allowed: Vec<f64>,
+    prev: Vec<f64>,
+    cur: Vec<f64>,
+    /// The largest `|Δv| / (a·Δt)` so far.
+    pub max_ratio: f64,
+    /// Commands the controller flagged as needing more than the limits.
+    pub conflicts: usize,
+}
+
+impl AccelerationMeter {
+    /// A meter for `params`' limits (base axes only in arm_base mode), starting at rest.
+    pub fn new(params: &ControlParams) -> Self {
+        let dt = params.dt();
+        let mut allowed: Vec<f64> = params
+            .joint_acceleration_limits
+            .iter()
+            .map(|a| a * dt)
+            .collect();
+        let base_moves = params.mode == crate::control::Mode::ArmBase;
+        allowed.extend(
+            params
+                .base_acceleration_limits
+                .iter()
+                .map(|a| if base_moves { a * dt } else { f64::INFINITY }),
+        );
+        let n = allowed.len();
+        Self {
+            allowed,
+            prev: vec![0.0; n],
+            cur: vec![0.0; n],
+            max_ratio: 0.0,
+            conflicts: 0,
+        }
+    }
+
+    /// Records one applied command; `ok`: it came from a solution (a fault's zero
+    /// command resets to rest without counting).
+    pub fn record(&mut self, joints: &[f64], base: [f64; 3], ok: bool, conflict: bool) {
+        let n = self.allowed.len() - 3;
+        for (i, c) in self.cur[..n].iter_mut().enumerate() {
+            *c = joints.get(i).copied().unwrap_or(0.0);
+        }
+        self.cur[n..].copy_from_slice(&base);
+        if ok {
+            for ((c, p), a) in self.cur.iter().zip(&self.prev).zip(&self.allowed) {
+                if a.is_finite() {
+                    self.max_ratio = self.max_ratio.max((c - p).abs() / a);
+                }
+            }
+            self.conflicts += usize::from(conflict);
+        }
+        self.prev.copy_from_slice(&self.cur);
     }
 }

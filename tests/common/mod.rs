@@ -92,6 +92,8 @@ pub fn run_closed_loop_observed(
     let mut base = BasePose::default();
     let mut max_base_speed: f64 = 0.0;
     let mut failures = 0;
+    // The simulated robot starts at rest (the controller may have run before).
+    ctl.reset_motion();
     for tick in 0..max_ticks {
         let goal = base.odom_t_base().inverse() * world_goal;
         ctl.tick(&q, &goal, None);

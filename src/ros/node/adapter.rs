@@ -377,9 +377,11 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
                 let mut ticker = lock(&ticker);
                 match ticker.core.handle_event(&text, now()) {
                     Ok(Some(EventOut::Stopped)) => {
-                        out.commands.zero(n);
                         out.event(EventOut::Stopped);
-                        rosrust::ros_info!("e_stopped");
+                        // From the next tick on the robot brakes to rest within its
+                        // acceleration limits, every safety row active (a fault still
+                        // zeroes at once); an extra tick now would double the rate of change.
+                        rosrust::ros_info!("e_stopped: braking to rest");
                     }
                     Ok(_) => {
                         rosrust::ros_info!("{text}: {}", ticker.core.phase().as_str());

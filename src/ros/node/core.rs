@@ -77,6 +77,9 @@ pub enum InputStatus {
     KinematicsFailed,
     /// Joint positions, goal and end effector went to the controller.
     Used,
+    /// No goal tracked (the run ended or was stopped) and the robot was still moving:
+    /// the joint positions went to the controller's braking tick.
+    Braking,
 }
 
 impl InputStatus {
@@ -90,6 +93,7 @@ impl InputStatus {
             Self::GoalLost => "goal_lost",
             Self::KinematicsFailed => "kinematics_failed",
             Self::Used => "used",
+            Self::Braking => "braking",
         }
     }
 
@@ -103,6 +107,7 @@ impl InputStatus {
             Self::GoalLost,
             Self::KinematicsFailed,
             Self::Used,
+            Self::Braking,
         ]
         .into_iter()
         .find(|s| s.as_str() == text)
@@ -118,8 +123,8 @@ pub struct RecordedInputs {
     pub status: InputStatus,
     /// The live tick's `input_reason` (for the error branches).
     pub reason: String,
-    /// Joint positions (chain order, rad); used when `status` is `Used`, `GoalWaiting`
-    /// or `GoalLost`.
+    /// Joint positions (chain order, rad); used when `status` is `Used`, `GoalWaiting`,
+    /// `GoalLost` or `Braking` (and for a braking tick after any of them).
     pub q: Vec<f64>,
     /// The goal (base frame) for `Used`.
     pub goal: Option<ResolvedGoal>,
@@ -141,6 +146,10 @@ pub struct NodeCore {
     ee_marker: EeMarkerCorrection,
     pose_goal: Option<PoseGoal>,
     q: Vec<f64>,
+    /// Whether `q` holds fresh joint positions this tick (usable for braking).
+    q_fresh: bool,
+    /// The command published last, in the controller's decision order.
+    v_published: Vec<f64>,
     events_in: Vec<(String, Stamp)>,
     report: TickReport,
 }
@@ -183,6 +192,7 @@ impl NodeCore {
         );
         let controller = Controller::new(chain.clone(), params)?;
         let n = chain.dof();
+        let nv = controller.decision_dof();
         let joint_names = chain.joint_names().map(str::to_owned).collect();
         let mut core = Self {
             ws: ChainWorkspace::new(&chain),
@@ -194,6 +204,8 @@ impl NodeCore {
             ee_marker,
             pose_goal: None,
             q: vec![0.0; n],
+            q_fresh: false,
+            v_published: vec![0.0; nv],
             events_in: Vec::new(),
             report: TickReport {
                 now,
@@ -263,8 +275,8 @@ impl NodeCore {
         self.pose_goal = Some(goal);
     }
 
-    /// An `~event_in` text. `e_stop` returns `Some(e_stopped)`: publish a zero command
-    /// and the event at once.
+    /// An `~event_in` text. `e_stop` returns `Some(e_stopped)`: publish the event at once
+    /// and tick (the robot brakes to rest within its acceleration limits).
     ///
     /// # Errors
     /// [`UnknownEvent`].
@@ -301,6 +313,7 @@ impl NodeCore {
         r.events_in.append(&mut self.events_in);
         r.joint_velocities.iter_mut().for_each(|v| *v = 0.0);
         r.base_velocity = [0.0; 3];
+        self.q_fresh = false;
     }
 
     /// One tick at `now`.
@@ -318,6 +331,7 @@ impl NodeCore {
                 Some(acc.map_or((s, s), |(lo, hi)| (lo.min(s), hi.max(s))))
             });
         self.report.joint_stamps = stamps;
+        self.q_fresh = joint_result.is_ok();
         if joint_result.is_ok() {
             if let Some((_, newest)) = stamps {
                 self.ee_marker.record_joints(newest, &self.q);
@@ -339,18 +353,25 @@ impl NodeCore {
     pub fn tick_recorded(&mut self, now: Stamp, inputs: &RecordedInputs) -> &TickReport {
         self.begin_tick(now);
         let decision = match self.supervisor.check_running(now) {
-            Some(decision) => decision,
+            Some(decision) => {
+                if inputs.status == InputStatus::Braking && inputs.q.len() == self.q.len() {
+                    self.q.copy_from_slice(&inputs.q);
+                    self.q_fresh = true;
+                }
+                decision
+            }
             None => self.decide_recorded(now, inputs),
         };
         self.finish_tick(decision)
     }
 
     fn finish_tick(&mut self, decision: super::state::Decision) -> &TickReport {
+        self.report.phase = self.supervisor.phase();
+        self.report.command = decision.command;
+        self.report.event = decision.event;
+        self.report.reason = decision.reason;
+        self.brake_or_zero();
         let r = &mut self.report;
-        r.phase = self.supervisor.phase();
-        r.command = decision.command;
-        r.event = decision.event;
-        r.reason = decision.reason;
         if r.command == CommandKind::Move {
             if let Some(out) = &r.controller {
                 r.joint_velocities.copy_from_slice(&out.joint_velocities);
@@ -371,7 +392,56 @@ impl NodeCore {
         if matches!(r.phase, Phase::Succeeded | Phase::Failed) {
             self.pose_goal = None;
         }
+        // What the next tick's acceleration rows start from.
+        if r.command == CommandKind::Zero {
+            self.controller.reset_motion();
+        }
+        if r.command != CommandKind::Nothing {
+            self.v_published
+                .copy_from_slice(self.controller.previous_command());
+        }
         &self.report
+    }
+
+    /// A zero (or no) command while the robot still moves: a fault (stale or invalid
+    /// inputs, a failed solve) zeroes it at once; anything else — the goal reached, the
+    /// run stopped, timed out or its goal lost — brakes to rest within the acceleration
+    /// limits over the next ticks, every safety row active.
+    fn brake_or_zero(&mut self) {
+        let moving = self.v_published.iter().any(|v| *v != 0.0);
+        let r = &mut self.report;
+        if r.command == CommandKind::Move || !moving {
+            return;
+        }
+        let fault = matches!(
+            r.input_status,
+            InputStatus::JointsUnavailable | InputStatus::KinematicsFailed
+        ) || r.controller.as_ref().is_some_and(|o| !o.status.is_ok());
+        if fault || !self.q_fresh {
+            // Stale joints are a fault too: zero at once.
+            r.command = CommandKind::Zero;
+            return;
+        }
+        self.controller.set_previous_command(&self.v_published);
+        let out = self.controller.tick_stop(&self.q);
+        if !out.status.is_ok() {
+            r.command = CommandKind::Zero;
+            r.controller = Some(out.clone());
+            return;
+        }
+        r.command = if out.at_rest {
+            CommandKind::Zero
+        } else {
+            CommandKind::Move
+        };
+        r.controller = Some(out.clone());
+        if r.input_status == InputStatus::NotUsed {
+            r.input_status = InputStatus::Braking;
+            r.q = Some(self.q.clone());
+        }
+        if r.reason.is_empty() {
+            r.reason = "braking to rest".into();
+        }
     }
 
     /// Records why the inputs were unusable; returns the reason for the supervisor.
@@ -409,6 +479,7 @@ impl NodeCore {
             return self.supervisor.input_error(now, reason);
         }
         self.q.copy_from_slice(&inputs.q);
+        self.q_fresh = true;
         self.report.q = Some(self.q.clone());
         match (inputs.status, inputs.goal) {
             (InputStatus::GoalWaiting, _) => {

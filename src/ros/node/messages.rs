@@ -186,6 +186,22 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
             kv("tick_time", out.tick_time.as_secs_f64().to_string()),
             kv("solve_time", out.solve_time.as_secs_f64().to_string()),
             kv("iterations", out.iterations.to_string()),
+            kv("sigma_min", out.sigma_min.to_string()),
+            kv("manipulability", out.manipulability.to_string()),
+            kv("damping", out.damping.to_string()),
+            kv(
+                "acceleration_conflict",
+                out.acceleration_conflict.to_string(),
+            ),
+            kv(
+                "acceleration_relaxation",
+                out.acceleration_relaxation.to_string(),
+            ),
+            kv("collision_rows", out.collision_rows.to_string()),
+            kv(
+                "collision_rows_dropped",
+                out.collision_rows_dropped.to_string(),
+            ),
         ]);
     }
     let level = match (report.event, report.command) {
