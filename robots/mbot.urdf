@@ -19,11 +19,28 @@
       <geometry><cylinder radius="0.25" length="0.6"/></geometry>
       <material name="white"/>
     </visual>
+    <!-- Collision: MBot's round base, about 0.6 m wide, from 3 cm above the floor
+         (wheel clearance, so that a floor plane does not touch it) to 0.5 m, below
+         the arm (whose lowest point at q = 0 is about 0.58 m). -->
     <collision>
-      <origin xyz="0 0 0.3" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.25" length="0.6"/></geometry>
+      <origin xyz="0 0 0.265" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.3" length="0.47"/></geometry>
     </collision>
   </link>
+
+  <!-- Torso: the column between the base and the head that carries the arm on its
+       left side (the arm mount plane is at y = 0.106) -->
+  <link name="torso_link">
+    <collision>
+      <origin xyz="-0.02 0 0.6325" rpy="0 0 0"/>
+      <geometry><box size="0.28 0.2 0.265"/></geometry>
+    </collision>
+  </link>
+  <joint name="torso_joint" type="fixed">
+    <parent link="base_link"/>
+    <child link="torso_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+  </joint>
 
   <link name="base_laser_front_link"/>
   <joint name="base_laser_front_joint" type="fixed">
@@ -39,6 +56,12 @@
       <geometry><sphere radius="0.12"/></geometry>
       <material name="white"/>
     </visual>
+    <!-- Collision: symmetric about the pan axis, so the pan position does not
+         matter (the collision model holds head_pan_joint at 0); it holds the camera. -->
+    <collision>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><sphere radius="0.13"/></geometry>
+    </collision>
   </link>
   <joint name="head_pan_joint" type="revolute">
     <parent link="base_link"/>
@@ -74,6 +97,10 @@
       <geometry><cylinder radius="0.04" length="0.05"/></geometry>
       <material name="dark"/>
     </visual>
+    <collision>
+      <origin xyz="0 0.0115 0.047" rpy="0 0 0"/>
+      <geometry><box size="0.154 0.177 0.094"/></geometry>
+    </collision>
   </link>
   <joint name="left_arm_mount_joint" type="fixed">
     <parent link="base_link"/>
@@ -84,24 +111,32 @@
   <!-- Cyton Gamma 1500 -->
   <link name="left_arm_shoulder_roll">
     <visual><origin xyz="0 0 0.06" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.12"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0 0 0.0587" rpy="1.5708 0 0"/><geometry><box size="0.09829 0.18143 0.08392"/></geometry></collision>
   </link>
   <link name="left_arm_shoulder_pitch">
     <visual><origin xyz="0 0 0.06" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.12"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="-0.02 -0.001 0.064" rpy="1.5708 0 0"/><geometry><box size="0.0709 0.19363 0.083"/></geometry></collision>
   </link>
   <link name="left_arm_shoulder_yaw">
     <visual><origin xyz="0 0 0.06" rpy="0 0 0"/><geometry><cylinder radius="0.028" length="0.12"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="-0.003 0.0225 0.057" rpy="1.5708 0 -1.5708"/><geometry><box size="0.0717 0.1846 0.0756"/></geometry></collision>
   </link>
   <link name="left_arm_elbow_pitch">
     <visual><origin xyz="0 0 0.05" rpy="0 0 0"/><geometry><cylinder radius="0.026" length="0.1"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="-0.017 0.004 0.0461" rpy="1.5708 0 3.1416"/><geometry><box size="0.0549 0.1557 0.076"/></geometry></collision>
   </link>
   <link name="left_arm_elbow_yaw">
     <visual><origin xyz="0 0 0.035" rpy="0 0 0"/><geometry><cylinder radius="0.024" length="0.07"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0 0.0172 0.047" rpy="1.5708 0 1.5708"/><geometry><box size="0.0535 0.1160 0.053"/></geometry></collision>
   </link>
   <link name="left_arm_wrist_pitch">
     <visual><origin xyz="0 0 0.05" rpy="0 0 0"/><geometry><cylinder radius="0.022" length="0.1"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="-0.013 0 0.05" rpy="0 0 0"/><geometry><box size="0.053 0.053 0.1"/></geometry></collision>
   </link>
   <link name="left_arm_wrist_roll">
     <visual><origin xyz="0 0 -0.06" rpy="0 0 0"/><geometry><box size="0.04 0.06 0.12"/></geometry><material name="dark"/></visual>
+    <collision><origin xyz="-0.013 0 0.0359" rpy="0 0 -1.57"/><geometry><box size="0.06 0.09 0.1"/></geometry></collision>
+    <collision><origin xyz="-0.012 0.018 -0.072" rpy="0 0 0"/><geometry><box size="0.07 0.07 0.116"/></geometry></collision>
   </link>
   <link name="left_arm_virtual_endeffector"/>
 

@@ -27,3 +27,26 @@ configurations:
     left_arm_joint4: 1.2844
     left_arm_joint5: 0.8519
     left_arm_joint6: -1.2076
+# Self-collision pairs that are never checked (besides links joined directly by a
+# URDF joint, which never are). Each one either can never collide within the joint
+# limits or always touches by construction; the test
+# `mbot_disabled_pairs_never_collide_or_always_touch` checks that by sampling.
+disabled_collision_pairs:
+  # Only joint0 moves the shoulder roll link, about the axis it sits on: its
+  # distance to the body it is mounted on stays at 2.4 cm (torso), 6 cm (base),
+  # 8.5 cm (head).
+  - [left_arm_shoulder_roll, torso_link]
+  - [left_arm_shoulder_roll, base_link]
+  - [left_arm_shoulder_roll, head_link]
+  # Links two joints apart along the arm, whose public collision boxes never come
+  # within 5 mm of each other inside the joint limits (the joint ranges keep them
+  # apart).
+  - [left_arm_base_link, left_arm_shoulder_pitch]
+  - [left_arm_shoulder_roll, left_arm_shoulder_yaw]
+  - [left_arm_shoulder_pitch, left_arm_elbow_pitch]
+  - [left_arm_shoulder_yaw, left_arm_elbow_yaw]
+  - [left_arm_elbow_pitch, left_arm_wrist_pitch]
+  # The elbow yaw box and the wrist box of the public model overlap across the
+  # short wrist pitch link between them in almost every configuration (and the
+  # gripper box never comes near the elbow yaw link).
+  - [left_arm_elbow_yaw, left_arm_wrist_roll]

@@ -30,4 +30,22 @@ pub enum KinematicsError {
         /// The workspace's.
         found: u64,
     },
+    /// A collision workspace used with another collision model.
+    #[error(
+        "the collision workspace was made for another collision model (model {expected} vs workspace {found})"
+    )]
+    CollisionModelMismatch {
+        /// The model's identity.
+        expected: u64,
+        /// The workspace's.
+        found: u64,
+    },
+    /// A distance argument that is negative, NaN or infinite.
+    #[error("{what} is {value}; it must be a non-negative finite number (m)")]
+    InvalidDistance {
+        /// Which argument.
+        what: &'static str,
+        /// The value.
+        value: f64,
+    },
 }

@@ -1,4 +1,5 @@
-//! Forward kinematics, geometric Jacobians and the whole-body Jacobian.
+//! Forward kinematics, geometric Jacobians, the whole-body Jacobian, and
+//! collision distances with their damper rows.
 //!
 //! Functions take the immutable [`crate::model::Chain`] and a mutable
 //! [`ChainWorkspace`] allocated once from it (Pinocchio's model/data split):
@@ -18,6 +19,7 @@
 //!
 //! 6-D vectors (twists, Jacobian columns) are `[linear; angular]` everywhere.
 
+mod collision;
 mod error;
 mod extended_jacobian;
 mod forward;
@@ -27,6 +29,7 @@ mod joint_step;
 mod whole_body_ik;
 mod workspace;
 
+pub use collision::{Clearance, CollisionWorkspace, PairKind, Proximity};
 pub use error::KinematicsError;
 pub use extended_jacobian::ExtendedJacobian;
 pub use forward::{compute_forward_kinematics, compute_joint_frames, joint_motion};

@@ -106,4 +106,27 @@ pub enum ModelError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A collision shape that cannot be used: a zero, negative or non-finite size,
+    /// the wrong number of size values, a non-finite pose, or a shape not allowed there.
+    #[error("{owner}: invalid {field}: {reason}")]
+    InvalidShape {
+        /// What the shape belongs to, e.g. `link 'left_arm_elbow_pitch' <collision> 1`
+        /// or `obstacle 'table'`.
+        owner: String,
+        /// The offending field (`size`, `origin`, `pose`, `shape`, `name`, `frame`).
+        field: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A collision setting (robot config or SRDF) names a link the URDF does not define.
+    #[error("{setting} names link '{link}', which the URDF does not define")]
+    UnknownCollisionLink {
+        /// Where the name was found, e.g. `disabled_collision_pairs[2]`.
+        setting: String,
+        /// The unknown link name.
+        link: String,
+    },
+    /// An SRDF document that cannot be read.
+    #[error("SRDF: {0}")]
+    Srdf(String),
 }

@@ -1,9 +1,10 @@
-//! The immutable robot model: URDF parsing, serial chains, joint limits and
-//! named configurations. Nothing here changes after loading; per-call data lives
+//! The immutable robot model: URDF parsing, serial chains, joint limits,
+//! collision geometry and named configurations. Nothing here changes after loading; per-call data lives
 //! in [`crate::kinematics::ChainWorkspace`].
 
 mod base;
 mod chain;
+mod collision;
 mod error;
 mod joint;
 mod robot_config;
@@ -12,6 +13,10 @@ mod urdf;
 
 pub use base::BaseKind;
 pub use chain::Chain;
+pub use collision::{
+    Attachment, CollisionBody, CollisionModel, CollisionOptions, CollisionReplacement,
+    CollisionShape, Obstacle, ObstacleSpec, PoseSpec, ShapeKind,
+};
 pub use error::ModelError;
 pub use joint::{Joint, JointKind, PositionLimits};
 pub use robot_config::RobotConfig;

@@ -8,6 +8,7 @@ use serde::Deserialize;
 
 use super::base::BaseKind;
 use super::chain::Chain;
+use super::collision::{CollisionOptions, CollisionReplacement};
 use super::error::ModelError;
 use super::urdf::RobotModel;
 
@@ -21,6 +22,11 @@ use super::urdf::RobotModel;
 /// base: omnidirectional                # none | omnidirectional | differential
 /// configurations:
 ///   candle: {left_arm_joint0: 1.05, ...}   # radians / metres, every chain joint
+/// collision_replacements:              # optional: primitives for <mesh> collisions
+///   some_link: {shape: box, size: [0.1, 0.1, 0.2], origin: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}}
+/// disabled_collision_pairs:            # optional: link pairs never checked
+///   - [left_arm_shoulder_roll, torso_link]
+/// srdf: mbot.srdf                      # optional: its <disable_collisions> too
 /// ```
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -39,6 +45,16 @@ pub struct RobotConfig {
     /// Named joint configurations: joint name → position (rad or m).
     #[serde(default)]
     pub configurations: BTreeMap<String, BTreeMap<String, f64>>,
+    /// Primitives replacing links' `<mesh>` collision geometry, by link name.
+    #[serde(default)]
+    pub collision_replacements: BTreeMap<String, CollisionReplacement>,
+    /// Link pairs never checked for self-collision, `[link_a, link_b]`.
+    #[serde(default)]
+    pub disabled_collision_pairs: Vec<[String; 2]>,
+    /// Optional SRDF whose `<disable_collisions>` are added; relative paths are
+    /// resolved against the config file's folder on load.
+    #[serde(default)]
+    pub srdf: Option<PathBuf>,
 }
 
 impl RobotConfig {
@@ -54,9 +70,12 @@ impl RobotConfig {
                 path: path.to_path_buf(),
                 reason: e.to_string(),
             })?;
-        if cfg.urdf.is_relative() {
-            if let Some(dir) = path.parent() {
+        if let Some(dir) = path.parent() {
+            if cfg.urdf.is_relative() {
                 cfg.urdf = dir.join(&cfg.urdf);
+            }
+            if let Some(srdf) = cfg.srdf.as_mut().filter(|s| s.is_relative()) {
+                *srdf = dir.join(&*srdf);
             }
         }
         Ok(cfg)
@@ -67,6 +86,24 @@ impl RobotConfig {
         let model = RobotModel::from_urdf_file(&self.urdf)?;
         let chain = model.chain(&self.base_link, &self.tip_link)?;
         Ok((model, chain))
+    }
+
+    /// The collision settings of this config, with the SRDF (if any) read from its file.
+    pub fn collision_options(&self) -> Result<CollisionOptions, ModelError> {
+        let srdf = match &self.srdf {
+            Some(path) => Some(
+                std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+                    path: path.clone(),
+                    source,
+                })?,
+            ),
+            None => None,
+        };
+        Ok(CollisionOptions {
+            replacements: self.collision_replacements.clone(),
+            disabled_pairs: self.disabled_collision_pairs.clone(),
+            srdf,
+        })
     }
 
     /// The named configuration as a vector in `chain`'s joint order.

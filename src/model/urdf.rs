@@ -29,6 +29,8 @@ pub struct RobotModel {
     parent_joint: HashMap<String, usize>,
     /// Names of revolute/prismatic joints that have a `<limit>` element.
     limited: HashSet<String>,
+    /// Each link's `<collision>` elements, in the order of `links`.
+    collisions: Vec<Vec<urdf_rs::Collision>>,
 }
 
 impl RobotModel {
@@ -63,6 +65,7 @@ impl RobotModel {
         let robot =
             urdf_rs::read_from_string(text).map_err(|e| ModelError::Malformed(e.to_string()))?;
         let links: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
+        let collisions = robot.links.iter().map(|l| l.collision.clone()).collect();
         let link_set: HashSet<&str> = links.iter().map(String::as_str).collect();
         let mut parent_joint = HashMap::new();
         for (i, j) in robot.joints.iter().enumerate() {
@@ -90,6 +93,7 @@ impl RobotModel {
             joints: robot.joints,
             parent_joint,
             limited,
+            collisions,
         })
     }
 
@@ -119,6 +123,16 @@ impl RobotModel {
             lower: j.limit.lower,
             upper: j.limit.upper,
         })
+    }
+
+    /// The URDF joints, in document order (for the collision model's tree walk).
+    pub(super) fn urdf_joints(&self) -> &[urdf_rs::Joint] {
+        &self.joints
+    }
+
+    /// The `<collision>` elements of link `index` (an index into [`Self::link_names`]).
+    pub(super) fn link_collisions(&self, index: usize) -> &[urdf_rs::Collision] {
+        self.collisions.get(index).map_or(&[], Vec::as_slice)
     }
 
     fn check_link(&self, link: &str) -> Result<(), ModelError> {
@@ -251,19 +265,29 @@ impl RobotModel {
     }
 }
 
-fn origin_of(j: &urdf_rs::Joint) -> Result<IsometryMatrix3<f64>, ModelError> {
-    let [x, y, z] = j.origin.xyz.0;
-    let [roll, pitch, yaw] = j.origin.rpy.0;
-    if ![x, y, z, roll, pitch, yaw].iter().all(|v| v.is_finite()) {
-        return Err(ModelError::NonFiniteOrigin {
+pub(super) fn origin_of(j: &urdf_rs::Joint) -> Result<IsometryMatrix3<f64>, ModelError> {
+    isometry_from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0).ok_or_else(|| {
+        ModelError::NonFiniteOrigin {
             joint: j.name.clone(),
-        });
-    }
-    Ok(IsometryMatrix3::from_parts(
-        Translation3::new(x, y, z),
-        // URDF rpy: fixed-axis roll about x, then pitch about y, then yaw about z.
-        Rotation3::from_euler_angles(roll, pitch, yaw),
-    ))
+        }
+    })
+}
+
+/// The transform of a URDF `<origin xyz rpy>` (m, rad); `None` if a number is not finite.
+pub(super) fn isometry_from_xyz_rpy(
+    [x, y, z]: [f64; 3],
+    [roll, pitch, yaw]: [f64; 3],
+) -> Option<IsometryMatrix3<f64>> {
+    [x, y, z, roll, pitch, yaw]
+        .iter()
+        .all(|v| v.is_finite())
+        .then(|| {
+            IsometryMatrix3::from_parts(
+                Translation3::new(x, y, z),
+                // URDF rpy: fixed-axis roll about x, then pitch about y, then yaw about z.
+                Rotation3::from_euler_angles(roll, pitch, yaw),
+            )
+        })
 }
 
 fn unit_axis(joint: &str, [x, y, z]: [f64; 3]) -> Result<Unit<Vector3<f64>>, ModelError> {

@@ -1,0 +1,70 @@
+//! Our primitives as parry shapes, and nalgebra ↔ glam conversions at the boundary.
+
+use std::f64::consts::FRAC_PI_2;
+
+use nalgebra::{IsometryMatrix3, Rotation3, Vector3};
+use parry3d_f64::math::{Matrix, Pose, Rotation, Vector};
+use parry3d_f64::shape::{Ball, Cuboid, Cylinder, HalfSpace, Shape};
+
+use crate::model::CollisionShape;
+
+/// A [`CollisionShape`] as the parry shape that measures it (no allocation).
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Primitive {
+    Ball(Ball),
+    Cuboid(Cuboid),
+    /// Parry's cylinder axis is its local `y`; see [`Primitive::needs_axis_turn`].
+    Cylinder(Cylinder),
+    HalfSpace(HalfSpace),
+}
+
+impl Primitive {
+    pub(super) fn of(shape: &CollisionShape) -> Self {
+        match *shape {
+            CollisionShape::Box { size: [x, y, z] } => {
+                Self::Cuboid(Cuboid::new(Vector::new(0.5 * x, 0.5 * y, 0.5 * z)))
+            }
+            CollisionShape::Cylinder { radius, length } => {
+                Self::Cylinder(Cylinder::new(0.5 * length, radius))
+            }
+            CollisionShape::Sphere { radius } => Self::Ball(Ball::new(radius)),
+            CollisionShape::Plane => Self::HalfSpace(HalfSpace::new(Vector::Z)),
+        }
+    }
+
+    pub(super) fn as_shape(&self) -> &dyn Shape {
+        match self {
+            Self::Ball(s) => s,
+            Self::Cuboid(s) => s,
+            Self::Cylinder(s) => s,
+            Self::HalfSpace(s) => s,
+        }
+    }
+
+    /// The parry pose of a primitive whose own (URDF-convention) frame is at
+    /// `base_t_shape`: cylinders turn by +90° about x so that parry's `y` axis
+    /// lies along the URDF cylinder's `z`.
+    pub(super) fn parry_pose(&self, base_t_shape: &IsometryMatrix3<f64>) -> Pose {
+        match self {
+            Self::Cylinder(_) => {
+                let turn = Rotation3::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2);
+                to_pose(
+                    &base_t_shape.translation.vector,
+                    &(base_t_shape.rotation * turn),
+                )
+            }
+            _ => to_pose(&base_t_shape.translation.vector, &base_t_shape.rotation),
+        }
+    }
+}
+
+fn to_pose(t: &Vector3<f64>, r: &Rotation3<f64>) -> Pose {
+    let m = r.matrix();
+    let column = |c: usize| Vector::new(m[(0, c)], m[(1, c)], m[(2, c)]);
+    let rotation = Rotation::from_mat3(&Matrix::from_cols(column(0), column(1), column(2)));
+    Pose::from_parts(Vector::new(t.x, t.y, t.z), rotation)
+}
+
+pub(super) fn to_vector3(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}

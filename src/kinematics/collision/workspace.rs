@@ -1,0 +1,377 @@
+//! The per-call collision data of a [`CollisionModel`]: body poses, close pairs and
+//! their damper rows, all in buffers allocated once.
+
+use nalgebra::{IsometryMatrix3, Vector3};
+use parry3d_f64::math::Pose;
+use parry3d_f64::query::{self, Contact};
+
+use super::primitive::{Primitive, to_vector3};
+use super::proximity::{Clearance, PairKind, Proximity};
+use crate::kinematics::forward::{joint_motion, update_frames};
+use crate::kinematics::{ChainWorkspace, KinematicsError};
+use crate::model::{Attachment, BaseKind, CollisionModel, JointKind, Obstacle};
+
+/// A robot body placed at the current `q`.
+#[derive(Debug, Clone, Copy)]
+struct PlacedBody {
+    /// `base_T_shape` in parry's convention.
+    pose: Pose,
+    /// The shape's centre (the origin of its frame), base frame (m).
+    centre: Vector3<f64>,
+}
+
+/// Pre-allocated data for distance passes over one [`CollisionModel`]
+/// (Pinocchio's `GeometryData`). Make one with [`CollisionWorkspace::new`] and
+/// reuse it: a pass allocates nothing while the scene has at most the
+/// `obstacle_capacity` given at construction (beyond that, the result buffers
+/// grow once).
+///
+/// Decision velocities, the columns of every damper row, are
+/// `v = [q̇ (chain order, rad/s or m/s); base]` with `base` = `[ḃx, ḃy, ḃθ]`
+/// (omnidirectional), `[ḃx, ḃθ]` (differential) or nothing (arm only): the base
+/// frame's velocity in itself (m/s, rad/s), as in
+/// [`crate::kinematics::ExtendedJacobian`]. Everything is in the base frame
+/// (the chain root, REP 103).
+///
+/// The row of a pair with witness points `p_a`, `p_b` and normal `n` is
+/// `r = nᵀ (J_b(p_b) − J_a(p_a))`, so that the signed distance changes at
+/// `ḋ = r·v`. A point carried by segment `k` has the arm Jacobian
+/// `Σ_{j ≤ k} z_j × (p − o_j)` (revolute, continuous) or `z_j` (prismatic), with
+/// joint `j`'s axis `z_j` through `o_j`; a body on the root has none. An obstacle
+/// is fixed in the world, so the robot point also moves by the base velocity
+/// `[ḃx − ḃθ p_y, ḃy + ḃθ p_x, 0]`, and the base columns of a body–obstacle row
+/// are `−nᵀ` times that; in self-collision rows the base motion cancels (zeros).
+#[derive(Debug, Clone)]
+pub struct CollisionWorkspace {
+    model_id: u64,
+    base: BaseKind,
+    columns: usize,
+    chain_ws: ChainWorkspace,
+    /// `root_T_segment_k`: the child link frame of chain joint k.
+    segment_frames: Vec<IsometryMatrix3<f64>>,
+    primitives: Vec<Primitive>,
+    bounding_radii: Vec<f64>,
+    body_poses: Vec<IsometryMatrix3<f64>>,
+    placed: Vec<PlacedBody>,
+    proximities: Vec<Proximity>,
+    /// Row-major, `columns` values per proximity.
+    rows: Vec<f64>,
+}
+
+/// How far a pass looks.
+#[derive(Debug, Clone, Copy)]
+enum Reach {
+    /// Pairs whose distance is at most this (m); bounding spheres prune the rest.
+    Within(f64),
+    /// Every pair, exactly.
+    All,
+}
+
+impl CollisionWorkspace {
+    /// Allocates the buffers for `model`, with rows laid out for `base`, and room
+    /// for every self-collision pair plus every body against up to
+    /// `obstacle_capacity` obstacles.
+    pub fn new(model: &CollisionModel, base: BaseKind, obstacle_capacity: usize) -> Self {
+        let chain = model.chain();
+        let bodies = model.bodies();
+        let columns = chain.dof() + base.dof();
+        let capacity = model.self_collision_pairs().len() + bodies.len() * obstacle_capacity;
+        Self {
+            model_id: model.id(),
+            base,
+            columns,
+            chain_ws: ChainWorkspace::new(chain),
+            segment_frames: vec![IsometryMatrix3::identity(); chain.dof()],
+            primitives: bodies.iter().map(|b| Primitive::of(b.shape())).collect(),
+            bounding_radii: bodies.iter().map(|b| b.shape().bounding_radius()).collect(),
+            body_poses: vec![IsometryMatrix3::identity(); bodies.len()],
+            placed: vec![
+                PlacedBody {
+                    pose: Pose::IDENTITY,
+                    centre: Vector3::zeros(),
+                };
+                bodies.len()
+            ],
+            proximities: Vec::with_capacity(capacity),
+            rows: Vec::with_capacity(capacity * columns),
+        }
+    }
+
+    /// The base kind the rows' base columns are laid out for.
+    pub fn base(&self) -> BaseKind {
+        self.base
+    }
+
+    /// Length of every damper row: arm joints plus base velocities.
+    pub fn columns(&self) -> usize {
+        self.columns
+    }
+
+    /// Places the bodies at `q` and finds every self-collision pair and every
+    /// (body, obstacle) pair whose signed distance is at most
+    /// `detection_distance` (m), with witness points, normal and damper row
+    /// (see the type's documentation). Overlapping pairs are always reported,
+    /// with a negative distance. Allocates nothing (see [`CollisionWorkspace`]).
+    ///
+    /// `obstacles` are posed in the base frame; [`PairKind::Obstacle`] indexes
+    /// into this slice. Errors when `q` does not fit the chain, the workspace was
+    /// made for another model, or `detection_distance` is negative or not finite.
+    pub fn compute_proximities(
+        &mut self,
+        model: &CollisionModel,
+        q: &[f64],
+        obstacles: &[Obstacle],
+        detection_distance: f64,
+    ) -> Result<&[Proximity], KinematicsError> {
+        if !(detection_distance.is_finite() && detection_distance >= 0.0) {
+            return Err(KinematicsError::InvalidDistance {
+                what: "collision detection distance",
+                value: detection_distance,
+            });
+        }
+        self.run(model, q, obstacles, Reach::Within(detection_distance))?;
+        Ok(&self.proximities)
+    }
+
+    /// The exact signed distance of every checked pair (self-collision pairs and
+    /// every body against every obstacle), with no detection cut-off: the
+    /// simulator's ground truth. The pairs are left in
+    /// [`CollisionWorkspace::proximities`] (with their rows). Errors as
+    /// [`CollisionWorkspace::compute_proximities`].
+    pub fn compute_clearance(
+        &mut self,
+        model: &CollisionModel,
+        q: &[f64],
+        obstacles: &[Obstacle],
+    ) -> Result<Clearance, KinematicsError> {
+        self.run(model, q, obstacles, Reach::All)?;
+        let mut clearance = Clearance {
+            min_distance: f64::INFINITY,
+            closest: None,
+            colliding: 0,
+        };
+        for p in &self.proximities {
+            if p.distance < clearance.min_distance {
+                clearance.min_distance = p.distance;
+                clearance.closest = Some(p.pair);
+            }
+            if p.distance <= 0.0 {
+                clearance.colliding += 1;
+            }
+        }
+        Ok(clearance)
+    }
+
+    /// The pairs found by the last pass.
+    pub fn proximities(&self) -> &[Proximity] {
+        &self.proximities
+    }
+
+    /// The damper row of the last pass's proximity `i` ([`Self::columns`] values);
+    /// empty when there is no such proximity.
+    pub fn damper_row(&self, i: usize) -> &[f64] {
+        self.rows
+            .get(i * self.columns..(i + 1) * self.columns)
+            .unwrap_or(&[])
+    }
+
+    /// Every proximity of the last pass with its damper row.
+    pub fn damper_rows(&self) -> impl ExactSizeIterator<Item = (&Proximity, &[f64])> + '_ {
+        self.proximities
+            .iter()
+            .zip(self.rows.chunks_exact(self.columns.max(1)))
+    }
+
+    /// `base_T_shape` of every body at the last pass's `q` (the shape's own frame,
+    /// see [`crate::model::CollisionShape`]), in [`CollisionModel::bodies`] order.
+    pub fn body_poses(&self) -> &[IsometryMatrix3<f64>] {
+        &self.body_poses
+    }
+
+    fn run(
+        &mut self,
+        model: &CollisionModel,
+        q: &[f64],
+        obstacles: &[Obstacle],
+        reach: Reach,
+    ) -> Result<(), KinematicsError> {
+        if self.model_id != model.id() {
+            return Err(KinematicsError::CollisionModelMismatch {
+                expected: model.id(),
+                found: self.model_id,
+            });
+        }
+        let chain = model.chain();
+        self.chain_ws.check(chain, q)?;
+        self.place_bodies(model, q);
+        self.proximities.clear();
+        self.rows.clear();
+        let prediction = match reach {
+            Reach::Within(d) => d,
+            Reach::All => f64::INFINITY,
+        };
+
+        for &[a, b] in model.self_collision_pairs() {
+            let (pa, pb) = (self.placed[a], self.placed[b]);
+            if let Reach::Within(d) = reach {
+                let gap = (pb.centre - pa.centre).norm()
+                    - self.bounding_radii[a]
+                    - self.bounding_radii[b];
+                if gap > d {
+                    continue;
+                }
+            }
+            let found = query::contact(
+                &pa.pose,
+                self.primitives[a].as_shape(),
+                &pb.pose,
+                self.primitives[b].as_shape(),
+                prediction,
+            );
+            if let Ok(Some(c)) = found {
+                self.push(
+                    model,
+                    PairKind::SelfCollision {
+                        body_a: a,
+                        body_b: b,
+                    },
+                    &c,
+                );
+            }
+        }
+
+        for (o, obstacle) in obstacles.iter().enumerate() {
+            let primitive = Primitive::of(obstacle.shape());
+            let pose = primitive.parry_pose(obstacle.pose());
+            let centre = obstacle.pose().translation.vector;
+            let plane_normal = obstacle.pose().rotation.matrix().column(2).into_owned();
+            let radius = obstacle.shape().bounding_radius();
+            for body in 0..self.placed.len() {
+                let placed = self.placed[body];
+                if let Reach::Within(d) = reach {
+                    let gap = if radius.is_finite() {
+                        (centre - placed.centre).norm() - radius
+                    } else {
+                        // A plane: the centre's height above it.
+                        plane_normal.dot(&(placed.centre - centre))
+                    } - self.bounding_radii[body];
+                    if gap > d {
+                        continue;
+                    }
+                }
+                let found = query::contact(
+                    &placed.pose,
+                    self.primitives[body].as_shape(),
+                    &pose,
+                    primitive.as_shape(),
+                    prediction,
+                );
+                if let Ok(Some(c)) = found {
+                    self.push(model, PairKind::Obstacle { body, obstacle: o }, &c);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// FK at `q` (already checked), then every segment frame and body pose.
+    fn place_bodies(&mut self, model: &CollisionModel, q: &[f64]) {
+        let chain = model.chain();
+        update_frames(chain, &mut self.chain_ws, q);
+        for (k, (joint, &qk)) in chain.joints().iter().zip(q).enumerate() {
+            self.segment_frames[k] =
+                self.chain_ws.joint_frames[k] * joint_motion(joint.kind(), joint.axis(), qk);
+        }
+        for (i, body) in model.bodies().iter().enumerate() {
+            let pose = match body.attachment() {
+                Attachment::Root => *body.placement(),
+                Attachment::Segment(k) => self.segment_frames[k] * body.placement(),
+            };
+            self.body_poses[i] = pose;
+            self.placed[i] = PlacedBody {
+                pose: self.primitives[i].parry_pose(&pose),
+                centre: pose.translation.vector,
+            };
+        }
+    }
+
+    /// Records a contact between shape a and shape b, with its damper row.
+    fn push(&mut self, model: &CollisionModel, pair: PairKind, c: &Contact) {
+        let proximity = Proximity {
+            pair,
+            distance: c.dist,
+            point_a: to_vector3(c.point1),
+            point_b: to_vector3(c.point2),
+            normal: to_vector3(c.normal1),
+        };
+        let start = self.rows.len();
+        self.rows.resize(start + self.columns, 0.0);
+        let n = proximity.normal;
+        let segment = |body: usize| match model.bodies()[body].attachment() {
+            Attachment::Root => None,
+            Attachment::Segment(k) => Some(k),
+        };
+        let (chain, ws) = (model.chain(), &self.chain_ws);
+        let row = &mut self.rows[start..];
+        match pair {
+            PairKind::SelfCollision { body_a, body_b } => {
+                add_point_row(row, 1.0, &n, &proximity.point_b, segment(body_b), chain, ws);
+                add_point_row(
+                    row,
+                    -1.0,
+                    &n,
+                    &proximity.point_a,
+                    segment(body_a),
+                    chain,
+                    ws,
+                );
+            }
+            PairKind::Obstacle { body, .. } => {
+                let p = proximity.point_a;
+                add_point_row(row, -1.0, &n, &p, segment(body), chain, ws);
+                // −nᵀ [ḃx − ḃθ p_y, ḃy + ḃθ p_x, 0]
+                let dof = chain.dof();
+                let yaw = n.x * p.y - n.y * p.x;
+                match self.base {
+                    BaseKind::None => {}
+                    BaseKind::Omnidirectional => {
+                        row[dof] = -n.x;
+                        row[dof + 1] = -n.y;
+                        row[dof + 2] = yaw;
+                    }
+                    BaseKind::Differential => {
+                        row[dof] = -n.x;
+                        row[dof + 1] = yaw;
+                    }
+                }
+            }
+        }
+        self.proximities.push(proximity);
+    }
+}
+
+/// Adds `sign · nᵀ J(p)` to the arm columns of `row`, for a point `p` carried
+/// by segment `segment` (`None`: the root, no arm motion).
+fn add_point_row(
+    row: &mut [f64],
+    sign: f64,
+    n: &Vector3<f64>,
+    p: &Vector3<f64>,
+    segment: Option<usize>,
+    chain: &crate::model::Chain,
+    ws: &ChainWorkspace,
+) {
+    let Some(k) = segment else {
+        return;
+    };
+    for (j, joint) in chain.joints().iter().enumerate().take(k + 1) {
+        let z = &ws.world_axes[j];
+        let v = match joint.kind() {
+            JointKind::Revolute | JointKind::Continuous => {
+                z.cross(&(p - ws.joint_frames[j].translation.vector))
+            }
+            JointKind::Prismatic => *z,
+        };
+        row[j] += sign * n.dot(&v);
+    }
+}
