@@ -4,6 +4,7 @@ use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{IsometryMatrix3, Rotation3, Vector3};
 use parry3d_f64::math::{Matrix, Pose, Rotation, Vector};
+use parry3d_f64::query::{self, Contact};
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, HalfSpace, Shape};
 
 use crate::model::CollisionShape;
@@ -56,6 +57,32 @@ impl Primitive {
             _ => to_pose(&base_t_shape.translation.vector, &base_t_shape.rotation),
         }
     }
+}
+
+/// The contact between `a` at `pose_a` and `b` at `pose_b` when their distance is
+/// at most `prediction` (m): parry's `contact`, with the points, normal and
+/// signed distance of a toward b.
+///
+/// A half-space is always passed to parry first: parry3d-f64 0.31's dispatch of
+/// (support map, half-space) applies the relative pose the wrong way round (a box
+/// 0.5 m above a floor comes back 1.1 m deep), while (half-space, support map) is
+/// right; the result is flipped back.
+pub(super) fn contact(
+    pose_a: &Pose,
+    a: &Primitive,
+    pose_b: &Pose,
+    b: &Primitive,
+    prediction: f64,
+) -> Option<Contact> {
+    let found = match b {
+        Primitive::HalfSpace(_) => {
+            query::contact(pose_b, b.as_shape(), pose_a, a.as_shape(), prediction)
+                .map(|c| c.map(Contact::flipped))
+        }
+        _ => query::contact(pose_a, a.as_shape(), pose_b, b.as_shape(), prediction),
+    };
+    // Every pair of our primitives is supported; `Err` cannot happen.
+    found.ok().flatten()
 }
 
 fn to_pose(t: &Vector3<f64>, r: &Rotation3<f64>) -> Pose {

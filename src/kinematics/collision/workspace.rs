@@ -3,9 +3,9 @@
 
 use nalgebra::{IsometryMatrix3, Vector3};
 use parry3d_f64::math::Pose;
-use parry3d_f64::query::{self, Contact};
+use parry3d_f64::query::Contact;
 
-use super::primitive::{Primitive, to_vector3};
+use super::primitive::{Primitive, contact, to_vector3};
 use super::proximity::{Clearance, PairKind, Proximity};
 use crate::kinematics::forward::{joint_motion, update_frames};
 use crate::kinematics::{ChainWorkspace, KinematicsError};
@@ -221,14 +221,14 @@ impl CollisionWorkspace {
                     continue;
                 }
             }
-            let found = query::contact(
+            let found = contact(
                 &pa.pose,
-                self.primitives[a].as_shape(),
+                &self.primitives[a],
                 &pb.pose,
-                self.primitives[b].as_shape(),
+                &self.primitives[b],
                 prediction,
             );
-            if let Ok(Some(c)) = found {
+            if let Some(c) = found {
                 self.push(
                     model,
                     PairKind::SelfCollision {
@@ -259,14 +259,14 @@ impl CollisionWorkspace {
                         continue;
                     }
                 }
-                let found = query::contact(
+                let found = contact(
                     &placed.pose,
-                    self.primitives[body].as_shape(),
+                    &self.primitives[body],
                     &pose,
-                    primitive.as_shape(),
+                    &primitive,
                     prediction,
                 );
-                if let Ok(Some(c)) = found {
+                if let Some(c) = found {
                     self.push(model, PairKind::Obstacle { body, obstacle: o }, &c);
                 }
             }

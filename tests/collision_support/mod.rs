@@ -1,0 +1,73 @@
+//! Shared by the collision tests: a small rig URDF exercising every case of the
+//! collision model, and MBot loaded through its robot config.
+
+#![allow(dead_code)]
+
+use whole_body_servo::model::{
+    Chain, CollisionModel, CollisionOptions, ModelError, RobotConfig, RobotModel,
+};
+
+pub const MBOT_URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.urdf");
+pub const MBOT_CONFIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml");
+
+/// A rig whose chain root (`base`) is not the URDF root (`world`): a prismatic
+/// lift, then a shoulder and an elbow about y; a tool fixed below the chain tip's
+/// parent; a sensor on a pan joint that is not in the chain; a camera whose
+/// collision is a mesh. `{camera}` is replaced by the camera's collision element.
+pub fn rig_urdf(camera: &str) -> String {
+    format!(
+        r#"<?xml version="1.0"?>
+<robot name="rig">
+  <link name="world"><collision><geometry><box size="1 1 0.1"/></geometry></collision></link>
+  <link name="base"><collision><origin xyz="0 0 0.1"/><geometry><cylinder radius="0.2" length="0.2"/></geometry></collision></link>
+  <link name="lift_link"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <link name="lift_cover"><collision><geometry><box size="0.05 0.05 0.05"/></geometry></collision></link>
+  <link name="upper"><collision><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.04" length="0.3"/></geometry></collision></link>
+  <link name="fore"><collision><origin xyz="0 0 0.15" rpy="0 0 0.3"/><geometry><box size="0.05 0.06 0.3"/></geometry></collision></link>
+  <link name="tool"><collision><geometry><sphere radius="0.03"/></geometry></collision></link>
+  <link name="sensor"><collision><origin xyz="0.05 0 0"/><geometry><box size="0.04 0.04 0.04"/></geometry></collision></link>
+  <link name="camera">{camera}</link>
+  <joint name="world_joint" type="fixed"><parent link="world"/><child link="base"/><origin xyz="0 0 0.5"/></joint>
+  <joint name="lift" type="prismatic"><parent link="base"/><child link="lift_link"/><origin xyz="0 0 0.3"/><axis xyz="0 0 1"/><limit lower="-0.1" upper="0.2" effort="1" velocity="0.5"/></joint>
+  <joint name="lift_cover_joint" type="fixed"><parent link="lift_link"/><child link="lift_cover"/><origin xyz="0.1 0 0"/></joint>
+  <joint name="shoulder" type="revolute"><parent link="lift_link"/><child link="upper"/><origin xyz="0 0 0.1"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="elbow" type="revolute"><parent link="upper"/><child link="fore"/><origin xyz="0 0 0.3" rpy="0.2 0 0"/><axis xyz="0 1 0"/><limit lower="-2.5" upper="2.5" effort="1" velocity="1"/></joint>
+  <joint name="tool_joint" type="fixed"><parent link="fore"/><child link="tool"/><origin xyz="0 0 0.3"/></joint>
+  <joint name="sensor_pan" type="revolute"><parent link="base"/><child link="sensor"/><origin xyz="0.15 0 0.2"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="camera_joint" type="fixed"><parent link="fore"/><child link="camera"/><origin xyz="0.03 0 0.2"/></joint>
+</robot>"#
+    )
+}
+
+/// The rig with a mesh camera, its `base → tool` chain.
+pub fn rig() -> (RobotModel, Chain) {
+    let text = rig_urdf(
+        r#"<collision><geometry><mesh filename="package://rig/camera.stl"/></geometry></collision>"#,
+    );
+    let model = RobotModel::from_urdf_str(&text).unwrap();
+    let chain = model.chain("base", "tool").unwrap();
+    (model, chain)
+}
+
+/// The rig's collision model with `options`.
+pub fn rig_collision(options: &CollisionOptions) -> Result<CollisionModel, ModelError> {
+    let (model, chain) = rig();
+    CollisionModel::new(&model, &chain, options)
+}
+
+/// MBot's config, model, chain and collision model (self-collision settings of robots/mbot.yaml).
+pub fn mbot() -> (RobotConfig, RobotModel, Chain, CollisionModel) {
+    let config = RobotConfig::from_file(MBOT_CONFIG).unwrap();
+    let (model, chain) = config.load_chain().unwrap();
+    let collision =
+        CollisionModel::new(&model, &chain, &config.collision_options().unwrap()).unwrap();
+    (config, model, chain, collision)
+}
+
+/// The error's message, or a panic naming what succeeded unexpectedly.
+pub fn message<T: std::fmt::Debug>(result: Result<T, ModelError>) -> String {
+    match result {
+        Ok(v) => panic!("expected an error, got {v:?}"),
+        Err(e) => e.to_string(),
+    }
+}
