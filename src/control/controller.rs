@@ -13,8 +13,25 @@ use super::problem::{
 };
 use super::singularity::{damping_at, singular_measures};
 use super::{ControlError, ControlParams, CostTerms, Mode, TickInput, TickOutput, TickStatus};
-use crate::kinematics::{ChainWorkspace, ExtendedJacobian, compute_jacobian};
-use crate::model::{BaseKind, Chain, PositionLimits};
+use crate::kinematics::{
+    ChainWorkspace, CollisionWorkspace, ExtendedJacobian, PairKind, compute_jacobian, planar_pose,
+};
+use crate::model::{BaseKind, Chain, CollisionModel, Obstacle, PositionLimits};
+
+/// Obstacles the collision workspace is sized for at set-up (more are accepted; the
+/// first pass with more allocates once).
+const OBSTACLE_CAPACITY: usize = 32;
+
+/// The robot's collision geometry, its distance workspace and the scene.
+#[derive(Debug)]
+struct Collision {
+    model: CollisionModel,
+    ws: CollisionWorkspace,
+    /// Scene obstacles, posed in the base frame (refreshed by the caller each tick).
+    obstacles: Vec<Obstacle>,
+    /// Scratch for vetting whole-body IK plans: the obstacles seen from the planned base.
+    moved: Vec<Obstacle>,
+}
 
 /// The whole-body velocity controller of one chain (root = the mobile base frame).
 ///
@@ -59,6 +76,8 @@ pub struct Controller {
     damping: f64,
     /// Whether the last tick was a braking tick ([`Self::tick_stop`]).
     braking: bool,
+    /// Collision geometry and scene, when the controller avoids collisions.
+    collision: Option<Collision>,
     /// Linear (m/s) and angular (rad/s) speed of the error tracked in the last tick: the
     /// Cartesian ramp's state (the tracked speed grows by at most `a·Δt` per tick).
     tracked_speed: [f64; 2],
@@ -117,6 +136,38 @@ impl Controller {
     /// Validates `params` against `chain` and sets up the program (and a Clarabel
     /// solver with data of a nominal state: mid-range joints, goal at the end effector).
     pub fn new(chain: Chain, params: ControlParams) -> Result<Self, ControlError> {
+        Self::build(chain, params, None)
+    }
+
+    /// As [`Self::new`], avoiding collisions between the robot's bodies (when
+    /// `self_collision`) and between its bodies and the scene obstacles
+    /// ([`Self::obstacles_mut`]) with velocity-damper rows (see the module docs).
+    /// `model` must be built on `chain` (the same joints in the same order).
+    pub fn with_collision_model(
+        chain: Chain,
+        params: ControlParams,
+        model: CollisionModel,
+    ) -> Result<Self, ControlError> {
+        let same = model.chain().dof() == chain.dof()
+            && model
+                .chain()
+                .joint_names()
+                .zip(chain.joint_names())
+                .all(|(a, b)| a == b);
+        if !same {
+            return Err(ControlError::invalid(
+                "collision model",
+                "built on another chain than the controller's",
+            ));
+        }
+        Self::build(chain, params, Some(model))
+    }
+
+    fn build(
+        chain: Chain,
+        params: ControlParams,
+        model: Option<CollisionModel>,
+    ) -> Result<Self, ControlError> {
         params.validate(&chain)?;
         let n = chain.dof();
         let base = match params.mode {
@@ -134,7 +185,17 @@ impl Controller {
         } else {
             active_barriers(&params, &limited, &q0)
         };
-        let n_dampers = 0;
+        let n_dampers = if model.is_some() {
+            params.collision_max_pairs
+        } else {
+            0
+        };
+        let collision = model.map(|model| Collision {
+            ws: CollisionWorkspace::new(&model, base, OBSTACLE_CAPACITY),
+            model,
+            obstacles: Vec::with_capacity(OBSTACLE_CAPACITY),
+            moved: Vec::new(),
+        });
         let problem = ConicProblem::new(&chain, &params, &barriers, n_dampers);
         let planner = PosturePlanner::new(&chain, &params);
         let fallback = ConicProblem::without_barriers(&chain, &params, n_dampers);
@@ -145,6 +206,7 @@ impl Controller {
             dampers: DamperRows::new(nv, n_dampers),
             damping: params.damping,
             braking: false,
+            collision,
             tracked_speed: [0.0; 2],
             fallback,
             used_fallback: false,
@@ -292,7 +354,7 @@ impl Controller {
         self.out.acceleration_relaxation = 0.0;
         self.out.collision_rows = 0;
         self.out.collision_rows_dropped = 0;
-        self.out.limiting_collision_row = None;
+        self.out.limiting_pair = None;
         if q.len() != n {
             return TickStatus::WrongInputLength {
                 input: TickInput::JointPositions,
@@ -385,9 +447,17 @@ impl Controller {
                 }
                 let gt = goal.translation.vector;
                 self.goal_xy = [gt.x, gt.y];
+                let collision = &mut self.collision;
+                let d_safe = self.params.collision_safety_distance;
+                let self_collision = self.params.self_collision;
+                let mut accept = |arm: &[f64], base: Option<[f64; 3]>| {
+                    collision
+                        .as_mut()
+                        .is_none_or(|c| c.clears(arm, base, d_safe, self_collision))
+                };
                 let (target, weight) =
                     self.planner
-                        .update(&self.params, q, goal, (pos_norm, angle));
+                        .update(&self.params, q, goal, (pos_norm, angle), &mut accept);
                 self.posture_target.copy_from_slice(target);
                 self.posture_weight = weight;
             }
@@ -456,6 +526,31 @@ impl Controller {
         } else {
             None
         };
+        self.dampers.clear();
+        self.out.closest_distance = f64::INFINITY;
+        self.out.closest_pair = None;
+        if let Some(c) = self.collision.as_mut() {
+            let detect = self.params.collision_detection_distance;
+            if c.ws
+                .compute_proximities(&c.model, q, &c.obstacles, detect)
+                .is_err()
+            {
+                return TickStatus::NonFiniteInput {
+                    input: TickInput::JointPositions,
+                };
+            }
+            for (k, (p, row)) in c.ws.damper_rows().enumerate() {
+                let self_pair = matches!(p.pair, PairKind::SelfCollision { .. });
+                if self_pair && !self.params.self_collision {
+                    continue;
+                }
+                if p.distance < self.out.closest_distance {
+                    self.out.closest_distance = p.distance;
+                    self.out.closest_pair = Some(p.pair);
+                }
+                self.dampers.push(&self.params, row, p.distance, k);
+            }
+        }
         compute_bounds(
             &self.problem.layout,
             &self.params,
@@ -561,7 +656,14 @@ impl Controller {
         let mut v = [0.0; 16];
         if nv <= v.len() {
             self.fill_v(&mut v[..nv]);
-            self.out.limiting_collision_row = self.dampers.active_at(&v[..nv], 1e-6);
+            self.out.limiting_pair = self
+                .dampers
+                .active_at(&v[..nv], 1e-6)
+                .and_then(|k| self.dampers.pair(k))
+                .and_then(|(tag, _)| {
+                    let c = self.collision.as_ref()?;
+                    c.ws.proximities().get(tag).map(|p| p.pair)
+                });
         }
         self.out.cost_terms = self.cost_of_output();
         status
@@ -680,6 +782,37 @@ impl Controller {
         t
     }
 
+    /// The scene obstacles (base frame), to be refreshed before each tick: an obstacle
+    /// fixed in the world moves in the base frame as the base drives. Empty without a
+    /// collision model ([`Self::with_collision_model`]): nothing is checked then.
+    pub fn obstacles_mut(&mut self) -> Option<&mut Vec<Obstacle>> {
+        self.collision.as_mut().map(|c| &mut c.obstacles)
+    }
+
+    /// The scene obstacles of the last tick.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        self.collision.as_ref().map_or(&[], |c| &c.obstacles)
+    }
+
+    /// The collision model, when the controller avoids collisions.
+    pub fn collision_model(&self) -> Option<&CollisionModel> {
+        self.collision.as_ref().map(|c| &c.model)
+    }
+
+    /// The names of a pair reported in [`TickOutput::closest_pair`] or
+    /// [`TickOutput::limiting_pair`]: links, or link and obstacle.
+    pub fn pair_names(&self, pair: PairKind) -> Option<(&str, &str)> {
+        let c = self.collision.as_ref()?;
+        let probe = crate::kinematics::Proximity {
+            pair,
+            distance: 0.0,
+            point_a: Default::default(),
+            point_b: Default::default(),
+            normal: Default::default(),
+        };
+        Some(probe.names(&c.model, &c.obstacles))
+    }
+
     /// The posture target (rad or m per joint) and its weight μ used by the last tick
     /// (an IK plan with `ik_posture_weight`, or the fixed `posture`).
     pub fn posture_target(&self) -> (&[f64], f64) {
@@ -783,4 +916,42 @@ fn active_barriers(params: &ControlParams, limited: &[usize], q: &[f64]) -> Vec<
         }
     }
     v
+}
+
+impl Collision {
+    /// Whether the arm at `arm` (and the base displaced by `base`, a whole-body plan)
+    /// keeps every checked pair at least `d_safe` apart (m).
+    fn clears(
+        &mut self,
+        arm: &[f64],
+        base: Option<[f64; 3]>,
+        d_safe: f64,
+        self_pairs: bool,
+    ) -> bool {
+        let obstacles = match base {
+            None => &self.obstacles,
+            Some(b) => {
+                // Seen from the planned base pose: `new_base_T_obstacle`.
+                let new_t_old = planar_pose(b).inverse();
+                let new_t_old = nalgebra::IsometryMatrix3::from_parts(
+                    new_t_old.translation,
+                    new_t_old.rotation.to_rotation_matrix(),
+                );
+                self.moved.clone_from(&self.obstacles);
+                for (m, o) in self.moved.iter_mut().zip(&self.obstacles) {
+                    if m.set_pose(new_t_old * o.pose()).is_err() {
+                        return false;
+                    }
+                }
+                &self.moved
+            }
+        };
+        let Ok(_) = self.ws.compute_clearance(&self.model, arm, obstacles) else {
+            return false;
+        };
+        self.ws.proximities().iter().all(|p| {
+            (!self_pairs && matches!(p.pair, PairKind::SelfCollision { .. }))
+                || p.distance >= d_safe
+        })
+    }
 }

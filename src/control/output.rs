@@ -4,6 +4,8 @@ use std::time::Duration;
 
 use serde::Serialize;
 
+use crate::kinematics::PairKind;
+
 /// Which input of a tick was bad.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -157,8 +159,15 @@ pub struct TickOutput {
     pub collision_rows: usize,
     /// Pairs within the detection distance beyond the row capacity (nearest kept).
     pub collision_rows_dropped: usize,
-    /// The damper row that holds with equality at the command (limits the motion), if any.
-    pub limiting_collision_row: Option<usize>,
+    /// The smallest distance (m) of a pair within the detection distance (`+∞`: none).
+    pub closest_distance: f64,
+    /// That pair ([`super::Controller::pair_names`] names it).
+    #[serde(skip)]
+    pub closest_pair: Option<PairKind>,
+    /// The pair whose damper row holds with equality at the command (it limits the
+    /// motion), if any.
+    #[serde(skip)]
+    pub limiting_pair: Option<PairKind>,
     /// The command is exactly zero (after [`super::Controller::tick_stop`]: braking is over).
     pub at_rest: bool,
 }

@@ -98,12 +98,16 @@ impl PosturePlanner {
 
     /// The posture target and weight for this tick at positions `q`, with the
     /// goal (base frame) and the current pose error norms (m, rad).
+    ///
+    /// `accept(arm, base)` vets an IK solution before it becomes the target (the
+    /// controller rejects colliding ones; `base` is a whole-body plan's displacement).
     pub(crate) fn update<'a>(
         &'a mut self,
         params: &'a ControlParams,
         q: &[f64],
         goal: &Isometry3<f64>,
         (position_error, orientation_error): (f64, f64),
+        accept: &mut dyn FnMut(&[f64], Option<[f64; 3]>) -> bool,
     ) -> (&'a [f64], f64) {
         if params.posture_mode == PostureMode::Fixed {
             return (&params.posture, params.posture_weight);
@@ -145,9 +149,9 @@ impl PosturePlanner {
         let reached = position_error <= params.position_tolerance
             && orientation_error <= params.orientation_tolerance;
         if self.target.is_none() && stalled && !reached {
-            self.target = self.nearest_solution(goal, q);
+            self.target = self.nearest_solution(goal, q, accept);
             if self.target.is_none() {
-                if let Some((arm, base)) = self.nearest_whole_body_solution(goal, q) {
+                if let Some((arm, base)) = self.nearest_whole_body_solution(goal, q, accept) {
                     self.target = Some(arm);
                     self.goal_t_base = Some(goal.inverse() * planar_pose(base));
                     self.base_target = Some(base);
@@ -178,23 +182,35 @@ impl PosturePlanner {
         &mut self,
         goal: &Isometry3<f64>,
         q: &[f64],
+        accept: &mut dyn FnMut(&[f64], Option<[f64; 3]>) -> bool,
     ) -> Option<(Vec<f64>, [f64; 3])> {
         let ik = self.whole_body.as_mut()?;
         let rng = &mut self.rng;
         let best = nearest_of_starts(
             q,
-            |seed| ik.solve_once(goal, seed, rng),
+            |seed| {
+                ik.solve_once(goal, seed, rng)
+                    .filter(|sol| accept(&sol.q, Some(sol.base)))
+            },
             |sol| max_abs_diff(&sol.q, q).max(sol.base.iter().fold(0.0, |m, b| m.max(b.abs()))),
         )?;
         Some((best.q, best.base))
     }
 
-    /// The IK solution nearest to `q` (max-norm) over all starts that converge.
-    fn nearest_solution(&mut self, goal: &Isometry3<f64>, q: &[f64]) -> Option<Vec<f64>> {
+    /// The accepted IK solution nearest to `q` (max-norm) over all starts that converge.
+    fn nearest_solution(
+        &mut self,
+        goal: &Isometry3<f64>,
+        q: &[f64],
+        accept: &mut dyn FnMut(&[f64], Option<[f64; 3]>) -> bool,
+    ) -> Option<Vec<f64>> {
         let (ik, rng) = (&mut self.ik, &mut self.rng);
         nearest_of_starts(
             q,
-            |seed| ik.solve_once(goal, seed, rng),
+            |seed| {
+                ik.solve_once(goal, seed, rng)
+                    .filter(|sol| accept(sol, None))
+            },
             |sol| max_abs_diff(sol, q),
         )
     }
