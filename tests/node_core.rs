@@ -75,7 +75,7 @@ fn run(ee_source: EeSourceSetting, offset: f64, publish_goal: bool, tolerance: f
         tf.insert_static("base_link", "ar_marker_0", &goal).unwrap();
     }
     let mut cache = JointStateCache::new();
-    let mut robot = SimRobot::new(chain.position_limits(), BaseKind::None, &q0, 0.0);
+    let mut robot = SimRobot::new(chain.position_limits(), BaseKind::None, &q0, 0.0).unwrap();
     let mut history: Vec<Vec<f64>> = Vec::new();
     for k in 0..1200 {
         let q = robot.joint_positions().to_vec();

@@ -58,7 +58,7 @@ fn recorded_diagnostics_replay_the_node_exactly() {
         UnitQuaternion::identity(),
     ) * fk(&true_chain, &q0);
     let (mut tf, mut cache) = (TfBuffer::default(), JointStateCache::new());
-    let mut robot = SimRobot::new(chain.position_limits(), BaseKind::None, &q0, 0.0);
+    let mut robot = SimRobot::new(chain.position_limits(), BaseKind::None, &q0, 0.0).unwrap();
     let mut history = Vec::new();
     let (mut statuses, mut events) = (Vec::new(), Vec::new());
     for k in 0..1500 {

@@ -4,6 +4,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use whole_body_servo::control::{ControlParams, Mode};
 use whole_body_servo::kinematics::{
     ChainWorkspace, IkSettings, IkSolver, compute_forward_kinematics,
 };
@@ -12,7 +13,9 @@ use whole_body_servo::sim::camera::{in_field_of_view, line_of_sight_blocked, seg
 use whole_body_servo::sim::faults::{Occlusion, PerceptionFaults};
 use whole_body_servo::sim::goal_sampling::{GoalBox, OrientationRule, uniform_rotation};
 use whole_body_servo::sim::marker_tracker::MarkerTracker;
-use whole_body_servo::sim::{BasePose, SimRobot, pose_distance, wrap_angle};
+use whole_body_servo::sim::{
+    BasePose, EeSource, Faults, SimError, SimRobot, TrialSpec, pose_distance, run_trial, wrap_angle,
+};
 
 fn mbot() -> (RobotConfig, whole_body_servo::model::Chain) {
     let cfg =
@@ -63,7 +66,7 @@ fn joints_are_clamped_and_bad_commands_ignored() {
         };
         2
     ];
-    let mut r = SimRobot::new(limits, BaseKind::Differential, &[0.9, 5.0], 0.0);
+    let mut r = SimRobot::new(limits, BaseKind::Differential, &[0.9, 5.0], 0.0).unwrap();
     assert_eq!(r.joint_positions(), &[0.9, 1.0]);
     r.apply(&[1.0, f64::NAN], [1.0, 1.0, f64::INFINITY], 1.0);
     assert_eq!(r.joint_positions(), &[1.0, 1.0]);
@@ -79,7 +82,7 @@ fn backlash_delays_the_output_after_a_reversal() {
         lower: -3.0,
         upper: 3.0,
     }];
-    let mut r = SimRobot::new(limits, BaseKind::None, &[0.0], 0.02);
+    let mut r = SimRobot::new(limits, BaseKind::None, &[0.0], 0.02).unwrap();
     r.apply(&[1.0], [0.0; 3], 0.1); // motor 0.1, output lags by half the band
     assert!((r.encoder_positions()[0] - 0.1).abs() < 1e-12);
     assert!((r.joint_positions()[0] - 0.09).abs() < 1e-12);
@@ -247,4 +250,50 @@ fn detector_timeline_has_rate_latency_and_dropouts() {
         .count();
     let share = visible as f64 / 100_000.0;
     assert!((share - 2.0 / 3.0).abs() < 0.05, "visible share {share}");
+}
+
+#[test]
+fn a_start_configuration_that_does_not_fit_the_chain_is_an_error() {
+    // Regression: a short start made `SimRobot` index past it (a panic in
+    // `run_trial`); it is now an error naming the lengths, and so is a NaN start.
+    let (cfg, chain) = mbot();
+    let start = cfg.configuration("candle", &chain).unwrap();
+    let spec = |start: Vec<f64>| TrialSpec {
+        start,
+        goal: Isometry3::translation(0.5, 0.0, 0.8),
+        goal_velocity: Vector3::zeros(),
+        params: ControlParams::default_for(&chain, Mode::Arm, BaseKind::None),
+        faults: Faults::default(),
+        ee_source: EeSource::Fk,
+        goal_hold_timeout: 1.0,
+        seed: 1,
+        record_trace: false,
+    };
+    let short = start[..2].to_vec();
+    let e = run_trial(&chain, None, &spec(short)).unwrap_err();
+    assert_eq!(
+        e,
+        SimError::StartLength {
+            given: 2,
+            required: chain.dof()
+        }
+    );
+    assert!(e.to_string().contains("2 joint positions given"), "{e}");
+    let mut nan = start.clone();
+    nan[3] = f64::NAN;
+    let e = run_trial(&chain, None, &spec(nan)).unwrap_err();
+    assert!(
+        e.to_string().contains("joint 3") && e.to_string().contains("NaN"),
+        "{e}"
+    );
+    // The fitting start runs.
+    let r = run_trial(&chain, None, &spec(start)).unwrap();
+    assert!(r.ticks > 0, "{r:?}");
+    // `SimRobot` itself, including limits `f64::clamp` would panic on.
+    let limits = vec![PositionLimits {
+        lower: 1.0,
+        upper: -1.0,
+    }];
+    let e = SimRobot::new(limits, BaseKind::None, &[0.0], 0.0).unwrap_err();
+    assert!(matches!(e, SimError::InvalidLimits { index: 0, .. }), "{e}");
 }

@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::camera::{Camera, in_field_of_view, line_of_sight_blocked};
+use super::error::SimError;
 use super::faults::{Occlusion, PerceptionFaults};
 use super::goal_sampling::{OrientationRule, sample_goal};
 use super::scenario::{OrientationSpec, Scenario};
@@ -32,6 +33,9 @@ pub enum ExperimentError {
     /// The controller parameter file.
     #[error(transparent)]
     Control(#[from] ControlError),
+    /// A trial's set-up (start configuration) does not fit the chain.
+    #[error(transparent)]
+    Sim(#[from] SimError),
     /// A scenario name that does not exist.
     #[error("unknown scenario '{0}' (known: {1})")]
     UnknownScenario(String, String),
@@ -303,7 +307,7 @@ pub fn run_experiment(
             let spec = trial_spec(setup, &scenarios[s], i, options)?;
             let r = run_trial(&setup.chain, setup.camera.as_ref(), &spec);
             progress();
-            Ok(r)
+            Ok(r?)
         })
         .collect();
     let mut per: Vec<Vec<TrialResult>> = vec![Vec::new(); scenarios.len()];

@@ -8,6 +8,7 @@
 //! scenarios and their runner ([`scenario`], [`experiment`]).
 
 pub mod camera;
+mod error;
 pub mod experiment;
 pub mod faults;
 pub mod goal_sampling;
@@ -17,6 +18,7 @@ pub mod robot_state;
 pub mod scenario;
 mod trial;
 
+pub use error::SimError;
 pub use robot_state::{BasePose, SimRobot, wrap_angle};
 pub use trial::{
     EeSource, FailureCause, Faults, TraceSample, TrialResult, TrialSpec, pose_distance, run_trial,

@@ -3,6 +3,7 @@
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
+use super::error::SimError;
 use crate::model::{BaseKind, PositionLimits};
 
 /// Planar pose of the base in the odometry frame: `x`, `y` (m), `theta` (rad).
@@ -68,17 +69,57 @@ pub struct SimRobot {
 }
 
 impl SimRobot {
-    /// A robot at joint positions `q` (clamped into the limits) and the odom origin.
-    pub fn new(limits: Vec<PositionLimits>, base_kind: BaseKind, q: &[f64], backlash: f64) -> Self {
+    /// A robot at joint positions `q` (one per limit, chain order; clamped into the
+    /// limits) and the odom origin.
+    ///
+    /// # Errors
+    /// [`SimError::StartLength`] when `q` has another length than `limits`,
+    /// [`SimError::NonFiniteStart`] for a NaN or infinite position,
+    /// [`SimError::InvalidLimits`] for NaN limits or `lower > upper`.
+    ///
+    /// ```
+    /// use whole_body_servo::model::{BaseKind, PositionLimits};
+    /// use whole_body_servo::sim::{SimError, SimRobot};
+    /// let limits = vec![PositionLimits { lower: -1.0, upper: 1.0 }; 2];
+    /// let e = SimRobot::new(limits, BaseKind::None, &[0.0], 0.0).unwrap_err();
+    /// assert_eq!(e, SimError::StartLength { given: 1, required: 2 });
+    /// ```
+    pub fn new(
+        limits: Vec<PositionLimits>,
+        base_kind: BaseKind,
+        q: &[f64],
+        backlash: f64,
+    ) -> Result<Self, SimError> {
+        if q.len() != limits.len() {
+            return Err(SimError::StartLength {
+                given: q.len(),
+                required: limits.len(),
+            });
+        }
+        if let Some((index, &value)) = q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(SimError::NonFiniteStart { index, value });
+        }
+        // `f64::clamp` panics on such limits.
+        if let Some((index, l)) = limits
+            .iter()
+            .enumerate()
+            .find(|(_, l)| !(l.lower <= l.upper))
+        {
+            return Err(SimError::InvalidLimits {
+                index,
+                lower: l.lower,
+                upper: l.upper,
+            });
+        }
         let q: Vec<f64> = q.iter().zip(&limits).map(|(q, l)| l.clamp(*q)).collect();
-        Self {
+        Ok(Self {
             limits,
             base_kind,
             backlash: backlash.max(0.0),
             motor: q.clone(),
             output: q,
             base: BasePose::default(),
-        }
+        })
     }
 
     /// Applies joint velocities (rad/s, chain order) and a base twist for `dt` s.

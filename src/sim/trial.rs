@@ -8,6 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::camera::{Camera, in_field_of_view, line_of_sight_blocked};
+use super::error::SimError;
 use super::faults::{
     CalibrationFaults, JointFaults, Occlusion, PerceptionFaults, gaussian, noisy_pose,
 };
@@ -154,7 +155,14 @@ const AT_LIMIT: f64 = 0.02;
 
 /// Runs one trial. `chain` is the nominal model (the controller's); `camera` the
 /// head camera chain, needed only with perception faults.
-pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> TrialResult {
+///
+/// # Errors
+/// [`SimError`] when `spec.start` does not fit the chain (length, non-finite value).
+pub fn run_trial(
+    chain: &Chain,
+    camera: Option<&Chain>,
+    spec: &TrialSpec,
+) -> Result<TrialResult, SimError> {
     let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
     let dt = spec.params.dt();
     let calib = spec.faults.calibration.draw(chain.dof(), &mut rng);
@@ -169,7 +177,7 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
         spec.params.base_kind,
         &spec.start,
         spec.faults.joints.backlash,
-    );
+    )?;
     let mut camera = camera.map(|c| Camera::new(c.clone()));
     let mut params = spec.params.clone();
     if params.mode == crate::control::Mode::Arm {
@@ -178,7 +186,7 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
     let mut controller = match Controller::new(chain.clone(), params) {
         Ok(c) => c,
         Err(_) => {
-            return TrialResult {
+            return Ok(TrialResult {
                 success: false,
                 time: 0.0,
                 failure: Some(FailureCause::ControllerError),
@@ -186,7 +194,7 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
                 final_orientation_error: f64::NAN,
                 ticks: 0,
                 trace: Vec::new(),
-            };
+            });
         }
     };
     let perception = spec.faults.perception;
@@ -376,7 +384,7 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
         t += dt;
         ticks += 1;
     };
-    TrialResult {
+    Ok(TrialResult {
         success,
         time: t,
         failure,
@@ -384,5 +392,5 @@ pub fn run_trial(chain: &Chain, camera: Option<&Chain>, spec: &TrialSpec) -> Tri
         final_orientation_error: r_err,
         ticks,
         trace,
-    }
+    })
 }

@@ -356,11 +356,13 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             s.camera_frame, s.base_frame
         ))
     })?;
-    let world = Arc::new(Mutex::new(SimWorld::new(
-        &chain,
-        camera_chain,
-        &s.world_config(start),
-    )));
+    let world = SimWorld::new(&chain, camera_chain, &s.world_config(start)).map_err(|e| {
+        SettingsError::Invalid {
+            key: "start_positions".into(),
+            reason: e.to_string(),
+        }
+    })?;
+    let world = Arc::new(Mutex::new(world));
     let started = now();
     let sim_time = move |stamp: Stamp| {
         stamp

@@ -15,7 +15,7 @@ use crate::kinematics::{ChainWorkspace, compute_joint_frames};
 use crate::model::{BaseKind, Chain};
 use crate::sim::faults::{CalibrationFaults, Occlusion, PerceptionFaults, noisy_pose};
 use crate::sim::marker_tracker::MarkerTracker;
-use crate::sim::{BasePose, SimRobot};
+use crate::sim::{BasePose, SimError, SimRobot};
 
 /// How the simulated world is set up (units SI, poses in odom).
 #[derive(Debug, Clone)]
@@ -141,8 +141,11 @@ impl SimWorld {
     /// The robot of `chain` (the model: what `/joint_states` report is its joint
     /// positions) with its base at the odom origin, and the head camera at the tip of
     /// `camera_chain` (`base → camera frame` of the same model), set up by `config`.
-    #[must_use]
-    pub fn new(chain: &Chain, camera_chain: Chain, config: &WorldConfig) -> Self {
+    ///
+    /// # Errors
+    /// [`SimError`] for a non-finite start position (`config.start` is padded with
+    /// zeros or cut to the chain's joints).
+    pub fn new(chain: &Chain, camera_chain: Chain, config: &WorldConfig) -> Result<Self, SimError> {
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         let calib = config.calibration.draw(chain.dof(), &mut rng);
         let true_chain = chain
@@ -154,8 +157,8 @@ impl SimWorld {
             field_of_view: config.view.field_of_view,
             ..config.perception
         };
-        Self {
-            robot: SimRobot::new(chain.position_limits(), config.base_kind, &start, 0.0),
+        Ok(Self {
+            robot: SimRobot::new(chain.position_limits(), config.base_kind, &start, 0.0)?,
             ws: ChainWorkspace::new(&true_chain),
             true_chain,
             arm_points: Vec::with_capacity(chain.dof() + 1),
@@ -175,7 +178,7 @@ impl SimWorld {
             }),
             aim_odom: None,
             rng,
-        }
+        })
     }
 
     /// A velocity command (rad/s) for joint `index` received at `t`; non-finite → 0.
@@ -367,7 +370,10 @@ mod tests {
             ..WorldConfig::default()
         };
         tweak(&mut config);
-        (SimWorld::new(&chain, camera.clone(), &config), camera)
+        (
+            SimWorld::new(&chain, camera.clone(), &config).unwrap(),
+            camera,
+        )
     }
 
     /// `base_T_camera` composed independently: FK of the camera chain at the pan
