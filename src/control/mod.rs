@@ -96,7 +96,8 @@ pub use error::ControlError;
 pub use output::{CostTerms, TickInput, TickOutput, TickStatus};
 pub use param_file::{ControlConfig, OTHER_LAYER_KEYS};
 pub use params::{
-    ControlParams, DEFAULT_JOINT_VELOCITY_LIMIT, Mode, OrientationErrorKind, PostureMode,
+    ControlParams, DEFAULT_JOINT_VELOCITY_LIMIT, MAX_RATE, MIN_RATE, Mode, OrientationErrorKind,
+    PostureMode,
 };
 pub use pose_error::pose_error;
 pub use problem::LIMIT_CLEARANCE;

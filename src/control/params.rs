@@ -86,7 +86,8 @@ pub const DEFAULT_JOINT_VELOCITY_LIMIT: f64 = 1.0;
 /// the base entries are ignored in [`Mode::Arm`], and `ḃy`'s with a differential base.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ControlParams {
-    /// Control rate (Hz); the tick period is `Δt = 1/rate`. Default 20.
+    /// Control rate (Hz); the tick period is `Δt = 1/rate`. Default 20; allowed
+    /// [`MIN_RATE`, `MAX_RATE`] = [0.1, 10 000] Hz (a tick period from 0.1 ms to 10 s).
     pub rate: f64,
     /// Arm only or arm + base. Default [`Mode::ArmBase`].
     pub mode: Mode,
@@ -327,6 +328,12 @@ impl ControlParams {
     pub fn validate(&self, chain: &Chain) -> Result<(), ControlError> {
         let n = chain.dof();
         positive("rate", self.rate)?;
+        if !(MIN_RATE..=MAX_RATE).contains(&self.rate) {
+            return Err(ControlError::invalid(
+                "rate",
+                format!("{} Hz is outside [{MIN_RATE}, {MAX_RATE}] Hz", self.rate),
+            ));
+        }
         if self.mode == Mode::ArmBase && self.base_kind == BaseKind::None {
             return Err(ControlError::invalid(
                 "base_kind",
@@ -505,6 +512,11 @@ fn finite_or_inf(name: &str, v: f64) -> Result<(), ControlError> {
         Ok(())
     }
 }
+
+/// Lowest control `rate` (Hz) accepted: a tick period of 10 s.
+pub const MIN_RATE: f64 = 0.1;
+/// Highest control `rate` (Hz) accepted: a tick period of 0.1 ms.
+pub const MAX_RATE: f64 = 10_000.0;
 
 fn positive(name: &str, v: f64) -> Result<(), ControlError> {
     finite(name, v)?;

@@ -288,11 +288,12 @@ impl DriverConfig {
                 rule: "must be positive",
             });
         }
-        if !(raw.rate.is_finite() && raw.rate > 0.0 && raw.rate <= 10_000.0) {
+        // Bounded below too: the node sleeps `1/rate` (a `Duration`) per cycle.
+        if !(raw.rate.is_finite() && (0.1..=10_000.0).contains(&raw.rate)) {
             return Err(ConfigError::BadSetting {
                 field: "rate",
                 value: raw.rate.to_string(),
-                rule: "must be in (0, 10000] Hz",
+                rule: "must be in [0.1, 10000] Hz",
             });
         }
         let command_timeout = positive("command_timeout", raw.command_timeout, "must be > 0 s")?;

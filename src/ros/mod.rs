@@ -40,4 +40,4 @@ pub mod sim_node;
 mod stamp;
 pub mod tf;
 
-pub use stamp::Stamp;
+pub use stamp::{Stamp, saturating_duration};

@@ -3,6 +3,27 @@
 use std::fmt;
 use std::time::Duration;
 
+/// `secs` seconds as a [`Duration`], saturating instead of panicking as
+/// `Duration::from_secs_f64` does: above the largest `Duration` (and `+∞`) gives
+/// `Duration::MAX`; negative values and NaN give zero. Validation bounds the user's
+/// values (rates, timeouts) far inside; this keeps a bypassed check from being a panic.
+///
+/// ```
+/// use std::time::Duration;
+/// use whole_body_servo::ros::saturating_duration;
+/// assert_eq!(saturating_duration(0.25), Duration::from_millis(250));
+/// assert_eq!(saturating_duration(1e300), Duration::MAX);
+/// assert_eq!(saturating_duration(f64::NAN), Duration::ZERO);
+/// ```
+#[must_use]
+pub fn saturating_duration(secs: f64) -> Duration {
+    match Duration::try_from_secs_f64(secs) {
+        Ok(d) => d,
+        Err(_) if secs > 0.0 => Duration::MAX,
+        Err(_) => Duration::ZERO,
+    }
+}
+
 /// A ROS time stamp (seconds since the epoch of the ROS clock: wall time, or simulated
 /// time under `/use_sim_time`), stored as integer nanoseconds like ROS's `sec`/`nsec`.
 ///

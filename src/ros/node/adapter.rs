@@ -266,7 +266,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     let tf = Arc::new(Mutex::new(TfBuffer::default()));
     let (wake, woken) = mpsc::channel::<Wake>();
     let js_trigger = settings.trigger == Trigger::JointStates;
-    let period = Duration::from_secs_f64(core.params().dt());
+    let period = crate::ros::saturating_duration(core.params().dt());
     let ticker = Arc::new(Mutex::new(Ticker {
         core,
         period,

@@ -3,8 +3,6 @@
 //! the [`Controller`], and the [`Supervisor`]'s verdict — into a [`TickReport`] that
 //! the ROS adapter only has to publish.
 
-use std::time::Duration;
-
 use nalgebra::{Isometry3, UnitQuaternion};
 
 use super::ee_marker::EeMarkerCorrection;
@@ -308,7 +306,7 @@ impl NodeCore {
         self.begin_tick(now);
 
         // Joint positions (always recorded for the marker history when fresh).
-        let max_age = Duration::from_secs_f64(self.settings.joint_state_timeout);
+        let max_age = crate::ros::saturating_duration(self.settings.joint_state_timeout);
         let joint_result = joints.positions_into(&self.joint_names, now, max_age, &mut self.q);
         let stamps = self
             .joint_names

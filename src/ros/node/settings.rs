@@ -44,6 +44,10 @@ pub enum Trigger {
     JointStates,
 }
 
+/// Longest timeout accepted (`joint_state_timeout`, `goal_hold_timeout`,
+/// `error_timeout`): a day, in seconds.
+pub const MAX_TIMEOUT: f64 = 86_400.0;
+
 /// The node's parameters that are not controller parameters. Durations in seconds,
 /// offsets `[x, y, z (m), roll, pitch, yaw (rad)]` (fixed-axis roll-pitch-yaw, as URDF).
 #[derive(Debug, Clone, PartialEq)]
@@ -72,12 +76,14 @@ pub struct NodeSettings {
     /// `~follow`: after reaching the goal, say `e_success` once and keep servoing it
     /// (a moving object, a handover) until `e_stop`, instead of going idle.
     pub follow: bool,
-    /// `~joint_state_timeout`: joint positions older than this give a zero command (s).
+    /// `~joint_state_timeout`: joint positions older than this give a zero command (s);
+    /// in `(0, MAX_TIMEOUT]`.
     pub joint_state_timeout: f64,
-    /// `~goal_hold_timeout`: how long the last goal is kept while it is not seen (s).
+    /// `~goal_hold_timeout`: how long the last goal is kept while it is not seen (s);
+    /// in `[0, MAX_TIMEOUT]`.
     pub goal_hold_timeout: f64,
     /// `~error_timeout`: how long zero commands from stale joints or failed solves are
-    /// tolerated before the run fails with `e_failure` (s).
+    /// tolerated before the run fails with `e_failure` (s); in `[0, MAX_TIMEOUT]`.
     pub error_timeout: f64,
     /// `~trigger`.
     pub trigger: Trigger,
@@ -252,7 +258,8 @@ impl NodeSettings {
         }
     }
 
-    /// Checks ranges and names.
+    /// Checks ranges and names: the timeouts are in `[0, MAX_TIMEOUT]` s
+    /// (`joint_state_timeout` > 0).
     ///
     /// # Errors
     /// [`SettingsError::Invalid`] for the first bad value.
@@ -268,13 +275,23 @@ impl NodeSettings {
             ("goal_hold_timeout", self.goal_hold_timeout),
             ("error_timeout", self.error_timeout),
         ] {
-            if !value.is_finite() || value < 0.0 || (key == "joint_state_timeout" && value == 0.0) {
+            // Bounded above so that every timeout converts to a `Duration`.
+            if !value.is_finite()
+                || value < 0.0
+                || value > MAX_TIMEOUT
+                || (key == "joint_state_timeout" && value == 0.0)
+            {
                 let allowed = if key == "joint_state_timeout" {
                     "> 0"
                 } else {
                     "≥ 0"
                 };
-                return invalid(key, format!("{value} s must be a finite number {allowed}"));
+                return invalid(
+                    key,
+                    format!(
+                        "{value} s must be a finite number {allowed} and ≤ {MAX_TIMEOUT} (a day)"
+                    ),
+                );
             }
         }
         for (key, value) in [

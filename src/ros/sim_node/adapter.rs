@@ -9,7 +9,6 @@
 //! ROS clock; each step integrates the time since the previous one.
 
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
 
 use nalgebra::{Isometry3, Vector3};
 use serde::Deserialize;
@@ -498,7 +497,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             if (image_time - t).abs() < 1e-9 {
                 stamp
             } else {
-                started.saturating_add(Duration::from_secs_f64(image_time.max(0.0)))
+                started.saturating_add(crate::ros::saturating_duration(image_time))
             }
         };
         if let Some((image_time, camera_t_marker)) = seen.object {
