@@ -131,3 +131,62 @@ fn zero_samples_exits_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--samples"), "{}", stderr(&out));
 }
+
+/// A URDF with one revolute joint `j` whose `<limit>` has `lower`, `upper`.
+fn one_joint_urdf(dir: &std::path::Path, lower: &str, upper: &str) -> std::path::PathBuf {
+    let path = dir.join(format!("limits_{lower}_{upper}.urdf"));
+    std::fs::write(
+        &path,
+        format!(
+            r#"<robot name="r"><link name="a"/><link name="b"/>
+<joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0.1 0 0"/>
+<axis xyz="0 0 1"/><limit lower="{lower}" upper="{upper}" velocity="1" effort="1"/></joint></robot>"#
+        ),
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn infinite_limits_exit_2_and_huge_ones_run() {
+    // Regression: `lower="-inf"` (urdf-rs reads it) made the random configurations
+    // panic; now it is a URDF error naming the joint (exit 2). Huge finite limits,
+    // whose width overflows, are sampled in a bounded range and the check runs.
+    let dir = tempfile::tempdir().unwrap();
+    let args = |urdf: &std::path::Path| {
+        let urdf = urdf.to_str().unwrap().to_owned();
+        let out = parity(&[
+            "--urdf",
+            &urdf,
+            "--root",
+            "a",
+            "--tip",
+            "b",
+            "--samples",
+            "50",
+        ]);
+        assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+        out
+    };
+    let out = args(&one_joint_urdf(dir.path(), "-inf", "1"));
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}{}",
+        stdout(&out),
+        stderr(&out)
+    );
+    let text = stderr(&out);
+    assert!(
+        text.contains("joint 'j'") && text.contains("must be finite"),
+        "{text}"
+    );
+    let out = args(&one_joint_urdf(dir.path(), "-1e308", "1e308"));
+    assert!(
+        matches!(out.status.code(), Some(0 | 1)),
+        "{}{}",
+        stdout(&out),
+        stderr(&out)
+    );
+    assert!(stdout(&out).contains("samples 50"), "{}", stdout(&out));
+}

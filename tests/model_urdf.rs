@@ -1,6 +1,11 @@
 //! URDF → chain: joint types, defaults, limits, and every error a user can hit.
 
-use whole_body_servo::model::{JointKind, ModelError, RobotConfig, RobotModel};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use whole_body_servo::model::{
+    JointKind, LimitRegion, ModelError, RobotConfig, RobotModel, SAMPLE_BOUND,
+    fill_random_configuration,
+};
 
 const MBOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.urdf");
 
@@ -250,4 +255,67 @@ fn robot_config_gives_named_configurations_in_chain_order() {
         .insert("left_arm_joint1".into(), 3.0);
     let e = outside.configuration("candle", &chain).unwrap_err();
     assert!(e.to_string().contains("outside"), "{e}");
+}
+
+#[test]
+fn infinite_limits_are_rejected_naming_the_joint() {
+    // Regression: urdf-rs reads `lower="-inf"`; random configurations then panicked
+    // (`random_range` of an infinite range), e.g. in `parity`.
+    let revolute = robot(
+        r#"<joint name="r" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+           <limit lower="-inf" upper="1" velocity="1" effort="1"/></joint>"#,
+    );
+    let e = err(&revolute, "a", "b");
+    assert!(
+        matches!(&e, ModelError::InvalidLimit { joint, .. } if joint == "r"),
+        "{e}"
+    );
+    let text = e.to_string();
+    assert!(
+        text.contains("lower -inf")
+            && text.contains("must be finite")
+            && text.contains("continuous"),
+        "{text}"
+    );
+    let prismatic = robot(
+        r#"<joint name="p" type="prismatic"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/>
+           <limit lower="0" upper="inf" velocity="1" effort="1"/></joint>"#,
+    );
+    let e = err(&prismatic, "a", "b");
+    assert!(
+        e.to_string().contains("joint 'p'") && e.to_string().contains("upper inf"),
+        "{e}"
+    );
+}
+
+#[test]
+fn huge_finite_limits_give_finite_random_configurations() {
+    // Regression: `±1e308` is finite, but the range's width overflows to infinity and
+    // `random_range` panicked; such limits are sampled as `±SAMPLE_BOUND`.
+    let text = robot(
+        r#"<joint name="r" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+           <limit lower="-1e308" upper="1e308" velocity="1" effort="1"/></joint>
+           <joint name="p" type="prismatic"><parent link="b"/><child link="c"/><axis xyz="1 0 0"/>
+           <limit lower="-1.7976931348623157e308" upper="-1e300" velocity="1" effort="1"/></joint>
+           <joint name="c" type="continuous"><parent link="c"/><child link="d"/><axis xyz="0 1 0"/></joint>"#,
+    );
+    let chain = RobotModel::from_urdf_str(&text)
+        .unwrap()
+        .chain("a", "d")
+        .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut q = [0.0; 3];
+    for region in [LimitRegion::Inside, LimitRegion::Outside] {
+        for _ in 0..1000 {
+            fill_random_configuration(&chain, region, &mut rng, &mut q);
+            assert!(
+                q.iter()
+                    .all(|v| v.is_finite() && v.abs() <= 2.0 * SAMPLE_BOUND),
+                "{region:?} {q:?}"
+            );
+            if region == LimitRegion::Inside {
+                assert!(q[1] == -SAMPLE_BOUND, "{q:?}");
+            }
+        }
+    }
 }

@@ -15,5 +15,5 @@ pub use chain::Chain;
 pub use error::ModelError;
 pub use joint::{Joint, JointKind, PositionLimits};
 pub use robot_config::RobotConfig;
-pub use sampling::{LimitRegion, fill_random_configuration};
+pub use sampling::{LimitRegion, SAMPLE_BOUND, fill_random_configuration};
 pub use urdf::RobotModel;

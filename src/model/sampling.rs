@@ -17,8 +17,14 @@ pub enum LimitRegion {
     Outside,
 }
 
+/// Limits are sampled as if clamped to `±SAMPLE_BOUND` (rad or m): far beyond any
+/// real joint, and small enough that the range's width never overflows (URDF loading
+/// refuses infinite limits; a huge finite pair such as `±1e308` would overflow).
+pub const SAMPLE_BOUND: f64 = 1e6;
+
 /// Fills `q` (one value per chain joint, rad or m) with a random configuration.
-/// Extra entries of `q` beyond the chain's joints are left alone.
+/// Extra entries of `q` beyond the chain's joints are left alone. Never panics:
+/// limits beyond [`SAMPLE_BOUND`] are sampled as that bound.
 pub fn fill_random_configuration(
     chain: &Chain,
     region: LimitRegion,
@@ -27,21 +33,32 @@ pub fn fill_random_configuration(
 ) {
     let inside = region == LimitRegion::Inside;
     for (qi, joint) in q.iter_mut().zip(chain.joints()) {
-        *qi = match joint.position_limits() {
-            None => {
-                let bound = if inside { PI } else { 2.0 * PI };
-                rng.random_range(-bound..=bound)
-            }
-            Some(l) if inside => rng.random_range(l.lower..=l.upper),
-            Some(l) => {
-                let band = 0.5 * (l.upper - l.lower);
+        let (lower, upper) = match joint.position_limits() {
+            None => (-PI, PI),
+            Some(l) => (bounded(l.lower), bounded(l.upper)),
+        };
+        let (lower, upper) = (lower.min(upper), lower.max(upper));
+        *qi = match (joint.position_limits(), inside) {
+            (_, true) => rng.random_range(lower..=upper),
+            (None, false) => rng.random_range(2.0 * lower..=2.0 * upper),
+            (Some(_), false) => {
+                let band = 0.5 * (upper - lower);
                 let offset = rng.random_range(1e-9..=band.max(1e-9));
                 if rng.random_bool(0.5) {
-                    l.lower - offset
+                    lower - offset
                 } else {
-                    l.upper + offset
+                    upper + offset
                 }
             }
         };
+    }
+}
+
+/// `v` clamped to `±SAMPLE_BOUND`; NaN (which a loaded chain never has) as 0.
+fn bounded(v: f64) -> f64 {
+    if v.is_nan() {
+        0.0
+    } else {
+        v.clamp(-SAMPLE_BOUND, SAMPLE_BOUND)
     }
 }

@@ -2,7 +2,8 @@
 //!
 //! Parsing is `urdf-rs`; one extra pass with `roxmltree` checks what `urdf-rs`
 //! silently defaults: whether a revolute/prismatic joint has a `<limit>` element
-//! at all (urdfdom rejects such joints, and so do we). Only the `<joint>`
+//! at all (urdfdom rejects such joints, and so do we), and infinite limits
+//! (`lower="-inf"`, which urdf-rs reads: write `continuous` instead). Only the `<joint>`
 //! elements directly under `<robot>` count: the `<joint>` references inside
 //! `<transmission>` are not kinematic joints.
 
@@ -225,6 +226,20 @@ impl RobotModel {
                 let (lower, upper) = (uj.limit.lower, uj.limit.upper);
                 if lower.is_nan() || upper.is_nan() {
                     return Err(invalid("lower or upper is NaN".into()));
+                }
+                // urdf-rs reads `-inf`/`inf`. Refused: the limit rows, repulsion
+                // bands, clamping and random configurations all need a finite
+                // range, and a revolute joint without limits is `continuous`.
+                if lower.is_infinite() || upper.is_infinite() {
+                    let hint = match kind {
+                        JointKind::Revolute => {
+                            "; a revolute joint without limits is type=\"continuous\""
+                        }
+                        _ => "",
+                    };
+                    return Err(invalid(format!(
+                        "lower {lower} and upper {upper} must be finite numbers{hint}"
+                    )));
                 }
                 if lower > upper {
                     return Err(invalid(format!("lower {lower} is above upper {upper}")));
