@@ -234,8 +234,8 @@ fn a_truncated_bag_is_a_clear_error() {
     assert!(e.to_string().contains("not a ROS bag"), "{e}");
 }
 
-#[test]
-fn bags_without_the_inputs_or_with_a_wrong_type_are_clear_errors() {
+/// The bags of tests/scripts/make_bad_bags.py, in a temporary folder.
+fn bad_bags() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     let made = Command::new("/usr/bin/python3")
         .arg(repo("tests/scripts/make_bad_bags.py"))
@@ -247,6 +247,12 @@ fn bags_without_the_inputs_or_with_a_wrong_type_are_clear_errors() {
         "{}",
         String::from_utf8_lossy(&made.stderr)
     );
+    dir
+}
+
+#[test]
+fn bags_without_the_inputs_or_with_a_wrong_type_are_clear_errors() {
+    let dir = bad_bags();
     let e = replay(
         dir.path().join("no_inputs.bag"),
         &options(0.01, Timing::Auto),
@@ -371,4 +377,74 @@ fn a_wrong_goal_frame_never_reaches_the_goal() {
     assert!(!s.goal_reached, "{s:?}");
     assert!(s.events.iter().any(|(e, _)| e == "e_failure"), "{s:?}");
     assert_eq!(s.max_joint_velocity, 0.0, "{s:?}");
+}
+
+#[test]
+fn outlier_record_times_are_reported_and_the_ticks_stay_bounded() {
+    // Regression: front.bag plus a /joint_states message recorded at t = 0 (before
+    // /clock under /use_sim_time) and a /tf an hour after the end. The aligned replay
+    // ticked from 0 to the end (~3.6e10 ticks, `k: u32` overflowed); now it ticks the
+    // dense span only, exactly as for front.bag itself, and reports both outliers.
+    let dir = bad_bags();
+    let outlier_bag = dir.path().join("outlier.bag");
+    let o = options(0.01, Timing::Aligned);
+    let clean = replay(bag("front"), &o).unwrap();
+    assert!(clean.outliers.is_empty(), "{:?}", clean.outliers);
+    let r = replay(&outlier_bag, &o).unwrap();
+    assert_eq!(r.ticks.len(), clean.ticks.len());
+    assert!(r.ticks.len() < 200, "{} ticks", r.ticks.len());
+    assert_eq!(
+        r.ticks.first().unwrap().time,
+        clean.ticks.first().unwrap().time
+    );
+    assert_eq!(r.ticks, clean.ticks);
+    let found: Vec<(&str, f64, bool)> = r
+        .outliers
+        .iter()
+        .map(|o| (o.topic.as_str(), o.time.as_secs_f64(), o.fed))
+        .collect();
+    let end = clean.ticks.last().unwrap().time.as_secs_f64();
+    assert_eq!(found.len(), 2, "{found:?}");
+    assert_eq!(found[0], ("/joint_states", 0.0, true));
+    assert_eq!((found[1].0, found[1].2), ("/tf", false));
+    assert!((found[1].1 - end - 3600.0).abs() < 1.0, "{found:?} {end}");
+    assert!(Summary::of(&r).goal_reached);
+
+    // The CLI says what it skipped, in its output and in the JSON.
+    let json = dir.path().join("outlier.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_whole_body_servo"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .arg("replay")
+        .arg(&outlier_bag)
+        .args(["--timing", "aligned", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("warning: 2 input messages recorded far")
+            && stdout.contains(
+                "outlier: /joint_states recorded at 0.000000000 s (fed before the first tick)"
+            )
+            && stdout.contains("outlier: /tf recorded at")
+            && stdout.contains("(not replayed)"),
+        "{stdout}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(summary["outliers"][0]["topic"], "/joint_states");
+    assert_eq!(summary["outliers"][0]["time"], 0.0);
+    assert_eq!(summary["outliers"][1]["fed"], false);
+
+    // A gap allowance that keeps the outlier in: the span is refused, not ticked.
+    let mut wide = o.clone();
+    wide.max_input_gap = std::time::Duration::from_secs(10_000_000_000);
+    let e = replay(&outlier_bag, &wide).unwrap_err();
+    assert!(matches!(e, BagError::TooLong { .. }), "{e}");
+    assert!(e.to_string().contains("more than the 2000000"), "{e}");
 }

@@ -102,6 +102,23 @@ pub enum BagError {
         /// What is wrong.
         reason: String,
     },
+    /// The inputs' dense span needs more ticks than a time-aligned replay runs.
+    #[error(
+        "{path}: the inputs span {span:.1} s, {ticks} ticks at the control rate, more than \
+         the {max} a time-aligned replay runs (cut the bag with rosbag filter, or use a \
+         lower --set rate=…)",
+        path = path.display()
+    )]
+    TooLong {
+        /// The bag.
+        path: PathBuf,
+        /// Seconds of the dense span.
+        span: f64,
+        /// Ticks it needs.
+        ticks: u128,
+        /// [`crate::bag::replay::MAX_ALIGNED_TICKS`].
+        max: u32,
+    },
     /// The replay's configuration (parameters, robot model, options) is invalid.
     #[error("{0}")]
     Config(String),

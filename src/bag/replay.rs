@@ -14,6 +14,10 @@
 //!   time when it is zero; `~event_in` handled at its record time; goal poses set).
 //!   The bag's clock is the record time: it is when the live node received the
 //!   messages (the recorder is another subscriber), which header stamps are not.
+//!   The ticks span the inputs' dense span ([`InputTimeline::dense_span`]): inputs
+//!   recorded more than `max_input_gap` away from it (a message at `t = 0` under
+//!   `/use_sim_time`) are reported in [`Replay::outliers`], and at most
+//!   [`MAX_ALIGNED_TICKS`] ticks are run.
 //!
 //! Without any `~event_in` in the bag, the run starts at the first tick (as with
 //! `autostart`).
@@ -23,7 +27,7 @@ use std::time::{Duration, Instant};
 
 use super::command_comparison::{CommandSeries, Comparison, ReplayedCommand, compare};
 use super::error::BagError;
-use super::input_timeline::{Input, InputTimeline, InputTopics, resolve};
+use super::input_timeline::{Input, InputTimeline, InputTopics, OutlierInput, resolve};
 use super::reader::BagFile;
 use super::recorded_ticks::RecordedTick;
 use crate::control::Mode;
@@ -75,7 +79,20 @@ pub struct ReplayOptions {
     pub diagnostics_topic: Option<String>,
     /// A recorded command topic to compare the replayed commands with.
     pub compare_topic: Option<String>,
+    /// Aligned: record times further apart than this split the inputs; only the
+    /// densest part is ticked through (see [`InputTimeline::dense_span`]). Default
+    /// [`DEFAULT_MAX_INPUT_GAP`].
+    pub max_input_gap: Duration,
 }
+
+/// The default [`ReplayOptions::max_input_gap`]: 10 s. A live system publishes its
+/// joint states many times a second, so a longer silence in a bag is a clock jump or
+/// a message recorded before `/clock` arrived, not a part of the run.
+pub const DEFAULT_MAX_INPUT_GAP: Duration = Duration::from_secs(10);
+
+/// The most ticks a time-aligned replay runs (and holds in [`Replay::ticks`]):
+/// 2·10⁶, 27.8 h of bag at 20 Hz. A longer span is an error.
+pub const MAX_ALIGNED_TICKS: u32 = 2_000_000;
 
 impl Default for ReplayOptions {
     fn default() -> Self {
@@ -90,6 +107,7 @@ impl Default for ReplayOptions {
             node_name: "/whole_body_servo".into(),
             diagnostics_topic: None,
             compare_topic: None,
+            max_input_gap: DEFAULT_MAX_INPUT_GAP,
         }
     }
 }
@@ -154,6 +172,9 @@ pub struct Replay {
     /// Where the parameters came from: `--config FILE`, the bag's `~parameters`
     /// topic (what the live node ran with), or the defaults; `--set` applies on top.
     pub parameters_source: String,
+    /// Aligned: the inputs recorded outside the span the ticks covered (more than
+    /// `max_input_gap` from it), in record-time order; empty in exact mode.
+    pub outliers: Vec<OutlierInput>,
 }
 
 fn config_error(e: impl std::fmt::Display) -> BagError {
@@ -300,6 +321,7 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
     let started = Instant::now();
     let (joint_names, max_recorded_diff, mismatched_ticks);
     let mut time_limited_ticks = 0;
+    let mut outliers = Vec::new();
     if exact {
         let recorded = recorded_ticks(bag, &diagnostics_topic)?;
         let first = recorded.first().map_or(Stamp::ZERO, |t| t.stamp);
@@ -350,30 +372,29 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
     } else {
         let topics = InputTopics::for_node(&options.node_name, &settings.goal_pose_topic);
         let timeline = InputTimeline::from_bag(bag, &topics)?;
-        let Some((start, end)) = timeline.span() else {
+        let Some(span) = timeline.dense_span(options.max_input_gap) else {
             return Err(BagError::MissingTopics {
                 path: bag.path().to_path_buf(),
                 reason: "no input messages".into(),
                 found: bag.topics_text(),
             });
         };
+        outliers = timeline.outliers(&span, &topics);
         if !timeline.has_events {
             settings.autostart = true;
         }
-        let dt = Duration::from_secs_f64(params.dt());
-        let mut core = NodeCore::new(chain, params, settings, start).map_err(config_error)?;
+        let dt = crate::ros::saturating_duration(params.dt());
+        let tick_count = aligned_tick_count(bag, span.start, span.end, dt)?;
+        let mut core = NodeCore::new(chain, params, settings, span.start).map_err(config_error)?;
         joint_names = core.joint_names().to_vec();
         let mut cache = JointStateCache::new();
         let mut tf = TfBuffer::default();
+        // Inputs before the span are fed before its first tick; those after it never.
+        let inputs = &timeline.inputs[..span.last];
         let mut next = 0;
-        let mut k: u32 = 0;
-        loop {
-            let now = start.saturating_add(dt * k);
-            if now > end {
-                break;
-            }
-            k += 1;
-            while let Some((t, input)) = timeline.inputs.get(next).filter(|(t, _)| *t <= now) {
+        for k in 0..tick_count {
+            let now = span.start.saturating_add(dt * k);
+            while let Some((t, input)) = inputs.get(next).filter(|(t, _)| *t <= now) {
                 next += 1;
                 feed(&mut core, &mut cache, &mut tf, *t, input);
             }
@@ -415,7 +436,35 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
         wall_time,
         bag_duration,
         parameters_source,
+        outliers,
     })
+}
+
+/// Ticks `start, start + dt, …` up to `end`: `⌊(end − start)/dt⌋ + 1`.
+///
+/// # Errors
+/// [`BagError::TooLong`] above [`MAX_ALIGNED_TICKS`]; [`BagError::Config`] for a zero
+/// `dt`.
+fn aligned_tick_count(
+    bag: &BagFile,
+    start: Stamp,
+    end: Stamp,
+    dt: Duration,
+) -> Result<u32, BagError> {
+    let span = end.checked_since(start).unwrap_or_default();
+    if dt.is_zero() {
+        return Err(BagError::Config("the tick period 1/rate is zero".into()));
+    }
+    let count = span.as_nanos() / dt.as_nanos() + 1;
+    u32::try_from(count)
+        .ok()
+        .filter(|c| *c <= MAX_ALIGNED_TICKS)
+        .ok_or_else(|| BagError::TooLong {
+            path: bag.path().to_path_buf(),
+            span: span.as_secs_f64(),
+            ticks: count,
+            max: MAX_ALIGNED_TICKS,
+        })
 }
 
 fn recorded_ticks(bag: &BagFile, topic: &str) -> Result<Vec<RecordedTick>, BagError> {

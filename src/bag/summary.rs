@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use super::command_comparison::Comparison;
 use super::error::BagError;
+use super::input_timeline::OutlierInput;
 use super::replay::Replay;
 use crate::ros::Stamp;
 use crate::ros::node::state::{CommandKind, EventOut};
@@ -57,6 +58,9 @@ pub struct Summary {
     pub wall_time: f64,
     /// Bag seconds replayed per wall second.
     pub real_time_factor: f64,
+    /// Aligned: inputs recorded outside the span the ticks covered (topic, record time
+    /// in s, whether fed before the first tick or not replayed).
+    pub outliers: Vec<OutlierInput>,
 }
 
 fn secs(s: Stamp) -> f64 {
@@ -124,6 +128,7 @@ impl Summary {
             } else {
                 f64::INFINITY
             },
+            outliers: replay.outliers.clone(),
         }
     }
 

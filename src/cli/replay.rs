@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 use anyhow::{Context, anyhow};
 use clap::{Parser, ValueEnum};
@@ -71,7 +72,15 @@ pub(crate) struct Args {
     /// A recorded command topic to compare with (/cmd_vel, /<joint>_velocity_controller/command, a group topic).
     #[arg(long)]
     compare_topic: Option<String>,
+    /// Aligned timing: inputs recorded more than this many seconds from the others
+    /// (a message at t = 0 under /use_sim_time before /clock came) are outliers: the
+    /// ticks skip the gap; they are listed in the output and the JSON.
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
+    max_input_gap: f64,
 }
+
+/// At most this many outliers are listed one by one.
+const LISTED_OUTLIERS: usize = 5;
 
 pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     let set = args
@@ -83,7 +92,17 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
                 .ok_or_else(|| UsageError(format!("--set {kv}: expected KEY=VALUE")))
         })
         .collect::<Result<Vec<_>, _>>()?;
+    let max_input_gap = Duration::try_from_secs_f64(args.max_input_gap)
+        .ok()
+        .filter(|d| !d.is_zero())
+        .ok_or_else(|| {
+            UsageError(format!(
+                "--max-input-gap {}: expected a positive number of seconds",
+                args.max_input_gap
+            ))
+        })?;
     let options = ReplayOptions {
+        max_input_gap,
         set,
         config: args.config,
         default_config: Some(PathBuf::from("config/mbot.yaml")).filter(|p| p.exists()),
@@ -128,6 +147,7 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         summary.real_time_factor
     );
     println!("parameters: {}", summary.parameters);
+    print_outliers(&summary);
     match summary.goal_reached_after {
         Some(t) => println!("goal reached after {t:.2} s"),
         None => println!("goal not reached"),
@@ -164,4 +184,32 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The inputs the aligned replay left out of its span, and what became of them.
+fn print_outliers(summary: &Summary) {
+    if summary.outliers.is_empty() {
+        return;
+    }
+    let fed = summary.outliers.iter().filter(|o| o.fed).count();
+    println!(
+        "warning: {} input messages recorded far (more than --max-input-gap) from the \
+         replayed span {:.3}–{:.3} s: the ticks skip the gap; {fed} recorded before it \
+         were fed before the first tick, {} after it were not replayed",
+        summary.outliers.len(),
+        summary.start,
+        summary.end,
+        summary.outliers.len() - fed
+    );
+    for o in summary.outliers.iter().take(LISTED_OUTLIERS) {
+        let what = if o.fed {
+            "fed before the first tick"
+        } else {
+            "not replayed"
+        };
+        println!("  outlier: {} recorded at {} s ({what})", o.topic, o.time);
+    }
+    if summary.outliers.len() > LISTED_OUTLIERS {
+        println!("  … and {} more", summary.outliers.len() - LISTED_OUTLIERS);
+    }
 }
