@@ -43,6 +43,26 @@ pub enum BagError {
         /// The reader's error.
         reason: String,
     },
+    /// A compressed chunk declares more uncompressed bytes than a chunk may hold
+    /// ([`crate::bag::reader::MAX_CHUNK_SIZE`]): a corrupt `size` field, refused before
+    /// anything is reserved for it.
+    #[error(
+        "{path}: corrupt bag, chunk record at byte {offset}: {compressed} compressed bytes \
+         declare size {size} uncompressed, more than the {limit} bytes a chunk may hold",
+        path = path.display()
+    )]
+    ChunkTooLarge {
+        /// The bag.
+        path: PathBuf,
+        /// Byte offset of the chunk record in the file.
+        offset: usize,
+        /// Its compressed data length.
+        compressed: usize,
+        /// The uncompressed size it declares.
+        size: u32,
+        /// The most it may declare.
+        limit: u64,
+    },
     /// A topic the replay reads carries another message type than it expects.
     #[error(
         "{path}: topic {topic}: expected message type {expected}, found {found}",

@@ -15,6 +15,89 @@ use crate::ros::Stamp;
 
 const VERSION_LINE: &[u8] = b"#ROSBAG V2.0\n";
 
+/// The most bytes a compressed chunk may declare it holds uncompressed: 256 MiB,
+/// and at most [`MAX_COMPRESSION_RATIO`] times its compressed size. The `rosbag`
+/// crate reserves the declared size before decompressing, so a corrupt `size` field
+/// (up to 4 GiB) would otherwise be one huge allocation. Recorders write chunks of
+/// about 768 KiB (`--chunksize`), larger only for a single larger message.
+pub const MAX_CHUNK_SIZE: u64 = 256 << 20;
+
+/// See [`MAX_CHUNK_SIZE`]: lz4 cannot exceed 255:1; bz2 can (long runs), but not on
+/// recorded messages.
+pub const MAX_COMPRESSION_RATIO: u64 = 1000;
+
+/// The `name=value` fields of a record header; `None` for a malformed one.
+fn header_fields(header: &[u8]) -> Option<Vec<(&[u8], &[u8])>> {
+    let mut fields = Vec::new();
+    let mut rest = header;
+    while !rest.is_empty() {
+        let n = u32::from_le_bytes(rest.get(..4)?.try_into().ok()?) as usize;
+        let field = rest.get(4..4 + n)?;
+        let eq = field.iter().position(|b| *b == b'=')?;
+        fields.push((&field[..eq], &field[eq + 1..]));
+        rest = &rest[4 + n..];
+    }
+    Some(fields)
+}
+
+/// Little-endian `u32` at `at` of `bytes`, as `usize`.
+fn u32_at(bytes: &[u8], at: usize) -> Option<usize> {
+    let b: [u8; 4] = bytes.get(at..at.checked_add(4)?)?.try_into().ok()?;
+    Some(u32::from_le_bytes(b) as usize)
+}
+
+/// Checks the `size` of every compressed chunk record in `bytes[start..end]` against
+/// [`MAX_CHUNK_SIZE`], descending into uncompressed chunks (the `rosbag` crate decodes
+/// — and decompresses — a chunk record wherever it finds one: in the chunk section,
+/// in the index section and inside a chunk). Records that do not parse are left to
+/// the reader, which names them. Not covered: a chunk record inside the data of a
+/// compressed chunk, which only decompressing could show.
+fn check_chunk_sizes(path: &Path, bytes: &[u8], start: usize, end: usize) -> Result<(), BagError> {
+    let mut at = start;
+    while at < end {
+        let Some(header_len) = u32_at(bytes, at) else {
+            return Ok(());
+        };
+        let header_end = at + 4 + header_len;
+        let (Some(header), Some(data_len)) =
+            (bytes.get(at + 4..header_end), u32_at(bytes, header_end))
+        else {
+            return Ok(());
+        };
+        let Some(fields) = header_fields(header) else {
+            return Ok(());
+        };
+        let field = |name: &[u8]| fields.iter().find(|(n, _)| *n == name).map(|(_, v)| *v);
+        let data_start = header_end + 4;
+        let data_end = data_start + data_len;
+        if field(b"op") == Some(&[0x05]) {
+            let size = field(b"size")
+                .and_then(|v| <[u8; 4]>::try_from(v).ok())
+                .map(u32::from_le_bytes);
+            match (field(b"compression"), size) {
+                (Some(b"none"), _) => {
+                    check_chunk_sizes(path, bytes, data_start, data_end.min(end))?
+                }
+                (_, Some(size)) => {
+                    let limit = MAX_CHUNK_SIZE.min(MAX_COMPRESSION_RATIO * data_len as u64);
+                    if u64::from(size) > limit {
+                        return Err(BagError::ChunkTooLarge {
+                            path: path.to_path_buf(),
+                            offset: at,
+                            compressed: data_len,
+                            size,
+                            limit,
+                        });
+                    }
+                }
+                _ => {}
+            }
+        }
+        at = data_end;
+    }
+    Ok(())
+}
+
 /// A connection record: one topic with its message type.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Connection {
@@ -49,7 +132,8 @@ fn hex(md5: &[u8; 16]) -> String {
     md5.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// `index_pos` from the bag header record, checked against the file's length.
+/// `index_pos` from the bag header record, checked against the file's length; the
+/// chunk section's sizes ([`check_chunk_sizes`]).
 fn check_header(path: &Path, bytes: &[u8]) -> Result<(), BagError> {
     let not_a_bag = |reason: &str| BagError::NotABag {
         path: path.to_path_buf(),
@@ -58,10 +142,7 @@ fn check_header(path: &Path, bytes: &[u8]) -> Result<(), BagError> {
     if !bytes.starts_with(VERSION_LINE) {
         return Err(not_a_bag("the file does not start with '#ROSBAG V2.0'"));
     }
-    let u32_at = |at: usize| -> Option<usize> {
-        let b: [u8; 4] = bytes.get(at..at + 4)?.try_into().ok()?;
-        Some(u32::from_le_bytes(b) as usize)
-    };
+    let u32_at = |at: usize| u32_at(bytes, at);
     let truncated = |reason: String| BagError::Truncated {
         path: path.to_path_buf(),
         reason,
@@ -71,22 +152,17 @@ fn check_header(path: &Path, bytes: &[u8]) -> Result<(), BagError> {
     let header = bytes
         .get(start + 4..start + 4 + header_len)
         .ok_or_else(|| truncated("the bag header record is cut short".into()))?;
-    let mut index_pos = None;
-    let mut rest = header;
-    while rest.len() >= 4 {
-        let n = u32::from_le_bytes([rest[0], rest[1], rest[2], rest[3]]) as usize;
-        let Some(field) = rest.get(4..4 + n) else {
-            return Err(not_a_bag("malformed bag header record"));
-        };
-        if let Some(value) = field.strip_prefix(b"index_pos=") {
-            let value: [u8; 8] = value
-                .try_into()
-                .map_err(|_| not_a_bag("malformed index_pos in the bag header"))?;
-            index_pos = Some(u64::from_le_bytes(value));
-        }
-        rest = &rest[4 + n..];
-    }
-    let index_pos = index_pos.ok_or_else(|| not_a_bag("no index_pos in the bag header"))?;
+    let fields = header_fields(header).ok_or_else(|| not_a_bag("malformed bag header record"))?;
+    let index_pos = fields
+        .iter()
+        .find(|(name, _)| *name == b"index_pos")
+        .ok_or_else(|| not_a_bag("no index_pos in the bag header"))?
+        .1;
+    let index_pos = u64::from_le_bytes(
+        index_pos
+            .try_into()
+            .map_err(|_| not_a_bag("malformed index_pos in the bag header"))?,
+    );
     let data_len = u32_at(start + 4 + header_len)
         .ok_or_else(|| truncated("the bag header record is cut short".into()))?;
     let chunks_start = (start + 8 + header_len + data_len) as u64;
@@ -106,7 +182,10 @@ fn check_header(path: &Path, bytes: &[u8]) -> Result<(), BagError> {
     if index_pos < chunks_start {
         return Err(not_a_bag("index_pos points into the bag header"));
     }
-    Ok(())
+    // Both within the file's length, checked above. The sections are walked apart:
+    // the reader starts the index section's records at `index_pos`.
+    check_chunk_sizes(path, bytes, chunks_start as usize, index_pos as usize)?;
+    check_chunk_sizes(path, bytes, index_pos as usize, bytes.len())
 }
 
 impl BagFile {
@@ -114,7 +193,8 @@ impl BagFile {
     ///
     /// # Errors
     /// [`BagError::Io`], [`BagError::NotABag`], [`BagError::Truncated`],
-    /// [`BagError::Corrupt`] (a malformed record or chunk, e.g. bad compressed data).
+    /// [`BagError::Corrupt`] (a malformed record or chunk, e.g. bad compressed data),
+    /// [`BagError::ChunkTooLarge`].
     pub fn open(path: impl AsRef<Path>) -> Result<Self, BagError> {
         let path = path.as_ref().to_path_buf();
         let bytes = std::fs::read(&path).map_err(|source| BagError::Io {
