@@ -273,6 +273,16 @@ impl TfBuffer {
             time
         };
         let target_t_source = self.walk(target, source, time)?;
+        // Finite samples can still compose (or interpolate) to infinities: ±1e308 m.
+        let t = &target_t_source;
+        if !(t.translation.vector.iter().all(|v| v.is_finite())
+            && t.rotation.coords.iter().all(|v| v.is_finite()))
+        {
+            return Err(TfLookupError::NonFinite {
+                target: self.names[target].clone(),
+                source_frame: self.names[source].clone(),
+            });
+        }
         Ok(StampedTransform {
             target_t_source,
             stamp: time,

@@ -101,6 +101,18 @@ pub enum TfLookupError {
         /// `"target_frame"` or `"source_frame"`.
         argument: &'static str,
     },
+    /// The transforms on the path, each finite, compose or interpolate to NaN or
+    /// infinite values (translations near ±1e308 m).
+    #[error(
+        "lookup of {target} <- {source_frame}: the transforms on the path compose to \
+         non-finite values (translations too large)"
+    )]
+    NonFinite {
+        /// Target frame.
+        target: String,
+        /// Source frame.
+        source_frame: String,
+    },
     /// The frames are in different trees (tf2: `ConnectivityException`).
     #[error("frames '{target}' and '{source_frame}' are not connected in the tf tree")]
     NotConnected {
