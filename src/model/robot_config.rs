@@ -54,6 +54,12 @@ impl RobotConfig {
                 path: path.to_path_buf(),
                 reason: e.to_string(),
             })?;
+        if cfg.urdf.as_os_str().is_empty() {
+            return Err(ModelError::Config {
+                path: path.to_path_buf(),
+                reason: "urdf: must name the URDF file, not be empty".into(),
+            });
+        }
         if cfg.urdf.is_relative() {
             if let Some(dir) = path.parent() {
                 cfg.urdf = dir.join(&cfg.urdf);
