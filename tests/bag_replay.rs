@@ -158,6 +158,23 @@ fn aligned_replay_reports_figures_against_the_recorded_commands() {
     }
 }
 
+/// `whole_body_servo replay` with the arguments `args` adds, which must succeed: its
+/// standard output.
+fn cli_replay(args: impl FnOnce(&mut Command) -> &mut Command) -> String {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_whole_body_servo"));
+    command
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .arg("replay");
+    let out = args(&mut command).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
 #[test]
 fn cli_writes_csv_and_json() {
     let dir = tempfile::tempdir().unwrap();
@@ -165,10 +182,8 @@ fn cli_writes_csv_and_json() {
         dir.path().join("ticks.csv"),
         dir.path().join("summary.json"),
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_whole_body_servo"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
-            "replay",
+    let stdout = cli_replay(|c| {
+        c.args([
             "tests/fixtures/bags/side.bag",
             "--compare-topic",
             "/cmd_vel",
@@ -177,14 +192,7 @@ fn cli_writes_csv_and_json() {
         .arg(&csv)
         .arg("--json")
         .arg(&json)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    });
     assert!(
         stdout.contains("exact replay") && stdout.contains("goal reached"),
         "{stdout}"
@@ -412,20 +420,11 @@ fn outlier_record_times_are_reported_and_the_ticks_stay_bounded() {
 
     // The CLI says what it skipped, in its output and in the JSON.
     let json = dir.path().join("outlier.json");
-    let out = Command::new(env!("CARGO_BIN_EXE_whole_body_servo"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .arg("replay")
-        .arg(&outlier_bag)
-        .args(["--timing", "aligned", "--json"])
-        .arg(&json)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = cli_replay(|c| {
+        c.arg(&outlier_bag)
+            .args(["--timing", "aligned", "--json"])
+            .arg(&json)
+    });
     assert!(
         stdout.contains("warning: 2 input messages recorded far")
             && stdout.contains(

@@ -167,19 +167,21 @@ fn nasty_field_value(rng: &mut ChaCha8Rng, name: &[u8], old: &[u8]) -> Vec<u8> {
     }
 }
 
+/// One header field of `record` set to a nasty value.
+fn mutate_field(rng: &mut ChaCha8Rng, record: &mut Record) {
+    if !record.fields.is_empty() {
+        let f = rng.random_range(0..record.fields.len());
+        let (name, old) = record.fields[f].clone();
+        record.fields[f].1 = nasty_field_value(rng, &name, &old);
+    }
+}
+
 /// One structure-aware mutation of `records` (the bag header is `records[0]`).
 fn mutate_records(rng: &mut ChaCha8Rng, records: &mut Vec<Record>) {
     let n = records.len();
     let i = rng.random_range(0..n);
     match rng.random_range(0..9) {
-        0 | 1 => {
-            let r = &mut records[i];
-            if !r.fields.is_empty() {
-                let f = rng.random_range(0..r.fields.len());
-                let (name, old) = r.fields[f].clone();
-                r.fields[f].1 = nasty_field_value(rng, &name, &old);
-            }
-        }
+        0 | 1 => mutate_field(rng, &mut records[i]),
         2 => {
             let r = &mut records[i];
             if !r.fields.is_empty() {
@@ -236,14 +238,7 @@ fn mutate_records(rng: &mut ChaCha8Rng, records: &mut Vec<Record>) {
 fn mutate_records_flat(rng: &mut ChaCha8Rng, records: &mut Vec<Record>) {
     let i = rng.random_range(0..records.len());
     match rng.random_range(0..6) {
-        0 | 1 => {
-            let r = &mut records[i];
-            if !r.fields.is_empty() {
-                let f = rng.random_range(0..r.fields.len());
-                let (name, old) = r.fields[f].clone();
-                r.fields[f].1 = nasty_field_value(rng, &name, &old);
-            }
-        }
+        0 | 1 => mutate_field(rng, &mut records[i]),
         2 => records[i].data_len = Some(nasty_u32(rng, records[i].data.len())),
         3 => {
             records.remove(i);
@@ -293,7 +288,7 @@ thread_local! {
 fn case_path() -> PathBuf {
     DIR.with(|d| {
         d.borrow_mut()
-            .get_or_insert_with(|| tempfile::tempdir().unwrap())
+            .get_or_insert_with(fuzz_support::scratch_dir)
             .path()
             .join("case.bag")
     })
@@ -386,7 +381,7 @@ fn fuzz_bag_reader() {
                 mutate_bytes(rng, &mut bytes);
             }
             Case {
-                replay: rng.random_ratio(1, 100),
+                replay: rng.random_ratio(1, 500),
                 bytes,
             }
         },

@@ -17,10 +17,11 @@ use fuzz_support::{NASTY_NUMBERS, Outcome, Target, mutate_bytes, names_one_of, r
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use serde_norway::{Mapping, Value};
-use whole_body_servo::control::ControlConfig;
+use whole_body_servo::control::{ControlConfig, MAX_RATE, MIN_RATE};
 use whole_body_servo::dynamixel::DriverConfig;
 use whole_body_servo::model::{Chain, RobotConfig};
 use whole_body_servo::ros::node::NodeSettings;
+use whole_body_servo::ros::node::settings::MAX_TIMEOUT;
 
 fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
@@ -266,9 +267,10 @@ fn check(case: &Case, chain: &Chain, dir: &std::path::Path) -> Result<Outcome, S
                     .map_err(|e| e.to_string())
                     .and_then(|(s, c)| {
                         let p = c.params(chain).map_err(|e| e.to_string())?;
-                        let bad = !(s.joint_state_timeout > 0.0
-                            && s.joint_state_timeout <= 86_400.0)
-                            || !(p.rate > 0.0 && p.rate.is_finite());
+                        let timeout_ok =
+                            s.joint_state_timeout > 0.0 && s.joint_state_timeout <= MAX_TIMEOUT;
+                        let rate_ok = (MIN_RATE..=MAX_RATE).contains(&p.rate);
+                        let bad = !(timeout_ok && rate_ok);
                         Ok(bad.then(|| format!("accepted {s:?}")))
                     })
             }),
@@ -320,7 +322,7 @@ fn fuzz_yaml_loaders() {
         .load_chain()
         .unwrap()
         .1;
-    let dir = tempfile::tempdir().unwrap();
+    let dir = fuzz_support::scratch_dir();
     run(
         &Target::new("yaml"),
         |rng| {

@@ -16,12 +16,13 @@ mod fuzz_support;
 use std::time::Duration;
 
 use fuzz_support::{Outcome, Target, names_one_of, nasty_f64, run};
+use nalgebra::Isometry3;
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use whole_body_servo::ros::Stamp;
 use whole_body_servo::ros::joint_state_cache::JointStateCache;
 use whole_body_servo::ros::msgs::{geometry_msgs, sensor_msgs, std_msgs, tf2_msgs};
-use whole_body_servo::ros::tf::TfBuffer;
+use whole_body_servo::ros::tf::{TfBuffer, transform_msg_from_isometry};
 
 const FRAMES: &[&str] = &[
     "map",
@@ -257,15 +258,7 @@ fn translation_x(parent: &str, child: &str, sec: u32, x: f64) -> tf2_msgs::TFMes
                 frame_id: parent.into(),
             },
             child_frame_id: child.into(),
-            transform: geometry_msgs::Transform {
-                translation: geometry_msgs::Vector3 { x, y: 0.0, z: 0.0 },
-                rotation: geometry_msgs::Quaternion {
-                    x: 0.0,
-                    y: 0.0,
-                    z: 0.0,
-                    w: 1.0,
-                },
-            },
+            transform: transform_msg_from_isometry(&Isometry3::translation(x, 0.0, 0.0)),
         }],
     }
 }

@@ -103,7 +103,7 @@ impl SimRobot {
         if let Some((index, l)) = limits
             .iter()
             .enumerate()
-            .find(|(_, l)| !(l.lower <= l.upper))
+            .find(|(_, l)| l.lower.partial_cmp(&l.upper).is_none_or(|o| o.is_gt()))
         {
             return Err(SimError::InvalidLimits {
                 index,

@@ -70,6 +70,15 @@ static ALLOCATOR: TrackingAllocator = TrackingAllocator;
 /// A case running longer than this aborts the test binary (a hang).
 pub const HANG_LIMIT: Duration = Duration::from_secs(60);
 
+/// A temporary folder for inputs that must be files, in memory where `/dev/shm` is a
+/// tmpfs: a disk write per case would be most of the case's time.
+#[must_use]
+pub fn scratch_dir() -> tempfile::TempDir {
+    tempfile::tempdir_in("/dev/shm")
+        .or_else(|_| tempfile::tempdir())
+        .expect("a temporary folder")
+}
+
 /// Cases per target: `FUZZ_CASES`, default 5000.
 #[must_use]
 pub fn cases() -> usize {

@@ -276,9 +276,7 @@ impl NodeSettings {
             ("error_timeout", self.error_timeout),
         ] {
             // Bounded above so that every timeout converts to a `Duration`.
-            if !value.is_finite()
-                || value < 0.0
-                || value > MAX_TIMEOUT
+            if !(0.0..=MAX_TIMEOUT).contains(&value)
                 || (key == "joint_state_timeout" && value == 0.0)
             {
                 let allowed = if key == "joint_state_timeout" {
