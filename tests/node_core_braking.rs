@@ -76,7 +76,8 @@ fn run(script: Script) -> (Log, ControlParams) {
     ) * fk(&chain, &q0);
     let mut tf = TfBuffer::default();
     let mut cache = JointStateCache::new();
-    let mut robot = SimRobot::new(chain.position_limits(), BaseKind::Omnidirectional, &q0, 0.0);
+    let mut robot =
+        SimRobot::new(chain.position_limits(), BaseKind::Omnidirectional, &q0, 0.0).unwrap();
     let mut log = Log {
         commands: Vec::new(),
         events: Vec::new(),
