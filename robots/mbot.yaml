@@ -27,6 +27,17 @@ configurations:
     left_arm_joint4: 1.2844
     left_arm_joint5: 0.8519
     left_arm_joint6: -1.2076
+  # Gripper low in front of the robot, below a 0.40 m table top: end effector at about
+  # (0.40, 0.23, 0.35) m, every self-collision pair ≥ 5 cm apart (the start of the
+  # table-base-on experiment, where the arm must lift over the table edge).
+  low:
+    left_arm_joint0: 1.481
+    left_arm_joint1: -1.3807
+    left_arm_joint2: 1.63
+    left_arm_joint3: -0.2215
+    left_arm_joint4: 0.6907
+    left_arm_joint5: 0.1606
+    left_arm_joint6: -1.6144
 # Self-collision pairs that are never checked (besides links joined directly by a
 # URDF joint, which never are). Each one either can never collide within the joint
 # limits or always touches by construction; the test
