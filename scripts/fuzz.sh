@@ -13,8 +13,8 @@ targets=()
 for file in tests/fuzz_*.rs; do
   targets+=(--test "$(basename "$file" .rs)")
 done
-echo "== fuzz: ${#targets[@]} targets x $cases cases (FUZZ_SEED=$seed, release)"
+echo "== fuzz: $(( ${#targets[@]} / 2 )) targets x $cases cases (FUZZ_SEED=$seed, release)"
 start=$(date +%s)
-FUZZ_CASES="$cases" FUZZ_SEED="$seed" cargo test --release "${targets[@]}" -- \
+FUZZ_CASES="$cases" FUZZ_SEED="$seed" cargo test --release --no-fail-fast "${targets[@]}" -- \
   --nocapture --test-threads 2 fuzz_
 echo "== fuzz: done in $(( $(date +%s) - start )) s"

@@ -224,8 +224,11 @@ struct Case {
 /// Runs `case`'s loader; `Err` for a property violation.
 fn check(case: &Case, chain: &Chain, dir: &std::path::Path) -> Result<Outcome, String> {
     let mut vocabulary: Vec<&str> = case.vocabulary.iter().map(String::as_str).collect();
-    // Syntax errors name their place (line, column, position); I/O errors their file.
+    // Syntax errors name their place (line, column, position) or at least the text
+    // they are in (`<string>`: serde_norway gives no position for some control
+    // characters); I/O errors their file.
     vocabulary.extend([
+        "<string>",
         "cannot read",
         "position",
         "line",
