@@ -35,8 +35,11 @@ fn control_rates_outside_the_documented_range_are_named_errors() {
             "{rate}: {text}"
         );
     }
+    // The bounds themselves are accepted (at 0.1 Hz the collision dampers need a gain
+    // that cannot cross their band in one 10 s tick).
     for rate in [MIN_RATE, 20.0, MAX_RATE] {
-        let p = ControlParams::from_yaml_str(&format!("rate: {rate}"), &chain).unwrap();
+        let text = format!("rate: {rate}\ncollision_damper_gain: 0.001");
+        let p = ControlParams::from_yaml_str(&text, &chain).unwrap();
         assert!(p.dt() > 0.0);
     }
 }
