@@ -113,8 +113,17 @@ fn print_table(outcomes: &[ScenarioOutcome]) {
     let pct = |v: f64| format!("{:.0} %", v * 100.0);
     let secs = |v: Option<f64>| v.map_or("-".to_owned(), |t| format!("{t:.1} s"));
     println!(
-        "{:28} {:>6} {:>9} {:>7} {:>7} {:>8} {:>8} {:>6}  failures",
-        "scenario", "trials", "successes", "rate", "paper", "median", "p95", "acc"
+        "{:28} {:>6} {:>9} {:>7} {:>7} {:>8} {:>8} {:>5} {:>9} {:>5}  failures",
+        "scenario",
+        "trials",
+        "successes",
+        "rate",
+        "paper",
+        "median",
+        "p95",
+        "coll",
+        "clearance",
+        "acc"
     );
     for o in outcomes {
         let s = &o.summary;
@@ -128,7 +137,7 @@ fn print_table(outcomes: &[ScenarioOutcome]) {
                 .join(", ")
         };
         println!(
-            "{:28} {:>6} {:>9} {:>7} {:>7} {:>8} {:>8} {:>6.2}  {}",
+            "{:28} {:>6} {:>9} {:>7} {:>7} {:>8} {:>8} {:>5} {:>9} {:>5.2}  {}",
             s.name,
             s.trials,
             s.successes,
@@ -136,6 +145,9 @@ fn print_table(outcomes: &[ScenarioOutcome]) {
             s.paper_success_rate.map_or("-".to_owned(), pct),
             secs(s.median_time_s),
             secs(s.p95_time_s),
+            s.collisions,
+            s.min_clearance_m
+                .map_or("-".to_owned(), |c| format!("{:.1} cm", c * 100.0)),
             s.max_acceleration_ratio,
             failures
         );

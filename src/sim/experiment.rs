@@ -16,12 +16,13 @@ use super::error::SimError;
 use super::faults::{Occlusion, PerceptionFaults};
 use super::goal_sampling::{OrientationRule, sample_goal};
 use super::scenario::{OrientationSpec, Scenario};
-use super::trial::{FailureCause, TrialResult, TrialSpec, run_trial};
+use super::trial::{FailureCause, TrialResult, TrialSpec, run_trial_with_collision};
 use crate::control::{ControlConfig, ControlError, ControlParams, Mode};
 use crate::kinematics::{
-    ChainWorkspace, IkSettings, IkSolver, compute_forward_kinematics, compute_joint_frames,
+    ChainWorkspace, CollisionWorkspace, IkSettings, IkSolver, compute_forward_kinematics,
+    compute_joint_frames,
 };
-use crate::model::{BaseKind, Chain, ModelError, RobotConfig};
+use crate::model::{BaseKind, Chain, CollisionModel, ModelError, RobotConfig};
 
 /// What can stop an experiment before it runs.
 #[derive(Debug, thiserror::Error)]
@@ -63,6 +64,10 @@ pub struct ExperimentSetup {
     /// The nominal grasp orientation: the end effector's orientation at `pregrasp`
     /// (approach axis, −z of the end-effector frame, along base +x).
     pub nominal_orientation: UnitQuaternion<f64>,
+    /// The robot's collision geometry (URDF `<collision>` + the robot config's
+    /// collision settings), for the controller's dampers and the true-collision check;
+    /// `None` when the URDF has none.
+    pub collision: Option<CollisionModel>,
 }
 
 /// The camera frame the simulator looks through.
@@ -83,12 +88,15 @@ impl ExperimentSetup {
         let pose = compute_forward_kinematics(&chain, &mut ws, &pregrasp)
             .map_err(|e| ModelError::Malformed(e.to_string()))?;
         let nominal_orientation = UnitQuaternion::from_rotation_matrix(&pose.rotation);
+        let collision = CollisionModel::new(&model, &chain, &robot.collision_options()?)?;
+        let collision = (!collision.bodies().is_empty()).then_some(collision);
         Ok(Self {
             robot,
             chain,
             camera,
             params,
             nominal_orientation,
+            collision,
         })
     }
 
@@ -138,6 +146,11 @@ pub struct ScenarioSummary {
     pub max_acceleration_ratio: f64,
     /// Commands over all trials for which a safety row overrode the acceleration limits.
     pub acceleration_conflicts: usize,
+    /// Trials in which any checked pair touched or overlapped (exact distance ≤ 0).
+    pub collisions: usize,
+    /// The smallest exact distance (m) over all trials, steps and checked pairs
+    /// (self-collision and robot–obstacle); `null` without collision geometry.
+    pub min_clearance_m: Option<f64>,
 }
 
 /// A scenario's results: its summary and the traces kept.
@@ -185,6 +198,9 @@ pub fn trial_seed(master: u64, name: &str, index: usize) -> u64 {
 }
 
 const MAX_GOAL_DRAWS: usize = 2000;
+/// The clearance (m) a goal's IK solution keeps from the scene and the robot's body:
+/// `collision_safety_distance` (2 cm) plus 1 cm, so the dampers can let it be reached.
+const GOAL_CLEARANCE: f64 = 0.03;
 
 /// Draws trial `index`'s goal (in the start base frame).
 pub fn draw_goal(
@@ -210,7 +226,20 @@ pub fn draw_goal(
         match ik.as_mut() {
             None => return Ok(goal),
             Some(ik) => {
-                if ik.solve(&goal, start, &mut rng).is_some() {
+                let Some(q) = ik.solve(&goal, start, &mut rng) else {
+                    continue;
+                };
+                // With obstacles the goal must be reachable without contact: its IK
+                // solution keeps every pair GOAL_CLEARANCE apart.
+                let clear = match (&setup.collision, scenario.obstacles.is_empty()) {
+                    (Some(model), false) => {
+                        let mut ws = CollisionWorkspace::new(model, BaseKind::None, scenario.obstacles.len());
+                        ws.compute_clearance(model, &q, &scenario.obstacles)
+                            .is_ok_and(|c| c.min_distance >= GOAL_CLEARANCE)
+                    }
+                    _ => true,
+                };
+                if clear {
                     return Ok(goal);
                 }
             }
@@ -291,6 +320,7 @@ pub fn trial_spec(
         goal_hold_timeout: scenario.goal_hold_timeout,
         seed: seed ^ 0x5eed,
         record_trace: index < options.traced_trials,
+        obstacles: scenario.obstacles.clone(),
     })
 }
 
@@ -310,7 +340,12 @@ pub fn run_experiment(
         .par_iter()
         .map(|&(s, i)| {
             let spec = trial_spec(setup, &scenarios[s], i, options)?;
-            let r = run_trial(&setup.chain, setup.camera.as_ref(), &spec);
+            let r = run_trial_with_collision(
+                &setup.chain,
+                setup.camera.as_ref(),
+                setup.collision.as_ref(),
+                &spec,
+            );
             progress();
             Ok(r?)
         })
@@ -373,5 +408,13 @@ pub fn summarise(scenario: &Scenario, results: &[TrialResult]) -> ScenarioSummar
             .map(|r| r.max_acceleration_ratio)
             .fold(0.0, f64::max),
         acceleration_conflicts: results.iter().map(|r| r.acceleration_conflicts).sum(),
+        collisions: results.iter().filter(|r| r.collided).count(),
+        min_clearance_m: Some(
+            results
+                .iter()
+                .map(|r| r.min_clearance)
+                .fold(f64::INFINITY, f64::min),
+        )
+        .filter(|c| c.is_finite()),
     }
 }

@@ -7,6 +7,8 @@ use super::faults::{CalibrationFaults, JointFaults, Occlusion, PerceptionFaults}
 use super::goal_sampling::GoalBox;
 use super::trial::{EeSource, Faults};
 use crate::control::Mode;
+use crate::model::{CollisionShape, Obstacle};
+use nalgebra::IsometryMatrix3;
 
 /// How goal orientations are drawn, relative to the robot's nominal grasp orientation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -53,6 +55,9 @@ pub struct Scenario {
     pub ee_source: EeSource,
     /// How long the last seen goal is kept through missed detections (s).
     pub goal_hold_timeout: f64,
+    /// Scene obstacles, fixed in the world (odometry frame = the start base frame).
+    #[serde(skip)]
+    pub obstacles: Vec<Obstacle>,
 }
 
 const FRONT: GoalBox = GoalBox {
@@ -149,8 +154,59 @@ fn scenario(
         faults: Faults::default(),
         ee_source: EeSource::Fk,
         goal_hold_timeout: HOLD,
+        obstacles: Vec::new(),
     }
 }
+
+/// Height (m) of the top of the table of the table scenarios (a small table, as the
+/// paper's "small table or chair", Fig. 9).
+pub const TABLE_HEIGHT: f64 = 0.40;
+
+/// A table as a solid box from the floor to [`TABLE_HEIGHT`], its near edge `near` (m)
+/// in front of the robot's start, 0.6 m deep and 0.9 m wide, centred on y = 0.
+pub fn table(near: f64) -> Obstacle {
+    let (depth, width) = (0.6, 0.9);
+    Obstacle::new(
+        "table",
+        CollisionShape::Box {
+            size: [depth, width, TABLE_HEIGHT],
+        },
+        IsometryMatrix3::translation(near + depth / 2.0, 0.0, TABLE_HEIGHT / 2.0),
+    )
+    .expect("a valid table")
+}
+
+/// The floor: the half-space z ≤ 0.
+pub fn floor() -> Obstacle {
+    Obstacle::new("floor", CollisionShape::Plane, IsometryMatrix3::identity()).expect("a floor")
+}
+
+fn with_obstacles(mut s: Scenario, obstacles: Vec<Obstacle>) -> Scenario {
+    s.obstacles = obstacles;
+    s
+}
+
+/// Goal volumes of the table scenarios (base frame at the start).
+const TABLE_ABOVE: GoalBox = GoalBox {
+    x: [0.42, 0.60],
+    y: [-0.2, 0.35],
+    z: [0.50, 0.65],
+};
+const TABLE_ON: GoalBox = GoalBox {
+    x: [0.42, 0.60],
+    y: [-0.2, 0.35],
+    z: [0.44, 0.50],
+};
+const TABLE_FLOOR: GoalBox = GoalBox {
+    x: [0.30, 0.50],
+    y: [0.48, 0.70],
+    z: [0.08, 0.25],
+};
+const TABLE_BASE_ON: GoalBox = GoalBox {
+    x: [1.05, 1.20],
+    y: [-0.2, 0.3],
+    z: [0.46, 0.55],
+};
 
 fn real(mut s: Scenario, hold: f64, ee_source: EeSource) -> Scenario {
     s.position_tolerance = 0.05;
@@ -286,6 +342,58 @@ pub fn all_scenarios() -> Vec<Scenario> {
             HOLD,
             EeSource::Marker,
             None,
+        ),
+        with_obstacles(
+            scenario(
+                "table-above",
+                "arm only, a table in front (top 0.40 m, near edge 0.38 m): goals above it, from pregrasp",
+                Arm,
+                &[TABLE_ABOVE],
+                Realistic,
+                "pregrasp",
+                100,
+                None,
+            ),
+            vec![table(0.38), floor()],
+        ),
+        with_obstacles(
+            scenario(
+                "table-on",
+                "arm only, the table in front: goals on its top (gripper just above it), from pregrasp",
+                Arm,
+                &[TABLE_ON],
+                Fixed,
+                "pregrasp",
+                100,
+                None,
+            ),
+            vec![table(0.38), floor()],
+        ),
+        with_obstacles(
+            scenario(
+                "table-floor",
+                "arm only, the table in front: goals low on the floor beside it, from pregrasp",
+                Arm,
+                &[TABLE_FLOOR],
+                Fixed,
+                "pregrasp",
+                100,
+                None,
+            ),
+            vec![table(0.38), floor()],
+        ),
+        with_obstacles(
+            scenario(
+                "table-base-on",
+                "arm + base from 1 m before the table, gripper below its top: goals on the table",
+                ArmBase,
+                &[TABLE_BASE_ON],
+                Fixed,
+                "low",
+                50,
+                None,
+            ),
+            vec![table(1.0), floor()],
         ),
     ]
 }

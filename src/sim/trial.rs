@@ -2,7 +2,7 @@
 //! against the kinematic robot, optionally through the perception and actuation
 //! faults, until it reports the goal reached, stalls, loses the goal or times out.
 
-use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, IsometryMatrix3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -15,8 +15,10 @@ use super::faults::{
 use super::marker_tracker::MarkerTracker;
 use super::robot_state::{BasePose, SimRobot};
 use crate::control::{ControlParams, Controller};
-use crate::kinematics::{ChainWorkspace, compute_forward_kinematics, compute_joint_frames};
-use crate::model::Chain;
+use crate::kinematics::{
+    ChainWorkspace, CollisionWorkspace, compute_forward_kinematics, compute_joint_frames,
+};
+use crate::model::{Chain, CollisionModel, Obstacle};
 
 /// Where the controller's end-effector pose comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -57,6 +59,9 @@ pub enum FailureCause {
     Calibration,
     /// The controller returned errors (zero commands) for longer than a second.
     ControllerError,
+    /// Two bodies of the robot, or the robot and a scene obstacle, touched or overlapped
+    /// (exact distance ≤ 0 in the simulator's check): the trial stops there.
+    Collision,
 }
 
 impl FailureCause {
@@ -69,6 +74,7 @@ impl FailureCause {
             Self::LostGoal => "lost_goal",
             Self::Calibration => "calibration",
             Self::ControllerError => "controller_error",
+            Self::Collision => "collision",
         }
     }
 }
@@ -94,6 +100,10 @@ pub struct TrialSpec {
     pub seed: u64,
     /// Keep a per-tick trace (for plots).
     pub record_trace: bool,
+    /// Scene obstacles, posed in the odometry frame (fixed in the world). The controller
+    /// sees them in its base frame each tick; the simulator checks true collisions
+    /// against them (with a collision model, see [`run_trial_with_collision`]).
+    pub obstacles: Vec<Obstacle>,
 }
 
 /// One tick of a trace: true errors and planar positions in odom.
@@ -109,6 +119,10 @@ pub struct TraceSample {
     pub base: BasePose,
     /// End-effector position in odom (m).
     pub ee: [f64; 3],
+    /// The smallest exact distance over the checked pairs at this step (m; `+∞`: none).
+    pub clearance: f64,
+    /// The largest `|Δv| / (a·Δt)` of this step's command (0 when none was applied).
+    pub acceleration_ratio: f64,
 }
 
 /// The outcome of a trial.
@@ -124,6 +138,11 @@ pub struct TrialResult {
     pub final_position_error: f64,
     /// True orientation error at the end (rad).
     pub final_orientation_error: f64,
+    /// The smallest exact distance (m) over every checked pair (self-collision pairs and
+    /// robot–obstacle pairs) and every step of the trial; `+∞` without a collision model.
+    pub min_clearance: f64,
+    /// Whether any pair touched or overlapped (`min_clearance ≤ 0`).
+    pub collided: bool,
     /// Controller ticks run.
     pub ticks: usize,
     /// The largest `|v − v_prev| / (a·Δt)` over the commands of the trial (arm joints and
@@ -143,6 +162,10 @@ pub fn pose_distance(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
         (a.translation.vector - b.translation.vector).norm(),
         a.rotation.angle_to(&b.rotation),
     )
+}
+
+fn to_matrix(p: &Isometry3<f64>) -> IsometryMatrix3<f64> {
+    IsometryMatrix3::from_parts(p.translation, p.rotation.to_rotation_matrix())
 }
 
 fn to_isometry(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
@@ -170,6 +193,22 @@ pub fn run_trial(
     camera: Option<&Chain>,
     spec: &TrialSpec,
 ) -> Result<TrialResult, SimError> {
+    run_trial_with_collision(chain, camera, None, spec)
+}
+
+/// [`run_trial`] with the robot's collision geometry: the controller avoids
+/// self-collisions and the spec's obstacles with its damper rows, and the simulator
+/// checks the true distances of every pair at every step (exact, the same geometry on
+/// the true joint positions); a contact ends the trial with [`FailureCause::Collision`].
+///
+/// # Errors
+/// As [`run_trial`].
+pub fn run_trial_with_collision(
+    chain: &Chain,
+    camera: Option<&Chain>,
+    collision: Option<&CollisionModel>,
+    spec: &TrialSpec,
+) -> Result<TrialResult, SimError> {
     let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
     let dt = spec.params.dt();
     let calib = spec.faults.calibration.draw(chain.dof(), &mut rng);
@@ -190,7 +229,12 @@ pub fn run_trial(
     if params.mode == crate::control::Mode::Arm {
         params.base_kind = crate::model::BaseKind::None;
     }
-    let mut controller = match Controller::new(chain.clone(), params) {
+    let truth_base = params.base_kind;
+    let built = match collision {
+        Some(model) => Controller::with_collision_model(chain.clone(), params, model.clone()),
+        None => Controller::new(chain.clone(), params),
+    };
+    let mut controller = match built {
         Ok(c) => c,
         Err(_) => {
             return Ok(TrialResult {
@@ -199,6 +243,8 @@ pub fn run_trial(
                 failure: Some(FailureCause::ControllerError),
                 final_position_error: f64::NAN,
                 final_orientation_error: f64::NAN,
+                min_clearance: f64::INFINITY,
+                collided: false,
                 ticks: 0,
                 max_acceleration_ratio: 0.0,
                 acceleration_conflicts: 0,
@@ -224,6 +270,13 @@ pub fn run_trial(
     let mut t = 0.0;
     let mut ticks = 0;
     let mut accel = AccelerationMeter::new(&spec.params);
+    // The truth check: the same geometry at the true joint positions (the model's
+    // chain at q + the calibration offsets is the true chain at q).
+    let mut truth = collision.map(|m| (m, CollisionWorkspace::new(m, truth_base, spec.obstacles.len())));
+    let mut q_true = vec![0.0; chain.dof()];
+    let mut base_obstacles = spec.obstacles.clone();
+    let mut min_clearance = f64::INFINITY;
+    let mut collided = false;
 
     let (failure, p_err, r_err, success) = loop {
         // Truth.
@@ -251,6 +304,26 @@ pub fn run_trial(
                 }
             };
         let (p_err, r_err) = pose_distance(&base_t_goal, &base_t_ee);
+        // Obstacles fixed in the world, seen from the base; true collisions.
+        let base_t_odom = to_matrix(&odom_t_base.inverse());
+        for (b, o) in base_obstacles.iter_mut().zip(&spec.obstacles) {
+            let _ = b.set_pose(base_t_odom * o.pose());
+        }
+        let mut clearance = f64::INFINITY;
+        if let Some((model, ws)) = truth.as_mut() {
+            for ((t, q), off) in q_true
+                .iter_mut()
+                .zip(robot.joint_positions())
+                .zip(&calib.joint_offsets)
+            {
+                *t = q + off;
+            }
+            if let Ok(c) = ws.compute_clearance(model, &q_true, &base_obstacles) {
+                clearance = c.min_distance;
+                min_clearance = min_clearance.min(clearance);
+                collided |= c.is_colliding();
+            }
+        }
         if spec.record_trace {
             let ee = odom_t_base * base_t_ee;
             trace.push(TraceSample {
@@ -259,9 +332,14 @@ pub fn run_trial(
                 orientation_error: r_err,
                 base: robot.base(),
                 ee: [ee.translation.x, ee.translation.y, ee.translation.z],
+                clearance,
+                acceleration_ratio: accel.last_ratio,
             });
         }
 
+        if collided {
+            break (Some(FailureCause::Collision), p_err, r_err, false);
+        }
         // Progress bookkeeping (on the truth: the simulator's privilege).
         if p_err < best_p - PROGRESS_POSITION || r_err < best_r - PROGRESS_ORIENTATION {
             best_at = t;
@@ -378,6 +456,9 @@ pub fn run_trial(
             }
             _ => None,
         };
+        if let Some(obstacles) = controller.obstacles_mut() {
+            obstacles.clone_from(&base_obstacles);
+        }
         let out = controller.tick(&q_meas, &goal, ee_override.as_ref());
         if out.within_tolerance {
             let tol_ok = p_err <= spec.params.position_tolerance
@@ -406,6 +487,8 @@ pub fn run_trial(
         failure,
         final_position_error: p_err,
         final_orientation_error: r_err,
+        min_clearance,
+        collided,
         ticks,
         max_acceleration_ratio: accel.max_ratio,
         acceleration_conflicts: accel.conflicts,
@@ -423,6 +506,8 @@ pub struct AccelerationMeter {
     cur: Vec<f64>,
     /// The largest `|Δv| / (a·Δt)` so far.
     pub max_ratio: f64,
+    /// That of the last command recorded.
+    pub last_ratio: f64,
     /// Commands the controller flagged as needing more than the limits.
     pub conflicts: usize,
 }
@@ -449,6 +534,7 @@ impl AccelerationMeter {
             prev: vec![0.0; n],
             cur: vec![0.0; n],
             max_ratio: 0.0,
+            last_ratio: 0.0,
             conflicts: 0,
         }
     }
@@ -461,12 +547,14 @@ impl AccelerationMeter {
             *c = joints.get(i).copied().unwrap_or(0.0);
         }
         self.cur[n..].copy_from_slice(&base);
+        self.last_ratio = 0.0;
         if ok {
             for ((c, p), a) in self.cur.iter().zip(&self.prev).zip(&self.allowed) {
                 if a.is_finite() {
-                    self.max_ratio = self.max_ratio.max((c - p).abs() / a);
+                    self.last_ratio = self.last_ratio.max((c - p).abs() / a);
                 }
             }
+            self.max_ratio = self.max_ratio.max(self.last_ratio);
             self.conflicts += usize::from(conflict);
         }
         self.prev.copy_from_slice(&self.cur);
