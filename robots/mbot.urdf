@@ -108,7 +108,15 @@
     <origin xyz="0.059 0.106 0.6265" rpy="-1.5707963267948966 2.092253 0.05"/>
   </joint>
 
-  <!-- Cyton Gamma 1500 -->
+  <!-- Cyton Gamma 1500. Collision boxes: origin, rpy and size copied from the public
+       description socrob/cyton_gamma_1500_description,
+       xacro/ist_cyton_gamma_1500_macros.urdf.xacro (links base_link, shoulder_roll,
+       shoulder_pitch, shoulder_yaw, elbow_pitch, elbow_yaw and Wrist, which is
+       wrist_roll here). That model gives wrist_pitch no collision element: its box
+       here spans the link from joint5 to joint6 (0.115 m) with elbow_yaw's width.
+       The gripper box stands for the public model's two fingers (0.04 x 0.07 x
+       0.165 each, on mimic-joint links MBot's model does not have): it runs from
+       the wrist box down to the virtual end effector, around it. -->
   <link name="left_arm_shoulder_roll">
     <visual><origin xyz="0 0 0.06" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.12"/></geometry><material name="grey"/></visual>
     <collision><origin xyz="0 0 0.0587" rpy="1.5708 0 0"/><geometry><box size="0.09829 0.18143 0.08392"/></geometry></collision>

@@ -172,12 +172,12 @@ fn only_pairs_within_the_detection_distance_are_reported() {
     );
     let mut ws = CollisionWorkspace::new(&model, BaseKind::Omnidirectional, 2);
     assert!(
-        ws.compute_proximities(&model, &[0.0], &[near.clone()], 0.69)
+        ws.compute_proximities(&model, &[0.0], std::slice::from_ref(&near), 0.69)
             .unwrap()
             .is_empty()
     );
     let found = ws
-        .compute_proximities(&model, &[0.0], &[near.clone()], 0.71)
+        .compute_proximities(&model, &[0.0], std::slice::from_ref(&near), 0.71)
         .unwrap();
     assert_eq!(found.len(), 1);
     // An overlap is reported at any detection distance, even zero.

@@ -7,7 +7,7 @@ mod collision_support;
 use std::collections::BTreeMap;
 
 use collision_support::{mbot, message, rig, rig_collision, rig_urdf};
-use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
+use nalgebra::{IsometryMatrix3, Rotation3, Translation3};
 use whole_body_servo::kinematics::{
     ChainWorkspace, CollisionWorkspace, compute_forward_kinematics,
 };

@@ -1,5 +1,6 @@
-//! After set-up, FK, the Jacobian and the whole-body Jacobian update allocate
-//! nothing: a counting global allocator sees zero allocations over many calls.
+//! After set-up, FK, the Jacobian, the whole-body Jacobian update and the
+//! collision distance pass allocate nothing: a counting global allocator sees
+//! zero allocations over many calls.
 
 mod kinematics_support;
 
@@ -7,10 +8,11 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use kinematics_support::{ALL_CHAINS, configurations};
+use whole_body_servo::kinematics::CollisionWorkspace;
 use whole_body_servo::kinematics::{
     ChainWorkspace, ExtendedJacobian, compute_forward_kinematics, compute_jacobian,
 };
-use whole_body_servo::model::BaseKind;
+use whole_body_servo::model::{BaseKind, CollisionModel, CollisionShape, Obstacle, RobotConfig};
 
 /// The system allocator, counting allocations made by the current thread
 /// (the test harness allocates on its own threads meanwhile).
@@ -96,4 +98,70 @@ fn fk_jacobian_and_extended_jacobian_allocate_nothing() {
         );
         assert!(checksum.is_finite());
     }
+}
+
+#[test]
+fn the_collision_distance_pass_allocates_nothing() {
+    let config =
+        RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
+    let (model, chain) = config.load_chain().unwrap();
+    let collision =
+        CollisionModel::new(&model, &chain, &config.collision_options().unwrap()).unwrap();
+    let pose = |x, y, z| nalgebra::IsometryMatrix3::translation(x, y, z);
+    // A table in reach of the arm, a post beside it and the floor.
+    let obstacles = [
+        Obstacle::new(
+            "table",
+            CollisionShape::Box {
+                size: [0.6, 1.0, 0.04],
+            },
+            pose(0.6, 0.3, 0.6),
+        )
+        .unwrap(),
+        Obstacle::new(
+            "post",
+            CollisionShape::Cylinder {
+                radius: 0.05,
+                length: 1.5,
+            },
+            pose(0.3, 0.7, 0.75),
+        )
+        .unwrap(),
+        Obstacle::new("floor", CollisionShape::Plane, pose(0.0, 0.0, 0.0)).unwrap(),
+    ];
+    let mut ws = CollisionWorkspace::new(&collision, BaseKind::Omnidirectional, obstacles.len());
+    // Collision-free configurations (an overlap of two boxes takes parry's EPA,
+    // which allocates; the controller keeps the robot out of those).
+    let qs: Vec<Vec<f64>> = configurations(&chain, 400, 5)
+        .into_iter()
+        .filter(|q| {
+            ws.compute_clearance(&collision, q, &obstacles)
+                .unwrap()
+                .min_distance
+                > 0.0
+        })
+        .take(200)
+        .collect();
+    assert!(
+        qs.len() >= 100,
+        "{} collision-free configurations",
+        qs.len()
+    );
+    let (mut pairs, mut checksum) = (0, 0.0);
+    let n = allocations_during(|| {
+        for _ in 0..5 {
+            for q in &qs {
+                let found = ws
+                    .compute_proximities(&collision, q, &obstacles, 0.1)
+                    .unwrap();
+                pairs += found.len();
+                for (p, row) in ws.damper_rows() {
+                    checksum += p.distance + row[0];
+                }
+            }
+        }
+    });
+    assert_eq!(n, 0, "{n} allocations in {} distance passes", 5 * qs.len());
+    assert!(pairs > 5 * qs.len(), "only {pairs} close pairs");
+    assert!(checksum.is_finite());
 }

@@ -24,7 +24,14 @@ struct PlacedBody {
 /// (Pinocchio's `GeometryData`). Make one with [`CollisionWorkspace::new`] and
 /// reuse it: a pass allocates nothing while the scene has at most the
 /// `obstacle_capacity` given at construction (beyond that, the result buffers
-/// grow once).
+/// grow once) and no two boxes or cylinders overlap (parry's EPA, which measures
+/// such a penetration, allocates).
+///
+/// Accuracy: distances and witness points are exact to rounding between boxes,
+/// spheres and planes; with a cylinder, parry's GJK stops within ~1e-8 m of the
+/// distance, leaving witness points up to ~1e-5 m off along a curved rim and the
+/// rows good to ~1e-4 (m/s per unit of `v`), a little worse where a box edge lies
+/// along a cylinder's side.
 ///
 /// Decision velocities, the columns of every damper row, are
 /// `v = [q̇ (chain order, rad/s or m/s); base]` with `base` = `[ḃx, ḃy, ḃθ]`
@@ -179,7 +186,8 @@ impl CollisionWorkspace {
     pub fn damper_rows(&self) -> impl ExactSizeIterator<Item = (&Proximity, &[f64])> + '_ {
         self.proximities
             .iter()
-            .zip(self.rows.chunks_exact(self.columns.max(1)))
+            .enumerate()
+            .map(|(i, p)| (p, self.damper_row(i)))
     }
 
     /// `base_T_shape` of every body at the last pass's `q` (the shape's own frame,

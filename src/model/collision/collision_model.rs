@@ -16,7 +16,7 @@ use crate::model::urdf::{RobotModel, origin_of};
 static NEXT_MODEL_ID: AtomicU64 = AtomicU64::new(1);
 
 /// What carries a collision body.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Attachment {
     /// Fixed to the chain root (the base frame): links reached from the root
     /// without crossing a chain joint, such as the base, torso and head.

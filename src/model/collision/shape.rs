@@ -73,7 +73,7 @@ impl CollisionShape {
     /// `[radius, length]` for a cylinder, `[radius]` for a sphere, `[]` for a plane
     /// (metres). Errors (a sentence for the `size` field) when the count is wrong or
     /// a value is not a positive finite number.
-    pub fn from_size(kind: ShapeKind, size: &[f64]) -> Result<Self, String> {
+    pub(crate) fn from_size(kind: ShapeKind, size: &[f64]) -> Result<Self, String> {
         let expected = match kind {
             ShapeKind::Box => 3,
             ShapeKind::Cylinder => 2,
@@ -116,7 +116,7 @@ impl CollisionShape {
 
     /// Checks that every size is a positive finite number; the error is a
     /// sentence naming the value (for the `size` field of an error).
-    pub fn check(&self) -> Result<(), String> {
+    pub(crate) fn check(&self) -> Result<(), String> {
         let bad = |what: &str, v: f64| {
             (!(v.is_finite() && v > 0.0)).then(|| {
                 format!(
