@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::camera::{Camera, in_field_of_view, line_of_sight_blocked};
+use super::error::SimError;
 use super::faults::{Occlusion, PerceptionFaults};
 use super::goal_sampling::{OrientationRule, sample_goal};
 use super::scenario::{OrientationSpec, Scenario};
@@ -32,6 +33,9 @@ pub enum ExperimentError {
     /// The controller parameter file.
     #[error(transparent)]
     Control(#[from] ControlError),
+    /// A trial's set-up (start configuration) does not fit the chain.
+    #[error(transparent)]
+    Sim(#[from] SimError),
     /// A scenario name that does not exist.
     #[error("unknown scenario '{0}' (known: {1})")]
     UnknownScenario(String, String),
@@ -129,6 +133,11 @@ pub struct ScenarioSummary {
     pub p95_time_s: Option<f64>,
     /// Failure cause → count.
     pub failures: BTreeMap<String, usize>,
+    /// The largest `|Δv| / (a·Δt)` over every command of every trial, joints and base
+    /// (≤ 1: within the acceleration limits).
+    pub max_acceleration_ratio: f64,
+    /// Commands over all trials for which a safety row overrode the acceleration limits.
+    pub acceleration_conflicts: usize,
 }
 
 /// A scenario's results: its summary and the traces kept.
@@ -303,7 +312,7 @@ pub fn run_experiment(
             let spec = trial_spec(setup, &scenarios[s], i, options)?;
             let r = run_trial(&setup.chain, setup.camera.as_ref(), &spec);
             progress();
-            Ok(r)
+            Ok(r?)
         })
         .collect();
     let mut per: Vec<Vec<TrialResult>> = vec![Vec::new(); scenarios.len()];
@@ -359,5 +368,10 @@ pub fn summarise(scenario: &Scenario, results: &[TrialResult]) -> ScenarioSummar
         median_time_s: quantile(&times, 0.5),
         p95_time_s: quantile(&times, 0.95),
         failures,
+        max_acceleration_ratio: results
+            .iter()
+            .map(|r| r.max_acceleration_ratio)
+            .fold(0.0, f64::max),
+        acceleration_conflicts: results.iter().map(|r| r.acceleration_conflicts).sum(),
     }
 }
