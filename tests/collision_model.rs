@@ -156,6 +156,14 @@ fn camera_replacement(shape: ShapeKind, size: Vec<f64>) -> CollisionOptions {
     }
 }
 
+fn sphere(radius: f64) -> CollisionReplacement {
+    CollisionReplacement {
+        shape: ShapeKind::Sphere,
+        size: vec![radius],
+        origin: PoseSpec::default(),
+    }
+}
+
 #[test]
 fn a_mesh_is_replaced_by_the_configured_primitive_in_the_link_frame() {
     let options = camera_replacement(ShapeKind::Box, vec![0.02, 0.08, 0.03]);
@@ -176,14 +184,7 @@ fn a_mesh_is_replaced_by_the_configured_primitive_in_the_link_frame() {
 
     // A replacement for a link without a mesh is reported as unused.
     let mut options = options;
-    options.replacements.insert(
-        "tool".into(),
-        CollisionReplacement {
-            shape: ShapeKind::Sphere,
-            size: vec![0.1],
-            origin: PoseSpec::default(),
-        },
-    );
+    options.replacements.insert("tool".into(), sphere(0.1));
     let collision = rig_collision(&options).unwrap();
     assert!(
         collision
@@ -191,6 +192,17 @@ fn a_mesh_is_replaced_by_the_configured_primitive_in_the_link_frame() {
             .iter()
             .any(|w| w.contains("link 'tool'") && w.contains("unused"))
     );
+}
+
+/// The error of building the rig's collision model with `camera` as the camera's collision.
+fn camera_error(camera: &str) -> String {
+    let model = RobotModel::from_urdf_str(&rig_urdf(camera)).unwrap();
+    let chain = model.chain("base", "tool").unwrap();
+    message(CollisionModel::new(
+        &model,
+        &chain,
+        &CollisionOptions::default(),
+    ))
 }
 
 #[test]
@@ -201,30 +213,16 @@ fn bad_sizes_are_rejected_with_the_link_and_field_named() {
         (r#"<cylinder radius="0.1" length="NaN"/>"#, "length is NaN"),
         (r#"<sphere radius="-1"/>"#, "radius is -1"),
     ] {
-        let text = rig_urdf(&format!(
+        let msg = camera_error(&format!(
             "<collision><geometry>{geometry}</geometry></collision>"
-        ));
-        let model = RobotModel::from_urdf_str(&text).unwrap();
-        let chain = model.chain("base", "tool").unwrap();
-        let msg = message(CollisionModel::new(
-            &model,
-            &chain,
-            &CollisionOptions::default(),
         ));
         assert!(msg.contains("link 'camera'"), "{msg}");
         assert!(msg.contains("invalid size"), "{msg}");
         assert!(msg.contains(needle), "{msg}");
     }
-    let text = rig_urdf(
+    let msg = camera_error(
         r#"<collision><origin xyz="0 nan 0"/><geometry><sphere radius="0.1"/></geometry></collision>"#,
     );
-    let model = RobotModel::from_urdf_str(&text).unwrap();
-    let chain = model.chain("base", "tool").unwrap();
-    let msg = message(CollisionModel::new(
-        &model,
-        &chain,
-        &CollisionOptions::default(),
-    ));
     assert!(
         msg.contains("link 'camera'") && msg.contains("invalid origin"),
         "{msg}"
@@ -255,14 +253,7 @@ fn bad_sizes_are_rejected_with_the_link_and_field_named() {
 #[test]
 fn unknown_links_in_the_settings_are_rejected_by_name() {
     let mut options = camera_replacement(ShapeKind::Sphere, vec![0.1]);
-    options.replacements.insert(
-        "camra".into(),
-        CollisionReplacement {
-            shape: ShapeKind::Sphere,
-            size: vec![0.1],
-            origin: PoseSpec::default(),
-        },
-    );
+    options.replacements.insert("camra".into(), sphere(0.1));
     let err = rig_collision(&options).unwrap_err();
     assert!(matches!(&err, ModelError::UnknownCollisionLink { link, .. } if link == "camra"));
     assert!(err.to_string().contains("collision_replacements"), "{err}");

@@ -5,7 +5,7 @@ use nalgebra::IsometryMatrix3;
 use serde::Deserialize;
 
 use super::shape::{CollisionShape, ShapeKind};
-use super::spec::PoseSpec;
+use super::spec::{PoseSpec, shape_and_pose};
 use crate::model::error::ModelError;
 
 /// A scene obstacle: a primitive with its pose `base_T_obstacle` in the robot's
@@ -141,12 +141,6 @@ impl ObstacleSpec {
         if self.frame.trim().is_empty() {
             return Err(invalid("frame", "is empty".into()));
         }
-        let shape =
-            CollisionShape::from_size(self.shape, &self.size).map_err(|r| invalid("size", r))?;
-        let pose = self
-            .pose
-            .to_isometry()
-            .ok_or_else(|| invalid("pose", "contains a non-finite number".into()))?;
-        Ok((shape, pose))
+        shape_and_pose(self.shape, &self.size, &self.pose, "pose", invalid)
     }
 }

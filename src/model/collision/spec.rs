@@ -66,12 +66,22 @@ impl CollisionReplacement {
                 "a plane cannot be a robot link's geometry (use box, cylinder or sphere)".into(),
             ));
         }
-        let shape =
-            CollisionShape::from_size(self.shape, &self.size).map_err(|r| invalid("size", r))?;
-        let origin = self
-            .origin
-            .to_isometry()
-            .ok_or_else(|| invalid("origin", "contains a non-finite number".into()))?;
-        Ok((shape, origin))
+        shape_and_pose(self.shape, &self.size, &self.origin, "origin", invalid)
     }
+}
+
+/// The shape of a YAML `size` list and the transform of a [`PoseSpec`], with
+/// `invalid(field, reason)` building the error for `size` or `pose_field`.
+pub(super) fn shape_and_pose(
+    kind: ShapeKind,
+    size: &[f64],
+    pose: &PoseSpec,
+    pose_field: &'static str,
+    invalid: impl Fn(&'static str, String) -> ModelError,
+) -> Result<(CollisionShape, IsometryMatrix3<f64>), ModelError> {
+    let shape = CollisionShape::from_size(kind, size).map_err(|r| invalid("size", r))?;
+    let pose = pose
+        .to_isometry()
+        .ok_or_else(|| invalid(pose_field, "contains a non-finite number".into()))?;
+    Ok((shape, pose))
 }
