@@ -26,6 +26,8 @@
     <rosparam command="load" file="$(find whole_body_servo)/config/mbot.yaml"/>
     <!-- empty: the model comes from /robot_description -->
     <param name="urdf_file" value=""/>
+    <!-- collision settings (disabled self-collision pairs) of the URDF's <collision> geometry -->
+    <param name="robot_config" value="$(find whole_body_servo)/robots/mbot.yaml"/>
     <param name="goal_frame" value="$(arg goal_frame)"/>
     <param name="mode" value="$(arg mode)"/>
     <param name="autostart" value="$(arg autostart)"/>

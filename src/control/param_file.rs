@@ -25,6 +25,7 @@ use crate::model::{BaseKind, Chain, RobotModel};
 /// Keys of the other layers (ROS node, perception, servo bus) that may share a
 /// controller parameter file; the controller accepts and ignores them.
 pub const OTHER_LAYER_KEYS: &[&str] = &[
+    "robot_config",
     "goal_frame",
     "goal_offset",
     "goal_pose_topic",

@@ -35,6 +35,9 @@ const PROGRESS: f64 = 2e-3;
 /// The plan is done when every joint is this close to it (rad or m).
 const ARRIVED: f64 = 0.05;
 
+/// Vets an IK solution `(arm, whole-body base displacement)` before it becomes the target.
+pub(crate) type AcceptPlan<'a> = dyn FnMut(&[f64], Option<[f64; 3]>) -> bool + 'a;
+
 /// Plans and holds the posture target between ticks.
 #[derive(Debug, Clone)]
 pub(crate) struct PosturePlanner {
@@ -107,7 +110,7 @@ impl PosturePlanner {
         q: &[f64],
         goal: &Isometry3<f64>,
         (position_error, orientation_error): (f64, f64),
-        accept: &mut dyn FnMut(&[f64], Option<[f64; 3]>) -> bool,
+        accept: &mut AcceptPlan<'_>,
     ) -> (&'a [f64], f64) {
         if params.posture_mode == PostureMode::Fixed {
             return (&params.posture, params.posture_weight);
@@ -182,7 +185,7 @@ impl PosturePlanner {
         &mut self,
         goal: &Isometry3<f64>,
         q: &[f64],
-        accept: &mut dyn FnMut(&[f64], Option<[f64; 3]>) -> bool,
+        accept: &mut AcceptPlan<'_>,
     ) -> Option<(Vec<f64>, [f64; 3])> {
         let ik = self.whole_body.as_mut()?;
         let rng = &mut self.rng;
@@ -202,7 +205,7 @@ impl PosturePlanner {
         &mut self,
         goal: &Isometry3<f64>,
         q: &[f64],
-        accept: &mut dyn FnMut(&[f64], Option<[f64; 3]>) -> bool,
+        accept: &mut AcceptPlan<'_>,
     ) -> Option<Vec<f64>> {
         let (ik, rng) = (&mut self.ik, &mut self.rng);
         nearest_of_starts(

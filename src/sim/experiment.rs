@@ -233,7 +233,11 @@ pub fn draw_goal(
                 // solution keeps every pair GOAL_CLEARANCE apart.
                 let clear = match (&setup.collision, scenario.obstacles.is_empty()) {
                     (Some(model), false) => {
-                        let mut ws = CollisionWorkspace::new(model, BaseKind::None, scenario.obstacles.len());
+                        let mut ws = CollisionWorkspace::new(
+                            model,
+                            BaseKind::None,
+                            scenario.obstacles.len(),
+                        );
                         ws.compute_clearance(model, &q, &scenario.obstacles)
                             .is_ok_and(|c| c.min_distance >= GOAL_CLEARANCE)
                     }

@@ -198,9 +198,9 @@ const TABLE_ON: GoalBox = GoalBox {
     z: [0.44, 0.50],
 };
 const TABLE_FLOOR: GoalBox = GoalBox {
-    x: [0.30, 0.50],
-    y: [0.48, 0.70],
-    z: [0.08, 0.25],
+    x: [0.0, 0.30],
+    y: [0.50, 0.70],
+    z: [0.22, 0.40],
 };
 const TABLE_BASE_ON: GoalBox = GoalBox {
     x: [1.05, 1.20],
@@ -372,10 +372,10 @@ pub fn all_scenarios() -> Vec<Scenario> {
         with_obstacles(
             scenario(
                 "table-floor",
-                "arm only, the table in front: goals low on the floor beside it, from pregrasp",
+                "arm only, the table in front: goals low near the floor beside it, from pregrasp",
                 Arm,
                 &[TABLE_FLOOR],
-                Fixed,
+                Random,
                 "pregrasp",
                 100,
                 None,

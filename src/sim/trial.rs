@@ -272,7 +272,12 @@ pub fn run_trial_with_collision(
     let mut accel = AccelerationMeter::new(&spec.params);
     // The truth check: the same geometry at the true joint positions (the model's
     // chain at q + the calibration offsets is the true chain at q).
-    let mut truth = collision.map(|m| (m, CollisionWorkspace::new(m, truth_base, spec.obstacles.len())));
+    let mut truth = collision.map(|m| {
+        (
+            m,
+            CollisionWorkspace::new(m, truth_base, spec.obstacles.len()),
+        )
+    });
     let mut q_true = vec![0.0; chain.dof()];
     let mut base_obstacles = spec.obstacles.clone();
     let mut min_clearance = f64::INFINITY;

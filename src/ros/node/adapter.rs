@@ -80,7 +80,11 @@ impl Throttle {
 }
 
 /// The robot model: `~urdf_file` when given, else the URDF text of `/robot_description`.
-fn load_chain(settings: &NodeSettings, base: &str, tip: &str) -> Result<Chain, NodeError> {
+fn load_chain(
+    settings: &NodeSettings,
+    base: &str,
+    tip: &str,
+) -> Result<(RobotModel, Chain), NodeError> {
     let model = match &settings.urdf_file {
         Some(path) => RobotModel::from_urdf_file(path)
             .map_err(|e| NodeError::Model(format!("~urdf_file '{path}': {e}")))?,
@@ -97,9 +101,10 @@ fn load_chain(settings: &NodeSettings, base: &str, tip: &str) -> Result<Chain, N
                 .map_err(|e| NodeError::Model(format!("{}: {e}", param.name())))?
         }
     };
-    model
+    let chain = model
         .chain(base, tip)
-        .map_err(|e| NodeError::Model(e.to_string()))
+        .map_err(|e| NodeError::Model(e.to_string()))?;
+    Ok((model, chain))
 }
 
 /// Command publishers.
@@ -211,9 +216,9 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     rosrust::try_init(default_name).map_err(|e| NodeError::Init(e.to_string()))?;
     let private = private_params_as_yaml()?;
     let (settings, config) = NodeSettings::from_private_params(&private)?;
-    let chain = load_chain(&settings, config.base_frame(), config.ee_frame())?;
+    let (model, chain) = load_chain(&settings, config.base_frame(), config.ee_frame())?;
     let params = config.params(&chain)?;
-    let core = NodeCore::new(chain, params, settings.clone(), now())?;
+    let core = NodeCore::with_robot_model(&model, chain, params, settings.clone(), now())?;
     let n = core.joint_names().len();
     let base_frame = core.params().base_frame.clone();
     let node_name = rosrust::name();

@@ -167,9 +167,54 @@ impl NodeCore {
     /// The controller's validation error.
     pub fn new(
         chain: Chain,
+        params: ControlParams,
+        settings: NodeSettings,
+        now: Stamp,
+    ) -> Result<Self, crate::control::ControlError> {
+        Self::build(chain, params, settings, now, None)
+    }
+
+    /// As [`Self::new`], with the robot's collision geometry from `model` (the URDF
+    /// `chain` came from) and the collision settings of `~robot_config`: with
+    /// `self_collision` the controller keeps the arm out of the robot's own body.
+    /// Without `<collision>` elements in the URDF (or with `self_collision: false`) it
+    /// is [`Self::new`].
+    ///
+    /// # Errors
+    /// The controller's validation error, or the collision geometry's (named).
+    pub fn with_robot_model(
+        model: &crate::model::RobotModel,
+        chain: Chain,
+        params: ControlParams,
+        settings: NodeSettings,
+        now: Stamp,
+    ) -> Result<Self, crate::control::ControlError> {
+        let collision = if params.self_collision {
+            let options = match &settings.robot_config {
+                Some(path) => crate::model::RobotConfig::from_file(path)
+                    .and_then(|c| c.collision_options())
+                    .map_err(|e| {
+                        crate::control::ControlError::invalid("robot_config", e.to_string())
+                    })?,
+                None => crate::model::CollisionOptions::default(),
+            };
+            let collision =
+                crate::model::CollisionModel::new(model, &chain, &options).map_err(|e| {
+                    crate::control::ControlError::invalid("collision geometry", e.to_string())
+                })?;
+            (!collision.bodies().is_empty()).then_some(collision)
+        } else {
+            None
+        };
+        Self::build(chain, params, settings, now, collision)
+    }
+
+    fn build(
+        chain: Chain,
         mut params: ControlParams,
         settings: NodeSettings,
         now: Stamp,
+        collision: Option<crate::model::CollisionModel>,
     ) -> Result<Self, crate::control::ControlError> {
         if params.mode == crate::control::Mode::Arm {
             params.base_kind = crate::model::BaseKind::None;
@@ -188,7 +233,10 @@ impl NodeCore {
             &settings.ee_marker_frame,
             settings.ee_marker_offset,
         );
-        let controller = Controller::new(chain.clone(), params)?;
+        let controller = match collision {
+            Some(model) => Controller::with_collision_model(chain.clone(), params, model)?,
+            None => Controller::new(chain.clone(), params)?,
+        };
         let n = chain.dof();
         let nv = controller.decision_dof();
         let joint_names = chain.joint_names().map(str::to_owned).collect();

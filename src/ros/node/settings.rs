@@ -90,6 +90,11 @@ pub struct NodeSettings {
     /// `~urdf_file`: the robot model file; `None` (absent or empty) means the URDF
     /// text of `/robot_description`.
     pub urdf_file: Option<String>,
+    /// `~robot_config`: a robot config file (`robots/*.yaml`) whose collision settings
+    /// (`disabled_collision_pairs`, `collision_replacements`, `srdf`) complete the URDF's
+    /// `<collision>` geometry; `None` (absent or empty): the URDF's geometry alone, every
+    /// pair of links not joined directly checked.
+    pub robot_config: Option<String>,
 }
 
 impl Default for NodeSettings {
@@ -111,12 +116,14 @@ impl Default for NodeSettings {
             error_timeout: 1.0,
             trigger: Trigger::Timer,
             urdf_file: None,
+            robot_config: None,
         }
     }
 }
 
 /// The node's keys (as in [`RawNodeSettings`]); every other key is the controller's.
 pub const NODE_KEYS: &[&str] = &[
+    "robot_config",
     "goal_frame",
     "goal_offset",
     "goal_pose_topic",
@@ -154,6 +161,7 @@ struct RawNodeSettings {
     error_timeout: Option<f64>,
     trigger: Option<Trigger>,
     urdf_file: Option<String>,
+    robot_config: Option<String>,
 }
 
 /// A bad node parameter, or a bad controller parameter found while splitting.
@@ -255,6 +263,9 @@ impl NodeSettings {
         }
         if let Some(v) = raw.urdf_file {
             self.urdf_file = (!v.is_empty()).then_some(v);
+        }
+        if let Some(v) = raw.robot_config {
+            self.robot_config = (!v.is_empty()).then_some(v);
         }
     }
 
