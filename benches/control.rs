@@ -1,13 +1,16 @@
 //! Criterion benchmarks of one controller tick (FK + Jacobian + problem data + Clarabel solve)
-//! on the MBot model at pregrasp with a goal 0.3 m away.
+//! on the MBot model at pregrasp with a goal 0.3 m away; `tick/arm_base_collision` adds
+//! the collision dampers: self-collision on (the URDF's geometry, robots/mbot.yaml's
+//! disabled pairs) and a table whose top is 10 cm below the gripper.
 //!
 //! `cargo bench --bench control`
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::IsometryMatrix3;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use whole_body_servo::control::{ControlParams, Controller, Mode};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
-use whole_body_servo::model::RobotConfig;
+use whole_body_servo::model::{CollisionModel, CollisionShape, Obstacle, RobotConfig};
 
 fn setup(mode: Mode, reuse: bool, fixed: bool) -> (Controller, Vec<f64>, Isometry3<f64>) {
     let cfg =
@@ -31,6 +34,26 @@ fn setup(mode: Mode, reuse: bool, fixed: bool) -> (Controller, Vec<f64>, Isometr
     (Controller::new(chain, params).unwrap(), q, goal)
 }
 
+/// `setup(ArmBase)` with the collision model and a table in reach.
+fn setup_collision() -> (Controller, Vec<f64>, Isometry3<f64>) {
+    let (ctl, q, goal) = setup(Mode::ArmBase, true, false);
+    let cfg =
+        RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
+    let (model, chain) = cfg.load_chain().unwrap();
+    let collision = CollisionModel::new(&model, &chain, &cfg.collision_options().unwrap()).unwrap();
+    let mut ctl = Controller::with_collision_model(chain, ctl.params().clone(), collision).unwrap();
+    let table = Obstacle::new(
+        "table",
+        CollisionShape::Box {
+            size: [0.6, 0.9, 0.65],
+        },
+        IsometryMatrix3::translation(0.68, 0.0, 0.325),
+    )
+    .unwrap();
+    ctl.obstacles_mut().unwrap().push(table);
+    (ctl, q, goal)
+}
+
 fn bench_tick(c: &mut Criterion) {
     for (id, mode, reuse, fixed) in [
         ("tick/arm", Mode::Arm, true, false),
@@ -44,6 +67,12 @@ fn bench_tick(c: &mut Criterion) {
             b.iter(|| ctl.tick(std::hint::black_box(&q), &goal, None).status)
         });
     }
+    let (mut ctl, q, goal) = setup_collision();
+    let out = ctl.tick(&q, &goal, None);
+    assert!(out.status.is_ok() && out.collision_rows > 0, "{out:?}");
+    c.bench_function("tick/arm_base_collision", |b| {
+        b.iter(|| ctl.tick(std::hint::black_box(&q), &goal, None).status)
+    });
 }
 
 criterion_group!(benches, bench_tick);

@@ -339,10 +339,23 @@ fn e_stop_gives_zero_and_e_stopped_and_remapping_works() {
             .unwrap();
         assert_eq!(last["v"].as_f64(), Some(0.0), "{joint}");
     }
+    // After e_stop the node brakes to rest within the acceleration limits ("move"
+    // ticks with input_status braking, then one "zero"), and publishes nothing after.
+    let stopped: Vec<String> = all
+        .iter()
+        .filter(|r| is_diag(r) && diag(r, "phase") == "stopped")
+        .map(|r| diag(r, "command").to_owned())
+        .collect();
+    let first_nothing = stopped.iter().position(|c| c == "nothing").unwrap();
     assert!(
-        all.iter()
-            .filter(|r| is_diag(r) && diag(r, "phase") == "stopped")
-            .all(|r| diag(r, "command") == "nothing")
+        stopped[..first_nothing]
+            .iter()
+            .all(|c| c == "move" || c == "zero"),
+        "{stopped:?}"
+    );
+    assert!(
+        stopped[first_nothing..].iter().all(|c| c == "nothing"),
+        "{stopped:?}"
     );
 }
 

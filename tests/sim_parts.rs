@@ -268,6 +268,7 @@ fn a_start_configuration_that_does_not_fit_the_chain_is_an_error() {
         goal_hold_timeout: 1.0,
         seed: 1,
         record_trace: false,
+        obstacles: Vec::new(),
     };
     let short = start[..2].to_vec();
     let e = run_trial(&chain, None, &spec(short)).unwrap_err();

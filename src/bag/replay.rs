@@ -348,8 +348,7 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
         if !recorded.iter().any(|t| !t.events_in.is_empty()) {
             settings.autostart = true;
         }
-        let mut core = NodeCore::with_robot_model(&model, chain, params, settings, first)
-            .map_err(config_error)?;
+        let mut core = NodeCore::new(chain, params, settings, first).map_err(config_error)?;
         joint_names = core.joint_names().to_vec();
         let (mut max_diff, mut mismatched) = (0.0_f64, 0);
         for tick in &recorded {
@@ -406,8 +405,7 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
         }
         let dt = crate::ros::saturating_duration(params.dt());
         let tick_count = aligned_tick_count(bag, span.start, span.end, dt)?;
-        let mut core = NodeCore::with_robot_model(&model, chain, params, settings, span.start)
-            .map_err(config_error)?;
+        let mut core = NodeCore::new(chain, params, settings, span.start).map_err(config_error)?;
         joint_names = core.joint_names().to_vec();
         let mut cache = JointStateCache::new();
         let mut tf = TfBuffer::default();

@@ -87,6 +87,10 @@ pub struct Controller {
 /// besides the L1 weights and the barriers): unit size keeps the program well scaled.
 const BRAKING_DAMPING: f64 = 1.0;
 
+/// A braking command within this (rad/s or m/s) of the slowest speed its acceleration
+/// box allows is set to it: the solver's tolerance, not motion.
+const BRAKING_SNAP: f64 = 1e-3;
+
 /// What a tick tracks.
 #[derive(Debug, Clone, Copy)]
 enum Target<'a> {
@@ -636,10 +640,11 @@ impl Controller {
         }
         if self.braking {
             // What separates a braking command from the slowest speed its box allows
-            // (0 once in reach) is the solver's tolerance: snap to it.
+            // (0 once in reach) is the solver's tolerance (its gap tolerance on the
+            // `ρ‖vΔt‖²` objective leaves ~1e-4 of velocity): snap to it.
             for (i, x) in self.out.joint_velocities.iter_mut().enumerate() {
                 let rest = self.bounds[i].clamp(0.0, relax);
-                if (*x - rest).abs() < 1e-6 {
+                if (*x - rest).abs() < BRAKING_SNAP {
                     *x = rest;
                 }
             }
@@ -647,7 +652,7 @@ impl Controller {
                 if let Some(var) = var {
                     let rest = self.bounds[*var].clamp(0.0, relax);
                     let x = &mut self.out.base_velocity[k];
-                    if (*x - rest).abs() < 1e-6 {
+                    if (*x - rest).abs() < BRAKING_SNAP {
                         *x = rest;
                     }
                 }

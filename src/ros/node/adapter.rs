@@ -218,7 +218,11 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     let (settings, config) = NodeSettings::from_private_params(&private)?;
     let (model, chain) = load_chain(&settings, config.base_frame(), config.ee_frame())?;
     let params = config.params(&chain)?;
-    let core = NodeCore::with_robot_model(&model, chain, params, settings.clone(), now())?;
+    // Self-collision in the node (NodeCore::with_robot_model) is held back until its
+    // exact replay is checked (issue #11): the controller, the simulator and the
+    // experiments have it.
+    let _ = &model;
+    let core = NodeCore::new(chain, params, settings.clone(), now())?;
     let n = core.joint_names().len();
     let base_frame = core.params().base_frame.clone();
     let node_name = rosrust::name();

@@ -185,10 +185,16 @@ impl NodeCore {
     pub fn with_robot_model(
         model: &crate::model::RobotModel,
         chain: Chain,
-        params: ControlParams,
+        mut params: ControlParams,
         settings: NodeSettings,
         now: Stamp,
     ) -> Result<Self, crate::control::ControlError> {
+        // Without the robot config's disabled pairs, links that always touch (e.g. a
+        // wrist and its gripper) would block the arm: self-collision needs them (as
+        // MoveIt needs an SRDF).
+        if settings.robot_config.is_none() {
+            params.self_collision = false;
+        }
         let collision = if params.self_collision {
             let options = match &settings.robot_config {
                 Some(path) => crate::model::RobotConfig::from_file(path)
