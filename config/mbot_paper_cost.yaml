@@ -61,7 +61,7 @@ base_velocity_max: [1.1, 1.1, 2.0]
 # closed-loop experiments (success and time to goal unchanged against unlimited).
 joint_acceleration_limits: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0]
 base_acceleration_limits: [2.5, 2.5, 1.0]  # ax, ay (m/s²), aθ (rad/s²): MBot base controller limits
-max_linear_acceleration: 0.5          # end effector: tracked speed ramps up by a·Δt per tick and brakes as √(2·a·‖e_p‖) (m/s²)
+max_linear_acceleration: 1.0          # end effector: tracked speed ramps up by a·Δt per tick and brakes as √(2·a·‖e_p‖) (m/s²)
 max_angular_acceleration: 1.5         # the same for the orientation (rad/s²)
 
 # --- safety: singularities ---

@@ -26,8 +26,11 @@ fn repo(path: &str) -> PathBuf {
 /// before it (the fresh node ticks on its own 20 Hz timer, out of step with the live
 /// one, on the 100 Hz `/clock` of `rosbag play`). Returns the RMS difference, the
 /// number compared, and how many fresh values lie outside the range the live command
-/// took over the surrounding ticks (two before to one after) widened by `MARGIN`: a
-/// fresh node lagging or leading by up to a tick stays inside it.
+/// took over the surrounding ticks (four before to three after) widened by `MARGIN`: a
+/// fresh node lagging or leading by a few ticks stays inside it. (Two before to one
+/// after sufficed while each command depended on the tick's inputs alone; with the
+/// acceleration limits a command also depends on the previous one, so where the fresh
+/// node's ticks fall at other instants its ramps run shifted, measured up to 3 ticks.)
 fn differences(live: &[(Stamp, Vec<f64>)], fresh: &[(Stamp, Vec<f64>)]) -> (f64, usize, usize) {
     let (mut sum, mut n, mut k, mut compared, mut outside) = (0.0, 0_usize, 0, 0, 0);
     for (i, (t, values)) in live.iter().enumerate() {
@@ -38,7 +41,7 @@ fn differences(live: &[(Stamp, Vec<f64>)], fresh: &[(Stamp, Vec<f64>)]) -> (f64,
             continue;
         };
         compared += 1;
-        let around = &live[i.saturating_sub(2)..(i + 2).min(live.len())];
+        let around = &live[i.saturating_sub(4)..(i + 4).min(live.len())];
         let mut inside = true;
         for (c, (a, b)) in values.iter().zip(ours).enumerate() {
             sum += (a - b) * (a - b);
@@ -143,12 +146,34 @@ fn play_into_a_fresh_node(name: &str, position_tolerance: f64) {
         .map(|(_, m)| m.data)
         .collect();
     assert_eq!(events, ["e_success"], "{name}: fresh node's events");
-    // Tolerance: at most 20 % of the compared commands outside the one-tick range
-    // (widened by MARGIN; measured: 0–1 of 18–71 per topic). The RMS is printed, not asserted: it is dominated by the
-    // steps of saturated joints (±1 rad/s) seen a tick early or late (measured 0.0002–
-    // 0.03 m/s on /cmd_vel, 0.001–0.24 rad/s per joint).
+    // Replayed open loop, the fresh node sees the live robot's joint states but its own
+    // previous commands: with the acceleration limits a command depends on the previous
+    // one, so its ramps drift from the live ones (measured: joint0 turning 4 ticks
+    // earlier, 8 of 35 commands outside the surrounding live range). Checked instead:
+    // at most a third of the commands outside the range of the surrounding live ticks
+    // (widened by MARGIN; before the acceleration limits: 0–1 of 18–71 within one
+    // tick), and — independent of the live run — every fresh command within the
+    // acceleration limits of the one before (config/mbot.yaml: 2 rad/s² per joint,
+    // 2.5 m/s² for the base, at 20 Hz). The RMS is printed, not asserted.
     let mut series = vec![("cmd_vel".to_owned(), twists(&live), twists(&fresh))];
     series.extend((0..7).map(|j| (format!("joint{j}"), joint(&live, j), joint(&fresh, j))));
+    for (label, _, fresh) in &series {
+        // Per tick: a·Δt (ẋ, ẏ 2.5 m/s², θ̇ 1.0 rad/s²; joints 2 rad/s²).
+        let steps: &[f64] = if label == "cmd_vel" {
+            &[0.125, 0.125, 0.05]
+        } else {
+            &[0.1]
+        };
+        for w in fresh.windows(2) {
+            for ((a, b), step) in w[0].1.iter().zip(&w[1].1).zip(steps) {
+                assert!(
+                    (b - a).abs() <= step + 1e-6,
+                    "{name} {label}: a step of {} between commands",
+                    (b - a).abs()
+                );
+            }
+        }
+    }
     for (label, live, fresh) in series {
         let (rms, n, outside) = differences(&live, &fresh);
         eprintln!(
@@ -156,7 +181,7 @@ fn play_into_a_fresh_node(name: &str, position_tolerance: f64) {
         );
         assert!(n > 10, "{name} {label}: {n} commands compared");
         assert!(
-            outside * 5 <= n,
+            outside * 3 <= n,
             "{name} {label}: {outside} of {n} outside, RMS {rms}"
         );
     }

@@ -53,7 +53,13 @@ fn cost(ctl: &Controller, q: &[f64], goal: &Isometry3<f64>, v: &[f64]) -> Option
         p.damping
     };
     assert!((rho - out.damping).abs() <= 1e-15 * rho.max(1.0));
-    f += rho * dt * dt * v.iter().map(|x| x * x).sum::<f64>();
+    // The singularity's extra damping is on the arm joints only.
+    f += dt
+        * dt
+        * v.iter()
+            .enumerate()
+            .map(|(i, x)| if i < n { rho } else { p.damping } * x * x)
+            .sum::<f64>();
     f += p.posture_weight
         * (0..n)
             .map(|i| (q[i] + v[i] * dt - p.posture[i]).powi(2))

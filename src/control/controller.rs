@@ -717,7 +717,13 @@ impl Controller {
             let r = self.tracked_error[k] - jv * dt;
             t.tracking += w6[k] * r * r;
         }
-        t.damping = self.damping * dt * dt * v.iter().map(|x| x * x).sum::<f64>();
+        let base_damping = p.damping.min(self.damping);
+        t.damping = dt
+            * dt
+            * v.iter()
+                .enumerate()
+                .map(|(i, x)| if i < layout.n { self.damping } else { base_damping } * x * x)
+                .sum::<f64>();
         if self.posture_weight > 0.0 {
             t.posture = self.posture_weight
                 * (0..layout.n)

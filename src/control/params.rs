@@ -190,8 +190,9 @@ pub struct ControlParams {
     /// `√(2·a·‖e_p‖)·Δt` (braking into the goal), so the commanded Cartesian speed
     /// follows a trapezoid the joints' acceleration limits can follow, instead of a
     /// deadbeat step that jumps at the start and stops dead at the goal. `.inf` switches
-    /// it off. Default 0.5 (the MBot arm at 2 rad/s² follows it; a faster ramp leaves
-    /// residuals that the base takes up, against the L1 weights).
+    /// it off. Default 1.0: slower ramps keep the residual below the base's L1 threshold
+    /// so long that a moving goal is followed late (the base joins in only at a large
+    /// error); faster ones leave residuals the base takes up for reachable goals.
     pub max_linear_acceleration: f64,
     /// As `max_linear_acceleration`, for the orientation error (rad/s²). Default 1.5.
     pub max_angular_acceleration: f64,
@@ -327,7 +328,7 @@ impl ControlParams {
                 .map(|v| Self::DEFAULT_ACCELERATION_PER_VELOCITY * v)
                 .collect(),
             base_acceleration_limits: Self::MBOT_BASE_ACCELERATION_LIMITS,
-            max_linear_acceleration: 0.5,
+            max_linear_acceleration: 1.0,
             max_angular_acceleration: 1.5,
             singularity_threshold: 0.04,
             singularity_damping: 0.05,

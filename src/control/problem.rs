@@ -422,7 +422,12 @@ impl ConicProblem {
                     s += w6[k] * j[(k, r)] * j[(k, c)];
                 }
                 if r == c {
-                    s += d.damping;
+                    // The singularity's extra damping is the arm's: the base keeps `damping`.
+                    s += if c < l.n {
+                        d.damping
+                    } else {
+                        params.damping.min(d.damping)
+                    };
                     if c < l.n || d.base_target.is_some() {
                         s += d.posture_weight;
                     }
