@@ -303,26 +303,6 @@ pub fn replay(path: impl AsRef<Path>, options: &ReplayOptions) -> Result<Replay,
 /// As [`replay`].
 pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagError> {
     let (mut settings, config, config_urdf, parameters_source) = load_settings(bag, options)?;
-    // The live node's `~robot_config` is a path on the recording machine: when it is not
-    // here, the file of the same name in this checkout's `robots/` folder stands in.
-    if let Some(path) = settings.robot_config.as_ref() {
-        let here = std::path::Path::new(path);
-        if !here.exists() {
-            let local = here.file_name().map(|f| {
-                PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                    .join("robots")
-                    .join(f)
-            });
-            match local.filter(|l| l.exists()) {
-                Some(l) => settings.robot_config = Some(l.display().to_string()),
-                None => {
-                    return Err(BagError::Config(format!(
-                        "~robot_config '{path}' (recorded) does not exist here"
-                    )));
-                }
-            }
-        }
-    }
     let model = load_model(bag, options, config_urdf)?;
     let chain = model
         .chain(config.base_frame(), config.ee_frame())

@@ -67,9 +67,7 @@ pub(crate) fn acceleration_limit(layout: &Layout, params: &ControlParams, i: usi
         f64::INFINITY
     } else {
         layout
-            .base_vars
-            .iter()
-            .position(|v| *v == Some(i))
+            .base_axis(i)
             .map_or(f64::INFINITY, |k| params.base_acceleration_limits[k])
     }
 }
@@ -159,11 +157,7 @@ pub(crate) fn nominal_bounds(layout: &Layout, params: &ControlParams, i: usize) 
     if i < layout.n {
         (params.joint_velocity_min[i], params.joint_velocity_max[i])
     } else {
-        let k = layout
-            .base_vars
-            .iter()
-            .position(|v| *v == Some(i))
-            .unwrap_or(0);
+        let k = layout.base_axis(i).unwrap_or(0);
         (params.base_velocity_min[k], params.base_velocity_max[k])
     }
 }

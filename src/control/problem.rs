@@ -148,6 +148,11 @@ impl Layout {
             .collect()
     }
 
+    /// The base axis (0 = x, 1 = y, 2 = θ) of decision variable `i`, if it is a base variable.
+    pub fn base_axis(&self, i: usize) -> Option<usize> {
+        self.base_vars.iter().position(|v| *v == Some(i))
+    }
+
     /// Row of the heading rows (`h ≥ ±γ`).
     fn heading_row(&self) -> usize {
         2 * self.nv + 3 * self.l1.len()
@@ -646,11 +651,7 @@ pub(crate) fn velocity_weight(layout: &Layout, params: &ControlParams, i: usize)
     if i < layout.n {
         params.velocity_weights[i]
     } else {
-        let k = layout
-            .base_vars
-            .iter()
-            .position(|v| *v == Some(i))
-            .unwrap_or(0);
+        let k = layout.base_axis(i).unwrap_or(0);
         params.velocity_weights[layout.n + k]
     }
 }

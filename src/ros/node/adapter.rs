@@ -80,11 +80,7 @@ impl Throttle {
 }
 
 /// The robot model: `~urdf_file` when given, else the URDF text of `/robot_description`.
-fn load_chain(
-    settings: &NodeSettings,
-    base: &str,
-    tip: &str,
-) -> Result<(RobotModel, Chain), NodeError> {
+fn load_chain(settings: &NodeSettings, base: &str, tip: &str) -> Result<Chain, NodeError> {
     let model = match &settings.urdf_file {
         Some(path) => RobotModel::from_urdf_file(path)
             .map_err(|e| NodeError::Model(format!("~urdf_file '{path}': {e}")))?,
@@ -101,10 +97,9 @@ fn load_chain(
                 .map_err(|e| NodeError::Model(format!("{}: {e}", param.name())))?
         }
     };
-    let chain = model
+    model
         .chain(base, tip)
-        .map_err(|e| NodeError::Model(e.to_string()))?;
-    Ok((model, chain))
+        .map_err(|e| NodeError::Model(e.to_string()))
 }
 
 /// Command publishers.
@@ -216,12 +211,11 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     rosrust::try_init(default_name).map_err(|e| NodeError::Init(e.to_string()))?;
     let private = private_params_as_yaml()?;
     let (settings, config) = NodeSettings::from_private_params(&private)?;
-    let (model, chain) = load_chain(&settings, config.base_frame(), config.ee_frame())?;
+    let chain = load_chain(&settings, config.base_frame(), config.ee_frame())?;
     let params = config.params(&chain)?;
     // Self-collision in the node (NodeCore::with_robot_model) is held back until its
     // exact replay is checked (issue #11): the controller, the simulator and the
     // experiments have it.
-    let _ = &model;
     let core = NodeCore::new(chain, params, settings.clone(), now())?;
     let n = core.joint_names().len();
     let base_frame = core.params().base_frame.clone();
