@@ -16,6 +16,10 @@
   <!-- end effector from forward kinematics (fk) or from a marker fixed to it (marker) -->
   <arg name="ee_source" default="fk"/>
   <arg name="ee_marker_frame" default="ee_marker"/>
+  <!-- scene obstacles for the node's lifetime (a YAML file with `static_obstacles`, e.g.
+       config/scenes/table.yaml); more arrive on /whole_body_servo/obstacles
+       (visualization_msgs/MarkerArray: CUBE, SPHERE, CYLINDER in any tf frame) -->
+  <arg name="scene" default="$(find whole_body_servo)/config/scenes/none.yaml"/>
   <!-- false when the robot's bringup already loads /robot_description -->
   <arg name="load_robot_description" default="true"/>
 
@@ -24,6 +28,7 @@
 
   <node pkg="whole_body_servo" type="whole_body_servo_node" name="whole_body_servo" output="screen">
     <rosparam command="load" file="$(find whole_body_servo)/config/mbot.yaml"/>
+    <rosparam command="load" file="$(arg scene)"/>
     <!-- empty: the model comes from /robot_description -->
     <param name="urdf_file" value=""/>
     <!-- collision settings (disabled self-collision pairs) of the URDF's <collision> geometry -->

@@ -36,6 +36,11 @@
   <arg name="calibration_camera_position" default="0.0"/>    <!-- m (σ) -->
   <arg name="calibration_camera_orientation" default="0.0"/> <!-- rad (σ) -->
   <arg name="seed" default="0"/>
+  <!-- the simulated world's obstacles (a YAML file with `static_obstacles` in odom or
+       base_link, e.g. config/scenes/table.yaml): the simulator publishes them on
+       /whole_body_servo/obstacles, so the controller learns them as from a perception
+       node, and reports the robot's true clearance on /sim/clearance (m) -->
+  <arg name="scene" default="$(find whole_body_servo)/config/scenes/none.yaml"/>
 
   <include file="$(find whole_body_servo)/launch/mbot.launch">
     <arg name="goal_frame" value="$(arg goal_frame)"/>
@@ -71,6 +76,7 @@
     <param name="calibration_camera_position" value="$(arg calibration_camera_position)"/>
     <param name="calibration_camera_orientation" value="$(arg calibration_camera_orientation)"/>
     <param name="seed" value="$(arg seed)"/>
+    <rosparam command="load" file="$(arg scene)"/>
   </node>
 
   <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>

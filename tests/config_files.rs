@@ -48,3 +48,25 @@ fn node_keys_are_accepted_by_the_controller_loader() {
         );
     }
 }
+
+/// Every shipped scene (`config/scenes/*.yaml`, loaded by `mbot.launch scene:=…` into
+/// the node and by `sim.launch scene:=…` into the simulated world) is valid for both.
+#[cfg(feature = "ros")]
+#[test]
+fn shipped_scenes_load_into_the_node_and_the_simulator() {
+    use whole_body_servo::ros::node::NodeSettings;
+    use whole_body_servo::ros::sim_node::SimSettings;
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(format!("{DIR}/scenes")).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let value: serde_norway::Value = serde_norway::from_str(&text).unwrap();
+        let (settings, _) = NodeSettings::from_private_params(&value)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let sim =
+            SimSettings::from_yaml(&value).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(settings.static_obstacles, sim.static_obstacles);
+        names.extend(settings.static_obstacles.iter().map(|o| o.name.clone()));
+    }
+    assert!(names.contains(&"table".to_owned()), "{names:?}");
+}

@@ -575,3 +575,92 @@ fn an_object_outside_the_field_of_view_is_not_seen() {
     );
     run_to_success(&core, &rec, &sim, 1);
 }
+
+/// `sim.launch scene:=…` with a table fixed in odom, its near edge 15 cm ahead of the
+/// gripper of `low` (below the table top): the simulator publishes the table on
+/// `/whole_body_servo/obstacles`, the controller avoids it, and the simulator's true
+/// clearance (`/sim/clearance`, exact distances of the same geometry) never reaches
+/// zero on the way to a goal on the table. A `rostopic pub` peer's arrow marker on the
+/// same topic is rejected and counted, never an obstacle.
+#[test]
+fn sim_launch_reaches_over_a_table_from_the_obstacles_topic_without_contact() {
+    use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
+    use whole_body_servo::model::RobotConfig;
+    let cfg = RobotConfig::from_file(repo("robots/mbot.yaml")).unwrap();
+    let (_, chain) = cfg.load_chain().unwrap();
+    let pregrasp = cfg.configuration("pregrasp", &chain).unwrap();
+    let mut ws = ChainWorkspace::new(&chain);
+    let nominal = compute_forward_kinematics(&chain, &mut ws, &pregrasp)
+        .unwrap()
+        .rotation;
+    let (roll, pitch, yaw) = UnitQuaternion::from_rotation_matrix(&nominal).euler_angles();
+
+    let core = Roscore::start();
+    let scene = core.home().join("table_scene.yaml");
+    std::fs::write(
+        &scene,
+        "static_obstacles:\n  - {name: table, frame: odom, shape: box, size: [0.6, 0.9, 0.40], \
+         pose: {xyz: [0.85, 0.0, 0.20]}}\n",
+    )
+    .unwrap();
+    let rec = recorder(&core);
+    let sim = launch(
+        &core,
+        &[
+            &format!("scene:={}", scene.display()),
+            "start_configuration:=low",
+            &format!("object_pose:=[0.85, 0.05, 0.47, {roll}, {pitch}, {yaw}]"),
+        ],
+    );
+    pub_once(
+        &core,
+        "/whole_body_servo/obstacles",
+        "visualization_msgs/MarkerArray",
+        "{markers: [{header: {frame_id: odom}, ns: probe, id: 7, type: 0, action: 0, \
+         scale: {x: 0.1, y: 0.1, z: 0.1}, pose: {orientation: {w: 1.0}}}]}",
+    );
+    let all = run_to_success(&core, &rec, &sim, 1);
+    let clearances: Vec<f64> = all
+        .iter()
+        .filter(|r| r["topic"] == "clearance")
+        .map(|r| r["d"].as_f64().unwrap())
+        .collect();
+    assert!(
+        clearances.len() > 20,
+        "no /sim/clearance:\n{}",
+        sim.output()
+    );
+    let min = clearances.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(min > 0.0, "contact: true clearance {min} m");
+    let running: Vec<&Value> = all
+        .iter()
+        .filter(|r| r["topic"] == "diagnostics" && diag(r, "phase") == "running")
+        .collect();
+    assert!(
+        running
+            .iter()
+            .any(|r| diag(r, "obstacles").contains("sim_obstacles/")),
+        "the table never reached the controller:\n{}",
+        sim.output()
+    );
+    assert!(
+        running
+            .iter()
+            .all(|r| !diag(r, "obstacles").contains("probe")),
+        "the arrow marker became an obstacle"
+    );
+    let rejected = all
+        .iter()
+        .rev()
+        .find(|r| r["topic"] == "diagnostics")
+        .map(|r| diag(r, "obstacles_rejected").parse::<u64>().unwrap())
+        .unwrap();
+    assert!(rejected >= 1, "the arrow marker was not counted");
+    let last_error = all
+        .iter()
+        .rev()
+        .find(|r| r["topic"] == "diagnostics")
+        .map(|r| diag(r, "obstacles_last_error").to_owned())
+        .unwrap();
+    assert!(last_error.contains("probe/7"), "{last_error}");
+}

@@ -76,6 +76,39 @@ fn pose(key: &str, text: &str) -> Result<Option<Isometry3<f64>>, String> {
     }
 }
 
+/// The `obstacles` diagnostics value (see `ros::node::messages::obstacles_text`).
+fn parse_obstacles(text: &str) -> Result<Vec<crate::model::Obstacle>, String> {
+    use crate::model::{CollisionShape, Obstacle};
+    if text.is_empty() {
+        return Ok(Vec::new());
+    }
+    type Row = (String, String, Vec<f64>, [f64; 3], [f64; 9]);
+    let rows: Vec<Row> = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    rows.into_iter()
+        .map(|(name, kind, sizes, t, r)| {
+            let shape = match (kind.as_str(), sizes.as_slice()) {
+                ("box", &[x, y, z]) => CollisionShape::Box { size: [x, y, z] },
+                ("cylinder", &[radius, length]) => CollisionShape::Cylinder { radius, length },
+                ("sphere", &[radius]) => CollisionShape::Sphere { radius },
+                ("plane", &[]) => CollisionShape::Plane,
+                _ => {
+                    return Err(format!(
+                        "'{name}': shape '{kind}' with {} sizes",
+                        sizes.len()
+                    ));
+                }
+            };
+            let rotation =
+                nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_row_slice(&r));
+            let pose = nalgebra::IsometryMatrix3::from_parts(
+                Translation3::new(t[0], t[1], t[2]),
+                rotation,
+            );
+            Obstacle::new(name, shape, pose).map_err(|e| e.to_string())
+        })
+        .collect()
+}
+
 impl RecordedTick {
     /// Parses the node's status in `message` (the first status named
     /// `whole_body_servo`).
@@ -151,6 +184,10 @@ impl RecordedTick {
                 q: numbers("q", get("q")?)?,
                 goal,
                 end_effector_override,
+                obstacles: match get("obstacles") {
+                    Err(_) => None,
+                    Ok(text) => Some(parse_obstacles(text).map_err(|e| format!("obstacles: {e}"))?),
+                },
             },
             joint_stamp: optional_stamp("joint_states_stamp_newest")?,
             phase: get("phase")?.to_owned(),

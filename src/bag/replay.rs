@@ -64,6 +64,10 @@ pub struct ReplayOptions {
     /// The URDF; `None`: the bag's `/robot_description` topic if it has one, else the
     /// config's `urdf_file`, else `robots/mbot.urdf`.
     pub urdf: Option<PathBuf>,
+    /// The robot config (collision settings, see the node's `~robot_config`); `None`:
+    /// the parameters' `robot_config`, or — when that path does not exist here (a bag
+    /// recorded on another machine) — `robots/<its file name>` in the working folder.
+    pub robot_config: Option<PathBuf>,
     /// Overrides the config's `mode`.
     pub mode: Option<Mode>,
     /// Overrides the config's `goal_frame`.
@@ -100,6 +104,7 @@ impl Default for ReplayOptions {
             config: None,
             default_config: None,
             urdf: None,
+            robot_config: None,
             mode: None,
             goal_frame: None,
             set: Vec::new(),
@@ -287,6 +292,47 @@ fn load_model(
     from_file(&config_urdf.unwrap_or_else(|| PathBuf::from("robots/mbot.urdf")))
 }
 
+/// Points `settings.robot_config` at a file that exists here (see
+/// [`ReplayOptions::robot_config`]); returns a note when it had to look elsewhere.
+fn resolve_robot_config(
+    settings: &mut NodeSettings,
+    options: &ReplayOptions,
+) -> Result<Option<String>, BagError> {
+    if let Some(path) = &options.robot_config {
+        if !path.exists() {
+            return Err(BagError::Config(format!(
+                "--robot-config {}: no such file",
+                path.display()
+            )));
+        }
+        settings.robot_config = Some(path.display().to_string());
+        return Ok(None);
+    }
+    let Some(recorded) = settings.robot_config.clone() else {
+        return Ok(None);
+    };
+    if Path::new(&recorded).exists() {
+        return Ok(None);
+    }
+    let local = Path::new(&recorded)
+        .file_name()
+        .map(|name| Path::new("robots").join(name))
+        .filter(|p| p.exists());
+    match local {
+        Some(local) => {
+            settings.robot_config = Some(local.display().to_string());
+            Ok(Some(format!(
+                "robot_config {recorded} is not here: using {}",
+                local.display()
+            )))
+        }
+        None => Err(BagError::Config(format!(
+            "robot_config {recorded}: no such file here (nor robots/ in the working \
+             folder): give --robot-config"
+        ))),
+    }
+}
+
 /// Replays the bag at `path` (see the module docs).
 ///
 /// # Errors
@@ -302,8 +348,11 @@ pub fn replay(path: impl AsRef<Path>, options: &ReplayOptions) -> Result<Replay,
 /// # Errors
 /// As [`replay`].
 pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagError> {
-    let (mut settings, config, config_urdf, parameters_source) = load_settings(bag, options)?;
+    let (mut settings, config, config_urdf, mut parameters_source) = load_settings(bag, options)?;
     let model = load_model(bag, options, config_urdf)?;
+    if let Some(note) = resolve_robot_config(&mut settings, options)? {
+        parameters_source = format!("{parameters_source} ({note})");
+    }
     let chain = model
         .chain(config.base_frame(), config.ee_frame())
         .map_err(config_error)?;
@@ -328,7 +377,8 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
         if !recorded.iter().any(|t| !t.events_in.is_empty()) {
             settings.autostart = true;
         }
-        let mut core = NodeCore::new(chain, params, settings, first).map_err(config_error)?;
+        let mut core = NodeCore::with_robot_model(&model, chain, params, settings, first)
+            .map_err(config_error)?;
         joint_names = core.joint_names().to_vec();
         let (mut max_diff, mut mismatched) = (0.0_f64, 0);
         for tick in &recorded {
@@ -385,7 +435,8 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
         }
         let dt = crate::ros::saturating_duration(params.dt());
         let tick_count = aligned_tick_count(bag, span.start, span.end, dt)?;
-        let mut core = NodeCore::new(chain, params, settings, span.start).map_err(config_error)?;
+        let mut core = NodeCore::with_robot_model(&model, chain, params, settings, span.start)
+            .map_err(config_error)?;
         joint_names = core.joint_names().to_vec();
         let mut cache = JointStateCache::new();
         let mut tf = TfBuffer::default();

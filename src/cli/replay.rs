@@ -45,6 +45,10 @@ pub(crate) struct Args {
     /// urdf_file, else robots/mbot.urdf).
     #[arg(long)]
     urdf: Option<PathBuf>,
+    /// Robot config with the collision settings (default: the parameters'
+    /// robot_config, or robots/<its file name> when that path is not here).
+    #[arg(long)]
+    robot_config: Option<PathBuf>,
     /// Overrides the config's controller mode.
     #[arg(long, value_enum)]
     mode: Option<ModeArg>,
@@ -107,6 +111,7 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         config: args.config,
         default_config: Some(PathBuf::from("config/mbot.yaml")).filter(|p| p.exists()),
         urdf: args.urdf,
+        robot_config: args.robot_config,
         mode: args.mode.map(|m| match m {
             ModeArg::Arm => Mode::Arm,
             ModeArg::ArmBase => Mode::ArmBase,

@@ -41,6 +41,8 @@ pub const OTHER_LAYER_KEYS: &[&str] = &[
     "fixed_frame",
     "error_timeout",
     "trigger",
+    "static_obstacles",
+    "obstacle_tf_timeout",
 ];
 
 /// The controller keys, as in [`ControlParams`]'s fields.

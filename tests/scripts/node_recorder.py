@@ -2,7 +2,8 @@
 """rospy peer for tests/ros_node.rs: records what the controller node publishes and
 prints one JSON object per message (and /odom, when published) on stdout (flushed), until SIGINT:
 {"t": receive time (s), "topic": name, ...fields}; with sim.launch also the simulator's
-/sim/true_error (topic "true_error": p m, r rad).
+/sim/true_error (topic "true_error": p m, r rad) and /sim/clearance (topic
+"clearance": d, the robot's true smallest distance to the scene and itself, m).
 
 usage: node_recorder.py NODE_NAME CMD_VEL_TOPIC JOINT [JOINT...]
 (per-joint commands on /<JOINT>_velocity_controller/command)."""
@@ -40,6 +41,7 @@ def main():
         qz=m.pose.pose.orientation.z, qw=m.pose.pose.orientation.w))
     rospy.Subscriber("/sim/true_error", Float64MultiArray, lambda m: emit(
         "true_error", p=m.data[0], r=m.data[1]))
+    rospy.Subscriber("/sim/clearance", Float64, lambda m: emit("clearance", d=m.data))
     emit("ready")
     rospy.spin()
 

@@ -129,7 +129,9 @@ impl ObstacleSpec {
         Obstacle::new(self.name.clone(), shape, base_t_frame * frame_t_obstacle)
     }
 
-    fn resolve(&self) -> Result<(CollisionShape, IsometryMatrix3<f64>), ModelError> {
+    /// The validated primitive and `frame_T_obstacle` (its pose in
+    /// [`ObstacleSpec::frame`]); errors name the obstacle and the field.
+    pub fn resolve(&self) -> Result<(CollisionShape, IsometryMatrix3<f64>), ModelError> {
         let invalid = |field, reason: String| ModelError::InvalidShape {
             owner: format!("obstacle '{}'", self.name),
             field,

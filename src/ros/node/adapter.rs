@@ -10,10 +10,11 @@ use std::time::{Duration, Instant};
 use super::core::{NodeCore, TickReport};
 use super::goal::PoseGoal;
 use super::messages::{diagnostics, group_command, markers, twist};
+use super::obstacle_markers::{markers_from_obstacles, updates_from_markers};
 use super::settings::{JointCommand, NodeSettings, SettingsError, Trigger};
 use super::state::{CommandKind, EventOut};
 use crate::control::{ControlError, Mode};
-use crate::model::{Chain, RobotModel};
+use crate::model::RobotModel;
 use crate::ros::Stamp;
 use crate::ros::joint_state_cache::JointStateCache;
 use crate::ros::lock::lock;
@@ -80,8 +81,8 @@ impl Throttle {
 }
 
 /// The robot model: `~urdf_file` when given, else the URDF text of `/robot_description`.
-fn load_chain(settings: &NodeSettings, base: &str, tip: &str) -> Result<Chain, NodeError> {
-    let model = match &settings.urdf_file {
+fn load_model(settings: &NodeSettings) -> Result<RobotModel, NodeError> {
+    Ok(match &settings.urdf_file {
         Some(path) => RobotModel::from_urdf_file(path)
             .map_err(|e| NodeError::Model(format!("~urdf_file '{path}': {e}")))?,
         None => {
@@ -96,10 +97,7 @@ fn load_chain(settings: &NodeSettings, base: &str, tip: &str) -> Result<Chain, N
             RobotModel::from_urdf_str(&text)
                 .map_err(|e| NodeError::Model(format!("{}: {e}", param.name())))?
         }
-    };
-    model
-        .chain(base, tip)
-        .map_err(|e| NodeError::Model(e.to_string()))
+    })
 }
 
 /// Command publishers.
@@ -160,7 +158,20 @@ impl Outputs {
                 .send(diagnostics(report, &self.node_name));
         }
         if self.markers_out.subscriber_count() > 0 {
-            let _ = self.markers_out.send(markers(report, &self.base_frame));
+            let mut array = markers(report, &self.base_frame);
+            // The scene as the controller saw it (base frame), gone 0.5 s after the
+            // last tick that had it.
+            array.markers.extend(
+                markers_from_obstacles(
+                    &report.obstacles,
+                    &self.base_frame,
+                    "whole_body_servo/obstacles",
+                    report.now,
+                    Some(Duration::from_millis(500)),
+                )
+                .markers,
+            );
+            let _ = self.markers_out.send(array);
         }
     }
 
@@ -211,12 +222,18 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     rosrust::try_init(default_name).map_err(|e| NodeError::Init(e.to_string()))?;
     let private = private_params_as_yaml()?;
     let (settings, config) = NodeSettings::from_private_params(&private)?;
-    let chain = load_chain(&settings, config.base_frame(), config.ee_frame())?;
+    let model = load_model(&settings)?;
+    let chain = model
+        .chain(config.base_frame(), config.ee_frame())
+        .map_err(|e| NodeError::Model(e.to_string()))?;
     let params = config.params(&chain)?;
-    // Self-collision in the node (NodeCore::with_robot_model) is held back until its
-    // exact replay is checked (issue #11): the controller, the simulator and the
-    // experiments have it.
-    let core = NodeCore::new(chain, params, settings.clone(), now())?;
+    let core = NodeCore::with_robot_model(&model, chain, params, settings.clone(), now())?;
+    if !core.avoids_collisions() {
+        rosrust::ros_warn!(
+            "the robot model has no collision geometry: no self-collision or obstacle \
+             avoidance (~obstacles markers are rejected)"
+        );
+    }
     let n = core.joint_names().len();
     let base_frame = core.params().base_frame.clone();
     let node_name = rosrust::name();
@@ -345,6 +362,26 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             }
         })
         .map_err(|e| ros_err(&settings.goal_pose_topic, e))?
+    };
+    let _obstacles = {
+        let ticker = Arc::clone(&ticker);
+        let base_frame = out.base_frame.clone();
+        let throttle = Throttle::default();
+        rosrust::subscribe(
+            "~obstacles",
+            10,
+            move |msg: visualization_msgs::MarkerArray| {
+                let (updates, errors) = updates_from_markers(&msg, &base_frame);
+                let mut ticker = lock(&ticker);
+                let before = ticker.core.report().obstacles_rejected;
+                ticker.core.update_obstacles(updates, errors, now());
+                let report = ticker.core.report();
+                if report.obstacles_rejected > before && throttle.due() {
+                    rosrust::ros_warn!("~obstacles: {}", report.obstacles_last_error);
+                }
+            },
+        )
+        .map_err(|e| ros_err("~obstacles", e))?
     };
     drop(wake);
     {

@@ -7,11 +7,12 @@ use nalgebra::{Isometry3, UnitQuaternion};
 
 use super::ee_marker::EeMarkerCorrection;
 use super::goal::{GoalTracker, GoalUnavailable, PoseGoal, ResolvedGoal};
+use super::obstacles::{ObstacleUpdate, SceneObstacles};
 use super::settings::{EeSourceSetting, NodeSettings};
 use super::state::{CommandKind, EventOut, Phase, Supervisor, UnknownEvent};
 use crate::control::{ControlParams, Controller, TickOutput};
 use crate::kinematics::{ChainWorkspace, compute_forward_kinematics};
-use crate::model::Chain;
+use crate::model::{Chain, Obstacle};
 use crate::ros::Stamp;
 use crate::ros::joint_state_cache::JointStateCache;
 use crate::ros::tf::TfBuffer;
@@ -57,6 +58,17 @@ pub struct TickReport {
     /// The `~event_in` texts handled since the previous tick, with the ROS time each
     /// was handled at (diagnostics `events_in`).
     pub events_in: Vec<(String, Stamp)>,
+    /// The scene obstacles the controller avoided this tick, in the base frame
+    /// (diagnostics `obstacles`, for exact replay); empty when it did not run.
+    pub obstacles: Vec<Obstacle>,
+    /// `~obstacles` markers rejected since the node started (diagnostics
+    /// `obstacles_rejected`).
+    pub obstacles_rejected: u64,
+    /// The last rejected marker and why (diagnostics `obstacles_last_error`).
+    pub obstacles_last_error: String,
+    /// The closest pair of the tick, `link|link` or `link|obstacle` (diagnostics
+    /// `closest_pair`; empty without a controller output or collision geometry).
+    pub closest_pair: String,
 }
 
 /// How a tick's inputs were judged: which branch of the supervisor they took. With
@@ -78,6 +90,9 @@ pub enum InputStatus {
     /// No goal tracked (the run ended or was stopped) and the robot was still moving:
     /// the joint positions went to the controller's braking tick.
     Braking,
+    /// A scene obstacle could not be placed in the base frame (its tf frame unknown,
+    /// not connected or stale): a fault, zero command.
+    ObstaclesUnavailable,
 }
 
 impl InputStatus {
@@ -92,6 +107,7 @@ impl InputStatus {
             Self::KinematicsFailed => "kinematics_failed",
             Self::Used => "used",
             Self::Braking => "braking",
+            Self::ObstaclesUnavailable => "obstacles_unavailable",
         }
     }
 
@@ -106,6 +122,7 @@ impl InputStatus {
             Self::KinematicsFailed,
             Self::Used,
             Self::Braking,
+            Self::ObstaclesUnavailable,
         ]
         .into_iter()
         .find(|s| s.as_str() == text)
@@ -129,6 +146,9 @@ pub struct RecordedInputs {
     /// The end-effector pose (base frame) when it came from the marker, else `None`
     /// (forward kinematics on `q`).
     pub end_effector_override: Option<Isometry3<f64>>,
+    /// The scene obstacles (base frame) the live controller avoided; `None` for a
+    /// recording without the key (no scene then).
+    pub obstacles: Option<Vec<Obstacle>>,
 }
 
 /// The node's decision logic and controller.
@@ -149,6 +169,12 @@ pub struct NodeCore {
     /// The command published last, in the controller's decision order.
     v_published: Vec<f64>,
     events_in: Vec<(String, Stamp)>,
+    /// The scene (parameter and topic obstacles, each in its tf frame).
+    scene: SceneObstacles,
+    /// The scene generation the controller's obstacle list was built from.
+    placed_generation: u64,
+    /// The scene could not be placed this tick (the reason), checked before the goal.
+    placement_error: Option<String>,
     report: TickReport,
 }
 
@@ -157,6 +183,17 @@ fn to_isometry(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
         p.translation,
         UnitQuaternion::from_rotation_matrix(&p.rotation),
     )
+}
+
+/// `dst = src`, reusing `dst`'s allocations when the scene kept its size (every tick
+/// but those where it changed).
+fn copy_obstacles(dst: &mut Vec<Obstacle>, src: &[Obstacle]) {
+    if dst.len() == src.len() {
+        dst.clone_from_slice(src);
+    } else {
+        dst.clear();
+        dst.extend_from_slice(src);
+    }
 }
 
 impl NodeCore {
@@ -195,7 +232,9 @@ impl NodeCore {
         if settings.robot_config.is_none() {
             params.self_collision = false;
         }
-        let collision = if params.self_collision {
+        // The geometry is needed for self-collision and for scene obstacles alike
+        // (with `self_collision: false` only the robot-obstacle pairs are checked).
+        let collision = {
             let options = match &settings.robot_config {
                 Some(path) => crate::model::RobotConfig::from_file(path)
                     .and_then(|c| c.collision_options())
@@ -209,8 +248,6 @@ impl NodeCore {
                     crate::control::ControlError::invalid("collision geometry", e.to_string())
                 })?;
             (!collision.bodies().is_empty()).then_some(collision)
-        } else {
-            None
         };
         Self::build(chain, params, settings, now, collision)
     }
@@ -243,6 +280,19 @@ impl NodeCore {
             Some(model) => Controller::with_collision_model(chain.clone(), params, model)?,
             None => Controller::new(chain.clone(), params)?,
         };
+        let scene = SceneObstacles::new(
+            &settings.static_obstacles,
+            crate::ros::saturating_duration(settings.obstacle_tf_timeout),
+        )
+        .map_err(|e| crate::control::ControlError::invalid("static_obstacles", e.to_string()))?;
+        if !scene.is_empty() && controller.collision_model().is_none() {
+            return Err(crate::control::ControlError::invalid(
+                "static_obstacles",
+                "the robot model has no collision geometry (URDF <collision> elements) to \
+                 keep away from them"
+                    .to_owned(),
+            ));
+        }
         let n = chain.dof();
         let nv = controller.decision_dof();
         let joint_names = chain.joint_names().map(str::to_owned).collect();
@@ -259,6 +309,9 @@ impl NodeCore {
             q_fresh: false,
             v_published: vec![0.0; nv],
             events_in: Vec::new(),
+            scene,
+            placed_generation: 0,
+            placement_error: None,
             report: TickReport {
                 now,
                 phase: Phase::Idle,
@@ -277,6 +330,10 @@ impl NodeCore {
                 input_reason: String::new(),
                 end_effector_from_marker: false,
                 events_in: Vec::new(),
+                obstacles: Vec::new(),
+                obstacles_rejected: 0,
+                obstacles_last_error: String::new(),
+                closest_pair: String::new(),
             },
             settings,
         };
@@ -314,6 +371,62 @@ impl NodeCore {
     #[must_use]
     pub fn report(&self) -> &TickReport {
         &self.report
+    }
+
+    /// The scene (parameter and topic obstacles).
+    #[must_use]
+    pub fn scene(&self) -> &SceneObstacles {
+        &self.scene
+    }
+
+    /// Whether the controller avoids collisions (the robot model has collision
+    /// geometry): scene obstacles need it.
+    #[must_use]
+    pub fn avoids_collisions(&self) -> bool {
+        self.controller.collision_model().is_some()
+    }
+
+    /// One message's worth of `~obstacles` updates received at `now`, with the
+    /// markers the adapter could not read (`errors`, each naming its marker): both
+    /// counted in the report (`obstacles_rejected`). Without collision geometry every
+    /// addition is rejected.
+    pub fn update_obstacles(
+        &mut self,
+        updates: impl IntoIterator<Item = ObstacleUpdate>,
+        errors: impl IntoIterator<Item = String>,
+        now: Stamp,
+    ) {
+        let mut rejected = Vec::new();
+        rejected.extend(errors);
+        for update in updates {
+            let result = match &update {
+                ObstacleUpdate::Add { name, .. } if !self.avoids_collisions() => Err(format!(
+                    "marker '{name}': the robot model has no collision geometry (URDF \
+                     <collision> elements): scene obstacles are not avoided"
+                )),
+                _ => self.scene.apply(update, now),
+            };
+            if let Err(e) = result {
+                rejected.push(e);
+            }
+        }
+        if let Some(last) = rejected.last() {
+            self.report.obstacles_last_error.clone_from(last);
+        }
+        self.report.obstacles_rejected += rejected.len() as u64;
+    }
+
+    /// Places the scene in the base frame for this tick's controller.
+    fn place_obstacles(&mut self, now: Stamp, tf: &TfBuffer) {
+        self.placement_error = None;
+        self.scene.expire(now);
+        let base_frame = self.controller.params().base_frame.clone();
+        let (scene, generation) = (&self.scene, &mut self.placed_generation);
+        if let Some(out) = self.controller.obstacles_mut() {
+            if let Err(e) = scene.place_into(&base_frame, tf, now, out, generation) {
+                self.placement_error = Some(e.to_string());
+            }
+        }
     }
 
     fn start(&mut self, now: Stamp) {
@@ -390,8 +503,14 @@ impl NodeCore {
             }
         }
 
+        self.place_obstacles(now, tf);
         let decision = match self.supervisor.check_running(now) {
-            Some(decision) => decision,
+            Some(decision) => {
+                if let Some(reason) = self.placement_error.clone() {
+                    self.input_failed(InputStatus::ObstaclesUnavailable, reason);
+                }
+                decision
+            }
             None => self.decide(now, tf, joint_result.map_err(|e| e.to_string())),
         };
         self.finish_tick(decision)
@@ -404,6 +523,20 @@ impl NodeCore {
     /// as an input error (the replay has diverged from the recording).
     pub fn tick_recorded(&mut self, now: Stamp, inputs: &RecordedInputs) -> &TickReport {
         self.begin_tick(now);
+        self.placement_error = None;
+        if let Some(recorded) = &inputs.obstacles {
+            match self.controller.obstacles_mut() {
+                Some(obstacles) => obstacles.clone_from(recorded),
+                None if !recorded.is_empty() => {
+                    self.placement_error = Some(format!(
+                        "replay: the recording avoided {} obstacles, the replay's robot model \
+                         has no collision geometry",
+                        recorded.len()
+                    ));
+                }
+                None => {}
+            }
+        }
         let decision = match self.supervisor.check_running(now) {
             Some(decision) => {
                 if inputs.status == InputStatus::Braking && inputs.q.len() == self.q.len() {
@@ -444,6 +577,20 @@ impl NodeCore {
         if matches!(r.phase, Phase::Succeeded | Phase::Failed) {
             self.pose_goal = None;
         }
+        if r.controller.is_none() {
+            r.obstacles.clear();
+        }
+        r.closest_pair.clear();
+        if let Some((a, b)) = r
+            .controller
+            .as_ref()
+            .and_then(|o| o.closest_pair)
+            .and_then(|pair| self.controller.pair_names(pair))
+        {
+            r.closest_pair.push_str(a);
+            r.closest_pair.push('|');
+            r.closest_pair.push_str(b);
+        }
         // What the next tick's acceleration rows start from.
         if r.command == CommandKind::Zero {
             self.controller.reset_motion();
@@ -467,7 +614,9 @@ impl NodeCore {
         }
         let fault = matches!(
             r.input_status,
-            InputStatus::JointsUnavailable | InputStatus::KinematicsFailed
+            InputStatus::JointsUnavailable
+                | InputStatus::KinematicsFailed
+                | InputStatus::ObstaclesUnavailable
         ) || r.controller.as_ref().is_some_and(|o| !o.status.is_ok());
         if fault || !self.q_fresh {
             // Stale joints are a fault too: zero at once.
@@ -487,6 +636,7 @@ impl NodeCore {
             CommandKind::Move
         };
         r.controller = Some(out.clone());
+        copy_obstacles(&mut r.obstacles, self.controller.obstacles());
         if r.input_status == InputStatus::NotUsed {
             r.input_status = InputStatus::Braking;
             r.q = Some(self.q.clone());
@@ -513,11 +663,15 @@ impl NodeCore {
                 );
                 return self.supervisor.input_error(now, reason);
             }
-            InputStatus::JointsUnavailable => {
+            InputStatus::JointsUnavailable | InputStatus::ObstaclesUnavailable => {
                 let reason = self.input_failed(inputs.status, reason);
                 return self.supervisor.input_error(now, reason);
             }
             _ => {}
+        }
+        if let Some(reason) = self.placement_error.clone() {
+            let reason = self.input_failed(InputStatus::ObstaclesUnavailable, reason);
+            return self.supervisor.input_error(now, reason);
         }
         if inputs.q.len() != self.q.len() {
             let reason = self.input_failed(
@@ -571,6 +725,10 @@ impl NodeCore {
             return self.supervisor.input_error(now, reason);
         }
         self.report.q = Some(self.q.clone());
+        if let Some(reason) = self.placement_error.clone() {
+            let reason = self.input_failed(InputStatus::ObstaclesUnavailable, reason);
+            return self.supervisor.input_error(now, reason);
+        }
         let goal = match self.goal.resolve(
             tf,
             now,
@@ -637,6 +795,7 @@ impl NodeCore {
         let within = out.within_tolerance;
         let status = out.status;
         self.report.controller = Some(out.clone());
+        copy_obstacles(&mut self.report.obstacles, self.controller.obstacles());
         if status.is_ok() {
             self.supervisor.solved(within)
         } else {

@@ -102,6 +102,38 @@ fn events_text(events: &[(String, Stamp)]) -> String {
     serde_json::to_string(&list).unwrap_or_default()
 }
 
+/// The obstacles as JSON, `[[name, shape, [sizes], [x, y, z], [r00, r01, …, r22]], …]`
+/// (base frame, m; the rotation row-major), exact for replay; empty when there are none.
+pub fn obstacles_text(obstacles: &[crate::model::Obstacle]) -> String {
+    if obstacles.is_empty() {
+        return String::new();
+    }
+    let rows: Vec<serde_json::Value> = obstacles
+        .iter()
+        .map(|o| {
+            let sizes: Vec<f64> = match *o.shape() {
+                crate::model::CollisionShape::Box { size } => size.to_vec(),
+                crate::model::CollisionShape::Cylinder { radius, length } => vec![radius, length],
+                crate::model::CollisionShape::Sphere { radius } => vec![radius],
+                crate::model::CollisionShape::Plane => Vec::new(),
+            };
+            let p = o.pose();
+            let r = p.rotation.matrix();
+            let rotation: Vec<f64> = (0..3)
+                .flat_map(|i| (0..3).map(move |j| r[(i, j)]))
+                .collect();
+            serde_json::json!([
+                o.name(),
+                o.shape().kind().as_str(),
+                sizes,
+                p.translation.vector.as_slice(),
+                rotation
+            ])
+        })
+        .collect();
+    serde_json::Value::Array(rows).to_string()
+}
+
 fn stamp_text(stamp: Option<Stamp>) -> String {
     stamp.map(|s| s.to_string()).unwrap_or_default()
 }
@@ -176,6 +208,9 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
             },
         ),
         kv("events_in", events_text(&report.events_in)),
+        kv("obstacles", obstacles_text(&report.obstacles)),
+        kv("obstacles_rejected", report.obstacles_rejected.to_string()),
+        kv("obstacles_last_error", report.obstacles_last_error.clone()),
     ];
     if let Some(out) = &report.controller {
         values.extend([
@@ -202,6 +237,8 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
                 "collision_rows_dropped",
                 out.collision_rows_dropped.to_string(),
             ),
+            kv("closest_distance", out.closest_distance.to_string()),
+            kv("closest_pair", report.closest_pair.clone()),
         ]);
     }
     let level = match (report.event, report.command) {

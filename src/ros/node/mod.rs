@@ -10,6 +10,8 @@ pub mod core;
 pub mod ee_marker;
 pub mod goal;
 pub mod messages;
+pub mod obstacle_markers;
+pub mod obstacles;
 pub mod settings;
 pub mod state;
 

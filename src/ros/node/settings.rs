@@ -95,6 +95,14 @@ pub struct NodeSettings {
     /// `<collision>` geometry; `None` (absent or empty): the URDF's geometry alone, every
     /// pair of links not joined directly checked.
     pub robot_config: Option<String>,
+    /// `~static_obstacles`: scene obstacles for the node's lifetime, each fixed in a
+    /// tf frame of its own (see [`crate::model::ObstacleSpec`]; e.g. a table in `odom`
+    /// or `map`); empty by default.
+    pub static_obstacles: Vec<crate::model::ObstacleSpec>,
+    /// `~obstacle_tf_timeout` (s): an obstacle whose frame's newest transform to the
+    /// base frame is older than this cannot be placed, and the tick is an input fault
+    /// (zero command) — the robot never moves beside an obstacle it cannot place.
+    pub obstacle_tf_timeout: f64,
 }
 
 impl Default for NodeSettings {
@@ -117,6 +125,8 @@ impl Default for NodeSettings {
             trigger: Trigger::Timer,
             urdf_file: None,
             robot_config: None,
+            static_obstacles: Vec::new(),
+            obstacle_tf_timeout: 0.5,
         }
     }
 }
@@ -140,6 +150,8 @@ pub const NODE_KEYS: &[&str] = &[
     "error_timeout",
     "trigger",
     "urdf_file",
+    "static_obstacles",
+    "obstacle_tf_timeout",
 ];
 
 #[derive(Debug, Default, Deserialize)]
@@ -162,6 +174,8 @@ struct RawNodeSettings {
     trigger: Option<Trigger>,
     urdf_file: Option<String>,
     robot_config: Option<String>,
+    static_obstacles: Option<Vec<crate::model::ObstacleSpec>>,
+    obstacle_tf_timeout: Option<f64>,
 }
 
 /// A bad node parameter, or a bad controller parameter found while splitting.
@@ -253,7 +267,9 @@ impl NodeSettings {
             joint_state_timeout,
             goal_hold_timeout,
             error_timeout,
-            trigger
+            trigger,
+            static_obstacles,
+            obstacle_tf_timeout
         );
         if let Some(v) = raw.goal_offset {
             self.goal_offset = isometry_from_xyz_rpy(&v);
@@ -285,6 +301,7 @@ impl NodeSettings {
             ("joint_state_timeout", self.joint_state_timeout),
             ("goal_hold_timeout", self.goal_hold_timeout),
             ("error_timeout", self.error_timeout),
+            ("obstacle_tf_timeout", self.obstacle_tf_timeout),
         ] {
             // Bounded above so that every timeout converts to a `Duration`.
             if !(0.0..=MAX_TIMEOUT).contains(&value)
@@ -312,6 +329,12 @@ impl NodeSettings {
             if value.trim().is_empty() {
                 return invalid(key, "must not be empty".into());
             }
+        }
+        for spec in &self.static_obstacles {
+            spec.validate().map_err(|e| SettingsError::Invalid {
+                key: "static_obstacles".into(),
+                reason: e.to_string(),
+            })?;
         }
         for (key, pose) in [
             ("goal_offset", &self.goal_offset),

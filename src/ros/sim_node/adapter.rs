@@ -18,8 +18,11 @@ use super::world::{SimWorld, WorldConfig};
 use crate::model::{BaseKind, RobotConfig, RobotModel};
 use crate::ros::Stamp;
 use crate::ros::lock::lock;
-use crate::ros::msgs::{geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs};
+use crate::ros::msgs::{
+    geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
+};
 use crate::ros::node::NodeError;
+use crate::ros::node::obstacle_markers::markers_from_obstacles;
 use crate::ros::node::settings::{SettingsError, isometry_from_xyz_rpy};
 use crate::ros::params::private_params_as_yaml;
 use crate::ros::tf::{isometry_from_pose_msg, transform_msg_from_isometry};
@@ -95,6 +98,15 @@ pub struct SimSettings {
     pub calibration_camera_orientation: f64,
     /// Seed of the perception noise and the calibration draw.
     pub seed: u64,
+    /// Scene obstacles of the simulated world, each fixed in `odom_frame` (the world)
+    /// or `base_frame` (riding on the base); same form as the controller's
+    /// `static_obstacles`. Published as a complete scene on `obstacles_topic` and
+    /// checked against the robot's true geometry every step (`~clearance`).
+    pub static_obstacles: Vec<crate::model::ObstacleSpec>,
+    /// Where the scene is published (`visualization_msgs/MarkerArray`, latched, once a
+    /// second): by default the controller's `~obstacles` input; empty: not published
+    /// (the controller then does not know the scene: a test of its absence).
+    pub obstacles_topic: String,
 }
 
 impl Default for SimSettings {
@@ -132,6 +144,8 @@ impl Default for SimSettings {
             calibration_camera_position: 0.0,
             calibration_camera_orientation: 0.0,
             seed: 0,
+            static_obstacles: Vec::new(),
+            obstacles_topic: "/whole_body_servo/obstacles".into(),
         }
     }
 }
@@ -223,6 +237,21 @@ impl SimSettings {
         }
         if !s.ee_marker_offset.iter().all(|v| v.is_finite()) {
             return Err(invalid("ee_marker_offset", "values must be finite".into()));
+        }
+        for o in &s.static_obstacles {
+            o.validate()
+                .map_err(|e| invalid("static_obstacles", e.to_string()))?;
+            let frame = o.frame.trim_start_matches('/');
+            if frame != s.odom_frame && frame != s.base_frame {
+                return Err(invalid(
+                    "static_obstacles",
+                    format!(
+                        "obstacle '{}': frame '{}' must be the odom frame '{}' or the base \
+                         frame '{}'",
+                        o.name, o.frame, s.odom_frame, s.base_frame
+                    ),
+                ));
+            }
         }
         Ok(s)
     }
@@ -362,6 +391,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         }
     })?;
     let world = Arc::new(Mutex::new(world));
+    let mut scene = SimScene::new(&model, &chain, &s)?;
     let started = now();
     let sim_time = move |stamp: Stamp| {
         stamp
@@ -378,6 +408,18 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         rosrust::publish::<nav_msgs::Odometry>("odom", 10).map_err(|e| ros_err("odom", e))?;
     let true_error_out = rosrust::publish::<std_msgs::Float64MultiArray>("~true_error", 10)
         .map_err(|e| ros_err("~true_error", e))?;
+    let clearance_out = rosrust::publish::<std_msgs::Float64>("~clearance", 10)
+        .map_err(|e| ros_err("~clearance", e))?;
+    let mut obstacles_out = match s.obstacles_topic.as_str() {
+        "" => None,
+        topic => {
+            let mut p = rosrust::publish::<visualization_msgs::MarkerArray>(topic, 1)
+                .map_err(|e| ros_err(topic, e))?;
+            p.set_latching(true);
+            Some(p)
+        }
+    };
+    let mut last_scene_publish: Option<Stamp> = None;
     let _cmd_vel = {
         let world = Arc::clone(&world);
         rosrust::subscribe("cmd_vel", 10, move |m: geometry_msgs::Twist| {
@@ -478,6 +520,18 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             data: vec![true_error.0, true_error.1],
             ..Default::default()
         });
+        if let Some(clearance) = scene.clearance(&positions[..chain.dof()], &base.odom_t_base()) {
+            let _ = clearance_out.send(std_msgs::Float64 { data: clearance });
+        }
+        if let Some(p) = &mut obstacles_out {
+            let due = last_scene_publish
+                .and_then(|at| stamp.checked_since(at))
+                .is_none_or(|age| age >= std::time::Duration::from_secs(1));
+            if due {
+                let _ = p.send(scene.markers(stamp));
+                last_scene_publish = Some(stamp);
+            }
+        }
         last = t;
         let mut positions = positions;
         positions.resize(names.len(), 0.0);
@@ -550,6 +604,139 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         rate.sleep();
     }
     Ok(())
+}
+
+/// The simulated world's obstacles and the robot's true geometry: the clearance the
+/// controller is judged by.
+struct SimScene {
+    /// `(spec, shape, frame_T_obstacle, fixed in the world?)`.
+    entries: Vec<(crate::model::ObstacleSpec, bool)>,
+    obstacles: Vec<crate::model::Obstacle>,
+    collision: Option<(
+        crate::model::CollisionModel,
+        crate::kinematics::CollisionWorkspace,
+    )>,
+    /// Whether self-collision pairs count (only with a robot config's disabled pairs).
+    self_pairs: bool,
+    contact_reported: bool,
+}
+
+impl SimScene {
+    fn new(
+        model: &RobotModel,
+        chain: &crate::model::Chain,
+        s: &SimSettings,
+    ) -> Result<Self, NodeError> {
+        let options = if s.robot_config.is_empty() {
+            crate::model::CollisionOptions::default()
+        } else {
+            RobotConfig::from_file(&s.robot_config)
+                .and_then(|c| c.collision_options())
+                .map_err(|e| NodeError::Model(format!("~robot_config '{}': {e}", s.robot_config)))?
+        };
+        let collision = crate::model::CollisionModel::new(model, chain, &options)
+            .map_err(|e| NodeError::Model(format!("collision geometry: {e}")))?;
+        let collision = (!collision.bodies().is_empty()).then(|| {
+            let ws = crate::kinematics::CollisionWorkspace::new(
+                &collision,
+                s.base_kind,
+                s.static_obstacles.len(),
+            );
+            (collision, ws)
+        });
+        let entries: Vec<_> = s
+            .static_obstacles
+            .iter()
+            .map(|o| (o.clone(), o.frame.trim_start_matches('/') == s.odom_frame))
+            .collect();
+        let obstacles = entries
+            .iter()
+            .map(|(o, _)| o.to_obstacle(&nalgebra::IsometryMatrix3::identity()))
+            .collect::<Result<_, _>>()
+            .map_err(|e| NodeError::Model(e.to_string()))?;
+        Ok(Self {
+            entries,
+            obstacles,
+            collision,
+            self_pairs: !s.robot_config.is_empty(),
+            contact_reported: false,
+        })
+    }
+
+    /// The smallest true distance (m) between the robot's bodies and the obstacles
+    /// (and between its own bodies, with a robot config) at `q`; `None` without
+    /// collision geometry. Warns once per contact spell.
+    fn clearance(&mut self, q: &[f64], odom_t_base: &Isometry3<f64>) -> Option<f64> {
+        let (model, ws) = self.collision.as_mut()?;
+        let base_t_odom = odom_t_base.inverse();
+        let base_t_odom = nalgebra::IsometryMatrix3::from_parts(
+            base_t_odom.translation,
+            base_t_odom.rotation.to_rotation_matrix(),
+        );
+        for ((spec, in_world), o) in self.entries.iter().zip(&mut self.obstacles) {
+            let placed = if *in_world {
+                spec.to_obstacle(&base_t_odom)
+            } else {
+                spec.to_obstacle(&nalgebra::IsometryMatrix3::identity())
+            };
+            if let Ok(placed) = placed {
+                let _ = o.set_pose(*placed.pose());
+            }
+        }
+        ws.compute_clearance(model, q, &self.obstacles).ok()?;
+        let closest = ws
+            .proximities()
+            .iter()
+            .filter(|p| {
+                self.self_pairs || matches!(p.pair, crate::kinematics::PairKind::Obstacle { .. })
+            })
+            .min_by(|a, b| a.distance.total_cmp(&b.distance));
+        let d = closest.map_or(f64::INFINITY, |p| p.distance);
+        if d <= 0.0 && !self.contact_reported {
+            rosrust::ros_warn!(
+                "sim: contact ({:.4} m) between the robot and {:?}",
+                d,
+                closest.map(|p| p.pair)
+            );
+        }
+        self.contact_reported = d <= 0.0;
+        Some(d)
+    }
+
+    /// The obstacles as a complete scene in their own frames.
+    fn markers(&self, stamp: Stamp) -> visualization_msgs::MarkerArray {
+        let mut array = visualization_msgs::MarkerArray::default();
+        let mut first = true;
+        for ((spec, _), o) in self.entries.iter().zip(&self.obstacles) {
+            let Ok((shape, frame_t_obstacle)) = spec.resolve() else {
+                continue;
+            };
+            let Ok(local) = crate::model::Obstacle::new(o.name(), shape, frame_t_obstacle) else {
+                continue;
+            };
+            let mut one =
+                markers_from_obstacles(&[local], &spec.frame, "sim_obstacles", stamp, None);
+            if !first {
+                one.markers.remove(0);
+            }
+            first = false;
+            for (m, id) in one.markers.iter_mut().zip(array.markers.len()..) {
+                if m.action == i32::from(visualization_msgs::Marker::ADD) {
+                    m.id = i32::try_from(id).unwrap_or(i32::MAX);
+                }
+            }
+            array.markers.extend(one.markers);
+        }
+        if array.markers.is_empty() {
+            // An empty scene still clears what a previous run published.
+            array.markers.push(visualization_msgs::Marker {
+                ns: "sim_obstacles".into(),
+                action: i32::from(visualization_msgs::Marker::DELETEALL),
+                ..Default::default()
+            });
+        }
+        array
+    }
 }
 
 #[cfg(test)]
