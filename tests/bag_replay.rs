@@ -28,6 +28,8 @@ fn bag(name: &str) -> PathBuf {
 fn options(position_tolerance: f64, timing: Timing) -> ReplayOptions {
     ReplayOptions {
         config: Some(repo("config/mbot.yaml")),
+        // As mbot.launch: the robot config beside the parameter file.
+        robot_config: Some(repo("robots/mbot.yaml")),
         set: vec![
             ("position_tolerance".into(), position_tolerance.to_string()),
             ("solver_time_limit".into(), "0.5".into()),

@@ -6,6 +6,7 @@
 #![cfg(feature = "ros")]
 
 use nalgebra::{Isometry3, IsometryMatrix3, Translation3, UnitQuaternion};
+use whole_body_servo::bag::recorded_ticks::RecordedTick;
 use whole_body_servo::control::{ControlConfig, ControlParams};
 use whole_body_servo::kinematics::{
     ChainWorkspace, CollisionWorkspace, PairKind, compute_forward_kinematics,
@@ -13,9 +14,10 @@ use whole_body_servo::kinematics::{
 use whole_body_servo::model::{BaseKind, Chain, CollisionModel, Obstacle, RobotConfig, RobotModel};
 use whole_body_servo::ros::Stamp;
 use whole_body_servo::ros::joint_state_cache::JointStateCache;
+use whole_body_servo::ros::node::messages::diagnostics;
 use whole_body_servo::ros::node::obstacles::ObstacleUpdate;
 use whole_body_servo::ros::node::state::{CommandKind, EventOut, Phase};
-use whole_body_servo::ros::node::{InputStatus, NodeCore, NodeSettings};
+use whole_body_servo::ros::node::{InputStatus, NodeCore, NodeSettings, TickReport};
 use whole_body_servo::ros::tf::TfBuffer;
 use whole_body_servo::sim::SimRobot;
 
@@ -135,6 +137,7 @@ fn run(
     world_goal: Isometry3<f64>,
     ticks: usize,
     mut each_tick: impl FnMut(usize, &mut NodeCore, &mut TfBuffer),
+    mut after_tick: impl FnMut(usize, &TickReport),
 ) -> Run {
     let names: Vec<String> = r.chain.joint_names().map(str::to_owned).collect();
     let mut robot = SimRobot::new(
@@ -170,6 +173,7 @@ fn run(
             .unwrap();
         each_tick(k, &mut core, &mut tf);
         let report = core.tick(at(k), &cache, &tf).clone();
+        after_tick(k, &report);
         if let Some(e) = report.event {
             out.events.push((k, e));
         }
@@ -235,7 +239,14 @@ fn a_world_fixed_table_from_static_obstacles_is_reached_over_without_contact() {
     )
     .unwrap();
     assert_eq!(core.scene().len(), 1);
-    let run = run(&r, core, goal_on_the_table(&r), 1400, |_, _, _| {});
+    let run = run(
+        &r,
+        core,
+        goal_on_the_table(&r),
+        1400,
+        |_, _, _| {},
+        |_, _| {},
+    );
     assert!(
         run.events.iter().any(|(_, e)| *e == EventOut::Success),
         "{:?} {:?}",
@@ -267,7 +278,14 @@ fn without_the_scene_the_same_goal_goes_through_the_table_edge() {
         at(0),
     )
     .unwrap();
-    let run = run(&r, core, goal_on_the_table(&r), 1400, |_, _, _| {});
+    let run = run(
+        &r,
+        core,
+        goal_on_the_table(&r),
+        1400,
+        |_, _, _| {},
+        |_, _| {},
+    );
     assert!(
         run.min_table_distance < 0.0,
         "the scenario does not test the scene: {} m from the table without it",
@@ -288,7 +306,7 @@ fn a_goal_inside_the_table_ends_in_e_failure_at_rest_without_contact() {
     .unwrap();
     // 15 cm below the table top, over its middle: only reachable through it.
     let goal = Isometry3::from_parts(Translation3::new(NEAR + 0.25, 0.0, 0.25), r.nominal);
-    let run = run(&r, core, goal, 1000, |_, _, _| {});
+    let run = run(&r, core, goal, 1000, |_, _, _| {}, |_, _| {});
     assert!(
         run.events.iter().any(|(_, e)| *e == EventOut::Failure),
         "{:?}",
@@ -303,8 +321,16 @@ fn a_goal_inside_the_table_ends_in_e_failure_at_rest_without_contact() {
 }
 
 #[test]
-fn markers_add_move_and_delete_the_table_and_an_unplaceable_frame_is_a_fault() {
+fn markers_add_and_delete_obstacles_an_unplaceable_frame_is_a_fault_and_replay_is_exact() {
     let r = robot();
+    let mut replay = NodeCore::with_robot_model(
+        &r.model,
+        r.chain.clone(),
+        params(&r.chain, 60.0),
+        settings(""),
+        at(0),
+    )
+    .unwrap();
     let core = NodeCore::with_robot_model(
         &r.model,
         r.chain.clone(),
@@ -342,6 +368,17 @@ fn markers_add_move_and_delete_the_table_and_an_unplaceable_frame_is_a_fault() {
                 at(k),
             ),
             _ => {}
+        },
+        |k, report| {
+            // Exact replay of the recorded diagnostics, scene included.
+            let message = diagnostics(report, "/whole_body_servo");
+            let tick = RecordedTick::parse(at(k), &message).unwrap();
+            let again = replay.tick_recorded(tick.stamp, &tick.inputs);
+            assert_eq!(again.input_status, report.input_status, "tick {k}");
+            assert_eq!(again.command, report.command, "tick {k}");
+            assert_eq!(again.joint_velocities, report.joint_velocities, "tick {k}");
+            assert_eq!(again.base_velocity, report.base_velocity, "tick {k}");
+            assert_eq!(again.obstacles, report.obstacles, "tick {k}");
         },
     );
     let faults: Vec<usize> = run

@@ -309,6 +309,7 @@ fn resolve_robot_config(
         return Ok(None);
     }
     let Some(recorded) = settings.robot_config.clone() else {
+        // As a live node without one: no self-collision avoidance.
         return Ok(None);
     };
     if Path::new(&recorded).exists() {
