@@ -135,7 +135,13 @@ fn cli_writes_the_table_json_and_plots() {
         }
         assert_eq!(s["trials"], 2);
     }
-    for name in ["success_rate", "time_to_goal", "convergence", "top_view"] {
+    for name in [
+        "success_rate",
+        "time_to_goal",
+        "convergence",
+        "top_view",
+        "safety",
+    ] {
         for ext in ["png", "svg"] {
             let f = plots.join(format!("{name}.{ext}"));
             let len = std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0);

@@ -19,7 +19,7 @@ use serde::Serialize;
 use super::error::BagError;
 use super::reader::BagFile;
 use crate::ros::Stamp;
-use crate::ros::msgs::{geometry_msgs, sensor_msgs, std_msgs, tf2_msgs};
+use crate::ros::msgs::{geometry_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs};
 
 /// One input message.
 #[derive(Debug, Clone)]
@@ -32,6 +32,8 @@ pub enum Input {
     Event(String),
     /// A goal on the goal topic.
     GoalPose(geometry_msgs::PoseStamped),
+    /// Scene obstacles on `~obstacles`.
+    Obstacles(visualization_msgs::MarkerArray),
 }
 
 /// The topics a replay reads (absolute names).
@@ -47,6 +49,8 @@ pub struct InputTopics {
     pub event_in: String,
     /// `geometry_msgs/PoseStamped`, default `/whole_body_servo/goal_pose`.
     pub goal_pose: String,
+    /// `visualization_msgs/MarkerArray`, default `/whole_body_servo/obstacles`.
+    pub obstacles: String,
 }
 
 impl InputTopics {
@@ -60,6 +64,7 @@ impl InputTopics {
             tf_static: "/tf_static".into(),
             event_in: resolve(node, "~event_in"),
             goal_pose: resolve(node, goal_pose_topic),
+            obstacles: resolve(node, "~obstacles"),
         }
     }
 }
@@ -85,6 +90,7 @@ impl Input {
             Self::Tf(_, true) => &topics.tf_static,
             Self::Event(_) => &topics.event_in,
             Self::GoalPose(_) => &topics.goal_pose,
+            Self::Obstacles(_) => &topics.obstacles,
         }
     }
 }
@@ -168,6 +174,9 @@ impl InputTimeline {
         }
         for (t, m) in bag.decode_topic::<geometry_msgs::PoseStamped>(&topics.goal_pose)? {
             inputs.push((t, Input::GoalPose(m)));
+        }
+        for (t, m) in bag.decode_topic::<visualization_msgs::MarkerArray>(&topics.obstacles)? {
+            inputs.push((t, Input::Obstacles(m)));
         }
         inputs.sort_by_key(|(t, _)| *t);
         Ok(Self { inputs, has_events })

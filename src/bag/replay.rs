@@ -576,6 +576,13 @@ fn feed(
                 });
             }
         }
+        Input::Obstacles(m) => {
+            let (updates, errors) = crate::ros::node::obstacle_markers::updates_from_markers(
+                m,
+                &core.params().base_frame.clone(),
+            );
+            core.update_obstacles(updates, errors, t);
+        }
     }
 }
 

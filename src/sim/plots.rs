@@ -1,6 +1,7 @@
 //! Figures of an experiment run (PNG and SVG, with `plotters`): success rates
-//! against the paper's, time-to-goal distributions, pose-error convergence and
-//! top views of base and end-effector paths.
+//! against the paper's, time-to-goal distributions, pose-error convergence, top
+//! views of base and end-effector paths, and the safety of one table trial (true
+//! clearance and acceleration ratio over time).
 
 use std::path::{Path, PathBuf};
 
@@ -265,7 +266,67 @@ generic_draw!(top_view(root, outcomes: &[ScenarioOutcome]) {
     Ok(())
 });
 
-/// Writes the four figures (PNG + SVG each) under `dir`; returns the files written.
+generic_draw!(safety(root, outcomes: &[ScenarioOutcome]) {
+    root.fill(&WHITE)?;
+    // The table trials first (where the scene matters), else any trial with a trace.
+    let pick = |o: &&ScenarioOutcome| o.scenario.name.starts_with("table-base");
+    let trial = outcomes
+        .iter()
+        .filter(pick)
+        .chain(outcomes.iter().filter(|o| o.scenario.name.starts_with("table")))
+        .chain(outcomes.iter())
+        .find_map(|o| {
+            o.results
+                .iter()
+                .find(|r| !r.trace.is_empty())
+                .map(|r| (o.scenario.name, r))
+        });
+    let Some((name, trial)) = trial else {
+        return Ok(());
+    };
+    let panels = root.split_evenly((1, 2));
+    let t_max = trial.trace.last().map_or(1.0, |s| s.t.max(0.1));
+    let clearance: Vec<(f64, f64)> = trial
+        .trace
+        .iter()
+        .filter(|s| s.clearance.is_finite())
+        .map(|s| (s.t, 100.0 * s.clearance))
+        .collect();
+    let c_max = clearance.iter().map(|(_, c)| *c).fold(5.0_f64, f64::max).min(60.0);
+    let mut chart = ChartBuilder::on(&panels[0])
+        .caption(format!("{name}: smallest true distance (cm)"), ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..t_max, 0.0..c_max)?;
+    chart.configure_mesh().x_desc("time (s)").draw()?;
+    chart.draw_series(LineSeries::new(clearance, BLUE.stroke_width(2)))?;
+    chart.draw_series(DashedLineSeries::new(
+        [(0.0, 2.0), (t_max, 2.0)],
+        5,
+        4,
+        RED.stroke_width(1),
+    ))?;
+    let ratios: Vec<(f64, f64)> = trial.trace.iter().map(|s| (s.t, s.acceleration_ratio)).collect();
+    let r_max = ratios.iter().map(|(_, r)| *r).fold(1.2_f64, f64::max);
+    let mut chart = ChartBuilder::on(&panels[1])
+        .caption("largest |Δv| / (a·Δt) of each command", ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..t_max, 0.0..r_max)?;
+    chart.configure_mesh().x_desc("time (s)").draw()?;
+    chart.draw_series(LineSeries::new(ratios, BLUE.stroke_width(2)))?;
+    chart.draw_series(DashedLineSeries::new(
+        [(0.0, 1.0), (t_max, 1.0)],
+        5,
+        4,
+        RED.stroke_width(1),
+    ))?;
+    Ok(())
+});
+
+/// Writes the five figures (PNG + SVG each) under `dir`; returns the files written.
 pub fn write_plots(dir: &Path, outcomes: &[ScenarioOutcome]) -> Result<Vec<PathBuf>, PlotError> {
     std::fs::create_dir_all(dir).map_err(|e| PlotError {
         path: dir.to_path_buf(),
@@ -298,5 +359,6 @@ pub fn write_plots(dir: &Path, outcomes: &[ScenarioOutcome]) -> Result<Vec<PathB
         outcomes
     ));
     files.extend(both!(dir, "top_view", (800, 800), top_view, outcomes));
+    files.extend(both!(dir, "safety", (1200, 450), safety, outcomes));
     Ok(files)
 }
