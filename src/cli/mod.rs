@@ -17,6 +17,7 @@ mod q_arg;
 mod replay;
 #[cfg(feature = "ros")]
 mod sim_node;
+mod soak;
 mod step;
 
 use std::process::ExitCode;
@@ -48,6 +49,9 @@ enum Command {
     Parity(parity::Args),
     /// One whole-body controller tick for a goal in the base frame, as JSON.
     Step(step::Args),
+    /// A long seeded closed-loop run on the simulator, counting limit, bound and
+    /// acceleration violations, non-finite commands and solver failures (JSON).
+    Soak(soak::Args),
     /// The controller as a ROS 1 node (ROS arguments `__name:=`, `a:=b`, `_p:=v` accepted).
     #[cfg(feature = "ros")]
     Node(node::Args),
@@ -90,6 +94,7 @@ pub(crate) fn main() -> ExitCode {
         #[cfg(feature = "kdl")]
         Command::Parity(args) => parity::run(args),
         Command::Step(args) => step::run(args),
+        Command::Soak(args) => soak::run(args),
         #[cfg(feature = "ros")]
         Command::Node(args) => node::run(args),
         #[cfg(feature = "ros")]

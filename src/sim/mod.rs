@@ -16,6 +16,7 @@ pub mod marker_tracker;
 pub mod plots;
 pub mod robot_state;
 pub mod scenario;
+pub mod soak;
 mod trial;
 
 pub use error::SimError;
