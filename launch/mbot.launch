@@ -20,13 +20,18 @@
        config/scenes/table.yaml); more arrive on /whole_body_servo/obstacles
        (visualization_msgs/MarkerArray: CUBE, SPHERE, CYLINDER in any tf frame) -->
   <arg name="scene" default="$(find whole_body_servo)/config/scenes/none.yaml"/>
+  <!-- restart the node when it exits with an error: after the ROS master was lost the
+       node commands zero and exits non-zero (rosrust cannot re-register), and comes back
+       here once the master is up again -->
+  <arg name="respawn" default="true"/>
   <!-- false when the robot's bringup already loads /robot_description -->
   <arg name="load_robot_description" default="true"/>
 
   <param if="$(arg load_robot_description)" name="robot_description"
          textfile="$(find whole_body_servo)/robots/mbot.urdf"/>
 
-  <node pkg="whole_body_servo" type="whole_body_servo_node" name="whole_body_servo" output="screen">
+  <node pkg="whole_body_servo" type="whole_body_servo_node" name="whole_body_servo" output="screen"
+        respawn="$(arg respawn)" respawn_delay="1">
     <rosparam command="load" file="$(find whole_body_servo)/config/mbot.yaml"/>
     <rosparam command="load" file="$(arg scene)"/>
     <!-- empty: the model comes from /robot_description -->

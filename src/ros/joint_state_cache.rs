@@ -84,6 +84,12 @@ impl JointStateCache {
         JointStateCache::default()
     }
 
+    /// Forgets every joint (e.g. when time went backwards: the stamps are from a
+    /// future that will not come).
+    pub fn clear(&mut self) {
+        self.joints.clear();
+    }
+
     /// Merges one message: each named joint's position (and velocity, if the array is
     /// not empty) replaces the stored one, stamped `stamp`. Joints not named keep their
     /// state. A message with an empty `position` array carries no positions and changes

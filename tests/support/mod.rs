@@ -3,4 +3,5 @@
 //! Not every test file uses every item.
 #![allow(dead_code)]
 
+pub mod node_peers;
 pub mod ros_harness;

@@ -97,6 +97,29 @@ impl Roscore {
         panic!("roscore did not start: {last_output}");
     }
 
+    /// Stops the master (as [`Self::stop`]) and starts a new one on the same port and
+    /// `ROS_HOME` (a master that died and came back). Panics if it does not come up.
+    pub fn restart(&mut self) {
+        self.stop();
+        let log_path = self.dir.path().join("roscore-restart.log");
+        let log = File::create(&log_path).expect("roscore log file");
+        let mut command = Command::new("roscore");
+        command
+            .arg("-p")
+            .arg(self.port.to_string())
+            .stdin(Stdio::null())
+            .stdout(log.try_clone().expect("dup log"))
+            .stderr(log);
+        apply_env(&mut command, &self.master_uri, self.dir.path());
+        self.process = Some(command.spawn().expect("restart roscore"));
+        if let Err(reason) = self.wait_until_ready() {
+            panic!(
+                "roscore did not restart: {reason}\n{}",
+                std::fs::read_to_string(&log_path).unwrap_or_default()
+            );
+        }
+    }
+
     fn wait_until_ready(&mut self) -> Result<(), String> {
         let deadline = Instant::now() + START_TIMEOUT;
         while Instant::now() < deadline {

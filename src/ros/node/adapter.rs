@@ -7,7 +7,7 @@ use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use super::core::{NodeCore, TickReport};
+use super::core::{InputKind, NodeCore, TickReport};
 use super::goal::PoseGoal;
 use super::messages::{diagnostics, group_command, markers, twist};
 use super::obstacle_markers::{markers_from_obstacles, updates_from_markers};
@@ -46,6 +46,14 @@ pub enum NodeError {
     /// A publisher or subscriber could not be created.
     #[error("ROS: {0}")]
     Ros(String),
+    /// The ROS master stopped answering while the node ran: the node commanded zero and
+    /// exited (non-zero), so that `respawn="true"` starts it again once the master is
+    /// back (rosrust cannot re-register a running node).
+    #[error(
+        "the ROS master stopped answering for {0:.1} s: zero command sent, exiting (a \
+         launch file's respawn=\"true\" starts the node again)"
+    )]
+    MasterLost(f64),
 }
 
 impl NodeError {
@@ -55,6 +63,11 @@ impl NodeError {
         matches!(self, Self::Settings(_) | Self::Control(_) | Self::Model(_))
     }
 }
+
+/// How often the watchdog asks the master for its state.
+const MASTER_CHECK_PERIOD: Duration = Duration::from_millis(250);
+/// How long the master may fail to answer before the node stops.
+const MASTER_TIMEOUT: Duration = Duration::from_millis(1000);
 
 enum Wake {
     Event(String),
@@ -191,6 +204,9 @@ struct Ticker {
     js_trigger: bool,
     /// Set at shutdown, before the final zero commands: no tick publishes after them.
     shut_down: bool,
+    /// The ROS time of the previous tick: a later tick at an earlier time means the
+    /// clock went backwards.
+    last_now: Option<Stamp>,
 }
 
 impl Ticker {
@@ -205,9 +221,23 @@ impl Ticker {
         } else {
             self.next + self.period
         };
+        let t = now();
+        if let Some(last) = self.last_now.filter(|last| t < *last) {
+            // `rosbag play --loop`, a simulator restart, a wall clock stepped back: every
+            // stored stamp is from a future that will not come.
+            lock(cache).clear();
+            lock(tf).clear_dynamic();
+            self.core.time_jumped(last, t);
+            rosrust::ros_warn!(
+                "time went backwards by {:.3} s (from {last} to {t}): dynamic tf and joint \
+                 states cleared, zero command until fresh inputs arrive",
+                last.checked_since(t).unwrap_or_default().as_secs_f64()
+            );
+        }
+        self.last_now = Some(t);
         let report = {
             let (cache, tf) = (lock(cache), lock(tf));
-            self.core.tick(now(), &cache, &tf)
+            self.core.tick(t, &cache, &tf)
         };
         out.publish(report);
     }
@@ -293,6 +323,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         next: Instant::now() + period,
         js_trigger,
         shut_down: false,
+        last_now: None,
     }));
     let _joint_states = {
         let (cache, tf, ticker, out) = (
@@ -309,10 +340,15 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
                 // loop thread would add a thread wake-up to every command's latency.
                 Ok(()) if js_trigger => lock(&ticker).tick(&cache, &tf, &out),
                 Ok(()) => {}
-                Err(e) if throttle.due() => {
-                    rosrust::ros_warn!("joint_states ignored: {e}");
+                Err(e) => {
+                    let text = format!("joint_states ignored: {e}");
+                    lock(&ticker)
+                        .core
+                        .input_rejected(InputKind::JointStates, &text);
+                    if throttle.due() {
+                        rosrust::ros_warn!("{text}");
+                    }
                 }
-                Err(_) => {}
             }
         })
         .map_err(|e| ros_err("joint_states", e))?
@@ -321,12 +357,19 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         .into_iter()
         .map(|(topic, is_static)| {
             let tf = Arc::clone(&tf);
+            let ticker = Arc::clone(&ticker);
             let throttle = Throttle::default();
             rosrust::subscribe(topic, 100, move |msg: tf2_msgs::TFMessage| {
                 let errors = lock(&tf).insert_tf_message(&msg, is_static);
+                if errors.is_empty() {
+                    return;
+                }
+                let mut ticker = lock(&ticker);
                 for e in errors {
+                    let text = format!("{topic}: {e}");
+                    ticker.core.input_rejected(InputKind::Tf, &text);
                     if throttle.due() {
-                        rosrust::ros_warn!("{topic}: {e}");
+                        rosrust::ros_warn!("{text}");
                     }
                 }
             })
@@ -407,7 +450,36 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         );
     }
 
+    // The master watchdog: rosrust keeps running (and publishing peer to peer) when the
+    // master dies, but cannot re-register; the node stops instead.
+    let master_lost = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let master_lost = Arc::clone(&master_lost);
+        std::thread::Builder::new()
+            .name("master watchdog".into())
+            .spawn(move || {
+                let mut failing_since: Option<Instant> = None;
+                while rosrust::is_ok() {
+                    std::thread::sleep(MASTER_CHECK_PERIOD);
+                    match rosrust::state() {
+                        Ok(_) => failing_since = None,
+                        Err(_) => {
+                            let since = *failing_since.get_or_insert_with(Instant::now);
+                            if since.elapsed() >= MASTER_TIMEOUT {
+                                master_lost.store(true, std::sync::atomic::Ordering::SeqCst);
+                                break;
+                            }
+                        }
+                    }
+                }
+            })
+            .map_err(|e| NodeError::Ros(format!("master watchdog thread: {e}")))?;
+    }
+
     while rosrust::is_ok() {
+        if master_lost.load(std::sync::atomic::Ordering::SeqCst) {
+            break;
+        }
         let wait = lock(&ticker)
             .next
             .saturating_duration_since(Instant::now())
@@ -442,13 +514,18 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             ticker.tick(&cache, &tf, &out);
         }
     }
-    // Shutdown (SIGINT/SIGTERM): publishers still work; no tick publishes any more;
-    // command zero a few times.
+    // Shutdown (SIGINT/SIGTERM, or the master lost): publishers still work; no tick
+    // publishes any more; command zero a few times.
     lock(&ticker).shut_down = true;
     for _ in 0..3 {
         out.commands.zero(n);
         std::thread::sleep(Duration::from_millis(30));
     }
     std::thread::sleep(Duration::from_millis(150));
+    if master_lost.load(std::sync::atomic::Ordering::SeqCst) {
+        let e = NodeError::MasterLost(MASTER_TIMEOUT.as_secs_f64());
+        rosrust::ros_err!("{e}");
+        return Err(e);
+    }
     Ok(())
 }

@@ -69,6 +69,35 @@ pub struct TickReport {
     /// The closest pair of the tick, `link|link` or `link|obstacle` (diagnostics
     /// `closest_pair`; empty without a controller output or collision geometry).
     pub closest_pair: String,
+    /// Input messages rejected since the node started, by kind (diagnostics
+    /// `rejected_joint_states`, `rejected_tf`).
+    pub rejected: RejectedInputs,
+    /// Times the clock went backwards since the node started (diagnostics
+    /// `time_jumps`), and the last jump's size (s).
+    pub time_jumps: u64,
+    /// How far the clock went back at the last jump (s).
+    pub last_time_jump: f64,
+}
+
+/// Counts of rejected input messages, with the last reason (each names what was wrong).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RejectedInputs {
+    /// `/joint_states` messages (mismatched array lengths, empty or duplicate names).
+    pub joint_states: u64,
+    /// `/tf` and `/tf_static` transforms (NaN, unnormalised quaternion, a loop, a second
+    /// parent, a static/dynamic conflict, data older than the cache).
+    pub tf: u64,
+    /// The last rejection's message (diagnostics `last_rejected_input`).
+    pub last: String,
+}
+
+/// The kind of an input message, for [`NodeCore::input_rejected`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputKind {
+    /// `/joint_states`.
+    JointStates,
+    /// `/tf` or `/tf_static`.
+    Tf,
 }
 
 /// How a tick's inputs were judged: which branch of the supervisor they took. With
@@ -334,6 +363,9 @@ impl NodeCore {
                 obstacles_rejected: 0,
                 obstacles_last_error: String::new(),
                 closest_pair: String::new(),
+                rejected: RejectedInputs::default(),
+                time_jumps: 0,
+                last_time_jump: 0.0,
             },
             settings,
         };
@@ -414,6 +446,36 @@ impl NodeCore {
             self.report.obstacles_last_error.clone_from(last);
         }
         self.report.obstacles_rejected += rejected.len() as u64;
+    }
+
+    /// An input message the adapter rejected (`reason` names what was wrong): counted
+    /// in the report's [`TickReport::rejected`].
+    pub fn input_rejected(&mut self, kind: InputKind, reason: &str) {
+        let r = &mut self.report.rejected;
+        match kind {
+            InputKind::JointStates => r.joint_states += 1,
+            InputKind::Tf => r.tf += 1,
+        }
+        r.last.clear();
+        r.last.push_str(reason);
+    }
+
+    /// The clock went back from `old_now` to `new_now` (`rosbag play --loop`, a
+    /// simulator restart, a wall clock stepped back). The caller has cleared the tf
+    /// buffer and the joint-state cache; here the held goal, the end-effector marker
+    /// history and the last command are forgotten and the run's clock re-based, so the
+    /// commands are zero until fresh inputs arrive and then the run goes on.
+    pub fn time_jumped(&mut self, old_now: Stamp, new_now: Stamp) {
+        self.goal.reset();
+        self.ee_marker.reset();
+        self.supervisor.rebase(old_now, new_now);
+        self.controller.reset_motion();
+        self.v_published.iter_mut().for_each(|v| *v = 0.0);
+        self.report.time_jumps += 1;
+        self.report.last_time_jump = old_now
+            .checked_since(new_now)
+            .unwrap_or_default()
+            .as_secs_f64();
     }
 
     /// Places the scene in the base frame for this tick's controller.

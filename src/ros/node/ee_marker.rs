@@ -46,6 +46,14 @@ impl EeMarkerCorrection {
         }
     }
 
+    /// Forgets the joint history, the correction and the last detection (time went
+    /// backwards: their stamps no longer order with the new ones).
+    pub fn reset(&mut self) {
+        self.history.clear();
+        self.correction = None;
+        self.last_detection = None;
+    }
+
     /// Records the joint positions `q` measured at `stamp` (call once per tick).
     pub fn record_joints(&mut self, stamp: Stamp, q: &[f64]) {
         if self.history.back().is_some_and(|(s, _)| *s >= stamp) {

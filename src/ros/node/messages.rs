@@ -211,6 +211,14 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
         kv("obstacles", obstacles_text(&report.obstacles)),
         kv("obstacles_rejected", report.obstacles_rejected.to_string()),
         kv("obstacles_last_error", report.obstacles_last_error.clone()),
+        kv(
+            "rejected_joint_states",
+            report.rejected.joint_states.to_string(),
+        ),
+        kv("rejected_tf", report.rejected.tf.to_string()),
+        kv("last_rejected_input", report.rejected.last.clone()),
+        kv("time_jumps", report.time_jumps.to_string()),
+        kv("last_time_jump", report.last_time_jump.to_string()),
     ];
     if let Some(out) = &report.controller {
         values.extend([

@@ -345,7 +345,13 @@ mod tests {
             ),
         )
         .unwrap();
-        let msg = markers_from_obstacles(&[obstacle.clone()], "odom", "scene", Stamp::ZERO, None);
+        let msg = markers_from_obstacles(
+            std::slice::from_ref(&obstacle),
+            "odom",
+            "scene",
+            Stamp::ZERO,
+            None,
+        );
         let (updates, errors) = updates_from_markers(&msg, "base_link");
         assert!(errors.is_empty(), "{errors:?}");
         assert_eq!(updates[0], ObstacleUpdate::DeleteAll);

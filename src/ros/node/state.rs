@@ -183,6 +183,18 @@ impl Supervisor {
         secs_between(now, self.run_started)
     }
 
+    /// Time went back from `old_now` to `new_now` (a `/clock` reset, a wall clock
+    /// stepped back): the run keeps the time it has run (its start moves with the
+    /// clock) and any error spell starts afresh.
+    pub fn rebase(&mut self, old_now: Stamp, new_now: Stamp) {
+        let elapsed = old_now
+            .checked_since(self.run_started)
+            .unwrap_or(Duration::ZERO);
+        let nanos = u64::try_from(elapsed.as_nanos()).unwrap_or(u64::MAX);
+        self.run_started = Stamp::from_nanos(new_now.as_nanos().saturating_sub(nanos));
+        self.error_since = None;
+    }
+
     /// Starts a run at `now` (from any phase; a running run restarts).
     pub fn start(&mut self, now: Stamp) {
         self.phase = Phase::Running;

@@ -107,6 +107,17 @@ impl TfBuffer {
         self.caches.clear();
     }
 
+    /// Forgets every dynamic (`/tf`) transform and keeps the static ones, as tf2's
+    /// listener does when time jumps back: a `/tf_static` publisher latched its
+    /// transforms once and will not send them again. Frames stay known.
+    pub fn clear_dynamic(&mut self) {
+        for cache in &mut self.caches {
+            if matches!(cache, Some(FrameCache::Dynamic(_))) {
+                *cache = None;
+            }
+        }
+    }
+
     /// Whether `frame` (leading '/' ignored) has been seen as a parent or child.
     #[must_use]
     pub fn has_frame(&self, frame: &str) -> bool {
@@ -164,6 +175,32 @@ impl TfBuffer {
         validate(parent, child, parent_t_child)?;
         let parent_id = self.intern(parent);
         let child_id = self.intern(child);
+        if let Some(cache) = &self.caches[child_id] {
+            let (_, stored) = cache.latest();
+            if stored != parent_id {
+                return Err(TfInsertError::Reparent {
+                    child: child.to_owned(),
+                    stored: self.names[stored].clone(),
+                    parent: parent.to_owned(),
+                });
+            }
+        } else {
+            // Walk up from the new parent (newest parents, bounded like lookups): reaching
+            // the child means the tree would get a loop.
+            let mut frame = parent_id;
+            for _ in 0..MAX_GRAPH_DEPTH {
+                if frame == child_id {
+                    return Err(TfInsertError::Loop {
+                        child: child.to_owned(),
+                        parent: parent.to_owned(),
+                    });
+                }
+                match &self.caches[frame] {
+                    Some(cache) => frame = cache.latest().1,
+                    None => break,
+                }
+            }
+        }
         let sample = Sample {
             stamp,
             parent: parent_id,
@@ -692,16 +729,38 @@ mod tests {
     }
 
     #[test]
-    fn a_loop_in_the_tree_is_an_error_not_a_hang() {
+    fn a_loop_or_a_second_parent_is_rejected_and_the_tree_kept() {
         let mut tf = TfBuffer::default();
         tf.insert_static("a", "b", &shift(1.0, 0.0, 0.0)).unwrap();
         tf.insert_static("b", "c", &shift(1.0, 0.0, 0.0)).unwrap();
-        tf.insert_static("c", "a", &shift(1.0, 0.0, 0.0)).unwrap();
-        tf.insert_static("root", "x", &shift(1.0, 0.0, 0.0))
+        let error = tf
+            .insert_static("c", "a", &shift(1.0, 0.0, 0.0))
+            .unwrap_err();
+        assert!(matches!(error, TfInsertError::Loop { .. }), "{error}");
+        let error = tf
+            .insert_static("x", "c", &shift(5.0, 0.0, 0.0))
+            .unwrap_err();
+        assert!(
+            matches!(&error, TfInsertError::Reparent { stored, .. } if stored == "b"),
+            "{error}"
+        );
+        tf.insert_dynamic("a", "d", secs(1.0), &shift(0.0, 1.0, 0.0))
             .unwrap();
-        let error = tf.lookup("x", "a", Stamp::ZERO).unwrap_err();
-        assert!(matches!(error, TfLookupError::Loop { .. }), "{error}");
-        let error = tf.lookup("x", "a", secs(1.0)).unwrap_err();
-        assert!(matches!(error, TfLookupError::Loop { .. }), "{error}");
+        let error = tf
+            .insert_dynamic("c", "d", secs(2.0), &shift(0.0, 1.0, 0.0))
+            .unwrap_err();
+        assert!(matches!(error, TfInsertError::Reparent { .. }), "{error}");
+        // The tree is as it was: a → b → c, a → d.
+        let t = tf.lookup("a", "c", Stamp::ZERO).unwrap();
+        assert!((t.translation.x - 2.0).abs() < 1e-12);
+        let t = tf.lookup("a", "d", Stamp::ZERO).unwrap();
+        assert!((t.translation.y - 1.0).abs() < 1e-12);
+        // Time went back: dynamic transforms go, static ones stay.
+        tf.clear_dynamic();
+        assert!(tf.lookup("a", "d", Stamp::ZERO).is_err());
+        assert!(tf.lookup("a", "c", Stamp::ZERO).is_ok());
+        // After a clear the frame may have another parent.
+        tf.clear();
+        tf.insert_static("x", "c", &shift(5.0, 0.0, 0.0)).unwrap();
     }
 }

@@ -78,6 +78,29 @@ pub enum TfInsertError {
         /// How it came now.
         now: &'static str,
     },
+    /// The child frame already has another parent in the buffer: two publishers disagree
+    /// about the tree (the first parent is kept while the frame has data).
+    #[error(
+        "transform {parent} -> {child} rejected: frame '{child}' already has parent '{stored}'"
+    )]
+    Reparent {
+        /// Child frame.
+        child: String,
+        /// The parent it has.
+        stored: String,
+        /// The parent this transform gave it.
+        parent: String,
+    },
+    /// The transform would close a loop: its parent is already below the child.
+    #[error(
+        "transform {parent} -> {child} rejected: '{parent}' is already below '{child}' (a loop)"
+    )]
+    Loop {
+        /// Child frame.
+        child: String,
+        /// Parent frame.
+        parent: String,
+    },
 }
 
 /// Which end of a frame's cache a lookup time fell outside.
