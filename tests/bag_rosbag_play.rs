@@ -31,8 +31,13 @@ fn repo(path: &str) -> PathBuf {
 /// after sufficed while each command depended on the tick's inputs alone; with the
 /// acceleration limits a command also depends on the previous one, so where the fresh
 /// node's ticks fall at other instants its ramps run shifted, measured up to 3 ticks.)
-fn differences(live: &[(Stamp, Vec<f64>)], fresh: &[(Stamp, Vec<f64>)]) -> (f64, usize, usize) {
+/// Also returns the largest distance of a fresh value beyond that widened range.
+fn differences(
+    live: &[(Stamp, Vec<f64>)],
+    fresh: &[(Stamp, Vec<f64>)],
+) -> (f64, usize, usize, f64) {
     let (mut sum, mut n, mut k, mut compared, mut outside) = (0.0, 0_usize, 0, 0, 0);
+    let mut excess: f64 = 0.0;
     for (i, (t, values)) in live.iter().enumerate() {
         while k < fresh.len() && fresh[k].0 <= *t {
             k += 1;
@@ -55,12 +60,13 @@ fn differences(live: &[(Stamp, Vec<f64>)], fresh: &[(Stamp, Vec<f64>)]) -> (f64,
                 .map(|(_, v)| v[c])
                 .fold(f64::NEG_INFINITY, f64::max);
             inside &= *b >= lo - MARGIN && *b <= hi + MARGIN;
+            excess = excess.max(lo - MARGIN - b).max(b - hi - MARGIN);
         }
         if !inside {
             outside += 1;
         }
     }
-    ((sum / n.max(1) as f64).sqrt(), compared, outside)
+    ((sum / n.max(1) as f64).sqrt(), compared, outside, excess)
 }
 
 /// Widening of the one-tick range (rad/s, m/s).
@@ -148,13 +154,13 @@ fn play_into_a_fresh_node(name: &str, position_tolerance: f64) {
     assert_eq!(events, ["e_success"], "{name}: fresh node's events");
     // Replayed open loop, the fresh node sees the live robot's joint states but its own
     // previous commands: with the acceleration limits a command depends on the previous
-    // one, so its ramps drift from the live ones (measured: joint0 turning 4 ticks
-    // earlier, 8 of 35 commands outside the surrounding live range). Checked instead:
-    // at most a third of the commands outside the range of the surrounding live ticks
-    // (widened by MARGIN; before the acceleration limits: 0–1 of 18–71 within one
-    // tick), and — independent of the live run — every fresh command within the
-    // acceleration limits of the one before (config/mbot.yaml: 2 rad/s² per joint,
-    // 2.5 m/s² for the base, at 20 Hz). The RMS is printed, not asserted.
+    // one, so its ramps drift from the live ones (measured: up to 9 of 27 commands
+    // outside the surrounding live range, by up to 0.08 rad/s). Checked: no fresh
+    // command further than one acceleration step a·Δt beyond the range of the
+    // surrounding live ticks (widened by MARGIN), the RMS difference bounded, and —
+    // independent of the live run — every fresh command within the acceleration limits
+    // of the one before (config/mbot.yaml: 2 rad/s² per joint, 2.5 m/s² for the base,
+    // at 20 Hz).
     let mut series = vec![("cmd_vel".to_owned(), twists(&live), twists(&fresh))];
     series.extend((0..7).map(|j| (format!("joint{j}"), joint(&live, j), joint(&fresh, j))));
     for (label, _, fresh) in &series {
@@ -175,14 +181,23 @@ fn play_into_a_fresh_node(name: &str, position_tolerance: f64) {
         }
     }
     for (label, live, fresh) in series {
-        let (rms, n, outside) = differences(&live, &fresh);
+        let (rms, n, outside, excess) = differences(&live, &fresh);
         eprintln!(
-            "{name} {label}: {n} compared, {outside} outside the one-tick range, RMS {rms:.4}"
+            "{name} {label}: {n} compared, {outside} outside the one-tick range (at most \
+             {excess:.4} beyond it), RMS {rms:.4}"
         );
         assert!(n > 10, "{name} {label}: {n} commands compared");
+        // A fresh command is never more than one acceleration step (a·Δt: a ramp one
+        // tick early or late) beyond what the live node commanded around that time…
+        let step = if label == "cmd_vel" { 0.125 } else { 0.1 };
         assert!(
-            outside * 3 <= n,
-            "{name} {label}: {outside} of {n} outside, RMS {rms}"
+            excess <= step + 1e-6,
+            "{name} {label}: a command {excess} beyond the live range ({outside} of {n} outside)"
+        );
+        // …and the two runs stay close overall (measured RMS up to 0.24 rad/s).
+        assert!(
+            rms <= 0.3,
+            "{name} {label}: RMS {rms} ({outside} of {n} outside)"
         );
     }
 }

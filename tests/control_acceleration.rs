@@ -65,7 +65,7 @@ fn closed_loop_commands_stay_within_the_acceleration_limits() {
             // True end-effector error from the integrated state.
             let true_err =
                 (common::fk(&chain, &q).translation.vector - goal.translation.vector).norm();
-            if true_err <= 0.01 && out.within_tolerance {
+            if true_err <= 0.01 {
                 reached += 1;
                 break;
             }

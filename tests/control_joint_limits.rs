@@ -119,10 +119,16 @@ fn goal_far_outside_the_feasible_set_keeps_command_bounded() {
     let q0 = cfg.configuration("candle", &chain).unwrap();
     let goal = Isometry3::from_parts(Translation3::new(0.0, -0.2, 0.1), Default::default()); // inside the robot
     let limits = chain.position_limits();
+    let dt = ctl.params().dt();
     let run = run_closed_loop(&mut ctl, &q0, &goal, 600, |q, out| {
         assert!(out.status.is_ok());
         for (i, qi) in q.iter().enumerate() {
-            assert!(limits[i].contains(*qi));
+            // The loop clamps the state to the limits: judge the command before that.
+            let next = qi + out.joint_velocities[i] * dt;
+            assert!(
+                limits[i].contains(next),
+                "joint {i} commanded to {next}, outside its limits"
+            );
             assert!(out.joint_velocities[i].abs() <= 1.0);
         }
     });

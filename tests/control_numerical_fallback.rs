@@ -31,11 +31,19 @@ fn statuses(scenario: &str, seed: u64, trials: usize, index: usize) -> (Vec<Tick
     let mut q = spec.start.clone();
     let mut seen = Vec::new();
     for _ in 0..(60.0 / dt) as usize {
-        let out = ctl.tick(&q, &spec.goal, None);
-        seen.push(out.status);
-        if out.within_tolerance {
+        // Reached: the true pose by FK of the integrated joints, not the controller's flag.
+        let mut ws = whole_body_servo::kinematics::ChainWorkspace::new(&setup.chain);
+        let ee =
+            whole_body_servo::kinematics::compute_forward_kinematics(&setup.chain, &mut ws, &q)
+                .unwrap();
+        let p_err = (ee.translation.vector - spec.goal.translation.vector).norm();
+        let r_err = nalgebra::UnitQuaternion::from_rotation_matrix(&ee.rotation)
+            .angle_to(&spec.goal.rotation);
+        if p_err <= spec.params.position_tolerance && r_err <= spec.params.orientation_tolerance {
             return (seen, true);
         }
+        let out = ctl.tick(&q, &spec.goal, None);
+        seen.push(out.status);
         for (i, qi) in q.iter_mut().enumerate() {
             let next = *qi + out.joint_velocities[i] * dt;
             assert!(
@@ -72,4 +80,53 @@ fn a_numerical_failure_of_the_barrier_program_does_not_freeze_the_arm() {
             seen.len()
         );
     }
+}
+
+/// The fallback itself, forced: a joint inside its repulsion zone (exponential cones in
+/// the program) and an iteration cap that the full program cannot meet but the
+/// barrier-free one can. The tick then reports `solved_without_barriers`, and its
+/// command still keeps every joint inside its limits (the bounds hold without the cones).
+#[test]
+fn an_iteration_limit_of_the_barrier_program_falls_back_to_the_bounds() {
+    let setup = ExperimentSetup::load(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml"),
+        concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml"),
+    )
+    .unwrap();
+    let chain = setup.chain.clone();
+    let limits = chain.position_limits();
+    let mut q = setup.robot.configuration("pregrasp", &chain).unwrap();
+    q[1] = limits[1].lower + 0.02;
+    q[3] = limits[3].upper - 0.01;
+    let mut ws = whole_body_servo::kinematics::ChainWorkspace::new(&chain);
+    let ee = whole_body_servo::kinematics::compute_forward_kinematics(&chain, &mut ws, &q).unwrap();
+    let ee = nalgebra::Isometry3::from_parts(
+        ee.translation,
+        nalgebra::UnitQuaternion::from_rotation_matrix(&ee.rotation),
+    );
+    let goal = nalgebra::Translation3::new(0.15, -0.1, -0.1) * ee;
+    let mut fell_back = None;
+    for max_iter in 1..40 {
+        let mut params = setup.params.clone();
+        params.mode = whole_body_servo::control::Mode::Arm;
+        params.base_kind = whole_body_servo::model::BaseKind::None;
+        params.solver_max_iter = max_iter;
+        params.solver_time_limit = 10.0;
+        let mut ctl = Controller::new(chain.clone(), params).unwrap();
+        let out = ctl.tick(&q, &goal, None).clone();
+        if out.status == TickStatus::SolvedWithoutBarriers {
+            for (i, v) in out.joint_velocities.iter().enumerate() {
+                let next = q[i] + v * ctl.params().dt();
+                assert!(
+                    limits[i].contains(next),
+                    "joint {i} commanded to {next}, outside its limits, by the fallback"
+                );
+            }
+            assert!(out.joint_velocities.iter().any(|v| v.abs() > 1e-4));
+            fell_back = Some(max_iter);
+            break;
+        }
+    }
+    let max_iter = fell_back.expect("no iteration cap made the barrier program fall back");
+    println!("fallback at solver_max_iter = {max_iter}");
 }

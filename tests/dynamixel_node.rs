@@ -108,6 +108,7 @@ fn a_command_older_than_the_timeout_stops_the_joint_and_sigterm_stops_all() {
     recorder.wait_string(STATUS, "state: running", TIMEOUT);
 
     // One message only (rostopic pub -1): the joint moves for command_timeout (0.25 s).
+    let start = emulator.state(2).angle;
     let mut once = core.command("rostopic");
     once.args([
         "pub",
@@ -117,6 +118,17 @@ fn a_command_older_than_the_timeout_stops_the_joint_and_sigterm_stops_all() {
         "data: 0.5",
     ]);
     let once = core.spawn("rostopic pub -1", once);
+    // While it runs, the servo turns at the commanded 0.5 rad/s (its registers).
+    let deadline = std::time::Instant::now() + TIMEOUT;
+    let mut peak: f64 = 0.0;
+    while peak < 0.4 && std::time::Instant::now() < deadline {
+        peak = peak.max(emulator.state(2).velocity.abs());
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(
+        (0.45..=0.55).contains(&peak),
+        "servo velocity {peak} rad/s for a 0.5 rad/s command"
+    );
     let line = recorder.wait_string(
         STATUS,
         "left_arm_joint1: velocity command timed out",
@@ -137,13 +149,25 @@ fn a_command_older_than_the_timeout_stops_the_joint_and_sigterm_stops_all() {
         (after.angle - before.angle).abs() < 1e-3,
         "{before:?} → {after:?}"
     );
-    // It moved about 0.5 rad/s × 0.25 s before it stopped (more if the loaded machine
-    // delayed a cycle; without the timeout it would run on to the limit, 1.64 rad).
-    assert!(after.angle > 0.05 && after.angle < 0.6, "{after:?}");
+    // It moved 0.5 rad/s × 0.25 s = 0.125 rad before it stopped, give or take a 20 ms
+    // cycle at each end and a delayed cycle on a loaded machine (without the timeout
+    // it would run on to the limit, 1.64 rad).
+    let travel = after.angle - start;
+    assert!(
+        (0.09..=0.2).contains(&travel),
+        "travelled {travel} rad: {after:?}"
+    );
     let states = recorder.wait_joint_states("/joint_states", TIMEOUT, "a state after t0", |s| {
         s.iter().any(|m| m.received > t0)
     });
     let seen = states.iter().rev().find(|m| m.received > t0).unwrap();
+    // The node kept its 50 Hz through it: joint states over the last second.
+    let last = states.last().unwrap().received;
+    let in_last_second = states.iter().filter(|m| m.received > last - 1.0).count();
+    assert!(
+        in_last_second >= 40,
+        "{in_last_second} joint states in the last second at 50 Hz"
+    );
     assert!(
         (seen.position_of("left_arm_joint1") - after.angle).abs() < 2e-3,
         "{seen:?}"

@@ -191,22 +191,36 @@ fn reaches(
         );
     }
     let all = run_to_success(&core, &rec, &sim, 1);
-    let success = all
+    let at = all
         .iter()
-        .find(|r| r["topic"] == "diagnostics" && diag(r, "event") == "e_success")
+        .position(|r| r["topic"] == "diagnostics" && diag(r, "event") == "e_success")
         .unwrap();
+    let success = &all[at];
+    // Judged by the simulator's ground truth (/sim/true_error, the true end effector's
+    // distance to the true object), not by the node's own figures: the last truth
+    // before e_success, and the robot at rest after its braking.
+    let truth_before = all[..at]
+        .iter()
+        .rev()
+        .find(|r| r["topic"] == "true_error")
+        .expect("no /sim/true_error before e_success");
+    let (p, r) = (
+        truth_before["p"].as_f64().unwrap(),
+        truth_before["r"].as_f64().unwrap(),
+    );
     eprintln!(
-        "e_success: position error {} m, orientation error {} rad",
+        "e_success: true error {p:.4} m, {r:.4} rad (node: {} m, {} rad)",
         diag(success, "position_error"),
         diag(success, "orientation_error")
     );
+    // One sim step (10 ms) between the truth and the node's tick, at the last speeds.
     assert!(
-        numbers(diag(success, "position_error"))[0] <= POSITION_TOLERANCE,
-        "{success}"
+        p <= POSITION_TOLERANCE + 0.002,
+        "true position error {p} m at e_success"
     );
     assert!(
-        numbers(diag(success, "orientation_error"))[0] <= ORIENTATION_TOLERANCE,
-        "{success}"
+        r <= ORIENTATION_TOLERANCE + 0.01,
+        "true orientation error {r} rad at e_success"
     );
     assert_eq!(diag(success, "goal_source"), "tf");
     (core, rec, sim, all)

@@ -99,6 +99,11 @@ fn rosrust_publisher_reaches_rostopic_echo() {
     }
     let ended = talker.stop();
     assert_eq!(ended, "exit status: 0", "{}", talker.output());
+    assert!(
+        talker.stdout().contains("test result: ok. 1 passed"),
+        "the talker child ran no test:\n{}",
+        talker.output()
+    );
     // The last message the recorder saw is the zero command sent after SIGINT.
     recorder.stop();
     let all = recorder.stdout();
@@ -178,7 +183,7 @@ fn rostopic_and_rospy_publishers_reach_rosrust_subscriber() {
     );
     listener
         .wait_finished(TIMEOUT)
-        .assert_success("rosrust joint_states listener");
+        .assert_test_child_passed("rosrust joint_states listener");
 }
 
 /// Child side: fill a TfBuffer from /tf and /tf_static (rospy publisher) until
@@ -186,11 +191,16 @@ fn rostopic_and_rospy_publishers_reach_rosrust_subscriber() {
 fn tf_listener() {
     rosrust::init("wbs_tf_listener");
     let buffer = Arc::new(Mutex::new(TfBuffer::default()));
+    // A panic in rosrust's callback thread would be lost: the errors are checked here.
+    let rejected = Arc::new(Mutex::new(Vec::new()));
     let _subscribers = [("/tf", false), ("/tf_static", true)].map(|(topic, is_static)| {
-        let buffer = Arc::clone(&buffer);
+        let (buffer, rejected) = (Arc::clone(&buffer), Arc::clone(&rejected));
         rosrust::subscribe(topic, 100, move |msg: tf2_msgs::TFMessage| {
             let errors = buffer.lock().unwrap().insert_tf_message(&msg, is_static);
-            assert!(errors.is_empty(), "{errors:?}");
+            rejected
+                .lock()
+                .unwrap()
+                .extend(errors.into_iter().map(|e| e.to_string()));
         })
         .unwrap()
     });
@@ -221,12 +231,22 @@ fn tf_listener() {
         !found.stamp.is_zero(),
         "time-0 lookup reports the data's stamp"
     );
-    let age = now().checked_since(found.stamp).unwrap_or_default();
-    assert!(
-        age < Duration::from_secs(5),
-        "stamp {} is {age:?} old",
-        found.stamp
-    );
+    // Recent, and not from the future (a future stamp has no age: checked apart).
+    let t = now();
+    match t.checked_since(found.stamp) {
+        Some(age) => assert!(
+            age < Duration::from_secs(5),
+            "stamp {} is {age:?} old",
+            found.stamp
+        ),
+        None => assert!(
+            found.stamp.checked_since(t).unwrap_or_default() < Duration::from_millis(100),
+            "stamp {} is in the future of {t}",
+            found.stamp
+        ),
+    }
+    let rejected = rejected.lock().unwrap();
+    assert!(rejected.is_empty(), "transforms rejected: {rejected:?}");
 }
 
 #[test]
@@ -244,7 +264,7 @@ fn rospy_tf_reaches_tf_buffer() {
     );
     core.spawn_test_child("rospy_tf_reaches_tf_buffer", &[])
         .wait_finished(TIMEOUT)
-        .assert_success("rosrust tf listener");
+        .assert_test_child_passed("rosrust tf listener");
 }
 
 /// Child side: private parameters from `_rate:=50` (rosrust sets them at init) and
@@ -283,7 +303,7 @@ fn private_params_arrive_as_yaml() {
         &["__ns:=/robot", "__name:=wbs_params", "_rate:=50"],
     )
     .wait_finished(TIMEOUT)
-    .assert_success("rosrust params node");
+    .assert_test_child_passed("rosrust params node");
 }
 
 #[test]

@@ -65,7 +65,25 @@ pub struct Run {
     pub failures: usize,
 }
 
-/// Runs until within tolerance (or `max_ticks`), the goal fixed in the world
+/// The true pose error of the simulated state: the end effector by FK of `q` and the
+/// goal re-expressed in the base frame at `base` (m, rad) — independent of the
+/// controller's own figures.
+pub fn true_error(
+    chain: &Chain,
+    q: &[f64],
+    base: &BasePose,
+    world_goal: &Isometry3<f64>,
+) -> (f64, f64) {
+    let goal = base.odom_t_base().inverse() * world_goal;
+    let ee = fk(chain, q);
+    (
+        (goal.translation.vector - ee.translation.vector).norm(),
+        ee.rotation.angle_to(&goal.rotation),
+    )
+}
+
+/// Runs until the true pose error is within the controller's tolerances (or
+/// `max_ticks`), the goal fixed in the world
 /// (`world_goal`, the base starting at the world origin) and re-expressed in the
 /// moving base frame each tick.
 pub fn run_closed_loop(
@@ -94,6 +112,10 @@ pub fn run_closed_loop_observed(
     let mut failures = 0;
     // The simulated robot starts at rest (the controller may have run before).
     ctl.reset_motion();
+    let (p_tol, r_tol) = (
+        ctl.params().position_tolerance,
+        ctl.params().orientation_tolerance,
+    );
     for tick in 0..max_ticks {
         let goal = base.odom_t_base().inverse() * world_goal;
         ctl.tick(&q, &goal, None);
@@ -102,7 +124,8 @@ pub fn run_closed_loop_observed(
         if !out.status.is_ok() {
             failures += 1;
         }
-        if out.within_tolerance {
+        let (p_err, r_err) = true_error(ctl.chain(), &q, &base, world_goal);
+        if p_err <= p_tol && r_err <= r_tol {
             return Run {
                 q,
                 base,

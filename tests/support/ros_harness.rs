@@ -411,6 +411,19 @@ pub struct Finished {
 }
 
 impl Finished {
+    /// Panics with the output unless this test child ([`Roscore::spawn_test_child`])
+    /// exited 0 having run its one test: a child that matched no test (a renamed
+    /// function) also exits 0, after "0 passed".
+    pub fn assert_test_child_passed(&self, what: &str) {
+        self.assert_success(what);
+        assert!(
+            self.stdout.contains("test result: ok. 1 passed"),
+            "{what} ran no test:\nstdout:\n{}\nstderr:\n{}",
+            self.stdout,
+            self.stderr
+        );
+    }
+
     /// Panics with the output unless the process exited with status 0.
     pub fn assert_success(&self, what: &str) {
         assert!(
