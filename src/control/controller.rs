@@ -617,7 +617,7 @@ impl Controller {
             return TickStatus::NonFiniteSolution;
         }
         // The acceleration rows' relaxation (0 unless a safety row needed more).
-        let relax = layout.relax.map_or(0.0, |r| x[r].max(0.0));
+        let relax = problem.relaxation(x);
         // Below this the relaxation is the solver's tolerance, not a conflict.
         let relax = if relax < 1e-6 { 0.0 } else { relax };
         self.out.acceleration_relaxation = relax;

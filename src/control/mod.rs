@@ -56,23 +56,27 @@
 //!   min ½ xᵀ P x + qᵀ x   s.t.  A x + s = b,  s ∈ K = R₊^{m_lin} × K_exp × … × K_exp
 //! ```
 //!
-//! with `x = [v (nv), a (one per vᵢ with wᵢ > 0), t (one per barrier cone), h, t_b, r]`
-//! (`h, t_b` only in arm_base mode, `r` only with acceleration limits), the objective multiplied by `κ = 1/Δt²` (same
-//! minimiser, data near unit size for the absolute tolerances) and constants dropped:
+//! with `x = [v (nv), a (one per vᵢ with wᵢ > 0), t (one per barrier cone), h, t_b, r̃]`
+//! (`h, t_b` only in arm_base mode, `r̃ = κM·r` only with acceleration limits), the
+//! objective multiplied by `κ = 1/Δt²` (same minimiser, data near unit size for the
+//! absolute tolerances) and constants dropped:
 //!
 //! * `P = 2 (J_extᵀ W J_ext + ρ I + μ I_arm)` on the v-block, 0 elsewhere;
 //! * `q_v = −(2/Δt) J_extᵀ W e + (2μ/Δt)(q − q_posture)`, `q_a = κ w`, `q_t = κ λ`,
-//!   `q_h = 0`, `q_tb = κ λ_b`, `q_r = κ M`;
+//!   `q_h = 0`, `q_tb = κ λ_b`, `q_r̃ = 1` (the relaxation's cost `κM·r` is `r̃`: a
+//!   coefficient of κM, 4000 at 20 Hz, would set the scale of the whole objective);
 //! * nonnegative rows: `v ≤ v_max`, `−v ≤ −v_min` (both tightened by the limits), per
 //!   weighted variable `v − a ≤ 0`, `−v − a ≤ 0` (so `a ≥ |v|`) and `a ≤ max|v_bound|`,
-//!   `gᵀḃ − h ≤ −γ₀`, `−gᵀḃ − h ≤ γ₀` (`h ≥ |γ|`), per variable with an acceleration
-//!   limit `v − aΔt·r ≤ u`, `−v − aΔt·r ≤ −l` (`[l, u]` the acceleration box), `−r ≤ 0`,
+//!   `(gᵀḃ + γ₀)/180 − h ≤ 0`, `−(gᵀḃ + γ₀)/180 − h ≤ 0` (`h ≥ |γ|/180`: the heading in
+//!   half-turns keeps the data near unit size), per variable with an acceleration
+//!   limit `v − aΔt·r ≤ u`, `−v − aΔt·r ≤ −l` (`[l, u]` the acceleration box,
+//!   `r = r̃/κM`), `−r̃ ≤ 0`,
 //!   and per damper row `−rₖᵀv ≤ ξ·max(dₖ − d_safe, 0)/(d_detect − d_safe)` (a fixed
 //!   number of rows, `collision_max_pairs`; unused ones are `0ᵀv ≤ 1`);
 //! * exponential cones `K_exp = cl{(x, y, z): y e^{x/y} ≤ z, y > 0}`:
 //!   `(−t, 1, q − q_min + Δt q̇) ∈ K_exp` ⇔ `t ≥ −ln(q − q_min + Δt q̇)` for a joint in its
 //!   low zone, `(−t, 1, q_max − q − Δt q̇) ∈ K_exp` in its high zone, and
-//!   `(−t_b, 1, 180 − h) ∈ K_exp`. A joint at or beyond a limit has its barrier argument
+//!   `(−t_b, 1, 1 − h) ∈ K_exp` (`t_b ≥ −ln(180 − |γ|) + ln 180`). A joint at or beyond a limit has its barrier argument
 //!   formed from its position clamped `c` inside, so the cone's domain is never empty.
 //!
 //! # Structure and data updates

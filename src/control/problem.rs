@@ -19,6 +19,13 @@ pub const LIMIT_CLEARANCE: f64 = 1e-4;
 /// barrier's domain `|γ| < 180` contains `v = 0`.
 pub(crate) const MAX_HEADING_DEG: f64 = 179.0;
 
+/// Degrees per unit of the heading epigraph variable `h`: the heading rows and cone are
+/// written in half-turns (`h ≥ |γ|/180`, `t_b ≥ −ln(1 − h)`), so that their data are near
+/// unit size like the rest of the program. `−ln(180 − |γ|) = −ln 180 − ln(1 − |γ|/180)`:
+/// the same minimiser as the barrier in degrees, with its constant dropped. (Written in
+/// degrees, the cone's `180` set the scale of the whole dual: ~1.5× the iterations.)
+const HEADING_SCALE: f64 = 180.0;
+
 /// Where each variable and constraint lives.
 #[derive(Debug, Clone)]
 pub(crate) struct Layout {
@@ -38,7 +45,7 @@ pub(crate) struct Layout {
     pub a0: usize,
     /// First barrier epigraph variable `t` (one per entry of `barriers`).
     pub t0: usize,
-    /// Heading epigraph variables `h ≥ |γ|`, `t_b ≥ −ln(180 − h)`.
+    /// Heading epigraph variables `h ≥ |γ|/180`, `t_b ≥ −ln(1 − h)` (see [`HEADING_SCALE`]).
     pub h: usize,
     /// See `h`.
     pub tb: usize,
@@ -191,6 +198,8 @@ pub(crate) struct ConicProblem {
     heading_nz: [Option<(usize, usize)>; 3],
     /// nzval index of each damper row's coefficients (`k·nv + i`).
     damper_nz: Vec<usize>,
+    /// `x_r / r` ([`relaxation_scale`]).
+    relax_scale: f64,
 }
 
 impl std::fmt::Debug for ConicProblem {
@@ -301,16 +310,18 @@ impl ConicProblem {
         let (hp, hm) = (layout.heading_row(), layout.heading_row() + 1);
         if layout.heading {
             for var in layout.base_vars.iter().flatten() {
-                trip.push((hp, *var, 1.0)); // gᵀv − h ≤ −γ₀
-                trip.push((hm, *var, -1.0)); // −gᵀv − h ≤ γ₀
+                trip.push((hp, *var, 1.0)); // (gᵀv + γ₀)/180 − h ≤ 0
+                trip.push((hm, *var, -1.0)); // −(gᵀv + γ₀)/180 − h ≤ 0
             }
             trip.push((hp, layout.h, -1.0));
             trip.push((hm, layout.h, -1.0));
         }
+        let relax_scale = relaxation_scale(params);
         if let Some(r) = layout.relax {
+            // The variable is x_r = κM·r (see `relaxation_scale`).
             let row0 = layout.accel_row();
             for (k, &i) in layout.accel.iter().enumerate() {
-                let c = acceleration_limit(&layout, params, i) * dt;
+                let c = acceleration_limit(&layout, params, i) * dt / relax_scale;
                 trip.push((row0 + 2 * k, i, 1.0)); // v_i − aΔt r ≤ u_i
                 trip.push((row0 + 2 * k, r, -c));
                 trip.push((row0 + 2 * k + 1, i, -1.0)); // −v_i − aΔt r ≤ −l_i
@@ -332,7 +343,7 @@ impl ConicProblem {
             trip.push((r + 2, j, if high { dt } else { -dt }));
         }
         if layout.heading {
-            // (−t_b, 1, 180 − h)
+            // (−t_b, 1, 1 − h)
             let r = layout.cone_row(layout.barriers.len());
             trip.push((r, layout.tb, 1.0));
             trip.push((r + 2, layout.h, 1.0));
@@ -397,6 +408,7 @@ impl ConicProblem {
             reuse: params.solver_reuse,
             heading_nz,
             damper_nz,
+            relax_scale,
         }
     }
 
@@ -501,7 +513,8 @@ impl ConicProblem {
             self.b[nv + i] = -bounds.lo;
         }
         if let Some(r) = l.relax {
-            self.q[r] = kappa * ACCELERATION_RELAXATION_WEIGHT;
+            // x_r = κM·r: its cost κM·r is x_r itself.
+            self.q[r] = 1.0;
             let row0 = l.accel_row();
             for (k, &i) in l.accel.iter().enumerate() {
                 let (lo, hi) = match d.bounds[i].accel {
@@ -530,12 +543,12 @@ impl ConicProblem {
         }
         if l.heading {
             let (gamma0, g) = heading_linearisation(params, d.goal_xy);
-            self.b[l.heading_row()] = -gamma0;
-            self.b[l.heading_row() + 1] = gamma0;
+            self.b[l.heading_row()] = -gamma0 / HEADING_SCALE;
+            self.b[l.heading_row() + 1] = gamma0 / HEADING_SCALE;
             for (k, nz) in self.heading_nz.iter().enumerate() {
                 if let Some((ip, im)) = nz {
-                    self.a.nzval[*ip] = g[k];
-                    self.a.nzval[*im] = -g[k];
+                    self.a.nzval[*ip] = g[k] / HEADING_SCALE;
+                    self.a.nzval[*im] = -g[k] / HEADING_SCALE;
                 }
             }
         }
@@ -551,7 +564,7 @@ impl ConicProblem {
             let r = l.cone_row(l.barriers.len());
             self.b[r] = 0.0;
             self.b[r + 1] = 1.0;
-            self.b[r + 2] = 180.0;
+            self.b[r + 2] = 1.0;
         }
     }
 
@@ -626,6 +639,14 @@ impl ConicProblem {
         (status, sol.iterations, time)
     }
 
+    /// The acceleration rows' relaxation `r` (≥ 0) in the primal solution `x`; 0 without
+    /// acceleration rows.
+    pub fn relaxation(&self, x: &[f64]) -> f64 {
+        self.layout
+            .relax
+            .map_or(0.0, |r| (x[r] / self.relax_scale).max(0.0))
+    }
+
     /// The last solution's `(x, z, s)` (primal, dual, slack), if a solver exists.
     pub fn solution(&self) -> Option<(&[f64], &[f64], &[f64])> {
         self.solver.as_ref().map(|s| {
@@ -636,6 +657,16 @@ impl ConicProblem {
             )
         })
     }
+}
+
+/// The program's relaxation variable is `x_r = κM·r` (κ = 1/Δt², M =
+/// `ACCELERATION_RELAXATION_WEIGHT`) rather than `r`: the same program, with its cost
+/// coefficient 1 instead of κM (4000 at 20 Hz). Equilibration does not rescale the cost
+/// vector per entry, so a coefficient of κM set the scale of the whole objective (and of
+/// the relaxation's dual) and cost the interior-point method iterations.
+pub(crate) fn relaxation_scale(params: &ControlParams) -> f64 {
+    let dt = params.dt();
+    ACCELERATION_RELAXATION_WEIGHT / (dt * dt)
 }
 
 /// Whether joint position `q` is in the low / high repulsion zone.
