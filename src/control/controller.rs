@@ -957,10 +957,15 @@ impl Collision {
                 &self.moved
             }
         };
-        let Ok(_) = self.ws.compute_clearance(&self.model, arm, obstacles) else {
+        // Only the pairs nearer than `d_safe` can fail the check: a pass cut off there
+        // (bounding spheres prune the rest) decides it as the exact all-pairs pass would.
+        let Ok(close) = self
+            .ws
+            .compute_proximities(&self.model, arm, obstacles, d_safe)
+        else {
             return false;
         };
-        self.ws.proximities().iter().all(|p| {
+        close.iter().all(|p| {
             (!self_pairs && matches!(p.pair, PairKind::SelfCollision { .. }))
                 || p.distance >= d_safe
         })

@@ -76,8 +76,9 @@
 //! * exponential cones `K_exp = cl{(x, y, z): y e^{x/y} ≤ z, y > 0}`:
 //!   `(−t, 1, q − q_min + Δt q̇) ∈ K_exp` ⇔ `t ≥ −ln(q − q_min + Δt q̇)` for a joint in its
 //!   low zone, `(−t, 1, q_max − q − Δt q̇) ∈ K_exp` in its high zone, and
-//!   `(−t_b, 1, 1 − h) ∈ K_exp` (`t_b ≥ −ln(180 − |γ|) + ln 180`). A joint at or beyond a limit has its barrier argument
-//!   formed from its position clamped `c` inside, so the cone's domain is never empty.
+//!   `(−t_b, 1, 1 − h) ∈ K_exp` (`t_b ≥ −ln(180 − |γ|) + ln 180`). A joint at or
+//!   beyond a limit has its barrier argument formed from its position clamped `c`
+//!   inside, so the cone's domain is never empty.
 //!
 //! # Structure and data updates
 //!
