@@ -50,6 +50,45 @@ pub struct IkSolver {
     limits: Vec<PositionLimits>,
     settings: IkSettings,
     q: Vec<f64>,
+    /// Scratch: the step of one iteration.
+    dq: Vec<f64>,
+}
+
+/// The damped-least-squares step `out = Jᵀ (J Jᵀ + δ² I)⁻¹ e` of a 6 × `out.len()`
+/// Jacobian (the first `out.len()` columns of `jac`), allocating nothing; `false` when
+/// `J Jᵀ + δ² I` is not positive definite (non-finite data).
+pub(super) fn damped_step<S>(
+    jac: &nalgebra::Matrix<f64, nalgebra::U6, nalgebra::Dyn, S>,
+    e: &Vector6<f64>,
+    damping: f64,
+    out: &mut [f64],
+) -> bool
+where
+    S: nalgebra::storage::Storage<f64, nalgebra::U6, nalgebra::Dyn>,
+{
+    let mut jjt = Matrix6::<f64>::identity() * (damping * damping);
+    for r in 0..6 {
+        for c in r..6 {
+            let s: f64 = (0..out.len()).map(|k| jac[(r, k)] * jac[(c, k)]).sum();
+            jjt[(r, c)] += s;
+            if c != r {
+                jjt[(c, r)] += s;
+            }
+        }
+    }
+    let Some(chol) = jjt.cholesky() else {
+        return false;
+    };
+    let y = chol.solve(e);
+    for (k, o) in out.iter_mut().enumerate() {
+        *o = (0..6).map(|r| jac[(r, k)] * y[r]).sum();
+    }
+    true
+}
+
+/// The largest `|x|` of `v` (0 when empty).
+pub(super) fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
 
 /// The joint limits IK solutions stay within: the chain's, continuous joints cut to
@@ -130,6 +169,7 @@ impl IkSolver {
             limits: ik_limits(chain, settings.limit_margin),
             settings,
             q: vec![0.0; chain.dof()],
+            dq: vec![0.0; chain.dof()],
         }
     }
 
@@ -174,14 +214,11 @@ impl IkSolver {
             {
                 return true;
             }
-            let jjt: Matrix6<f64> =
-                jac * jac.transpose() + Matrix6::identity() * (s.damping * s.damping);
-            let Some(chol) = jjt.cholesky() else {
+            if !damped_step(jac, &e, s.damping, &mut self.dq) {
                 return false;
-            };
-            let dq = jac.transpose() * chol.solve(&e);
-            let scale = (s.max_step / dq.amax()).min(1.0);
-            for ((q, d), l) in self.q.iter_mut().zip(dq.iter()).zip(&self.limits) {
+            }
+            let scale = (s.max_step / max_abs(&self.dq)).min(1.0);
+            for ((q, d), l) in self.q.iter_mut().zip(&self.dq).zip(&self.limits) {
                 *q = l.clamp(*q + scale * d);
             }
         }

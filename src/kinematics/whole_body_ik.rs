@@ -7,10 +7,10 @@
 //! turn; a differential base only drives straight along its heading (`x`), a motion it
 //! can follow exactly without turning first.
 
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix6, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion, Vector3};
 use rand::RngExt;
 
-use super::ik::{ik_limits, multi_start, pose_error, start_configuration};
+use super::ik::{damped_step, ik_limits, max_abs, multi_start, pose_error, start_configuration};
 use super::{ChainWorkspace, IkSettings, compute_jacobian};
 use crate::model::{Chain, PositionLimits};
 
@@ -72,7 +72,9 @@ pub struct WholeBodyIk {
     max_base_step: f64,
     q: Vec<f64>,
     base: [f64; 3],
-    jac: DMatrix<f64>,
+    jac: Matrix6xX<f64>,
+    /// Scratch: the step `[Δq; Δbase]` of one iteration.
+    dv: Vec<f64>,
 }
 
 impl WholeBodyIk {
@@ -113,7 +115,8 @@ impl WholeBodyIk {
             max_base_step: settings.max_step,
             q: vec![0.0; n],
             base: [0.0; 3],
-            jac: DMatrix::zeros(6, n + motion.dof()),
+            jac: Matrix6xX::zeros(n + motion.dof()),
+            dv: vec![0.0; n + motion.dof()],
         }
     }
 
@@ -199,17 +202,12 @@ impl WholeBodyIk {
                     self.jac[(row, n + k)] = *v;
                 }
             }
-            let jjt: Matrix6<f64> =
-                &self.jac * self.jac.transpose() + Matrix6::identity() * (s.damping * s.damping);
-            let Some(chol) = jjt.cholesky() else {
-                return false;
-            };
-            let dv: DVector<f64> = self.jac.transpose() * chol.solve(&e);
-            if dv.iter().any(|v| !v.is_finite()) {
+            let dv = &mut self.dv;
+            if !damped_step(&self.jac, &e, s.damping, dv) || dv.iter().any(|v| !v.is_finite()) {
                 return false;
             }
-            let scale = (s.max_step / dv.rows(0, n).amax())
-                .min(self.max_base_step / dv.rows(n, self.motion.dof()).amax())
+            let scale = (s.max_step / max_abs(&dv[..n]))
+                .min(self.max_base_step / max_abs(&dv[n..]))
                 .min(1.0);
             for ((q, d), l) in self.q.iter_mut().zip(dv.iter()).zip(&self.limits) {
                 *q = l.clamp(*q + scale * d);
