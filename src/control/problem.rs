@@ -381,7 +381,7 @@ impl ConicProblem {
 
         let tol = params.solver_tolerance;
         let settings = DefaultSettings {
-            verbose: std::env::var("WTC_VERBOSE").is_ok(),
+            verbose: false,
             max_iter: params.solver_max_iter,
             time_limit: params.solver_time_limit,
             tol_gap_abs: tol,
