@@ -15,24 +15,33 @@ fn step(args: &[&str]) -> std::process::Output {
         .expect("run binary")
 }
 
-/// `config/mbot.yaml` without the end effector's Cartesian ramp (a deadbeat first tick).
+/// `config/mbot.yaml` without acceleration limits or the end effector's Cartesian ramp
+/// (a deadbeat first tick).
 fn deadbeat_config(dir: &tempfile::TempDir) -> String {
-    let text = std::fs::read_to_string(CONFIG)
+    let text: Vec<String> = std::fs::read_to_string(CONFIG)
         .unwrap()
-        .replace(
-            "urdf_file: ../robots/mbot.urdf",
-            &format!("urdf_file: {}/robots/mbot.urdf", env!("CARGO_MANIFEST_DIR")),
-        )
-        .replace(
-            "max_linear_acceleration: 0.5",
-            "max_linear_acceleration: .inf",
-        )
-        .replace(
-            "max_angular_acceleration: 1.5",
-            "max_angular_acceleration: .inf",
-        );
+        .lines()
+        .map(|line| {
+            let key = line.split(':').next().unwrap_or_default();
+            match key {
+                "urdf_file" => {
+                    format!("urdf_file: {}/robots/mbot.urdf", env!("CARGO_MANIFEST_DIR"))
+                }
+                "max_linear_acceleration" | "max_angular_acceleration" => format!("{key}: .inf"),
+                "joint_acceleration_limits" => {
+                    format!("{key}: [.inf, .inf, .inf, .inf, .inf, .inf, .inf]")
+                }
+                "base_acceleration_limits" => format!("{key}: [.inf, .inf, .inf]"),
+                _ => line.to_owned(),
+            }
+        })
+        .collect();
+    assert!(
+        text.iter().any(|l| l == "max_linear_acceleration: .inf"),
+        "config/mbot.yaml changed"
+    );
     let path = dir.path().join("deadbeat.yaml");
-    std::fs::write(&path, text).unwrap();
+    std::fs::write(&path, text.join("\n")).unwrap();
     path.display().to_string()
 }
 
@@ -179,4 +188,66 @@ fn bad_arguments_exit_with_code_2() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("rat"));
+}
+
+#[test]
+fn a_twist_is_followed_by_the_end_effector() {
+    use whole_body_servo::kinematics::{ChainWorkspace, compute_jacobian};
+    use whole_body_servo::model::RobotConfig;
+    let cfg =
+        RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
+    let (_, chain) = cfg.load_chain().unwrap();
+    // Every joint outside its repulsion zone (at pregrasp joint 1 is inside it, and the
+    // barrier's push outweighs a twist of a few cm/s: 35 % off for the second twist).
+    const MID: &str = "0.2,-0.8,0.5,-1.2,0.5,0.6,0.0";
+    let q: Vec<f64> = MID.split(',').map(|v| v.parse().unwrap()).collect();
+    let mut ws = ChainWorkspace::new(&chain);
+    let (_, jac) = compute_jacobian(&chain, &mut ws, &q).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let config = deadbeat_config(&dir);
+    for twist in [[0.05, 0.0, 0.0], [0.0, -0.04, 0.02]] {
+        let text = format!("{},{},{},0,0,0", twist[0], twist[1], twist[2]);
+        let out = step(&[
+            "--config", &config, "--q", MID, "--twist", &text, "--mode", "arm",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let qd: Vec<f64> = v["joint_velocities"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        // The end effector's velocity from the joint velocities (independent FK
+        // Jacobian): within 10 % of the command (damping and posture terms take a
+        // little, measured 5.5 %).
+        let achieved: Vec<f64> = (0..3)
+            .map(|row| (0..7).map(|c| jac[(row, c)] * qd[c]).sum())
+            .collect();
+        let error: f64 = (0..3)
+            .map(|k| (achieved[k] - twist[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let speed = twist.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(error < 0.1 * speed, "{achieved:?} m/s for {twist:?} m/s");
+    }
+    let out = step(&[
+        "--config", &config, "--q", PREGRASP, "--twist", "0.1,0,0", "--mode", "arm",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "a 3-value twist");
+    let out = step(&[
+        "--config",
+        &config,
+        "--q",
+        PREGRASP,
+        "--twist",
+        "0.1,0,0,0,0,0",
+        "--goal",
+        "0.4,0,0.6,0,0,0,1",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "--twist with --goal");
 }

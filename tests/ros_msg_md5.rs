@@ -34,6 +34,7 @@ fn generated() -> Vec<(String, String)> {
         entry::<geometry_msgs::Transform>(),
         entry::<geometry_msgs::TransformStamped>(),
         entry::<geometry_msgs::TwistWithCovariance>(),
+        entry::<geometry_msgs::TwistStamped>(),
         entry::<geometry_msgs::PoseWithCovariance>(),
         entry::<sensor_msgs::JointState>(),
         entry::<tf2_msgs::TFMessage>(),

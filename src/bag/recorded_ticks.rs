@@ -184,6 +184,12 @@ impl RecordedTick {
                 q: numbers("q", get("q")?)?,
                 goal,
                 end_effector_override,
+                jog_twist: match get("jog_twist") {
+                    Err(_) | Ok("") => None,
+                    Ok(text) => Some(numbers("jog_twist", text)?.try_into().map_err(
+                        |v: Vec<f64>| format!("jog_twist: {} values, expected 6", v.len()),
+                    )?),
+                },
                 obstacles: match get("obstacles") {
                     Err(_) => None,
                     Ok(text) => Some(parse_obstacles(text).map_err(|e| format!("obstacles: {e}"))?),

@@ -21,8 +21,17 @@ pub(crate) struct Args {
     #[arg(long, allow_hyphen_values = true)]
     q: String,
     /// Goal pose in the base frame: x,y,z (m), qx,qy,qz,qw.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        conflicts_with = "twist",
+        required_unless_present = "twist"
+    )]
+    goal: Option<String>,
+    /// Instead of --goal: an end-effector twist to follow, base frame:
+    /// vx,vy,vz (m/s), wx,wy,wz (rad/s) (the jogging tick).
     #[arg(long, allow_hyphen_values = true)]
-    goal: String,
+    twist: Option<String>,
     /// arm or arm_base (default: the file's `mode`).
     #[arg(long)]
     mode: Option<String>,
@@ -50,18 +59,27 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
             chain.dof()
         ),
     )?;
-    let g = parse_exact("--goal", &args.goal, 7, "a pose x,y,z,qx,qy,qz,qw")?;
-    let quat = Quaternion::new(g[6], g[3], g[4], g[5]);
-    let norm = quat.norm();
-    if norm < 1e-9 {
-        return Err(UsageError("--goal: the quaternion qx,qy,qz,qw is zero".into()).into());
-    }
-    let goal = Isometry3::from_parts(
-        Translation3::new(g[0], g[1], g[2]),
-        UnitQuaternion::from_quaternion(quat),
-    );
-    let mut controller = Controller::new(chain, params).map_err(|e| usage(&e))?;
-    let out = controller.tick(&q, &goal, None);
+    let mut controller;
+    let out = if let Some(text) = &args.twist {
+        let t = parse_exact("--twist", text, 6, "a twist vx,vy,vz,wx,wy,wz")?;
+        let twist = [t[0], t[1], t[2], t[3], t[4], t[5]];
+        controller = Controller::new(chain, params).map_err(|e| usage(&e))?;
+        controller.tick_twist(&q, &twist)
+    } else {
+        let text = args.goal.as_deref().unwrap_or_default();
+        let g = parse_exact("--goal", text, 7, "a pose x,y,z,qx,qy,qz,qw")?;
+        let quat = Quaternion::new(g[6], g[3], g[4], g[5]);
+        let norm = quat.norm();
+        if norm < 1e-9 {
+            return Err(UsageError("--goal: the quaternion qx,qy,qz,qw is zero".into()).into());
+        }
+        let goal = Isometry3::from_parts(
+            Translation3::new(g[0], g[1], g[2]),
+            UnitQuaternion::from_quaternion(quat),
+        );
+        controller = Controller::new(chain, params).map_err(|e| usage(&e))?;
+        controller.tick(&q, &goal, None)
+    };
     let json = serde_json::json!({
         "joint_velocities": out.joint_velocities,
         "base_velocity": out.base_velocity,
@@ -76,6 +94,11 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         "solve_time_us": out.solve_time.as_secs_f64() * 1e6,
         "tick_time_us": out.tick_time.as_secs_f64() * 1e6,
         "iterations": out.iterations,
+        "sigma_min": out.sigma_min,
+        "manipulability": out.manipulability,
+        "damping": out.damping,
+        "acceleration_conflict": out.acceleration_conflict,
+        "collision_rows": out.collision_rows,
     });
     println!("{json}");
     Ok(if out.status.is_ok() {

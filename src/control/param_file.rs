@@ -43,6 +43,10 @@ pub const OTHER_LAYER_KEYS: &[&str] = &[
     "trigger",
     "static_obstacles",
     "obstacle_tf_timeout",
+    "jog_enabled",
+    "jog_timeout",
+    "jog_max_linear_speed",
+    "jog_max_angular_speed",
 ];
 
 /// The controller keys, as in [`ControlParams`]'s fields.

@@ -15,6 +15,7 @@ rosrust::rosmsg_include!(
     std_msgs / MultiArrayDimension,
     std_msgs / ColorRGBA,
     geometry_msgs / Twist,
+    geometry_msgs / TwistStamped,
     geometry_msgs / Vector3,
     geometry_msgs / Pose,
     geometry_msgs / PoseStamped,

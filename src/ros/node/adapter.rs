@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 
 use super::core::{InputKind, NodeCore, TickReport};
 use super::goal::PoseGoal;
+use super::jog::JogCommand;
 use super::messages::{diagnostics, group_command, markers, twist};
 use super::obstacle_markers::{markers_from_obstacles, updates_from_markers};
 use super::settings::{JointCommand, NodeSettings, SettingsError, Trigger};
@@ -405,6 +406,29 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             }
         })
         .map_err(|e| ros_err(&settings.goal_pose_topic, e))?
+    };
+    let _delta_twist_cmds = {
+        let ticker = Arc::clone(&ticker);
+        let throttle = Throttle::default();
+        rosrust::subscribe(
+            "~delta_twist_cmds",
+            10,
+            move |msg: geometry_msgs::TwistStamped| {
+                let (l, a) = (&msg.twist.linear, &msg.twist.angular);
+                let command = JogCommand {
+                    frame: msg.header.frame_id.clone(),
+                    twist: [l.x, l.y, l.z, a.x, a.y, a.z],
+                    received: now(),
+                };
+                let result = lock(&ticker).core.receive_twist(command);
+                if let Err(e) = result {
+                    if throttle.due() {
+                        rosrust::ros_warn!("{e}");
+                    }
+                }
+            },
+        )
+        .map_err(|e| ros_err("~delta_twist_cmds", e))?
     };
     let _obstacles = {
         let ticker = Arc::clone(&ticker);

@@ -7,6 +7,7 @@ use nalgebra::{Isometry3, UnitQuaternion};
 
 use super::ee_marker::EeMarkerCorrection;
 use super::goal::{GoalTracker, GoalUnavailable, PoseGoal, ResolvedGoal};
+use super::jog::{JogCommand, JogInput};
 use super::obstacles::{ObstacleUpdate, SceneObstacles};
 use super::settings::{EeSourceSetting, NodeSettings};
 use super::state::{CommandKind, EventOut, Phase, Supervisor, UnknownEvent};
@@ -77,6 +78,17 @@ pub struct TickReport {
     pub time_jumps: u64,
     /// How far the clock went back at the last jump (s).
     pub last_time_jump: f64,
+    /// The twist jogged this tick (base frame, `[v; ω]`, m/s and rad/s, after scaling;
+    /// diagnostics `jog_twist`).
+    pub jog_twist: Option<[f64; 6]>,
+    /// Whether this tick's twist was scaled down to the jog limits (`jog_scaled`).
+    pub jog_scaled: bool,
+    /// Twist commands rejected since start (`jog_rejected`: NaN or infinite).
+    pub jog_rejected: u64,
+    /// What kept the end effector from the commanded twist this tick, empty when it
+    /// followed (`jog_limited_by`: `acceleration`, `joint_limit <joint>`,
+    /// `collision <a>|<b>`, `other`).
+    pub jog_limited_by: String,
 }
 
 /// Counts of rejected input messages, with the last reason (each names what was wrong).
@@ -122,6 +134,10 @@ pub enum InputStatus {
     /// A scene obstacle could not be placed in the base frame (its tf frame unknown,
     /// not connected or stale): a fault, zero command.
     ObstaclesUnavailable,
+    /// No goal run: a fresh `~delta_twist_cmds` twist went to the controller.
+    Jogging,
+    /// The twist's frame could not be related to the base frame: a fault, zero.
+    JogUnavailable,
 }
 
 impl InputStatus {
@@ -137,6 +153,8 @@ impl InputStatus {
             Self::Used => "used",
             Self::Braking => "braking",
             Self::ObstaclesUnavailable => "obstacles_unavailable",
+            Self::Jogging => "jogging",
+            Self::JogUnavailable => "jog_unavailable",
         }
     }
 
@@ -152,6 +170,8 @@ impl InputStatus {
             Self::Used,
             Self::Braking,
             Self::ObstaclesUnavailable,
+            Self::Jogging,
+            Self::JogUnavailable,
         ]
         .into_iter()
         .find(|s| s.as_str() == text)
@@ -178,6 +198,8 @@ pub struct RecordedInputs {
     /// The scene obstacles (base frame) the live controller avoided; `None` for a
     /// recording without the key (no scene then).
     pub obstacles: Option<Vec<Obstacle>>,
+    /// The jogged twist (base frame) for `Jogging`.
+    pub jog_twist: Option<[f64; 6]>,
 }
 
 /// The node's decision logic and controller.
@@ -204,6 +226,8 @@ pub struct NodeCore {
     placed_generation: u64,
     /// The scene could not be placed this tick (the reason), checked before the goal.
     placement_error: Option<String>,
+    /// The latest `~delta_twist_cmds` command.
+    jog: JogInput,
     report: TickReport,
 }
 
@@ -341,6 +365,7 @@ impl NodeCore {
             scene,
             placed_generation: 0,
             placement_error: None,
+            jog: JogInput::default(),
             report: TickReport {
                 now,
                 phase: Phase::Idle,
@@ -366,6 +391,10 @@ impl NodeCore {
                 rejected: RejectedInputs::default(),
                 time_jumps: 0,
                 last_time_jump: 0.0,
+                jog_twist: None,
+                jog_scaled: false,
+                jog_rejected: 0,
+                jog_limited_by: String::new(),
             },
             settings,
         };
@@ -448,6 +477,17 @@ impl NodeCore {
         self.report.obstacles_rejected += rejected.len() as u64;
     }
 
+    /// A `~delta_twist_cmds` command; a non-finite twist is rejected and counted
+    /// (`Err` says why) and never commanded.
+    ///
+    /// # Errors
+    /// The rejection's reason.
+    pub fn receive_twist(&mut self, command: JogCommand) -> Result<(), String> {
+        let result = self.jog.receive(command);
+        self.report.jog_rejected = self.jog.rejected;
+        result
+    }
+
     /// An input message the adapter rejected (`reason` names what was wrong): counted
     /// in the report's [`TickReport::rejected`].
     pub fn input_rejected(&mut self, kind: InputKind, reason: &str) {
@@ -468,6 +508,7 @@ impl NodeCore {
     pub fn time_jumped(&mut self, old_now: Stamp, new_now: Stamp) {
         self.goal.reset();
         self.ee_marker.reset();
+        self.jog.clear();
         self.supervisor.rebase(old_now, new_now);
         self.controller.reset_motion();
         self.v_published.iter_mut().for_each(|v| *v = 0.0);
@@ -514,6 +555,9 @@ impl NodeCore {
     ) -> Result<Option<EventOut>, UnknownEvent> {
         self.events_in.push((text.to_owned(), now));
         let event = self.supervisor.handle_event(text, now)?;
+        // A goal run takes precedence over jogging and e_stop stops both: either way
+        // jogging resumes only with a new twist.
+        self.jog.clear();
         match self.supervisor.phase() {
             Phase::Running => self.goal.reset(),
             Phase::Stopped => self.pose_goal = None,
@@ -538,6 +582,9 @@ impl NodeCore {
         r.end_effector_from_marker = false;
         r.events_in.clear();
         r.events_in.append(&mut self.events_in);
+        r.jog_twist = None;
+        r.jog_scaled = false;
+        r.jog_limited_by.clear();
         r.joint_velocities.iter_mut().for_each(|v| *v = 0.0);
         r.base_velocity = [0.0; 3];
         self.q_fresh = false;
@@ -567,6 +614,9 @@ impl NodeCore {
 
         self.place_obstacles(now, tf);
         let decision = match self.supervisor.check_running(now) {
+            Some(decision) if self.jogging(now, &decision) => {
+                self.decide_jog(now, tf, joint_result.map_err(|e| e.to_string()))
+            }
             Some(decision) => {
                 if let Some(reason) = self.placement_error.clone() {
                     self.input_failed(InputStatus::ObstaclesUnavailable, reason);
@@ -600,6 +650,17 @@ impl NodeCore {
             }
         }
         let decision = match self.supervisor.check_running(now) {
+            Some(_)
+                if inputs.status == InputStatus::Jogging
+                    && inputs.q.len() == self.q.len()
+                    && inputs.jog_twist.is_some() =>
+            {
+                self.q.copy_from_slice(&inputs.q);
+                self.q_fresh = true;
+                self.report.q = Some(self.q.clone());
+                let twist = inputs.jog_twist.unwrap_or([0.0; 6]);
+                self.run_jog(twist, false)
+            }
             Some(decision) => {
                 if inputs.status == InputStatus::Braking && inputs.q.len() == self.q.len() {
                     self.q.copy_from_slice(&inputs.q);
@@ -679,6 +740,7 @@ impl NodeCore {
             InputStatus::JointsUnavailable
                 | InputStatus::KinematicsFailed
                 | InputStatus::ObstaclesUnavailable
+                | InputStatus::JogUnavailable
         ) || r.controller.as_ref().is_some_and(|o| !o.status.is_ok());
         if fault || !self.q_fresh {
             // Stale joints are a fault too: zero at once.
@@ -706,6 +768,147 @@ impl NodeCore {
         if r.reason.is_empty() {
             r.reason = "braking to rest".into();
         }
+    }
+
+    /// Whether this tick jogs: no goal run (the supervisor publishes nothing) and a
+    /// fresh twist.
+    fn jogging(&self, now: Stamp, decision: &super::state::Decision) -> bool {
+        self.settings.jog.enabled
+            && decision.command == CommandKind::Nothing
+            && decision.event.is_none()
+            && self.supervisor.phase() != Phase::Running
+            && self
+                .jog
+                .fresh(
+                    now,
+                    crate::ros::saturating_duration(self.settings.jog.timeout),
+                )
+                .is_some()
+    }
+
+    /// A jogging tick on the live inputs: the twist in the base frame, then
+    /// [`Self::run_jog`]. Input faults zero the command at once.
+    fn decide_jog(
+        &mut self,
+        now: Stamp,
+        tf: &TfBuffer,
+        joints: Result<(), String>,
+    ) -> super::state::Decision {
+        use super::state::Decision;
+        if let Err(reason) = joints {
+            let reason = self.input_failed(InputStatus::JointsUnavailable, reason);
+            return Decision::jog(CommandKind::Zero, reason);
+        }
+        self.report.q = Some(self.q.clone());
+        if let Some(reason) = self.placement_error.clone() {
+            let reason = self.input_failed(InputStatus::ObstaclesUnavailable, reason);
+            return Decision::jog(CommandKind::Zero, reason);
+        }
+        let ee = match compute_forward_kinematics(&self.chain, &mut self.ws, &self.q) {
+            Ok(p) => to_isometry(p),
+            Err(e) => {
+                let reason = self.input_failed(InputStatus::KinematicsFailed, e.to_string());
+                return Decision::jog(CommandKind::Zero, reason);
+            }
+        };
+        let Some(command) = self
+            .jog
+            .fresh(
+                now,
+                crate::ros::saturating_duration(self.settings.jog.timeout),
+            )
+            .cloned()
+        else {
+            return Decision::jog(CommandKind::Nothing, "");
+        };
+        let base_frame = self.controller.params().base_frame.clone();
+        let ee_frame = self.controller.params().ee_frame.clone();
+        match super::jog::resolve(
+            &command,
+            &self.settings.jog,
+            &base_frame,
+            (&ee_frame, &ee.rotation),
+            tf,
+        ) {
+            Ok(resolved) => {
+                self.report.end_effector = Some(ee);
+                self.run_jog(resolved.twist, resolved.scaled)
+            }
+            Err(e) => {
+                let reason = self.input_failed(InputStatus::JogUnavailable, e.to_string());
+                Decision::jog(CommandKind::Zero, reason)
+            }
+        }
+    }
+
+    /// The controller's velocity-target tick toward `twist` (base frame), and what
+    /// limited it.
+    fn run_jog(&mut self, twist: [f64; 6], scaled: bool) -> super::state::Decision {
+        use super::state::Decision;
+        self.report.input_status = InputStatus::Jogging;
+        self.report.jog_twist = Some(twist);
+        self.report.jog_scaled = scaled;
+        let out = self.controller.tick_twist(&self.q, &twist);
+        let status = out.status;
+        self.report.controller = Some(out.clone());
+        copy_obstacles(&mut self.report.obstacles, self.controller.obstacles());
+        if !status.is_ok() {
+            return Decision::jog(CommandKind::Zero, format!("solver: {}", status.as_str()));
+        }
+        self.report.jog_limited_by = self.jog_limit(&twist);
+        Decision::jog(CommandKind::Move, "")
+    }
+
+    /// What kept the end effector from `twist` (see [`TickReport::jog_limited_by`]):
+    /// the achieved linear velocity `J_ext·v` more than 5 % (or 0.1 mm/s) off the
+    /// command.
+    fn jog_limit(&self, twist: &[f64; 6]) -> String {
+        let v = self.controller.previous_command();
+        let j = self.controller.extended_jacobian();
+        let mut err2 = 0.0;
+        let mut cmd2 = 0.0;
+        for row in 0..3 {
+            let achieved: f64 = (0..v.len()).map(|c| j[(row, c)] * v[c]).sum();
+            err2 += (achieved - twist[row]).powi(2);
+            cmd2 += twist[row].powi(2);
+        }
+        if err2.sqrt() <= 0.05 * cmd2.sqrt() + 1e-4 {
+            return String::new();
+        }
+        let out = self.report.controller.as_ref();
+        if let Some((a, b)) = out
+            .and_then(|o| o.limiting_pair)
+            .and_then(|p| self.controller.pair_names(p))
+        {
+            return format!("collision {a}|{b}");
+        }
+        let p = self.controller.params();
+        let n = self.chain.dof();
+        for (i, (lo, hi)) in self
+            .controller
+            .velocity_bounds()
+            .into_iter()
+            .enumerate()
+            .take(n)
+        {
+            let at_hi = (v[i] - hi).abs() < 1e-6 && hi < p.joint_velocity_max[i] - 1e-9;
+            let at_lo = (v[i] - lo).abs() < 1e-6 && lo > p.joint_velocity_min[i] + 1e-9;
+            if at_hi || at_lo {
+                return format!("joint_limit {}", self.joint_names[i]);
+            }
+        }
+        let accel = self
+            .controller
+            .acceleration_bounds()
+            .into_iter()
+            .enumerate()
+            .any(|(i, b)| {
+                b.is_some_and(|(l, u)| (v[i] - u).abs() < 1e-6 || (v[i] - l).abs() < 1e-6)
+            });
+        if accel {
+            return "acceleration".into();
+        }
+        "other".into()
     }
 
     /// Records why the inputs were unusable; returns the reason for the supervisor.

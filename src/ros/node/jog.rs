@@ -78,7 +78,14 @@ impl JogInput {
     /// The rejection's reason.
     pub fn receive(&mut self, command: JogCommand) -> Result<(), String> {
         if let Some(k) = command.twist.iter().position(|v| !v.is_finite()) {
-            let names = ["linear.x", "linear.y", "linear.z", "angular.x", "angular.y", "angular.z"];
+            let names = [
+                "linear.x",
+                "linear.y",
+                "linear.z",
+                "angular.x",
+                "angular.y",
+                "angular.z",
+            ];
             let reason = format!(
                 "delta_twist_cmds: {} is {}: the twist is ignored",
                 names[k], command.twist[k]
@@ -192,11 +199,24 @@ mod tests {
         .unwrap();
         let s = JogSettings::default();
         let ee = ("tool", &UnitQuaternion::identity());
-        let r = resolve(&command("odom_like", [0.1, 0.0, 0.0, 0.0, 0.0, 0.0]), &s, "base_link", ee, &tf)
-            .unwrap();
+        let r = resolve(
+            &command("odom_like", [0.1, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            &s,
+            "base_link",
+            ee,
+            &tf,
+        )
+        .unwrap();
         assert!((r.twist[1] - 0.1).abs() < 1e-12 && r.twist[0].abs() < 1e-12);
         assert!(!r.scaled);
-        let r = resolve(&command("", [0.6, 0.0, 0.0, 0.0, 0.0, 0.4]), &s, "base_link", ee, &tf).unwrap();
+        let r = resolve(
+            &command("", [0.6, 0.0, 0.0, 0.0, 0.0, 0.4]),
+            &s,
+            "base_link",
+            ee,
+            &tf,
+        )
+        .unwrap();
         assert!(r.scaled);
         assert!((r.twist[0] - 0.3).abs() < 1e-12 && (r.twist[5] - 0.2).abs() < 1e-12);
         let e = resolve(&command("nowhere", [0.1; 6]), &s, "base_link", ee, &tf).unwrap_err();
@@ -211,10 +231,20 @@ mod tests {
             .unwrap_err();
         assert!(err.contains("linear.y"), "{err}");
         assert_eq!(input.rejected, 1);
-        input.receive(command("", [0.1, 0.0, 0.0, 0.0, 0.0, 0.0])).unwrap();
+        input
+            .receive(command("", [0.1, 0.0, 0.0, 0.0, 0.0, 0.0]))
+            .unwrap();
         let timeout = Duration::from_millis(200);
-        assert!(input.fresh(Stamp::from_sec_nsec(10, 100_000_000), timeout).is_some());
-        assert!(input.fresh(Stamp::from_sec_nsec(10, 300_000_000), timeout).is_none());
+        assert!(
+            input
+                .fresh(Stamp::from_sec_nsec(10, 100_000_000), timeout)
+                .is_some()
+        );
+        assert!(
+            input
+                .fresh(Stamp::from_sec_nsec(10, 300_000_000), timeout)
+                .is_none()
+        );
         input.clear();
         assert!(input.fresh(Stamp::from_sec_nsec(10, 0), timeout).is_none());
     }

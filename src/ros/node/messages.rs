@@ -219,6 +219,17 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
         kv("last_rejected_input", report.rejected.last.clone()),
         kv("time_jumps", report.time_jumps.to_string()),
         kv("last_time_jump", report.last_time_jump.to_string()),
+        kv(
+            "jog_twist",
+            report
+                .jog_twist
+                .as_ref()
+                .map(|t| list(t))
+                .unwrap_or_default(),
+        ),
+        kv("jog_scaled", report.jog_scaled.to_string()),
+        kv("jog_rejected", report.jog_rejected.to_string()),
+        kv("jog_limited_by", report.jog_limited_by.clone()),
     ];
     if let Some(out) = &report.controller {
         values.extend([

@@ -9,6 +9,7 @@ pub mod adapter;
 pub mod core;
 pub mod ee_marker;
 pub mod goal;
+pub mod jog;
 pub mod messages;
 pub mod obstacle_markers;
 pub mod obstacles;

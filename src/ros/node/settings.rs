@@ -103,6 +103,9 @@ pub struct NodeSettings {
     /// base frame is older than this cannot be placed, and the tick is an input fault
     /// (zero command) — the robot never moves beside an obstacle it cannot place.
     pub obstacle_tf_timeout: f64,
+    /// `~jog_enabled`, `~jog_timeout` (s), `~jog_max_linear_speed` (m/s),
+    /// `~jog_max_angular_speed` (rad/s): the `~delta_twist_cmds` input.
+    pub jog: super::jog::JogSettings,
 }
 
 impl Default for NodeSettings {
@@ -127,6 +130,7 @@ impl Default for NodeSettings {
             robot_config: None,
             static_obstacles: Vec::new(),
             obstacle_tf_timeout: 0.5,
+            jog: super::jog::JogSettings::default(),
         }
     }
 }
@@ -152,6 +156,10 @@ pub const NODE_KEYS: &[&str] = &[
     "urdf_file",
     "static_obstacles",
     "obstacle_tf_timeout",
+    "jog_enabled",
+    "jog_timeout",
+    "jog_max_linear_speed",
+    "jog_max_angular_speed",
 ];
 
 #[derive(Debug, Default, Deserialize)]
@@ -176,6 +184,10 @@ struct RawNodeSettings {
     robot_config: Option<String>,
     static_obstacles: Option<Vec<crate::model::ObstacleSpec>>,
     obstacle_tf_timeout: Option<f64>,
+    jog_enabled: Option<bool>,
+    jog_timeout: Option<f64>,
+    jog_max_linear_speed: Option<f64>,
+    jog_max_angular_speed: Option<f64>,
 }
 
 /// A bad node parameter, or a bad controller parameter found while splitting.
@@ -277,6 +289,18 @@ impl NodeSettings {
         if let Some(v) = raw.ee_marker_offset {
             self.ee_marker_offset = isometry_from_xyz_rpy(&v);
         }
+        if let Some(v) = raw.jog_enabled {
+            self.jog.enabled = v;
+        }
+        if let Some(v) = raw.jog_timeout {
+            self.jog.timeout = v;
+        }
+        if let Some(v) = raw.jog_max_linear_speed {
+            self.jog.max_linear_speed = v;
+        }
+        if let Some(v) = raw.jog_max_angular_speed {
+            self.jog.max_angular_speed = v;
+        }
         if let Some(v) = raw.urdf_file {
             self.urdf_file = (!v.is_empty()).then_some(v);
         }
@@ -302,6 +326,7 @@ impl NodeSettings {
             ("goal_hold_timeout", self.goal_hold_timeout),
             ("error_timeout", self.error_timeout),
             ("obstacle_tf_timeout", self.obstacle_tf_timeout),
+            ("jog_timeout", self.jog.timeout),
         ] {
             // Bounded above so that every timeout converts to a `Duration`.
             if !(0.0..=MAX_TIMEOUT).contains(&value)
@@ -328,6 +353,14 @@ impl NodeSettings {
         ] {
             if value.trim().is_empty() {
                 return invalid(key, "must not be empty".into());
+            }
+        }
+        for (key, value) in [
+            ("jog_max_linear_speed", self.jog.max_linear_speed),
+            ("jog_max_angular_speed", self.jog.max_angular_speed),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return invalid(key, format!("{value} must be a finite number > 0"));
             }
         }
         for spec in &self.static_obstacles {

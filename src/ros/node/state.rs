@@ -101,6 +101,12 @@ pub struct Decision {
 }
 
 impl Decision {
+    /// What a jogging tick publishes (not part of a goal run: no event).
+    #[must_use]
+    pub fn jog(command: CommandKind, reason: impl Into<String>) -> Self {
+        Self::new(command, None, reason)
+    }
+
     fn new(command: CommandKind, event: Option<EventOut>, reason: impl Into<String>) -> Self {
         Self {
             command,
