@@ -25,6 +25,7 @@ max_angular_speed: 0.8                # tracked orientation error clamped to thi
 damping: 1.0e-3                       # ρ of ρ‖vΔt‖² (regularisation, damps singularities and chattering)
 posture_weight: 1.0e-4                # μ of the posture term μ‖q + q̇Δt − posture‖² (0 = off; not in the paper)
 posture_mode: fixed                      # fixed (posture above) | ik: on a stall, pull toward the nearest IK solution
+twist_tracking_weight: 100.0         # tracking weight of a jogging (twist) tick relative to a pose tick
 ik_posture_weight: 1.0                # μ while an IK target is followed (base held still for an arm-only plan)
 ik_stall_time: 1.0                    # s without progress before an IK target is planned
 ik_replan_distance: 0.05              # m the goal may move before the IK target is dropped

@@ -76,6 +76,9 @@ pub struct Controller {
     damping: f64,
     /// Whether the last tick was a braking tick ([`Self::tick_stop`]).
     braking: bool,
+    /// The last tick's tracking weight relative to a pose tick (see
+    /// [`super::ControlParams::twist_tracking_weight`]).
+    tracking_scale: f64,
     /// Collision geometry and scene, when the controller avoids collisions.
     collision: Option<Collision>,
     /// Linear (m/s) and angular (rad/s) speed of the error tracked in the last tick: the
@@ -210,6 +213,7 @@ impl Controller {
             dampers: DamperRows::new(nv, n_dampers),
             damping: params.damping,
             braking: false,
+            tracking_scale: 1.0,
             collision,
             tracked_speed: [0.0; 2],
             fallback,
@@ -254,6 +258,7 @@ impl Controller {
             bounds: &c.bounds,
             damping: c.params.damping,
             braking: false,
+            tracking_scale: 1.0,
             dampers: &c.dampers,
         };
         c.problem.fill(&c.limits, &c.params, &data);
@@ -518,6 +523,10 @@ impl Controller {
 
         let posing = matches!(target, Target::Pose { .. });
         self.braking = matches!(target, Target::Stop);
+        self.tracking_scale = match target {
+            Target::Twist(_) => self.params.twist_tracking_weight,
+            _ => 1.0,
+        };
         if self.braking {
             self.damping = BRAKING_DAMPING;
         }
@@ -578,6 +587,7 @@ impl Controller {
             bounds: &self.bounds,
             damping: self.damping,
             braking: self.braking,
+            tracking_scale: self.tracking_scale,
             dampers: &self.dampers,
         };
         self.problem.fill(&self.limits, &self.params, &data);
@@ -706,7 +716,11 @@ impl Controller {
         let layout = &self.problem.layout;
         let dt = p.dt();
         let j = self.ext.matrix();
-        let tracking = if self.braking { 0.0 } else { 1.0 };
+        let tracking = if self.braking {
+            0.0
+        } else {
+            self.tracking_scale
+        };
         let w6 = p.pose_error_weights().map(|w| w * tracking);
         let mut t = CostTerms::default();
         for k in 0..6 {

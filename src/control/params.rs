@@ -127,6 +127,14 @@ pub struct ControlParams {
     /// than `posture_weight`, it walks the arm in joint space toward a configuration
     /// known to reach the goal, out of the tracking term's local minima. Default 1.
     pub ik_posture_weight: f64,
+    /// The tracking term's weight on a velocity-target tick
+    /// ([`super::Controller::tick_twist`], jogging) relative to a pose tick. A jog twist
+    /// of a few cm/s makes a tracking error of a few mm per tick, against which the
+    /// joint-limit barrier's push, the damping and the posture term would bend the
+    /// motion by 20–40 % near a limit; weighting tracking up keeps the end effector on
+    /// the commanded twist while the hard bounds, braking curves, acceleration limits
+    /// and collision rows still hold. Default 100.
+    pub twist_tracking_weight: f64,
     /// The IK target is dropped when the goal (base frame) moved more than this (m). Default 0.05.
     pub ik_replan_distance: f64,
     /// ... or turned more than this (rad). Default 0.1.
@@ -297,6 +305,7 @@ impl ControlParams {
             posture_weight: 1e-4,
             posture_mode: PostureMode::Ik,
             ik_posture_weight: 1.0,
+            twist_tracking_weight: 100.0,
             ik_replan_distance: 0.05,
             ik_replan_angle: 0.1,
             ik_stall_time: 1.0,
@@ -423,6 +432,12 @@ impl ControlParams {
         non_negative("damping", self.damping)?;
         non_negative("posture_weight", self.posture_weight)?;
         non_negative("ik_posture_weight", self.ik_posture_weight)?;
+        if !(self.twist_tracking_weight.is_finite() && self.twist_tracking_weight > 0.0) {
+            return Err(ControlError::invalid(
+                "twist_tracking_weight",
+                format!("{} must be a finite number > 0", self.twist_tracking_weight),
+            ));
+        }
         positive("ik_replan_distance", self.ik_replan_distance)?;
         positive("ik_replan_angle", self.ik_replan_angle)?;
         positive("ik_stall_time", self.ik_stall_time)?;

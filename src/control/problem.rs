@@ -236,6 +236,9 @@ pub(crate) struct TickData<'a> {
     /// `ρ‖vΔt‖²` (+ L1): every variable brakes toward 0, none speeds up to cancel another's
     /// motion (the bounds, acceleration and collision rows still hold).
     pub braking: bool,
+    /// The tracking term's weight relative to a pose tick (1): `twist_tracking_weight`
+    /// on a twist tick, 0 when braking.
+    pub tracking_scale: f64,
     /// Collision damper rows this tick.
     pub dampers: &'a DamperRows,
 }
@@ -425,7 +428,7 @@ impl ConicProblem {
         let nv = l.nv;
         let dt = params.dt();
         let kappa = 1.0 / (dt * dt);
-        let tracking = if d.braking { 0.0 } else { 1.0 };
+        let tracking = if d.braking { 0.0 } else { d.tracking_scale };
         let w6 = params.pose_error_weights().map(|w| w * tracking);
         let j = d.jacobian;
 
