@@ -9,7 +9,7 @@ use whole_body_servo::model::BaseKind;
 
 #[test]
 fn heading_to_the_goal_shrinks_when_goal_is_behind_or_beside() {
-    for base in [BaseKind::Omnidirectional] {
+    for base in [BaseKind::Omnidirectional, BaseKind::Differential] {
         let (chain, cfg) = mbot();
         let mut p = mbot_params(&chain, Mode::ArmBase);
         p.base_kind = base;

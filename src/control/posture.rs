@@ -13,7 +13,7 @@
 //! In `arm_base` mode with `ik_move_base`, when no arm-only solution reaches the goal
 //! from where the base stands (the base stopped too far, too close or beside it), the
 //! planner solves a whole-body IK instead ([`WholeBodyIk`]: arm joints plus a planar
-//! base displacement; straight ahead only for a differential base) and pulls the base
+//! base displacement; for a differential base a turn in place then a straight drive) and pulls the base
 //! toward its planned pose with the same weight. That pose is kept relative to the
 //! goal, so the base target stays put in the world while the base moves.
 
@@ -68,7 +68,7 @@ impl PosturePlanner {
         };
         let motion = match (params.mode, params.base_kind) {
             (super::Mode::ArmBase, BaseKind::Omnidirectional) => Some(BaseMotion::Planar),
-            (super::Mode::ArmBase, BaseKind::Differential) => Some(BaseMotion::Forward),
+            (super::Mode::ArmBase, BaseKind::Differential) => Some(BaseMotion::TurnDrive),
             _ => None,
         };
         Self {

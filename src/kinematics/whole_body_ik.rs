@@ -4,8 +4,9 @@
 //! Damped least squares as in [`super::IkSolver`], on the arm joints plus the base's
 //! planar pose `(x, y, θ)` relative to where the base is now (the root frame of the
 //! chain, REP 103: x forward, z up). An omnidirectional base may move in `x`, `y` and
-//! turn; a differential base only drives straight along its heading (`x`), a motion it
-//! can follow exactly without turning first.
+//! turn; a differential base either drives straight along its heading (`x`,
+//! [`BaseMotion::Forward`]) or turns in place and then drives straight
+//! ([`BaseMotion::TurnDrive`]): motions it can follow without moving sideways.
 
 use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion, Vector3};
 use rand::RngExt;
@@ -19,8 +20,13 @@ use crate::model::{Chain, PositionLimits};
 pub enum BaseMotion {
     /// Translation in `x` and `y` and rotation about `z` (omnidirectional base).
     Planar,
-    /// Translation along the base's `x` axis only (differential base).
+    /// Translation along the base's `x` axis only (a differential base that keeps its
+    /// heading).
     Forward,
+    /// A turn in place by `θ`, then a straight drive of `d` along the new heading: the
+    /// pose `(d cos θ, d sin θ, θ)` (a differential base reaching a goal beside or
+    /// behind it).
+    TurnDrive,
 }
 
 impl BaseMotion {
@@ -30,6 +36,7 @@ impl BaseMotion {
         match self {
             Self::Planar => 3,
             Self::Forward => 1,
+            Self::TurnDrive => 2,
         }
     }
 }
@@ -72,6 +79,8 @@ pub struct WholeBodyIk {
     max_base_step: f64,
     q: Vec<f64>,
     base: [f64; 3],
+    /// `[d, θ]` of a [`BaseMotion::TurnDrive`] solution in progress.
+    turn_drive: [f64; 2],
     jac: Matrix6xX<f64>,
     /// Scratch: the step `[Δq; Δbase]` of one iteration.
     dv: Vec<f64>,
@@ -115,6 +124,7 @@ impl WholeBodyIk {
             max_base_step: settings.max_step,
             q: vec![0.0; n],
             base: [0.0; 3],
+            turn_drive: [0.0; 2],
             jac: Matrix6xX::zeros(n + motion.dof()),
             dv: vec![0.0; n + motion.dof()],
         }
@@ -144,6 +154,7 @@ impl WholeBodyIk {
     ) -> Option<WholeBodySolution> {
         start_configuration(&mut self.q, seed, &self.limits, rng);
         self.base = [0.0; 3];
+        self.turn_drive = [0.0; 2];
         self.descend(goal).then(|| WholeBodySolution {
             q: self.q.clone(),
             base: self.base,
@@ -182,6 +193,7 @@ impl WholeBodyIk {
             }
             let p = current.translation.vector;
             let (c0, s0) = (self.base[2].cos(), self.base[2].sin());
+            let turn_drive_columns: [[f64; 6]; 2];
             let columns: &[[f64; 6]] = match self.motion {
                 BaseMotion::Planar => &[
                     [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -196,6 +208,21 @@ impl WholeBodyIk {
                     ],
                 ],
                 BaseMotion::Forward => &[[c0, s0, 0.0, 0.0, 0.0, 0.0]],
+                BaseMotion::TurnDrive => {
+                    let [d, _] = self.turn_drive;
+                    turn_drive_columns = [
+                        [c0, s0, 0.0, 0.0, 0.0, 0.0],
+                        [
+                            -d * s0 - (p.y - self.base[1]),
+                            d * c0 + (p.x - self.base[0]),
+                            0.0,
+                            0.0,
+                            0.0,
+                            1.0,
+                        ],
+                    ];
+                    &turn_drive_columns
+                }
             };
             for (k, col) in columns.iter().enumerate() {
                 for (row, v) in col.iter().enumerate() {
@@ -220,6 +247,12 @@ impl WholeBodyIk {
                 }
                 BaseMotion::Forward => {
                     self.base[0] += scale * dv[n];
+                }
+                BaseMotion::TurnDrive => {
+                    self.turn_drive[0] += scale * dv[n];
+                    self.turn_drive[1] += scale * dv[n + 1];
+                    let [d, theta] = self.turn_drive;
+                    self.base = [d * theta.cos(), d * theta.sin(), theta];
                 }
             }
         }
