@@ -19,10 +19,10 @@ use super::scenario::{OrientationSpec, Scenario};
 use super::trial::{FailureCause, TrialResult, TrialSpec, run_trial_with_collision};
 use crate::control::{ControlConfig, ControlError, ControlParams, Mode};
 use crate::kinematics::{
-    ChainWorkspace, CollisionWorkspace, IkSettings, IkSolver, compute_forward_kinematics,
-    compute_joint_frames,
+    ChainWorkspace, CollisionWorkspace, IkSettings, IkSolver, PairKind,
+    compute_forward_kinematics, compute_joint_frames,
 };
-use crate::model::{BaseKind, Chain, CollisionModel, ModelError, RobotConfig};
+use crate::model::{BaseKind, Chain, CollisionModel, ModelError, Obstacle, RobotConfig};
 
 /// What can stop an experiment before it runs.
 #[derive(Debug, thiserror::Error)]
@@ -202,6 +202,35 @@ const MAX_GOAL_DRAWS: usize = 2000;
 /// `collision_safety_distance` (2 cm) plus 1 cm, so the dampers can let it be reached.
 const GOAL_CLEARANCE: f64 = 0.03;
 
+/// Further IK starts (random) that look for a solution with [`GOAL_CLEARANCE`] when the
+/// first solution found has less.
+const GOAL_CLEARANCE_STARTS: usize = 24;
+
+/// Checks a goal's IK solution for [`GOAL_CLEARANCE`].
+struct GoalClearance<'a> {
+    model: &'a CollisionModel,
+    ws: CollisionWorkspace,
+    obstacles: &'a [Obstacle],
+    /// Whether the robot's own pairs count (the controller avoids self-collisions).
+    self_pairs: bool,
+}
+
+impl GoalClearance<'_> {
+    fn clears(&mut self, q: &[f64]) -> bool {
+        if self
+            .ws
+            .compute_clearance(self.model, q, self.obstacles)
+            .is_err()
+        {
+            return false;
+        }
+        self.ws.proximities().iter().all(|p| {
+            (!self.self_pairs && matches!(p.pair, PairKind::SelfCollision { .. }))
+                || p.distance >= GOAL_CLEARANCE
+        })
+    }
+}
+
 /// Draws trial `index`'s goal (in the start base frame).
 pub fn draw_goal(
     setup: &ExperimentSetup,
@@ -214,6 +243,17 @@ pub fn draw_goal(
     let mut ik = scenario
         .require_reachable
         .then(|| IkSolver::new(&setup.chain, IkSettings::default()));
+    let self_pairs = setup.params.self_collision;
+    let mut clearance = setup
+        .collision
+        .as_ref()
+        .filter(|_| self_pairs || !scenario.obstacles.is_empty())
+        .map(|model| GoalClearance {
+            model,
+            ws: CollisionWorkspace::new(model, BaseKind::None, scenario.obstacles.len()),
+            obstacles: &scenario.obstacles,
+            self_pairs,
+        });
     for _ in 0..MAX_GOAL_DRAWS {
         let goal = sample_goal(&scenario.boxes, &rule, &mut rng);
         // With a camera in the loop a trial starts from a detection, as on the real
@@ -229,20 +269,20 @@ pub fn draw_goal(
                 let Some(q) = ik.solve(&goal, start, &mut rng) else {
                     continue;
                 };
-                // With obstacles the goal must be reachable without contact: its IK
-                // solution keeps every pair GOAL_CLEARANCE apart.
-                let clear = match (&setup.collision, scenario.obstacles.is_empty()) {
-                    (Some(model), false) => {
-                        let mut ws = CollisionWorkspace::new(
-                            model,
-                            BaseKind::None,
-                            scenario.obstacles.len(),
-                        );
-                        ws.compute_clearance(model, &q, &scenario.obstacles)
-                            .is_ok_and(|c| c.min_distance >= GOAL_CLEARANCE)
-                    }
-                    _ => true,
+                // The goal must be reachable without contact: some IK solution keeps
+                // every checked pair (the scene's obstacles, and the robot's own bodies
+                // when the controller avoids self-collisions) GOAL_CLEARANCE apart. The
+                // first solution is tried first, then up to GOAL_CLEARANCE_STARTS more.
+                let Some(check) = clearance.as_mut() else {
+                    return Ok(goal);
                 };
+                if check.clears(&q) {
+                    return Ok(goal);
+                }
+                let clear = (0..GOAL_CLEARANCE_STARTS).any(|_| {
+                    ik.solve_once(&goal, &[], &mut rng)
+                        .is_some_and(|q| check.clears(&q))
+                });
                 if clear {
                     return Ok(goal);
                 }
