@@ -459,9 +459,16 @@ impl Controller {
                         .as_mut()
                         .is_none_or(|c| c.clears(arm, base, d_safe, self_collision))
                 };
-                let (target, weight) =
-                    self.planner
-                        .update(&self.params, q, goal, (pos_norm, angle), &mut accept);
+                // The last command moved the base (the goal is seen from there now).
+                let base_step = self.out.base_velocity.map(|v| v * dt);
+                let (target, weight) = self.planner.update(
+                    &self.params,
+                    q,
+                    goal,
+                    base_step,
+                    (pos_norm, angle),
+                    &mut accept,
+                );
                 self.posture_target.copy_from_slice(target);
                 self.posture_weight = weight;
             }

@@ -34,6 +34,16 @@ const IK_ITERATIONS: usize = 100;
 const PROGRESS: f64 = 2e-3;
 /// The plan is done when every joint is this close to it (rad or m).
 const ARRIVED: f64 = 0.05;
+/// A plan whose remaining distance (max-norm, rad or m) has not shrunk by this much for
+/// `ik_stall_time` is blocked (a damper row holds the arm on its way): it is dropped and
+/// another solution is planned at once.
+const PLAN_PROGRESS: f64 = 0.01;
+/// Spacing (max-norm, rad or m) of the configurations at which a plan's straight
+/// joint-space path is checked for clearance, and the most checked per candidate.
+const PATH_STEP: f64 = 0.1;
+const PATH_POINTS: usize = 24;
+/// Plans found blocked for the current goal, not planned again (nearer than [`ARRIVED`]·2).
+const BLOCKED_CAPACITY: usize = 8;
 
 /// Vets an IK solution `(arm, whole-body base displacement)` before it becomes the target.
 pub(crate) type AcceptPlan<'a> = dyn FnMut(&[f64], Option<[f64; 3]>) -> bool + 'a;
@@ -56,6 +66,12 @@ pub(crate) struct PosturePlanner {
     /// Best pose error seen since the last progress, and ticks since then.
     best: f64,
     stalled_ticks: u32,
+    /// While a plan is held: the smallest remaining distance to it so far, and ticks
+    /// since it last shrank by [`PLAN_PROGRESS`].
+    plan_best: f64,
+    plan_stalled_ticks: u32,
+    /// Targets (arm) found blocked for the current goal.
+    blocked: Vec<Vec<f64>>,
 }
 
 impl PosturePlanner {
@@ -84,6 +100,9 @@ impl PosturePlanner {
             planned_for: None,
             best: f64::INFINITY,
             stalled_ticks: 0,
+            plan_best: f64::INFINITY,
+            plan_stalled_ticks: 0,
+            blocked: Vec::with_capacity(BLOCKED_CAPACITY),
         }
     }
 
@@ -102,6 +121,10 @@ impl PosturePlanner {
     /// The posture target and weight for this tick at positions `q`, with the
     /// goal (base frame) and the current pose error norms (m, rad).
     ///
+    /// `base_step` is the base's displacement `[x, y, θ]` since the last tick (the last
+    /// command times Δt, in the last tick's base frame): a goal fixed in the world moves
+    /// by its inverse in the base frame, which is not a goal motion.
+    ///
     /// `accept(arm, base)` vets an IK solution before it becomes the target (the
     /// controller rejects colliding ones; `base` is a whole-body plan's displacement).
     pub(crate) fn update<'a>(
@@ -109,13 +132,18 @@ impl PosturePlanner {
         params: &'a ControlParams,
         q: &[f64],
         goal: &Isometry3<f64>,
+        base_step: [f64; 3],
         (position_error, orientation_error): (f64, f64),
         accept: &mut AcceptPlan<'_>,
     ) -> (&'a [f64], f64) {
         if params.posture_mode == PostureMode::Fixed {
             return (&params.posture, params.posture_weight);
         }
-        // A goal that moved invalidates the plan and the progress record.
+        // Where the goal the plan was made for is now seen from the moved base.
+        if let Some(g) = self.planned_for.as_mut() {
+            *g = planar_pose(base_step).inverse() * *g;
+        }
+        // A goal that moved (in the world) invalidates the plan and the progress record.
         let moved = self.planned_for.is_some_and(|g| {
             (g.translation.vector - goal.translation.vector).norm() > params.ik_replan_distance
                 || g.rotation.angle_to(&goal.rotation) > params.ik_replan_angle
@@ -123,6 +151,7 @@ impl PosturePlanner {
         if moved {
             self.drop_plan();
             self.planned_for = None;
+            self.blocked.clear();
         }
         self.base_target = self.goal_t_base.map(|g| {
             let b = goal * g;
@@ -132,13 +161,32 @@ impl PosturePlanner {
                 b.rotation.euler_angles().2,
             ]
         });
+        let stall_ticks = params.ik_stall_time * params.rate;
+        let mut blocked = false;
         if let Some(t) = &self.target {
-            let arm_there = max_abs_diff(t, q) < ARRIVED;
-            let base_there = self
+            let arm_left = max_abs_diff(t, q);
+            let base_left = self
                 .base_target
-                .is_none_or(|d| d.iter().all(|v| v.abs() < ARRIVED));
-            if arm_there && base_there {
+                .map_or(0.0, |d| d.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
+            if arm_left < ARRIVED && base_left < ARRIVED {
                 self.drop_plan();
+            } else {
+                let left = arm_left.max(base_left);
+                if left < self.plan_best - PLAN_PROGRESS {
+                    self.plan_best = left;
+                    self.plan_stalled_ticks = 0;
+                } else {
+                    self.plan_stalled_ticks = self.plan_stalled_ticks.saturating_add(1);
+                }
+                if f64::from(self.plan_stalled_ticks) >= stall_ticks {
+                    // Held on its way (a damper row): remember it and plan another.
+                    if self.blocked.len() == BLOCKED_CAPACITY {
+                        self.blocked.remove(0);
+                    }
+                    self.blocked.push(t.clone());
+                    self.drop_plan();
+                    blocked = true;
+                }
             }
         }
         let error = position_error + 0.2 * orientation_error;
@@ -148,7 +196,7 @@ impl PosturePlanner {
         } else {
             self.stalled_ticks = self.stalled_ticks.saturating_add(1);
         }
-        let stalled = f64::from(self.stalled_ticks) >= params.ik_stall_time * params.rate;
+        let stalled = blocked || f64::from(self.stalled_ticks) >= stall_ticks;
         let reached = position_error <= params.position_tolerance
             && orientation_error <= params.orientation_tolerance;
         if self.target.is_none() && stalled && !reached {
@@ -164,6 +212,8 @@ impl PosturePlanner {
             // Whether or not a plan was found, wait a full stall period before the next attempt.
             self.stalled_ticks = 0;
             self.best = error;
+            self.plan_best = f64::INFINITY;
+            self.plan_stalled_ticks = 0;
         }
         match &self.target {
             Some(t) => (t, params.ik_posture_weight),
@@ -177,6 +227,8 @@ impl PosturePlanner {
         self.goal_t_base = None;
         self.base_target = None;
         self.best = f64::INFINITY;
+        self.plan_best = f64::INFINITY;
+        self.plan_stalled_ticks = 0;
     }
 
     /// The whole-body solution (arm, base `[x, y, θ]`) nearest to `q` and the base
@@ -191,11 +243,10 @@ impl PosturePlanner {
         let rng = &mut self.rng;
         let best = nearest_of_starts(
             q,
-            |seed| {
-                ik.solve_once(goal, seed, rng)
-                    .filter(|sol| accept(&sol.q, Some(sol.base)))
-            },
-            |sol| max_abs_diff(&sol.q, q).max(sol.base.iter().fold(0.0, |m, b| m.max(b.abs()))),
+            |seed| ik.solve_once(goal, seed, rng),
+            |sol| (&sol.q, Some(sol.base)),
+            &self.blocked,
+            accept,
         )?;
         Some((best.q, best.base))
     }
@@ -210,11 +261,10 @@ impl PosturePlanner {
         let (ik, rng) = (&mut self.ik, &mut self.rng);
         nearest_of_starts(
             q,
-            |seed| {
-                ik.solve_once(goal, seed, rng)
-                    .filter(|sol| accept(sol, None))
-            },
-            |sol| max_abs_diff(sol, q),
+            |seed| ik.solve_once(goal, seed, rng),
+            |sol| (sol, None),
+            &self.blocked,
+            accept,
         )
     }
 }
@@ -224,22 +274,65 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
 }
 
+/// Whether `target` is within `2·ARRIVED` of a plan found blocked.
+fn is_blocked(blocked: &[Vec<f64>], target: &[f64]) -> bool {
+    blocked.iter().any(|b| max_abs_diff(b, target) < 2.0 * ARRIVED)
+}
+
+/// Whether the straight path from `q` to `target` (and, for a whole-body plan, the base
+/// from where it is to `base`) passes `accept` at configurations [`PATH_STEP`] apart
+/// (at most [`PATH_POINTS`], the ends excluded: `target` was vetted on its own).
+fn path_clear(
+    q: &[f64],
+    target: &[f64],
+    base: Option<[f64; 3]>,
+    accept: &mut AcceptPlan<'_>,
+) -> bool {
+    let span = base.map_or(0.0, |b| b.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
+    let span = max_abs_diff(q, target).max(span);
+    // Checks at most PATH_POINTS configurations (coarser on very long paths).
+    let steps = ((span / PATH_STEP).ceil() as usize).clamp(1, PATH_POINTS + 1);
+    let mut point = q.to_vec();
+    (1..steps).all(|k| {
+        let s = k as f64 / steps as f64;
+        for ((p, a), b) in point.iter_mut().zip(q).zip(target) {
+            *p = a + s * (b - a);
+        }
+        accept(&point, base.map(|b| b.map(|v| v * s)))
+    })
+}
+
 /// Over [`IK_STARTS`] starts of `once` (the first seeded with `q`, the others with an
-/// empty seed: random), the solution with the smallest `distance`.
+/// empty seed: random), the accepted solution (`parts`: its arm and whole-body base
+/// displacement) nearest to `q` and the base where it is (max-norm) among those whose
+/// straight path is clear ([`path_clear`]); the nearest accepted one when no path is
+/// clear (the dampers then hold the arm where the path is blocked, and the plan is
+/// dropped as blocked). Solutions near a `blocked` plan are skipped.
 fn nearest_of_starts<T>(
     q: &[f64],
     mut once: impl FnMut(&[f64]) -> Option<T>,
-    distance: impl Fn(&T) -> f64,
+    parts: impl Fn(&T) -> (&[f64], Option<[f64; 3]>),
+    blocked: &[Vec<f64>],
+    accept: &mut AcceptPlan<'_>,
 ) -> Option<T> {
-    let mut best: Option<(f64, T)> = None;
+    let mut found: Vec<(f64, T)> = Vec::new();
     for start in 0..IK_STARTS {
         let seed = if start == 0 { q } else { &[] };
-        if let Some(sol) = once(seed) {
-            let d = distance(&sol);
-            if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
-                best = Some((d, sol));
-            }
+        let Some(sol) = once(seed) else { continue };
+        let (arm, base) = parts(&sol);
+        if is_blocked(blocked, arm) || !accept(arm, base) {
+            continue;
         }
+        let base_span = base.map_or(0.0, |b| b.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
+        found.push((max_abs_diff(arm, q).max(base_span), sol));
     }
-    best.map(|(_, s)| s)
+    found.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let k = found
+        .iter()
+        .position(|(_, sol)| {
+            let (arm, base) = parts(sol);
+            path_clear(q, arm, base, accept)
+        })
+        .unwrap_or(0);
+    (k < found.len()).then(|| found.swap_remove(k).1)
 }
