@@ -10,11 +10,29 @@
 //!
 //! (`ξ` = `collision_damper_gain`, m/s: the approach speed allowed at `d_detect`, falling
 //! linearly to 0 at `d_safe`). `v = 0` always satisfies it, so the rows never make the
-//! program infeasible; inside `d_safe` the pair may not get closer. The rows live in a
+//! program infeasible; inside `d_safe` the pair may not get closer.
+//!
+//! With acceleration limits ([`DamperRows::with_acceleration_limits`]) the allowed
+//! approach speed is also capped by a braking curve, so that the acceleration box can
+//! always follow the row down to 0 at `d_safe`:
+//!
+//! ```text
+//!   rowᵀ v ≥ −min(ξ · max(d − d_safe, 0) / (d_detect − d_safe), √(2·a_row·(d − d_safe)))
+//! ```
+//!
+//! (in the discrete form of the joint-limit braking curve, `src/control/bounds.rs`), drawn for
+//! `a_row = BRAKING_FRACTION · Σ_i |row_i|·a_i`: the fastest the box `|v − v_prev| ≤ aΔt`
+//! can change this pair's distance rate, halved. The linear profile alone asks for a
+//! deceleration of `(ξ/(d_detect − d_safe))²·(d − d_safe)` — up to 0.9 m/s² with the
+//! defaults — which a pair moved by a few short links (the gripper and the forearm:
+//! three wrist joints, 0.1 m levers, ~0.6 m/s²) cannot give within the limits; the other
+//! half of the box is left for the row itself changing from tick to tick (the witness
+//! points move, the links turn). The rows live in a
 //! buffer of fixed capacity ([`DamperRows`]); when more pairs are close than it holds, the
 //! nearest are kept and the rest counted as dropped.
 
 use super::ControlParams;
+use super::bounds::{BRAKING_FRACTION, VariableBounds, braking_speed};
 
 /// The damper rows of one tick, pre-allocated (`capacity × nv` coefficients).
 #[derive(Debug, Clone)]
@@ -28,13 +46,36 @@ pub struct DamperRows {
     distance: Vec<f64>,
     /// Caller's tag of each row's pair (e.g. an index into its pair list).
     tag: Vec<usize>,
+    /// Acceleration limit (per s²) of each decision velocity (`+∞`: none).
+    acceleration_limits: Vec<f64>,
+    /// The rows pushed since the last [`Self::clear`] (not carried over), before it:
+    /// coefficients and distances, `prev_len` of them.
+    prev_coeffs: Vec<f64>,
+    prev_distance: Vec<f64>,
+    prev_len: usize,
     len: usize,
     dropped: usize,
 }
 
+/// A row yields to the acceleration limits only as far as braking at the full limits
+/// still stops the pair this fraction of `collision_safety_distance` apart.
+const YIELD_STOP_FRACTION: f64 = 0.5;
+
+/// Tag of a row carried over from the last tick ([`DamperRows::carry_over`]).
+pub const CARRIED_OVER: usize = usize::MAX;
+
 impl DamperRows {
-    /// Room for `capacity` rows over `nv` decision velocities.
+    /// Room for `capacity` rows over `nv` decision velocities (no acceleration limits:
+    /// the linear damper profile alone).
     pub fn new(nv: usize, capacity: usize) -> Self {
+        Self::with_acceleration_limits(capacity, &vec![f64::INFINITY; nv])
+    }
+
+    /// Room for `capacity` rows over the decision velocities whose acceleration limits
+    /// (per s², `+∞` for none) are `acceleration_limits`: the allowed approach speed is
+    /// capped by the braking curve of the module docs.
+    pub fn with_acceleration_limits(capacity: usize, acceleration_limits: &[f64]) -> Self {
+        let nv = acceleration_limits.len();
         Self {
             nv,
             capacity,
@@ -42,21 +83,76 @@ impl DamperRows {
             allowed: vec![0.0; capacity],
             distance: vec![0.0; capacity],
             tag: vec![0; capacity],
+            acceleration_limits: acceleration_limits.to_vec(),
+            prev_coeffs: vec![0.0; nv * capacity],
+            prev_distance: vec![0.0; capacity],
+            prev_len: 0,
             len: 0,
             dropped: 0,
         }
     }
 
-    /// Removes every row.
+    /// Removes every row (keeping the pushed ones for [`Self::carry_over`]).
     pub fn clear(&mut self) {
+        self.prev_len = 0;
+        for k in 0..self.len {
+            if self.tag[k] == CARRIED_OVER {
+                continue;
+            }
+            let (src, dst) = (k * self.nv, self.prev_len * self.nv);
+            self.prev_coeffs[dst..dst + self.nv].copy_from_slice(&self.coeffs[src..src + self.nv]);
+            self.prev_distance[self.prev_len] = self.distance[k];
+            self.prev_len += 1;
+        }
         self.len = 0;
         self.dropped = 0;
+    }
+
+    /// Adds the rows pushed before the last [`Self::clear`] again (tag [`CARRIED_OVER`]),
+    /// each at the distance predicted for it after the command `v_prev` (decision order):
+    /// `d + Δt·rowᵀv_prev`. Between two boxes whose nearest faces are almost parallel the
+    /// witness points jump across the contact patch from tick to tick, and with them the
+    /// row (the distance rate is the least over the patch, and the rotation terms change
+    /// sign from one end to the other); a command on one tick's row then breaks the next
+    /// tick's by more than the acceleration box can correct. Keeping both ends' rows for
+    /// a tick holds the pair at both. Call after this tick's pushes (nearest kept).
+    pub fn carry_over(&mut self, params: &ControlParams, v_prev: &[f64]) {
+        if v_prev.len() != self.nv {
+            return;
+        }
+        let dt = params.dt();
+        for k in 0..self.prev_len {
+            let c = k * self.nv;
+            let rate: f64 = self.prev_coeffs[c..c + self.nv]
+                .iter()
+                .zip(v_prev)
+                .map(|(a, b)| a * b)
+                .sum();
+            let d = self.prev_distance[k] + dt * rate;
+            let row = std::mem::take(&mut self.prev_coeffs);
+            self.push(params, &row[c..c + self.nv], d, CARRIED_OVER);
+            self.prev_coeffs = row;
+        }
     }
 
     /// The allowed approach rate `ξ·max(d − d_safe, 0)/(d_detect − d_safe)` (m/s) at distance `d`.
     pub fn allowed_approach(params: &ControlParams, d: f64) -> f64 {
         let span = params.collision_detection_distance - params.collision_safety_distance;
         params.collision_damper_gain * (d - params.collision_safety_distance).max(0.0) / span
+    }
+
+    /// The allowed approach rate (m/s) of a row with coefficients `row` at distance `d`:
+    /// [`Self::allowed_approach`], capped by the braking curve of the module docs.
+    pub fn allowed_approach_braking(&self, params: &ControlParams, row: &[f64], d: f64) -> f64 {
+        let linear = Self::allowed_approach(params, d);
+        let a_row: f64 = row
+            .iter()
+            .zip(&self.acceleration_limits)
+            .filter(|(c, _)| **c != 0.0)
+            .map(|(c, a)| c.abs() * a)
+            .sum();
+        let gap = (d - params.collision_safety_distance).max(0.0);
+        linear.min(braking_speed(gap, BRAKING_FRACTION * a_row, params.dt()))
     }
 
     /// Adds the row `rowᵀ v ≥ −allowed(d)` for a pair at distance `d` (m) with distance-rate
@@ -85,10 +181,57 @@ impl DamperRows {
             }
         };
         self.coeffs[slot * self.nv..(slot + 1) * self.nv].copy_from_slice(row);
-        self.allowed[slot] = Self::allowed_approach(params, d);
+        self.allowed[slot] = self.allowed_approach_braking(params, row, d);
         self.distance[slot] = d;
         self.tag[slot] = tag;
         true
+    }
+
+    /// Lets every row yield to the acceleration limits, as the joint-limit braking curve
+    /// does: where even the slowest approach the acceleration box allows
+    /// (`max rowᵀv` over `v ∈ [l, u]`, the box of `bounds`) is faster than the row's
+    /// allowed rate, the row asks for that slowest approach instead — the pair brakes as
+    /// hard as the limits allow (the profile was drawn for `BRAKING_FRACTION` of that, so
+    /// it stops short of where the profile would have) — as far as braking at the full
+    /// limits still stops it `YIELD_STOP_FRACTION·d_safe` apart; beyond that the row
+    /// does not yield (a genuine conflict). The rows' cause is the discrete
+    /// tick: the row itself moves between ticks (the links turn, the witness points
+    /// slide), and a command on last tick's row can break this tick's by more than the
+    /// box corrects. Returns how many rows yielded. Rows can then still conflict with
+    /// each other or with a position limit: the acceleration rows' relaxation settles it
+    /// (a safety row wins, reported as an acceleration conflict).
+    pub(crate) fn yield_to(&mut self, params: &ControlParams, bounds: &[VariableBounds]) -> usize {
+        let mut yielded = 0;
+        let dt = params.dt();
+        let d_min = YIELD_STOP_FRACTION * params.collision_safety_distance;
+        for k in 0..self.len {
+            let c = &self.coeffs[k * self.nv..(k + 1) * self.nv];
+            let a_row: f64 = c
+                .iter()
+                .zip(&self.acceleration_limits)
+                .filter(|(ci, _)| **ci != 0.0)
+                .map(|(ci, a)| ci.abs() * a)
+                .sum();
+            // The fastest approach from which braking at the full limits still stops
+            // YIELD_STOP_FRACTION·d_safe apart: beyond it the row does not yield.
+            let stoppable = braking_speed((self.distance[k] - d_min).max(0.0), a_row, dt);
+            let slowest: f64 = c
+                .iter()
+                .zip(bounds)
+                .map(|(ci, b)| {
+                    let (l, u) = b.accel.map_or((b.lo, b.hi), |(l, u, _)| (l, u));
+                    (ci * l).max(ci * u)
+                })
+                .sum();
+            if slowest < -self.allowed[k] {
+                let allowed = (-slowest).min(stoppable);
+                if allowed > self.allowed[k] {
+                    self.allowed[k] = allowed;
+                    yielded += 1;
+                }
+            }
+        }
+        yielded
     }
 
     /// Row `k`: its coefficients and allowed approach rate, if present.

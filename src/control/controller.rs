@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion};
 
-use super::bounds::{VariableBounds, compute_bounds};
+use super::bounds::{VariableBounds, acceleration_limit, compute_bounds};
 use super::collision_rows::DamperRows;
 use super::pose_error::{is_valid_pose, pose_error};
 use super::posture::PosturePlanner;
@@ -207,7 +207,12 @@ impl Controller {
         let mut c = Self {
             v_prev: vec![0.0; nv],
             bounds: vec![VariableBounds::default(); nv],
-            dampers: DamperRows::new(nv, n_dampers),
+            dampers: DamperRows::with_acceleration_limits(
+                n_dampers,
+                &(0..nv)
+                    .map(|i| acceleration_limit(&problem.layout, &params, i))
+                    .collect::<Vec<_>>(),
+            ),
             damping: params.damping,
             braking: false,
             collision,
@@ -358,6 +363,7 @@ impl Controller {
         self.out.acceleration_relaxation = 0.0;
         self.out.collision_rows = 0;
         self.out.collision_rows_dropped = 0;
+        self.out.collision_rows_yielded = 0;
         self.out.limiting_pair = None;
         if q.len() != n {
             return TickStatus::WrongInputLength {
@@ -561,6 +567,7 @@ impl Controller {
                 }
                 self.dampers.push(&self.params, row, p.distance, k);
             }
+            self.dampers.carry_over(&self.params, &self.v_prev);
         }
         compute_bounds(
             &self.problem.layout,
@@ -572,6 +579,7 @@ impl Controller {
             &mut self.bounds,
         );
         self.out.acceleration_conflict = self.bounds.iter().any(|b| b.conflict);
+        self.out.collision_rows_yielded = self.dampers.yield_to(&self.params, &self.bounds);
         self.out.collision_rows = self.dampers.len();
         self.out.collision_rows_dropped = self.dampers.dropped();
         let data = TickData {

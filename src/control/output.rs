@@ -159,6 +159,9 @@ pub struct TickOutput {
     pub collision_rows: usize,
     /// Pairs within the detection distance beyond the row capacity (nearest kept).
     pub collision_rows_dropped: usize,
+    /// Damper rows whose allowed approach rate yielded to the acceleration limits (the
+    /// pair brakes as hard as they allow, see [`super::DamperRows`]).
+    pub collision_rows_yielded: usize,
     /// The smallest distance (m) of a pair within the detection distance (`+∞`: none).
     pub closest_distance: f64,
     /// That pair ([`super::Controller::pair_names`] names it).
