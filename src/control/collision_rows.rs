@@ -10,7 +10,9 @@
 //!
 //! (`ξ` = `collision_damper_gain`, m/s: the approach speed allowed at `d_detect`, falling
 //! linearly to 0 at `d_safe`). `v = 0` always satisfies it, so the rows never make the
-//! program infeasible; inside `d_safe` the pair may not get closer.
+//! program infeasible; inside `d_safe` the pair may not get closer — and is pushed apart
+//! at `ξ·(d_safe − d)/(d_detect − d_safe)` as far as the acceleration box allows
+//! (`DamperRows::yield_to`, so the box always holds a command satisfying each row).
 //!
 //! With acceleration limits ([`DamperRows::with_acceleration_limits`]) the allowed
 //! approach speed is also capped by a braking curve, so that the acceleration box can
@@ -40,7 +42,8 @@ pub struct DamperRows {
     nv: usize,
     capacity: usize,
     coeffs: Vec<f64>,
-    /// Allowed approach rate (m/s, ≥ 0) of each row.
+    /// Allowed approach rate (m/s; ≥ 0, but < 0 — a separation asked for — inside
+    /// `d_safe` after [`Self::yield_to`]) of each row.
     allowed: Vec<f64>,
     /// Distance (m) of each row's pair.
     distance: Vec<f64>,
@@ -163,19 +166,36 @@ impl DamperRows {
         if d.is_nan() || d >= params.collision_detection_distance || row.len() != self.nv {
             return false;
         }
+        // A pair no decision velocity moves (the base and the floor in arm mode): no
+        // command changes its distance, and its row would only take a slot.
+        if row.iter().all(|c| c.abs() < 1e-12) {
+            return false;
+        }
+        let carried = tag == CARRIED_OVER;
         let slot = if self.len < self.capacity {
             self.len += 1;
             self.len - 1
         } else {
-            let farthest =
-                (0..self.len).max_by(|&a, &b| self.distance[a].total_cmp(&self.distance[b]));
-            match farthest {
-                Some(k) if self.distance[k] > d => {
-                    self.dropped += 1;
+            // A row carried over gives way first (this tick's rows are the ones that
+            // count), and only to another one carried over; then the farthest row.
+            let victim = (0..self.len)
+                .filter(|&k| !carried || self.tag[k] == CARRIED_OVER)
+                .max_by(|&a, &b| {
+                    let key = |k: usize| (self.tag[k] == CARRIED_OVER, self.distance[k]);
+                    let (ca, da) = key(a);
+                    let (cb, db) = key(b);
+                    ca.cmp(&cb).then(da.total_cmp(&db))
+                });
+            let evictable = |k: usize| {
+                (self.tag[k] == CARRIED_OVER && !carried) || self.distance[k] > d
+            };
+            match victim {
+                Some(k) if evictable(k) => {
+                    self.dropped += usize::from(!carried && self.tag[k] != CARRIED_OVER);
                     k
                 }
                 _ => {
-                    self.dropped += 1;
+                    self.dropped += usize::from(!carried);
                     return false;
                 }
             }
@@ -229,6 +249,16 @@ impl DamperRows {
                     self.allowed[k] = allowed;
                     yielded += 1;
                 }
+            } else if self.distance[k] < params.collision_safety_distance && slowest > 0.0 {
+                // Inside d_safe the pair is pushed apart along the damper's slope, as
+                // fast as the acceleration box allows: "not closer" alone lets the
+                // second-order terms (a turning link, a command that chatters between
+                // two rows) creep it toward contact.
+                let span = params.collision_detection_distance - params.collision_safety_distance;
+                let repel = params.collision_damper_gain
+                    * (params.collision_safety_distance - self.distance[k])
+                    / span;
+                self.allowed[k] = -repel.min(slowest);
             }
         }
         yielded
