@@ -47,6 +47,11 @@ pub struct DamperRows {
     allowed: Vec<f64>,
     /// Distance (m) of each row's pair.
     distance: Vec<f64>,
+    /// Rank of each row for the capacity (smaller kept): the distance the pair would
+    /// have after [`URGENCY_HORIZON`] at the reference command's approach rate.
+    rank: Vec<f64>,
+    /// The command the ranks are taken at (decision order; the last command).
+    reference: Vec<f64>,
     /// Caller's tag of each row's pair (e.g. an index into its pair list).
     tag: Vec<usize>,
     /// Acceleration limit (per s²) of each decision velocity (`+∞`: none).
@@ -63,6 +68,9 @@ pub struct DamperRows {
 /// A row yields to the acceleration limits only as far as braking at the full limits
 /// still stops the pair this fraction of `collision_safety_distance` apart.
 const YIELD_STOP_FRACTION: f64 = 0.5;
+
+/// Lookahead (s) of the rows' rank for the capacity: 5 ticks at 20 Hz.
+const URGENCY_HORIZON: f64 = 0.25;
 
 /// Tag of a row carried over from the last tick ([`DamperRows::carry_over`]).
 pub const CARRIED_OVER: usize = usize::MAX;
@@ -85,6 +93,8 @@ impl DamperRows {
             coeffs: vec![0.0; nv * capacity],
             allowed: vec![0.0; capacity],
             distance: vec![0.0; capacity],
+            rank: vec![0.0; capacity],
+            reference: vec![0.0; nv],
             tag: vec![0; capacity],
             acceleration_limits: acceleration_limits.to_vec(),
             prev_coeffs: vec![0.0; nv * capacity],
@@ -92,6 +102,19 @@ impl DamperRows {
             prev_len: 0,
             len: 0,
             dropped: 0,
+        }
+    }
+
+    /// Removes every row (keeping the pushed ones for [`Self::carry_over`]), ranking the
+    /// rows pushed next at the command `reference` (decision order): when more pairs are
+    /// close than the capacity holds, a far pair approaching fast is kept before a near
+    /// one at rest. A wrong length ranks by distance alone.
+    pub fn clear_at(&mut self, reference: &[f64]) {
+        self.clear();
+        if reference.len() == self.nv {
+            self.reference.copy_from_slice(reference);
+        } else {
+            self.reference.iter_mut().for_each(|v| *v = 0.0);
         }
     }
 
@@ -159,8 +182,10 @@ impl DamperRows {
     }
 
     /// Adds the row `rowᵀ v ≥ −allowed(d)` for a pair at distance `d` (m) with distance-rate
-    /// coefficients `row` (nv entries). When the buffer is full the farthest row is
-    /// replaced if `d` is nearer (else this one is dropped). Pairs at or beyond
+    /// coefficients `row` (nv entries). When the buffer is full a row carried over is
+    /// replaced, else the one of the worst rank ([`Self::clear_at`]; the distance when
+    /// no reference command was given) if this one ranks better (else this one is
+    /// dropped). Pairs at or beyond
     /// `collision_detection_distance` are ignored. Returns whether the row was kept.
     pub fn push(&mut self, params: &ControlParams, row: &[f64], d: f64, tag: usize) -> bool {
         if d.is_nan() || d >= params.collision_detection_distance || row.len() != self.nv {
@@ -172,6 +197,8 @@ impl DamperRows {
             return false;
         }
         let carried = tag == CARRIED_OVER;
+        let rate: f64 = row.iter().zip(&self.reference).map(|(a, b)| a * b).sum();
+        let rank = d + URGENCY_HORIZON * rate.min(0.0);
         let slot = if self.len < self.capacity {
             self.len += 1;
             self.len - 1
@@ -181,13 +208,13 @@ impl DamperRows {
             let victim = (0..self.len)
                 .filter(|&k| !carried || self.tag[k] == CARRIED_OVER)
                 .max_by(|&a, &b| {
-                    let key = |k: usize| (self.tag[k] == CARRIED_OVER, self.distance[k]);
+                    let key = |k: usize| (self.tag[k] == CARRIED_OVER, self.rank[k]);
                     let (ca, da) = key(a);
                     let (cb, db) = key(b);
                     ca.cmp(&cb).then(da.total_cmp(&db))
                 });
             let evictable = |k: usize| {
-                (self.tag[k] == CARRIED_OVER && !carried) || self.distance[k] > d
+                (self.tag[k] == CARRIED_OVER && !carried) || self.rank[k] > rank
             };
             match victim {
                 Some(k) if evictable(k) => {
@@ -203,6 +230,7 @@ impl DamperRows {
         self.coeffs[slot * self.nv..(slot + 1) * self.nv].copy_from_slice(row);
         self.allowed[slot] = self.allowed_approach_braking(params, row, d);
         self.distance[slot] = d;
+        self.rank[slot] = rank;
         self.tag[slot] = tag;
         true
     }

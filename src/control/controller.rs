@@ -543,7 +543,7 @@ impl Controller {
         } else {
             None
         };
-        self.dampers.clear();
+        self.dampers.clear_at(&self.v_prev);
         self.out.closest_distance = f64::INFINITY;
         self.out.closest_pair = None;
         if let Some(c) = self.collision.as_mut() {
