@@ -87,7 +87,10 @@ pub(crate) fn braking_speed(distance: f64, a: f64, dt: f64) -> f64 {
 /// Fills `out[i]` for every decision variable.
 ///
 /// * `q`: joint positions; `v_prev`: the last command in decision order;
-/// * `base_locked`: the base is to come to rest (an arm-only IK plan is followed).
+/// * `base_locked`: the base is to come to rest (an arm-only IK plan is followed);
+/// * `joint_speed_cap`: a further bound (rad/s or m/s) on every arm joint's speed (an IK
+///   plan is followed), yielding to `v_prev ∓ aΔt` as the braking curve does.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn compute_bounds(
     layout: &Layout,
     params: &ControlParams,
@@ -95,12 +98,19 @@ pub(crate) fn compute_bounds(
     q: &[f64],
     v_prev: &[f64],
     base_locked: bool,
+    joint_speed_cap: Option<f64>,
     out: &mut [VariableBounds],
 ) {
     let dt = params.dt();
     for (i, b) in out.iter_mut().enumerate().take(layout.nv) {
         let a = acceleration_limit(layout, params, i);
         let (mut lo, mut hi) = nominal_bounds(layout, params, i);
+        if let (Some(cap), true) = (joint_speed_cap, i < layout.n) {
+            // A joint faster than the cap slows to it within the acceleration limit.
+            let c = a * dt;
+            hi = hi.min(cap.max(v_prev[i] - c)).max(0.0);
+            lo = lo.max((-cap).min(v_prev[i] + c)).min(0.0);
+        }
         if i < layout.n {
             let l = limits[i];
             // The next position stays at least LIMIT_CLEARANCE inside the limits; a joint

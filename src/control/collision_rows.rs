@@ -213,9 +213,8 @@ impl DamperRows {
                     let (cb, db) = key(b);
                     ca.cmp(&cb).then(da.total_cmp(&db))
                 });
-            let evictable = |k: usize| {
-                (self.tag[k] == CARRIED_OVER && !carried) || self.rank[k] > rank
-            };
+            let evictable =
+                |k: usize| (self.tag[k] == CARRIED_OVER && !carried) || self.rank[k] > rank;
             match victim {
                 Some(k) if evictable(k) => {
                     self.dropped += usize::from(!carried && self.tag[k] != CARRIED_OVER);
@@ -290,6 +289,11 @@ impl DamperRows {
             }
         }
         yielded
+    }
+
+    /// Whether some row involves decision velocity `i` (a coefficient above 1e-9 m).
+    pub(crate) fn involves(&self, i: usize) -> bool {
+        i < self.nv && (0..self.len).any(|k| self.coeffs[k * self.nv + i].abs() > 1e-9)
     }
 
     /// Row `k`: its coefficients and allowed approach rate, if present.

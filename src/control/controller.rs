@@ -91,6 +91,9 @@ const BRAKING_DAMPING: f64 = 1.0;
 /// box allows is set to it: the solver's tolerance, not motion.
 const BRAKING_SNAP: f64 = 1e-3;
 
+/// The arm joints' speed bound (rad/s or m/s) while an IK plan is followed.
+const PLAN_JOINT_SPEED: f64 = 0.75;
+
 /// What a tick tracks.
 #[derive(Debug, Clone, Copy)]
 enum Target<'a> {
@@ -246,6 +249,7 @@ impl Controller {
             &q0,
             &c.v_prev,
             false,
+            None,
             &mut c.bounds,
         );
         let data = TickData {
@@ -538,6 +542,10 @@ impl Controller {
         // An arm-only plan reaches the goal with the arm alone: the base comes to rest
         // meanwhile; a whole-body plan pulls the base toward its planned pose.
         let base_locked = posing && self.planner.locks_base();
+        // An IK plan's pull (weight ik_posture_weight) would drive every joint at its
+        // velocity bound, bringing links at the body or the scene faster than the
+        // dampers brake within the acceleration limits.
+        let plan_speed = (posing && self.planner.holds_plan()).then_some(PLAN_JOINT_SPEED);
         let base_target = if posing {
             self.planner.base_target()
         } else {
@@ -576,6 +584,7 @@ impl Controller {
             q,
             &self.v_prev,
             base_locked,
+            plan_speed,
             &mut self.bounds,
         );
         self.out.acceleration_conflict = self.bounds.iter().any(|b| b.conflict);
@@ -638,6 +647,10 @@ impl Controller {
         self.out.acceleration_relaxation = relax;
         self.out.acceleration_conflict |= relax > 0.0;
         // Copy out, clamped to the bounds (they hold at the solution up to the tolerance).
+        // The relaxation is one variable for every acceleration row; only variables a
+        // damper row involves may use it (the others keep their acceleration limits:
+        // e.g. the base while the arm brakes against its own body).
+        let relax_of = |i: usize| if self.dampers.involves(i) { relax } else { 0.0 };
         for (i, (out, xi)) in self
             .out
             .joint_velocities
@@ -645,12 +658,12 @@ impl Controller {
             .zip(&x[..n])
             .enumerate()
         {
-            *out = self.bounds[i].clamp(*xi, relax);
+            *out = self.bounds[i].clamp(*xi, relax_of(i));
         }
         self.out.base_velocity = [0.0; 3];
         for (k, var) in layout.base_vars.iter().enumerate() {
             if let Some(var) = var {
-                self.out.base_velocity[k] = self.bounds[*var].clamp(x[*var], relax);
+                self.out.base_velocity[k] = self.bounds[*var].clamp(x[*var], relax_of(*var));
             }
         }
         if self.braking {

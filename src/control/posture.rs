@@ -112,6 +112,11 @@ impl PosturePlanner {
         self.target.is_some() && self.goal_t_base.is_none()
     }
 
+    /// Whether an IK plan (arm-only or whole-body) is held.
+    pub(crate) fn holds_plan(&self) -> bool {
+        self.target.is_some()
+    }
+
     /// With a whole-body plan: the base displacement `[x, y, θ]` (m, m, rad; current
     /// base frame) still to go, weighted like the arm's target.
     pub(crate) fn base_target(&self) -> Option<[f64; 3]> {
@@ -276,7 +281,9 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
 
 /// Whether `target` is within `2·ARRIVED` of a plan found blocked.
 fn is_blocked(blocked: &[Vec<f64>], target: &[f64]) -> bool {
-    blocked.iter().any(|b| max_abs_diff(b, target) < 2.0 * ARRIVED)
+    blocked
+        .iter()
+        .any(|b| max_abs_diff(b, target) < 2.0 * ARRIVED)
 }
 
 /// Whether the straight path from `q` to `target` (and, for a whole-body plan, the base

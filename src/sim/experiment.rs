@@ -19,8 +19,8 @@ use super::scenario::{OrientationSpec, Scenario};
 use super::trial::{FailureCause, TrialResult, TrialSpec, run_trial_with_collision};
 use crate::control::{ControlConfig, ControlError, ControlParams, Mode};
 use crate::kinematics::{
-    ChainWorkspace, CollisionWorkspace, IkSettings, IkSolver, PairKind,
-    compute_forward_kinematics, compute_joint_frames,
+    ChainWorkspace, CollisionWorkspace, IkSettings, IkSolver, PairKind, compute_forward_kinematics,
+    compute_joint_frames,
 };
 use crate::model::{BaseKind, Chain, CollisionModel, ModelError, Obstacle, RobotConfig};
 
