@@ -156,14 +156,14 @@ fn small_seeded_runs_reach_the_paper_scenarios_goals() {
         10,
         1,
     );
-    // Minimum successes per scenario out of 10. Since self-collision avoidance the arm
-    // stops at 2 cm from its own body where the greedy tracking term would pass through
-    // it (local minima; issue #11 is open to win them back): measured 7, 4, 8, 10 on
-    // this seed; one failure of slack each. No trial may touch anything.
+    // Minimum successes per scenario out of 10. With self-collision avoidance, goals
+    // drawn reachable without contact and the IK posture planner pulling around the
+    // body: measured 10, 10, 10, 10 on this seed; one failure of slack each. No trial may
+    // touch anything.
     let minimum = [
-        ("arm-random", 6),
-        ("arm-realistic", 3),
-        ("base-front", 7),
+        ("arm-random", 9),
+        ("arm-realistic", 9),
+        ("base-front", 9),
         ("base-side", 9),
     ];
     for o in &outcomes {
@@ -204,4 +204,25 @@ fn small_seeded_runs_reach_the_paper_scenarios_goals() {
         real[1].summary.successes,
         real[0].summary.successes
     );
+}
+
+#[test]
+fn commands_near_the_body_stay_within_the_acceleration_limits() {
+    // Judged by the simulator's own meter on the applied commands (not the controller's
+    // flags): the arm folds away from pregrasp past its own body, the base drives up to a
+    // table. Measured 1.00 (a ratio of 1 is a joint accelerating at its limit) and no
+    // conflict on every trial of both scenarios with seed 1; the damper rows keep within
+    // the limits by design (braking-capped, carried over, yielding to the box).
+    let outcomes = run(&["arm-realistic", "table-base-on"], 10, 1);
+    for o in &outcomes {
+        let s = &o.summary;
+        assert!(
+            s.max_acceleration_ratio <= 1.0 + 1e-6,
+            "{}: ratio {}",
+            s.name,
+            s.max_acceleration_ratio
+        );
+        assert_eq!(s.acceleration_conflicts, 0, "{}", s.name);
+        assert_eq!(s.collisions, 0, "{}: contacts", s.name);
+    }
 }

@@ -72,6 +72,17 @@ const YIELD_STOP_FRACTION: f64 = 0.5;
 /// Lookahead (s) of the rows' rank for the capacity: 5 ticks at 20 Hz.
 const URGENCY_HORIZON: f64 = 0.25;
 
+/// The fastest (m/s²) the acceleration limits `a` (per decision velocity) let a pair's
+/// distance rate `rowᵀv` change: `Σ_i |row_i|·a_i` (`+∞` when an unlimited velocity
+/// moves the pair).
+fn deceleration_capacity(row: &[f64], a: &[f64]) -> f64 {
+    row.iter()
+        .zip(a)
+        .filter(|(c, _)| **c != 0.0)
+        .map(|(c, a)| c.abs() * a)
+        .sum()
+}
+
 /// Tag of a row carried over from the last tick ([`DamperRows::carry_over`]).
 pub const CARRIED_OVER: usize = usize::MAX;
 
@@ -171,12 +182,7 @@ impl DamperRows {
     /// [`Self::allowed_approach`], capped by the braking curve of the module docs.
     pub fn allowed_approach_braking(&self, params: &ControlParams, row: &[f64], d: f64) -> f64 {
         let linear = Self::allowed_approach(params, d);
-        let a_row: f64 = row
-            .iter()
-            .zip(&self.acceleration_limits)
-            .filter(|(c, _)| **c != 0.0)
-            .map(|(c, a)| c.abs() * a)
-            .sum();
+        let a_row = deceleration_capacity(row, &self.acceleration_limits);
         let gap = (d - params.collision_safety_distance).max(0.0);
         linear.min(braking_speed(gap, BRAKING_FRACTION * a_row, params.dt()))
     }
@@ -253,12 +259,7 @@ impl DamperRows {
         let d_min = YIELD_STOP_FRACTION * params.collision_safety_distance;
         for k in 0..self.len {
             let c = &self.coeffs[k * self.nv..(k + 1) * self.nv];
-            let a_row: f64 = c
-                .iter()
-                .zip(&self.acceleration_limits)
-                .filter(|(ci, _)| **ci != 0.0)
-                .map(|(ci, a)| ci.abs() * a)
-                .sum();
+            let a_row = deceleration_capacity(c, &self.acceleration_limits);
             // The fastest approach from which braking at the full limits still stops
             // YIELD_STOP_FRACTION·d_safe apart: beyond it the row does not yield.
             let stoppable = braking_speed((self.distance[k] - d_min).max(0.0), a_row, dt);
