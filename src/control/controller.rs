@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion};
 
-use super::bounds::{VariableBounds, compute_bounds};
+use super::bounds::{VariableBounds, acceleration_limit, compute_bounds};
 use super::collision_rows::DamperRows;
 use super::pose_error::{is_valid_pose, pose_error};
 use super::posture::PosturePlanner;
@@ -93,6 +93,9 @@ const BRAKING_DAMPING: f64 = 1.0;
 /// A braking command within this (rad/s or m/s) of the slowest speed its acceleration
 /// box allows is set to it: the solver's tolerance, not motion.
 const BRAKING_SNAP: f64 = 1e-3;
+
+/// The arm joints' speed bound (rad/s or m/s) while an IK plan is followed.
+const PLAN_JOINT_SPEED: f64 = 0.75;
 
 /// What a tick tracks.
 #[derive(Debug, Clone, Copy)]
@@ -210,7 +213,12 @@ impl Controller {
         let mut c = Self {
             v_prev: vec![0.0; nv],
             bounds: vec![VariableBounds::default(); nv],
-            dampers: DamperRows::new(nv, n_dampers),
+            dampers: DamperRows::with_acceleration_limits(
+                n_dampers,
+                &(0..nv)
+                    .map(|i| acceleration_limit(&problem.layout, &params, i))
+                    .collect::<Vec<_>>(),
+            ),
             damping: params.damping,
             braking: false,
             tracking_scale: 1.0,
@@ -245,6 +253,7 @@ impl Controller {
             &q0,
             &c.v_prev,
             false,
+            None,
             &mut c.bounds,
         );
         let data = TickData {
@@ -363,6 +372,7 @@ impl Controller {
         self.out.acceleration_relaxation = 0.0;
         self.out.collision_rows = 0;
         self.out.collision_rows_dropped = 0;
+        self.out.collision_rows_yielded = 0;
         self.out.limiting_pair = None;
         if q.len() != n {
             return TickStatus::WrongInputLength {
@@ -464,9 +474,16 @@ impl Controller {
                         .as_mut()
                         .is_none_or(|c| c.clears(arm, base, d_safe, self_collision))
                 };
-                let (target, weight) =
-                    self.planner
-                        .update(&self.params, q, goal, (pos_norm, angle), &mut accept);
+                // The last command moved the base (the goal is seen from there now).
+                let base_step = self.out.base_velocity.map(|v| v * dt);
+                let (target, weight) = self.planner.update(
+                    &self.params,
+                    q,
+                    goal,
+                    base_step,
+                    (pos_norm, angle),
+                    &mut accept,
+                );
                 self.posture_target.copy_from_slice(target);
                 self.posture_weight = weight;
             }
@@ -534,12 +551,16 @@ impl Controller {
         // An arm-only plan reaches the goal with the arm alone: the base comes to rest
         // meanwhile; a whole-body plan pulls the base toward its planned pose.
         let base_locked = posing && self.planner.locks_base();
+        // An IK plan's pull (weight ik_posture_weight) would drive every joint at its
+        // velocity bound, bringing links at the body or the scene faster than the
+        // dampers brake within the acceleration limits.
+        let plan_speed = (posing && self.planner.holds_plan()).then_some(PLAN_JOINT_SPEED);
         let base_target = if posing {
             self.planner.base_target()
         } else {
             None
         };
-        self.dampers.clear();
+        self.dampers.clear_at(&self.v_prev);
         self.out.closest_distance = f64::INFINITY;
         self.out.closest_pair = None;
         if let Some(c) = self.collision.as_mut() {
@@ -563,6 +584,7 @@ impl Controller {
                 }
                 self.dampers.push(&self.params, row, p.distance, k);
             }
+            self.dampers.carry_over(&self.params, &self.v_prev);
         }
         compute_bounds(
             &self.problem.layout,
@@ -571,9 +593,11 @@ impl Controller {
             q,
             &self.v_prev,
             base_locked,
+            plan_speed,
             &mut self.bounds,
         );
         self.out.acceleration_conflict = self.bounds.iter().any(|b| b.conflict);
+        self.out.collision_rows_yielded = self.dampers.yield_to(&self.params, &self.bounds);
         self.out.collision_rows = self.dampers.len();
         self.out.collision_rows_dropped = self.dampers.dropped();
         let data = TickData {
@@ -633,6 +657,10 @@ impl Controller {
         self.out.acceleration_relaxation = relax;
         self.out.acceleration_conflict |= relax > 0.0;
         // Copy out, clamped to the bounds (they hold at the solution up to the tolerance).
+        // The relaxation is one variable for every acceleration row; only variables a
+        // damper row involves may use it (the others keep their acceleration limits:
+        // e.g. the base while the arm brakes against its own body).
+        let relax_of = |i: usize| if self.dampers.involves(i) { relax } else { 0.0 };
         for (i, (out, xi)) in self
             .out
             .joint_velocities
@@ -640,12 +668,12 @@ impl Controller {
             .zip(&x[..n])
             .enumerate()
         {
-            *out = self.bounds[i].clamp(*xi, relax);
+            *out = self.bounds[i].clamp(*xi, relax_of(i));
         }
         self.out.base_velocity = [0.0; 3];
         for (k, var) in layout.base_vars.iter().enumerate() {
             if let Some(var) = var {
-                self.out.base_velocity[k] = self.bounds[*var].clamp(x[*var], relax);
+                self.out.base_velocity[k] = self.bounds[*var].clamp(x[*var], relax_of(*var));
             }
         }
         if self.braking {
