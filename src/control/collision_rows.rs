@@ -292,6 +292,20 @@ impl DamperRows {
         yielded
     }
 
+    /// Whether some row pushes its pair apart (asks for a positive distance rate).
+    pub(crate) fn pushes_apart(&self) -> bool {
+        self.allowed[..self.len].iter().any(|a| *a < 0.0)
+    }
+
+    /// Turns every push apart into a hold (`ḋ ≥ 0`): rows that rest satisfies, so that
+    /// the program is feasible whatever the bounds (see the controller's infeasibility
+    /// fallback).
+    pub(crate) fn hold_instead_of_push(&mut self) {
+        for a in &mut self.allowed[..self.len] {
+            *a = a.max(0.0);
+        }
+    }
+
     /// Whether some row involves decision velocity `i` (a coefficient above 1e-9 m).
     pub(crate) fn involves(&self, i: usize) -> bool {
         i < self.nv && (0..self.len).any(|k| self.coeffs[k * self.nv + i].abs() > 1e-9)

@@ -632,6 +632,34 @@ impl Controller {
                 self.used_fallback = true;
             }
         }
+        self.out.collision_pushes_dropped = false;
+        if status == TickStatus::Infeasible && self.dampers.pushes_apart() {
+            // Pairs inside d_safe pushed apart in directions the hard bounds cannot all
+            // give at once (e.g. a start in self-contact, a joint at its limit): hold
+            // every pair instead (approach ≤ 0, which rest always satisfies) rather
+            // than fail the tick and zero the command.
+            self.dampers.hold_instead_of_push();
+            self.out.collision_pushes_dropped = true;
+            let data = TickData {
+                jacobian: self.ext.matrix(),
+                error: &self.tracked_error,
+                q,
+                goal_xy: self.goal_xy,
+                posture: &self.posture_target,
+                posture_weight: self.posture_weight,
+                base_target,
+                bounds: &self.bounds,
+                damping: self.damping,
+                braking: self.braking,
+                tracking_scale: self.tracking_scale,
+                dampers: &self.dampers,
+            };
+            self.problem.fill(&self.limits, &self.params, &data);
+            let (s, i, t) = self.problem.solve();
+            status = s;
+            iterations += i;
+            solve_time += t;
+        }
         self.out.iterations = iterations;
         self.out.solve_time = solve_time;
         if !status.is_ok() {

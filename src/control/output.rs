@@ -162,6 +162,10 @@ pub struct TickOutput {
     /// Damper rows whose allowed approach rate yielded to the acceleration limits (the
     /// pair brakes as hard as they allow, see [`super::DamperRows`]).
     pub collision_rows_yielded: usize,
+    /// Whether this tick's pushes apart (pairs inside `d_safe`) could not all be met
+    /// within the hard bounds and were turned into holds (`ḋ ≥ 0`), so that the program
+    /// stayed feasible.
+    pub collision_pushes_dropped: bool,
     /// The smallest distance (m) of a pair within the detection distance (`+∞`: none).
     pub closest_distance: f64,
     /// That pair ([`super::Controller::pair_names`] names it).

@@ -67,8 +67,13 @@ pub struct SoakReport {
     pub acceleration_violations: u64,
     /// Of those, ticks the controller reported as a safety row's conflict.
     pub acceleration_conflicts_reported: u64,
+    /// Of those, ticks where a collision row needed the acceleration rows relaxed
+    /// (`acceleration_relaxation > 0`); the others were a position limit's braking.
+    pub acceleration_conflicts_collision: u64,
     /// Ticks whose solve failed (zero command).
     pub solver_failures: u64,
+    /// Those failures by status.
+    pub solver_failure_statuses: std::collections::BTreeMap<String, u64>,
     /// Goals reached (within tolerance, true pose).
     pub goals_reached: u64,
     /// Largest `|Δv|/(a·Δt)` seen.
@@ -88,6 +93,10 @@ pub struct SoakReport {
 /// beyond a limit the true joint is at, so a limit violation is counted only beyond it.
 pub const ENCODER_NOISE: f64 = 1e-3;
 
+/// How far (m) beyond `collision_safety_distance` the robot's bodies are apart at an
+/// episode's start.
+const START_CLEARANCE: f64 = 0.01;
+
 /// Relative slack on the velocity and acceleration checks (numerical noise of the
 /// interior-point solution).
 const SLACK: f64 = 1e-6;
@@ -100,7 +109,9 @@ struct Counts {
     bounds: u64,
     accel: u64,
     conflicts: u64,
+    collision_conflicts: u64,
     failures: u64,
+    statuses: std::collections::BTreeMap<String, u64>,
     reached: u64,
     max_ratio: f64,
 }
@@ -113,7 +124,11 @@ impl Counts {
         self.bounds += o.bounds;
         self.accel += o.accel;
         self.conflicts += o.conflicts;
+        self.collision_conflicts += o.collision_conflicts;
         self.failures += o.failures;
+        for (k, v) in o.statuses {
+            *self.statuses.entry(k).or_default() += v;
+        }
         self.reached += o.reached;
         self.max_ratio = self.max_ratio.max(o.max_ratio);
         self
@@ -178,7 +193,9 @@ pub fn soak(
         bound_violations: c.bounds,
         acceleration_violations: c.accel,
         acceleration_conflicts_reported: c.conflicts,
+        acceleration_conflicts_collision: c.collision_conflicts,
         solver_failures: c.failures,
+        solver_failure_statuses: c.statuses,
         goals_reached: c.reached,
         max_acceleration_ratio: c.max_ratio,
         peak_rss_bytes: memory("VmHWM:"),
@@ -235,15 +252,32 @@ fn run_episode(
     let chain = &setup.chain;
     let limits = chain.position_limits();
     let n = chain.dof();
-    // Start: random in the limits, some joints exactly at one of them.
-    let q0: Vec<f64> = limits
-        .iter()
-        .map(|l| match rng.random_range(0..4) {
-            0 => l.lower,
-            1 => l.upper,
-            _ => rng.random_range(l.lower..=l.upper),
-        })
-        .collect();
+    // Start: random in the limits, some joints exactly at one of them, the robot clear
+    // of itself (a robot at rest is not in self-contact; up to 200 draws).
+    let mut draw = |rng: &mut ChaCha8Rng| -> Vec<f64> {
+        limits
+            .iter()
+            .map(|l| match rng.random_range(0..4) {
+                0 => l.lower,
+                1 => l.upper,
+                _ => rng.random_range(l.lower..=l.upper),
+            })
+            .collect()
+    };
+    let mut q0 = draw(&mut rng);
+    if let Some(model) = &setup.collision {
+        let mut ws = crate::kinematics::CollisionWorkspace::new(model, params.base_kind, 0);
+        let clear = START_CLEARANCE + params.collision_safety_distance;
+        for _ in 0..200 {
+            let ok = ws
+                .compute_clearance(model, &q0, &[])
+                .is_ok_and(|c| c.min_distance >= clear);
+            if ok {
+                break;
+            }
+            q0 = draw(&mut rng);
+        }
+    }
     let mut c = Counts::default();
     let controller = match &setup.collision {
         Some(model) => {
@@ -315,6 +349,7 @@ fn run_episode(
         let ok = out.status.is_ok();
         if !ok {
             c.failures += 1;
+            *c.statuses.entry(out.status.as_str().to_owned()).or_default() += 1;
         }
         cur[..n].copy_from_slice(&out.joint_velocities);
         cur[n..].copy_from_slice(&out.base_velocity);
@@ -342,6 +377,9 @@ fn run_episode(
                 c.accel += 1;
                 if out.acceleration_conflict {
                     c.conflicts += 1;
+                }
+                if out.acceleration_relaxation > 0.0 {
+                    c.collision_conflicts += 1;
                 }
             }
         }

@@ -256,6 +256,10 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
                 "collision_rows_dropped",
                 out.collision_rows_dropped.to_string(),
             ),
+            kv(
+                "collision_rows_yielded",
+                out.collision_rows_yielded.to_string(),
+            ),
             kv("closest_distance", out.closest_distance.to_string()),
             kv("closest_pair", report.closest_pair.clone()),
         ]);
