@@ -6,10 +6,12 @@ use std::time::Instant;
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 use whole_body_servo::sim::experiment::{
     ExperimentError, ExperimentSetup, RunOptions, ScenarioOutcome, run_experiment, select_scenarios,
 };
-use whole_body_servo::sim::plots::write_plots;
+use whole_body_servo::sim::jog::{JogResult, JogScenario, jog_scenarios, run_jog};
+use whole_body_servo::sim::plots::{write_jog_plot, write_plots};
 use whole_body_servo::sim::scenario::all_scenarios;
 
 use super::UsageError;
@@ -55,12 +57,48 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         for s in all_scenarios() {
             println!("{:28} {:4} trials  {}", s.name, s.trials, s.description);
         }
+        for s in jog_scenarios() {
+            println!(
+                "{:28} {:>4.1} s       {}",
+                s.name, s.duration, s.description
+            );
+        }
         return Ok(ExitCode::SUCCESS);
     }
     if args.trials == Some(0) {
         return Err(UsageError("--trials must be at least 1".into()).into());
     }
-    let scenarios = select_scenarios(all_scenarios(), &args.scenarios).map_err(usage)?;
+    // `jog-…` names select jog scenarios; no name (or `all`) runs both kinds.
+    let all_names = args.scenarios.is_empty() || args.scenarios.iter().any(|n| n == "all");
+    let (jog_names, goal_names): (Vec<String>, Vec<String>) = args
+        .scenarios
+        .iter()
+        .cloned()
+        .partition(|n| n.starts_with("jog-"));
+    let jogs: Vec<JogScenario> = if all_names {
+        jog_scenarios()
+    } else {
+        jog_names
+            .iter()
+            .map(|n| {
+                jog_scenarios()
+                    .into_iter()
+                    .find(|s| s.name == n)
+                    .ok_or_else(|| {
+                        let known: Vec<_> = jog_scenarios().iter().map(|s| s.name).collect();
+                        UsageError(format!(
+                            "unknown jog scenario '{n}' (known: {})",
+                            known.join(", ")
+                        ))
+                    })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let scenarios = if !all_names && goal_names.is_empty() {
+        Vec::new()
+    } else {
+        select_scenarios(all_scenarios(), &goal_names).map_err(usage)?
+    };
     let setup = ExperimentSetup::load(&args.robot, &args.config).map_err(usage)?;
     let options = RunOptions {
         trials: args.trials,
@@ -79,16 +117,28 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
     let outcomes = run_experiment(&setup, &scenarios, &options, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    print_table(&outcomes);
-    println!(
-        "{total} trials in {:.1} s wall time (seed {}, {} threads)",
-        started.elapsed().as_secs_f64(),
-        args.seed,
-        rayon::current_num_threads()
-    );
+    if !outcomes.is_empty() {
+        print_table(&outcomes);
+    }
+    let jog_results = jogs
+        .par_iter()
+        .map(|s| run_jog(&setup, s).map_err(|e| anyhow::anyhow!("{}: {e}", s.name)))
+        .collect::<anyhow::Result<Vec<JogResult>>>()?;
+    if !jog_results.is_empty() {
+        print_jog_table(&jog_results);
+    }
+    if !outcomes.is_empty() {
+        println!(
+            "{total} trials in {:.1} s wall time (seed {}, {} threads)",
+            started.elapsed().as_secs_f64(),
+            args.seed,
+            rayon::current_num_threads()
+        );
+    }
     if let Some(path) = &args.json {
         let summaries: Vec<_> = outcomes.iter().map(|o| &o.summary).collect();
-        let json = serde_json::json!({ "seed": args.seed, "scenarios": summaries });
+        let json =
+            serde_json::json!({ "seed": args.seed, "scenarios": summaries, "jog": jog_results });
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
@@ -96,7 +146,14 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     if let Some(dir) = &args.out {
-        let files = write_plots(dir, &outcomes)?;
+        let mut files = if outcomes.is_empty() {
+            Vec::new()
+        } else {
+            write_plots(dir, &outcomes)?
+        };
+        if !jog_results.is_empty() {
+            files.extend(write_jog_plot(dir, &jog_results)?);
+        }
         println!(
             "plots: {}",
             files
@@ -107,6 +164,28 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn print_jog_table(results: &[JogResult]) {
+    println!(
+        "\n{:14} {:>10} {:>9} {:>7} {:>6} {:>9} {:>9} {:>9} {:>5}",
+        "jog", "rms (m/s)", "dir (°)", "speed", "base", "base (m)", "ee (m)", "clearance", "acc"
+    );
+    for r in results {
+        println!(
+            "{:14} {:>10.4} {:>9.1} {:>7.2} {:>6} {:>9.2} {:>9.2} {:>6.1} cm {:>5.2}{}",
+            r.name,
+            r.rms_velocity_error,
+            r.mean_direction_error_deg,
+            r.speed_ratio,
+            if r.base_joined { "yes" } else { "no" },
+            r.base_travel_m,
+            r.ee_travel_m,
+            100.0 * r.min_clearance_m,
+            r.max_acceleration_ratio,
+            if r.collided { "  CONTACT" } else { "" }
+        );
+    }
 }
 
 fn print_table(outcomes: &[ScenarioOutcome]) {

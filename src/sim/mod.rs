@@ -12,6 +12,7 @@ mod error;
 pub mod experiment;
 pub mod faults;
 pub mod goal_sampling;
+pub mod jog;
 pub mod marker_tracker;
 pub mod plots;
 pub mod robot_state;

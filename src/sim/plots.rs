@@ -286,13 +286,22 @@ generic_draw!(safety(root, outcomes: &[ScenarioOutcome]) {
     };
     let panels = root.split_evenly((1, 2));
     let t_max = trial.trace.last().map_or(1.0, |s| s.t.max(0.1));
-    let clearance: Vec<(f64, f64)> = trial
-        .trace
+    let series = |pick: fn(&super::TraceSample) -> f64| -> Vec<(f64, f64)> {
+        trial
+            .trace
+            .iter()
+            .filter(|s| pick(s).is_finite())
+            .map(|s| (s.t, 100.0 * pick(s)))
+            .collect()
+    };
+    let clearance = series(|s| s.clearance);
+    let obstacles = series(|s| s.obstacle_clearance);
+    let c_max = obstacles
         .iter()
-        .filter(|s| s.clearance.is_finite())
-        .map(|s| (s.t, 100.0 * s.clearance))
-        .collect();
-    let c_max = clearance.iter().map(|(_, c)| *c).fold(5.0_f64, f64::max).min(60.0);
+        .chain(&clearance)
+        .map(|(_, c)| *c)
+        .fold(5.0_f64, f64::max)
+        .min(60.0);
     let mut chart = ChartBuilder::on(&panels[0])
         .caption(format!("{name}: smallest true distance (cm)"), ("sans-serif", 20))
         .margin(10)
@@ -300,7 +309,21 @@ generic_draw!(safety(root, outcomes: &[ScenarioOutcome]) {
         .y_label_area_size(50)
         .build_cartesian_2d(0.0..t_max, 0.0..c_max)?;
     chart.configure_mesh().x_desc("time (s)").draw()?;
-    chart.draw_series(LineSeries::new(clearance, BLUE.stroke_width(2)))?;
+    chart
+        .draw_series(LineSeries::new(obstacles, GREEN.stroke_width(2)))?
+        .label("robot – obstacles (the floor aside)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], GREEN.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(clearance, BLUE.stroke_width(2)))?
+        .label("any pair (self included)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], BLUE.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 12))
+        .draw()?;
     chart.draw_series(DashedLineSeries::new(
         [(0.0, 2.0), (t_max, 2.0)],
         5,
@@ -325,6 +348,75 @@ generic_draw!(safety(root, outcomes: &[ScenarioOutcome]) {
     ))?;
     Ok(())
 });
+
+generic_draw!(jog_figure(root, results: &[super::jog::JogResult]) {
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((1, results.len().max(1)));
+    for (panel, r) in panels.iter().zip(results) {
+        let t_max = r.trace.last().map_or(1.0, |s| s.t.max(0.1));
+        let speed = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let v_max = r
+            .trace
+            .iter()
+            .map(|s| speed(&s.commanded).max(speed(&s.achieved)))
+            .fold(0.05_f64, f64::max)
+            * 1.2;
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!("{}: speed (m/s), base {}", r.name, if r.base_joined { "joined" } else { "still" }),
+                ("sans-serif", 18),
+            )
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..t_max, 0.0..v_max)?;
+        chart.configure_mesh().x_desc("time (s)").draw()?;
+        chart
+            .draw_series(LineSeries::new(
+                r.trace.iter().map(|s| (s.t, speed(&s.commanded))),
+                RED.stroke_width(2),
+            ))?
+            .label("commanded")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], RED.stroke_width(2)));
+        chart
+            .draw_series(LineSeries::new(
+                r.trace.iter().map(|s| (s.t, speed(&s.achieved))),
+                BLUE.stroke_width(2),
+            ))?
+            .label("achieved (true end effector)")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], BLUE.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 12))
+            .draw()?;
+    }
+    Ok(())
+});
+
+/// Writes the jog figure (`jog.png` + `jog.svg`: commanded and achieved end-effector
+/// speed of each jog scenario) under `dir`; returns the files written.
+///
+/// # Errors
+/// [`PlotError`] naming the file.
+pub fn write_jog_plot(
+    dir: &Path,
+    results: &[super::jog::JogResult],
+) -> Result<Vec<PathBuf>, PlotError> {
+    std::fs::create_dir_all(dir).map_err(|e| PlotError {
+        path: dir.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    register_font().map_err(|reason| PlotError {
+        path: dir.to_path_buf(),
+        reason,
+    })?;
+    let mut files = Vec::new();
+    files.extend(both!(dir, "jog", (1500, 450), jog_figure, results));
+    Ok(files)
+}
 
 /// Writes the five figures (PNG + SVG each) under `dir`; returns the files written.
 pub fn write_plots(dir: &Path, outcomes: &[ScenarioOutcome]) -> Result<Vec<PathBuf>, PlotError> {

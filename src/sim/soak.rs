@@ -254,7 +254,7 @@ fn run_episode(
     let n = chain.dof();
     // Start: random in the limits, some joints exactly at one of them, the robot clear
     // of itself (a robot at rest is not in self-contact; up to 200 draws).
-    let mut draw = |rng: &mut ChaCha8Rng| -> Vec<f64> {
+    let draw = |rng: &mut ChaCha8Rng| -> Vec<f64> {
         limits
             .iter()
             .map(|l| match rng.random_range(0..4) {
@@ -349,7 +349,9 @@ fn run_episode(
         let ok = out.status.is_ok();
         if !ok {
             c.failures += 1;
-            *c.statuses.entry(out.status.as_str().to_owned()).or_default() += 1;
+            *c.statuses
+                .entry(out.status.as_str().to_owned())
+                .or_default() += 1;
         }
         cur[..n].copy_from_slice(&out.joint_velocities);
         cur[n..].copy_from_slice(&out.base_velocity);

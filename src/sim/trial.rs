@@ -121,6 +121,9 @@ pub struct TraceSample {
     pub ee: [f64; 3],
     /// The smallest exact distance over the checked pairs at this step (m; `+∞`: none).
     pub clearance: f64,
+    /// The same over the robot and the solid obstacles only — planes such as the floor,
+    /// which the base stands on at a constant distance, aside (m; `+∞`: none).
+    pub obstacle_clearance: f64,
     /// The largest `|Δv| / (a·Δt)` of this step's command (0 when none was applied).
     pub acceleration_ratio: f64,
 }
@@ -315,6 +318,7 @@ pub fn run_trial_with_collision(
             let _ = b.set_pose(base_t_odom * o.pose());
         }
         let mut clearance = f64::INFINITY;
+        let mut obstacle_clearance = f64::INFINITY;
         if let Some((model, ws)) = truth.as_mut() {
             for ((t, q), off) in q_true
                 .iter_mut()
@@ -327,6 +331,18 @@ pub fn run_trial_with_collision(
                 clearance = c.min_distance;
                 min_clearance = min_clearance.min(clearance);
                 collided |= c.is_colliding();
+                obstacle_clearance = ws
+                    .proximities()
+                    .iter()
+                    .filter(|p| match p.pair {
+                        crate::kinematics::PairKind::Obstacle { obstacle, .. } => !matches!(
+                            base_obstacles[obstacle].shape(),
+                            crate::model::CollisionShape::Plane
+                        ),
+                        crate::kinematics::PairKind::SelfCollision { .. } => false,
+                    })
+                    .map(|p| p.distance)
+                    .fold(f64::INFINITY, f64::min);
             }
         }
         if spec.record_trace {
@@ -338,6 +354,7 @@ pub fn run_trial_with_collision(
                 base: robot.base(),
                 ee: [ee.translation.x, ee.translation.y, ee.translation.z],
                 clearance,
+                obstacle_clearance,
                 acceleration_ratio: accel.last_ratio,
             });
         }
