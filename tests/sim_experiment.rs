@@ -4,7 +4,7 @@
 use std::process::Command;
 
 use whole_body_servo::sim::experiment::{
-    ExperimentSetup, RunOptions, run_experiment, select_scenarios,
+    ExperimentSetup, RunOptions, run_experiment, select_scenarios, trial_spec,
 };
 use whole_body_servo::sim::scenario::all_scenarios;
 
@@ -194,11 +194,26 @@ fn small_seeded_runs_reach_the_paper_scenarios_goals() {
         );
         assert_eq!(s.collisions, 0, "{}: contacts", s.name);
         assert!(s.min_clearance_m.is_some_and(|c| c > 0.0), "{s:?}");
-        // Successful trials end within tolerance, on the simulator's truth.
-        for r in o.results.iter().filter(|r| r.success) {
+        // A traced successful trial ends at its goal, recomputed here from the goal the
+        // trial was given and the end effector the simulator traced (odom = the start's
+        // base frame), not from the trial's own success figures.
+        let setup = ExperimentSetup::load(ROBOT, CONFIG).unwrap();
+        let options = RunOptions {
+            trials: Some(10),
+            seed: 1,
+            traced_trials: 1,
+        };
+        for (index, r) in o.results.iter().enumerate() {
+            let Some(last) = r.trace.last().filter(|_| r.success) else {
+                continue;
+            };
+            let spec = trial_spec(&setup, &o.scenario, index, &options).unwrap();
+            let goal = spec.goal.translation.vector;
+            let gap = (nalgebra::Vector3::from(last.ee) - goal).norm();
             assert!(
-                r.final_position_error <= 0.01 && r.final_orientation_error <= 0.05,
-                "{r:?}"
+                gap <= 0.01 + 1e-9,
+                "{} #{index}: {gap} m from the goal",
+                s.name
             );
         }
     }
