@@ -1,6 +1,7 @@
 //! tf buffer parity with Debian's tf2: seeded random trees (static and dynamic edges,
 //! several samples, pruning, repeated stamps, out-of-order insertion, two unconnected
-//! trees, names with a leading '/') and random queries (interpolation, exact stamps,
+//! trees, names with a leading '/'; not a frame moving to a second parent, which our
+//! buffer rejects on purpose) and random queries (interpolation, exact stamps,
 //! time 0, extrapolation into past and future, unknown frames) are answered by our
 //! `TfBuffer` and by `tf2.BufferCore` (via `tests/tf2_reference.py`, run with Debian's
 //! `/usr/bin/python3`); the answers must agree (≤ 1e-9 on transforms, equal stamps,
@@ -104,10 +105,13 @@ fn generate(rng: &mut ChaCha8Rng) -> Generated {
             .collect();
         edge_stamps.sort_unstable();
         edge_stamps.dedup();
-        // Sometimes the frame moves to another parent half way (tf2 stores the parent per
-        // sample); any lower-numbered frame of the same tree cannot be a descendant.
-        let moved_parent = (edge_stamps.len() >= 2 && rng.random_bool(0.2))
+        // tf2 lets a frame move to another parent half way (it stores the parent per
+        // sample); our buffer rejects a second parent on purpose (two publishers that
+        // disagree about the tree, issue #14; `TfInsertError::Reparent`), so that case
+        // is drawn (the random stream stays as it was) but not generated.
+        let _moved_parent = (edge_stamps.len() >= 2 && rng.random_bool(0.2))
             .then(|| frames[rng.random_range(lowest..child)].clone());
+        let moved_parent: Option<String> = None;
         let half = edge_stamps.len() / 2;
         for (k, &stamp) in edge_stamps.iter().enumerate() {
             q = nearby_quaternion(rng, q);

@@ -119,6 +119,19 @@ pub(crate) fn check(kind: &str, data: &[u8]) -> Result<(), String> {
                 })
             })?;
         }
+        "visualization_msgs/MarkerArray" => w.array(154, "markers", |w| {
+            w.header()?;
+            w.string("ns")?;
+            // id, type, action; pose; scale; color; lifetime; frame_locked
+            w.skip(12 + 56 + 24 + 16 + 8 + 1, "id..frame_locked")?;
+            let points = w.count(24, "points")?;
+            w.skip(24 * points, "points")?;
+            let colors = w.count(16, "colors")?;
+            w.skip(16 * colors, "colors")?;
+            w.string("text")?;
+            w.string("mesh_resource")?;
+            w.skip(1, "mesh_use_embedded_materials")
+        })?,
         other => return Err(format!("no layout check for message type {other}")),
     }
     match w.left() {

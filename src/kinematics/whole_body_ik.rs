@@ -23,9 +23,9 @@ pub enum BaseMotion {
     /// Translation along the base's `x` axis only (a differential base that keeps its
     /// heading).
     Forward,
-    /// A turn in place by `θ`, then a straight drive of `d` along the new heading: the
-    /// pose `(d cos θ, d sin θ, θ)` (a differential base reaching a goal beside or
-    /// behind it).
+    /// A turn in place by `θ`, then a straight drive of `d ≥ 0` along the new heading:
+    /// the pose `(d cos θ, d sin θ, θ)` (a differential base reaching a goal beside or
+    /// behind it, facing where it drives).
     TurnDrive,
 }
 
@@ -249,7 +249,9 @@ impl WholeBodyIk {
                     self.base[0] += scale * dv[n];
                 }
                 BaseMotion::TurnDrive => {
-                    self.turn_drive[0] += scale * dv[n];
+                    // Forward only: the base faces where it drives (the camera, the
+                    // heading barrier), never reversing toward a goal behind it.
+                    self.turn_drive[0] = (self.turn_drive[0] + scale * dv[n]).max(0.0);
                     self.turn_drive[1] += scale * dv[n + 1];
                     let [d, theta] = self.turn_drive;
                     self.base = [d * theta.cos(), d * theta.sin(), theta];

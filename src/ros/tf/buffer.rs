@@ -137,8 +137,10 @@ impl TfBuffer {
     ///
     /// # Errors
     /// [`TfInsertError`] for an empty or equal frame name, NaN, a quaternion that is not
-    /// normalised, a repeated or too old stamp, or a frame already stored as static; the
-    /// buffer is then unchanged.
+    /// normalised, a repeated or too old stamp, a frame already stored as static, a
+    /// frame that already has another parent (unlike tf2, which stores a parent per
+    /// sample: two publishers that disagree about the tree are refused) or a transform
+    /// that would close a loop; the buffer is then unchanged.
     pub fn insert_dynamic(
         &mut self,
         parent: &str,
