@@ -230,11 +230,24 @@ fn small_seeded_runs_reach_the_paper_scenarios_goals() {
 #[test]
 fn commands_near_the_body_stay_within_the_acceleration_limits() {
     // Judged by the simulator's own meter on the applied commands (not the controller's
-    // flags): the arm folds away from pregrasp past its own body, the base drives up to a
-    // table. Measured 1.00 (a ratio of 1 is a joint accelerating at its limit) and no
-    // conflict on every trial of both scenarios with seed 1; the damper rows keep within
-    // the limits by design (braking-capped, carried over, yielding to the box).
-    let outcomes = run(&["arm-realistic", "table-base-on"], 10, 1);
+    // flags): the arm folds away from pregrasp past its own body, swings between random
+    // goals and reaches over, onto and beside a table, the base drives up to the table
+    // and turns to goals at the side. Measured 1.00 (a ratio of 1 is a joint accelerating
+    // at its limit) and no conflict on every trial of these scenarios with seed 1 — before
+    // the damper rows' second stage at a conflict (`yield_at_conflict`), arm-random,
+    // base-side, table-on and table-floor had conflicts with ratios up to 3.05.
+    let outcomes = run(
+        &[
+            "arm-realistic",
+            "table-base-on",
+            "arm-random",
+            "base-side",
+            "table-on",
+            "table-floor",
+        ],
+        10,
+        1,
+    );
     for o in &outcomes {
         let s = &o.summary;
         assert!(

@@ -61,6 +61,9 @@ pub struct DamperRows {
     prev_coeffs: Vec<f64>,
     prev_distance: Vec<f64>,
     prev_len: usize,
+    /// The allowed rates before [`Self::yield_at_conflict`] (restored by
+    /// [`Self::undo_conflict_yield`]).
+    saved_allowed: Vec<f64>,
     len: usize,
     dropped: usize,
 }
@@ -111,6 +114,7 @@ impl DamperRows {
             prev_coeffs: vec![0.0; nv * capacity],
             prev_distance: vec![0.0; capacity],
             prev_len: 0,
+            saved_allowed: vec![0.0; capacity],
             len: 0,
             dropped: 0,
         }
@@ -292,6 +296,62 @@ impl DamperRows {
         yielded
     }
 
+    /// The second stage of an acceleration conflict (the program needed the acceleration
+    /// rows' relaxation with the rows of [`Self::yield_to`]): rows can conflict with each
+    /// other inside the acceleration box even where each alone fits it (two faces of a
+    /// patch, the gripper at the forearm and at the torso), which the one-row test of
+    /// [`Self::yield_to`] cannot see. Every row that holds with equality at the
+    /// conflicting solution `v` (decision order, within `tol` m/s) yields as far as
+    /// braking at the full limits still stops its pair `YIELD_STOP_FRACTION·d_safe` apart
+    /// (with `hold_inside`, a pair inside `d_safe` is held instead: the caller tries that
+    /// first, and lets such pairs yield too only when it is not enough); the caller solves again
+    /// and keeps that solution only if it needs no relaxation ([`Self::save_allowed`]
+    /// before, [`Self::undo_conflict_yield`] otherwise). Returns how many rows yielded.
+    pub(crate) fn yield_at_conflict(
+        &mut self,
+        params: &ControlParams,
+        v: &[f64],
+        tol: f64,
+        hold_inside: bool,
+    ) -> usize {
+        if v.len() != self.nv {
+            return 0;
+        }
+        let dt = params.dt();
+        let d_min = YIELD_STOP_FRACTION * params.collision_safety_distance;
+        let mut yielded = 0;
+        for k in 0..self.len {
+            let c = &self.coeffs[k * self.nv..(k + 1) * self.nv];
+            let rate: f64 = c.iter().zip(v).map(|(a, b)| a * b).sum();
+            if rate > -self.allowed[k] + tol {
+                continue;
+            }
+            // Inside d_safe a pair is held, not let closer: the next ticks' rows would
+            // have even less room there.
+            let allowed = if hold_inside && self.distance[k] < params.collision_safety_distance {
+                0.0
+            } else {
+                let a_row = deceleration_capacity(c, &self.acceleration_limits);
+                braking_speed((self.distance[k] - d_min).max(0.0), a_row, dt)
+            };
+            if allowed > self.allowed[k] {
+                self.allowed[k] = allowed;
+                yielded += 1;
+            }
+        }
+        yielded
+    }
+
+    /// Keeps the allowed rates for [`Self::undo_conflict_yield`].
+    pub(crate) fn save_allowed(&mut self) {
+        self.saved_allowed[..self.len].copy_from_slice(&self.allowed[..self.len]);
+    }
+
+    /// Restores the allowed rates kept by [`Self::save_allowed`].
+    pub(crate) fn undo_conflict_yield(&mut self) {
+        self.allowed[..self.len].copy_from_slice(&self.saved_allowed[..self.len]);
+    }
+
     /// Whether some row pushes its pair apart (asks for a positive distance rate).
     pub(crate) fn pushes_apart(&self) -> bool {
         self.allowed[..self.len].iter().any(|a| *a < 0.0)
@@ -354,5 +414,81 @@ impl DamperRows {
             let rate: f64 = c.iter().zip(v).map(|(a, b)| a * b).sum();
             rate <= -allowed + tol
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::Mode;
+    use crate::model::{BaseKind, RobotConfig};
+
+    fn params() -> ControlParams {
+        let cfg = RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml"))
+            .unwrap();
+        let (_, chain) = cfg.load_chain().unwrap();
+        let mut p = ControlParams::default_for(&chain, Mode::Arm, BaseKind::Omnidirectional);
+        p.collision_safety_distance = 0.02;
+        p.collision_detection_distance = 0.2;
+        p.collision_damper_gain = 0.4;
+        p
+    }
+
+    fn rate(rows: &DamperRows, k: usize, v: &[f64]) -> f64 {
+        let (c, _) = rows.row(k).unwrap();
+        c.iter().zip(v).map(|(a, b)| a * b).sum()
+    }
+
+    #[test]
+    fn rows_binding_at_a_conflict_yield_to_their_stopping_speed() {
+        let p = params();
+        let (dt, d_safe) = (p.dt(), p.collision_safety_distance);
+        let d_min = YIELD_STOP_FRACTION * d_safe;
+        let a = [2.0, 2.0, 2.0];
+        let mut rows = DamperRows::with_acceleration_limits(4, &a);
+        rows.clear();
+        // Outside d_safe, inside d_safe, and a far row.
+        assert!(rows.push(&p, &[1.0, 0.0, 0.0], 0.05, 0));
+        assert!(rows.push(&p, &[0.0, 1.0, 0.0], 0.015, 1));
+        assert!(rows.push(&p, &[0.0, 0.0, 1.0], 0.15, 2));
+        let before: Vec<f64> = (0..3).map(|k| rows.row(k).unwrap().1).collect();
+        // A command on the first two rows' bounds, well inside the third's.
+        let v = [-before[0], -before[1], 0.0];
+        assert!(rate(&rows, 2, &v) > -before[2] + 1e-3);
+        rows.save_allowed();
+        // Holding inside d_safe: only the outer pair yields.
+        assert_eq!(rows.yield_at_conflict(&p, &v, 1e-9, true), 1);
+        // The pair's deceleration capacity Σ|row_i|·a_i at the full limits: 2 m/s².
+        let stop0 = braking_speed(0.05 - d_min, 2.0, dt);
+        assert!((rows.row(0).unwrap().1 - stop0).abs() < 1e-12);
+        assert!(stop0 > before[0]);
+        assert_eq!(rows.row(1).unwrap().1, before[1]);
+        assert_eq!(rows.row(2).unwrap().1, before[2]);
+        // Not holding: the inner pair may approach down to d_min too.
+        assert_eq!(rows.yield_at_conflict(&p, &v, 1e-9, false), 1);
+        let stop1 = braking_speed(0.015 - d_min, 2.0, dt);
+        assert!((rows.row(1).unwrap().1 - stop1).abs() < 1e-12);
+        // Braking at the full limits from the yielded speed stops short of d_min.
+        for (k, d) in [(0, 0.05), (1, 0.015)] {
+            let mut s = rows.row(k).unwrap().1;
+            let mut travelled = 0.0;
+            while s > 0.0 {
+                travelled += s * dt;
+                s -= 2.0 * dt;
+            }
+            assert!(
+                d - travelled >= d_min - 1e-12,
+                "row {k}: stops at {}",
+                d - travelled
+            );
+        }
+        // A row that does not bind never yields; undo restores every row.
+        assert_eq!(rows.row(2).unwrap().1, before[2]);
+        rows.undo_conflict_yield();
+        for (k, b) in before.iter().enumerate() {
+            assert_eq!(rows.row(k).unwrap().1, *b);
+        }
+        // A wrong-length command yields nothing.
+        assert_eq!(rows.yield_at_conflict(&p, &[0.0], 1e-9, false), 0);
     }
 }

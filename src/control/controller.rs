@@ -9,7 +9,8 @@ use super::collision_rows::DamperRows;
 use super::pose_error::{is_valid_pose, pose_error};
 use super::posture::PosturePlanner;
 use super::problem::{
-    ConicProblem, LIMIT_CLEARANCE, Layout, TickData, heading_linearisation, velocity_weight, zone,
+    ConicProblem, LIMIT_CLEARANCE, Layout, TickData, heading_domain, heading_linearisation,
+    velocity_weight, zone,
 };
 use super::singularity::{damping_at, singular_measures};
 use super::{ControlError, ControlParams, CostTerms, Mode, TickInput, TickOutput, TickStatus};
@@ -96,6 +97,14 @@ const BRAKING_SNAP: f64 = 1e-3;
 
 /// The arm joints' speed bound (rad/s or m/s) while an IK plan is followed.
 const PLAN_JOINT_SPEED: f64 = 0.75;
+
+/// Below this the acceleration rows' relaxation (in multiples of `a·Δt`) is the solver's
+/// tolerance, not a conflict.
+const RELAXATION_TOLERANCE: f64 = 1e-6;
+
+/// Rounds of [`DamperRows::yield_at_conflict`] at an acceleration conflict (each one lets
+/// the rows binding at the last solution yield, then solves again).
+const CONFLICT_YIELD_ROUNDS: usize = 3;
 
 /// What a tick tracks.
 #[derive(Debug, Clone, Copy)]
@@ -600,22 +609,7 @@ impl Controller {
         self.out.collision_rows_yielded = self.dampers.yield_to(&self.params, &self.bounds);
         self.out.collision_rows = self.dampers.len();
         self.out.collision_rows_dropped = self.dampers.dropped();
-        let data = TickData {
-            jacobian: self.ext.matrix(),
-            error: &self.tracked_error,
-            q,
-            goal_xy: self.goal_xy,
-            posture: &self.posture_target,
-            posture_weight: self.posture_weight,
-            base_target,
-            bounds: &self.bounds,
-            damping: self.damping,
-            braking: self.braking,
-            tracking_scale: self.tracking_scale,
-            dampers: &self.dampers,
-        };
-        self.problem.fill(&self.limits, &self.params, &data);
-        let (mut status, mut iterations, mut solve_time) = self.problem.solve();
+        let (mut status, mut iterations, mut solve_time) = self.fill_and_solve(q, base_target);
         self.used_fallback = false;
         if matches!(
             status,
@@ -623,6 +617,20 @@ impl Controller {
         ) {
             // Near-degenerate barrier cones (a joint a hair from its limit) can defeat the
             // interior-point method; the bounds alone still keep the joints inside.
+            let data = TickData {
+                jacobian: self.ext.matrix(),
+                error: &self.tracked_error,
+                q,
+                goal_xy: self.goal_xy,
+                posture: &self.posture_target,
+                posture_weight: self.posture_weight,
+                base_target,
+                bounds: &self.bounds,
+                damping: self.damping,
+                braking: self.braking,
+                tracking_scale: self.tracking_scale,
+                dampers: &self.dampers,
+            };
             self.fallback.fill(&self.limits, &self.params, &data);
             let (s, i, t) = self.fallback.solve();
             iterations += i;
@@ -640,25 +648,71 @@ impl Controller {
             // than fail the tick and zero the command.
             self.dampers.hold_instead_of_push();
             self.out.collision_pushes_dropped = true;
-            let data = TickData {
-                jacobian: self.ext.matrix(),
-                error: &self.tracked_error,
-                q,
-                goal_xy: self.goal_xy,
-                posture: &self.posture_target,
-                posture_weight: self.posture_weight,
-                base_target,
-                bounds: &self.bounds,
-                damping: self.damping,
-                braking: self.braking,
-                tracking_scale: self.tracking_scale,
-                dampers: &self.dampers,
-            };
-            self.problem.fill(&self.limits, &self.params, &data);
-            let (s, i, t) = self.problem.solve();
+            let (s, i, t) = self.fill_and_solve(q, base_target);
             status = s;
             iterations += i;
             solve_time += t;
+        }
+        if status.is_ok() && !self.used_fallback && !self.dampers.is_empty() {
+            // An acceleration conflict among the damper rows: let the rows that bind
+            // yield as far as their pairs can still stop (`yield_at_conflict`), and keep
+            // that solution if it stays within the acceleration limits.
+            let nv = self.problem.layout.nv;
+            let mut v = [0.0; 16];
+            let conflicting = match self.problem.solution() {
+                Some((x, _, _)) if nv <= v.len() => {
+                    v[..nv].copy_from_slice(&x[..nv]);
+                    self.problem.relaxation(x) >= RELAXATION_TOLERANCE
+                }
+                _ => false,
+            };
+            if conflicting {
+                self.dampers.save_allowed();
+                let mut yielded = 0;
+                let mut kept = false;
+                for _ in 0..CONFLICT_YIELD_ROUNDS {
+                    let mut more =
+                        self.dampers
+                            .yield_at_conflict(&self.params, &v[..nv], 1e-6, true);
+                    if more == 0 {
+                        more = self
+                            .dampers
+                            .yield_at_conflict(&self.params, &v[..nv], 1e-6, false);
+                    }
+                    if more == 0 {
+                        break;
+                    }
+                    yielded += more;
+                    let (s, i, t) = self.fill_and_solve(q, base_target);
+                    iterations += i;
+                    solve_time += t;
+                    let relax = match self.problem.solution() {
+                        Some((x, _, _)) if s.is_ok() => {
+                            v[..nv].copy_from_slice(&x[..nv]);
+                            self.problem.relaxation(x)
+                        }
+                        _ => f64::INFINITY,
+                    };
+                    if relax < RELAXATION_TOLERANCE {
+                        status = s;
+                        kept = true;
+                        break;
+                    }
+                    if !relax.is_finite() {
+                        break;
+                    }
+                }
+                if kept {
+                    self.out.collision_rows_yielded += yielded;
+                } else if yielded > 0 {
+                    // The safety rows win after all: the first solution again.
+                    self.dampers.undo_conflict_yield();
+                    let (s, i, t) = self.fill_and_solve(q, base_target);
+                    status = s;
+                    iterations += i;
+                    solve_time += t;
+                }
+            }
         }
         self.out.iterations = iterations;
         self.out.solve_time = solve_time;
@@ -681,7 +735,11 @@ impl Controller {
         // The acceleration rows' relaxation (0 unless a safety row needed more).
         let relax = problem.relaxation(x);
         // Below this the relaxation is the solver's tolerance, not a conflict.
-        let relax = if relax < 1e-6 { 0.0 } else { relax };
+        let relax = if relax < RELAXATION_TOLERANCE {
+            0.0
+        } else {
+            relax
+        };
         self.out.acceleration_relaxation = relax;
         self.out.acceleration_conflict |= relax > 0.0;
         // Copy out, clamped to the bounds (they hold at the solution up to the tolerance).
@@ -738,6 +796,30 @@ impl Controller {
         }
         self.out.cost_terms = self.cost_of_output();
         status
+    }
+
+    /// Fills the program with this tick's data and solves it.
+    fn fill_and_solve(
+        &mut self,
+        q: &[f64],
+        base_target: Option<[f64; 3]>,
+    ) -> (TickStatus, u32, std::time::Duration) {
+        let data = TickData {
+            jacobian: self.ext.matrix(),
+            error: &self.tracked_error,
+            q,
+            goal_xy: self.goal_xy,
+            posture: &self.posture_target,
+            posture_weight: self.posture_weight,
+            base_target,
+            bounds: &self.bounds,
+            damping: self.damping,
+            braking: self.braking,
+            tracking_scale: self.tracking_scale,
+            dampers: &self.dampers,
+        };
+        self.problem.fill(&self.limits, &self.params, &data);
+        self.problem.solve()
     }
 
     /// Eq. (4) at the last tick's data for the command currently in [`Self::output`].
@@ -852,8 +934,9 @@ impl Controller {
                     gamma += g[k] * v[*var];
                 }
             }
-            t.heading = if gamma.abs() < 180.0 {
-                -p.heading_lambda * (180.0 - gamma.abs()).ln() + p.heading_beta
+            let domain = heading_domain(layout, g0, &g, &self.bounds);
+            t.heading = if gamma.abs() < domain {
+                -p.heading_lambda * (domain - gamma.abs()).ln() + p.heading_beta
             } else {
                 f64::INFINITY
             };

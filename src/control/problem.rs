@@ -45,7 +45,8 @@ pub(crate) struct Layout {
     pub a0: usize,
     /// First barrier epigraph variable `t` (one per entry of `barriers`).
     pub t0: usize,
-    /// Heading epigraph variables `h ≥ |γ|/180`, `t_b ≥ −ln(1 − h)` (see [`HEADING_SCALE`]).
+    /// Heading epigraph variables `h ≥ |γ|/180`, `t_b ≥ −ln(Γ/180 − h)` (see
+    /// [`HEADING_SCALE`]; `Γ` = 180° unless widened by [`heading_domain`]).
     pub h: usize,
     /// See `h`.
     pub tb: usize,
@@ -251,6 +252,40 @@ pub(crate) fn heading_linearisation(params: &ControlParams, goal_xy: [f64; 2]) -
     let gamma0 = (y.atan2(x) * deg).clamp(-MAX_HEADING_DEG, MAX_HEADING_DEG);
     let r2 = (x * x + y * y).max(params.heading_min_distance.powi(2));
     (gamma0, [deg * dt * y / r2, -deg * dt * x / r2, -deg * dt])
+}
+
+/// The heading barrier's domain is kept at least this far (degrees) beyond the smallest
+/// `|γ|` the acceleration box can reach (see [`heading_domain`]).
+const HEADING_DOMAIN_MARGIN_DEG: f64 = 0.5;
+
+/// The heading barrier's domain `|γ| < Γ` (degrees) this tick: 180, widened where the
+/// acceleration box cannot keep the linearised heading `γ₀ + g·v` inside it (a base turning
+/// from a goal near ±180° behind it that cannot brake in one tick): `Γ` is then the
+/// smallest `|γ|` over the box (separable: `g·v` spans `Σ min(g_i l_i, g_i u_i)` to
+/// `Σ max(…)`) plus [`HEADING_DOMAIN_MARGIN_DEG`]. The barrier keeps the goal in front
+/// of the robot; it is not a safety row, so it yields to the acceleration limits rather
+/// than conflict with them (the goal is seen from a little farther round for a tick).
+pub(crate) fn heading_domain(
+    layout: &Layout,
+    gamma0: f64,
+    g: &[f64; 3],
+    bounds: &[VariableBounds],
+) -> f64 {
+    let (mut lo, mut hi) = (gamma0, gamma0);
+    for (k, var) in layout.base_vars.iter().enumerate() {
+        let Some(b) = var.and_then(|v| bounds.get(v)) else {
+            continue;
+        };
+        let (l, u) = b.accel.map_or((b.lo, b.hi), |(l, u, _)| (l, u));
+        lo += (g[k] * l).min(g[k] * u);
+        hi += (g[k] * l).max(g[k] * u);
+    }
+    let nearest = if lo <= 0.0 && hi >= 0.0 {
+        0.0
+    } else {
+        lo.abs().min(hi.abs())
+    };
+    HEADING_SCALE.max(nearest + HEADING_DOMAIN_MARGIN_DEG)
 }
 
 impl ConicProblem {
@@ -564,10 +599,11 @@ impl ConicProblem {
             self.b[r + 2] = if high { lim.upper - qe } else { qe - lim.lower };
         }
         if l.heading {
+            let (gamma0, g) = heading_linearisation(params, d.goal_xy);
             let r = l.cone_row(l.barriers.len());
             self.b[r] = 0.0;
             self.b[r + 1] = 1.0;
-            self.b[r + 2] = 1.0;
+            self.b[r + 2] = heading_domain(l, gamma0, &g, d.bounds) / HEADING_SCALE;
         }
     }
 
@@ -687,5 +723,76 @@ pub(crate) fn velocity_weight(layout: &Layout, params: &ControlParams, i: usize)
     } else {
         let k = layout.base_axis(i).unwrap_or(0);
         params.velocity_weights[layout.n + k]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::RobotConfig;
+
+    fn mbot_arm_base() -> (Chain, ControlParams) {
+        let cfg = RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml"))
+            .unwrap();
+        let (_, chain) = cfg.load_chain().unwrap();
+        let params = ControlParams::default_for(&chain, Mode::ArmBase, BaseKind::Omnidirectional);
+        (chain, params)
+    }
+
+    /// Bounds whose acceleration box is `v_prev ± aΔt` on every variable (velocity bounds ±10).
+    fn boxes(nv: usize, v_prev: &[(usize, f64)], half_width: f64) -> Vec<VariableBounds> {
+        let mut out = vec![
+            VariableBounds {
+                lo: -10.0,
+                hi: 10.0,
+                accel: Some((-half_width, half_width, half_width)),
+                conflict: false,
+            };
+            nv
+        ];
+        for &(i, v) in v_prev {
+            out[i].accel = Some((v - half_width, v + half_width, half_width));
+        }
+        out
+    }
+
+    #[test]
+    fn heading_domain_widens_only_where_the_box_cannot_stay_inside() {
+        let (chain, params) = mbot_arm_base();
+        let layout = Layout::new(&chain, &params, &[], 0);
+        let yaw = layout.base_vars[2].unwrap();
+        // A goal 179.0° round (behind, a little to the left).
+        let a = 179.0_f64.to_radians();
+        let (gamma0, g) = heading_linearisation(&params, [a.cos(), a.sin()]);
+        assert!((gamma0 - 179.0).abs() < 1e-9, "{gamma0}");
+        // At rest: the box holds v = 0, inside |γ| < 180.
+        let at_rest = boxes(layout.nv, &[], 0.05);
+        assert_eq!(heading_domain(&layout, gamma0, &g, &at_rest), 180.0);
+        // Turning away from the goal at 1 rad/s (γ grows by ~2.9° a tick) with 0.05 rad/s
+        // of braking a tick: the box cannot keep γ below 180; the domain holds the box's
+        // best point with the margin.
+        let turning_away = boxes(layout.nv, &[(yaw, -1.0)], 0.05);
+        // (x and y within ±0.05 m/s bring the goal's bearing round too.)
+        let xy = 0.05 * (g[0].abs() + g[1].abs());
+        let best = gamma0 + g[2] * -0.95 - xy;
+        assert!(best > 180.0, "{best}");
+        let domain = heading_domain(&layout, gamma0, &g, &turning_away);
+        assert!(
+            (domain - (best + HEADING_DOMAIN_MARGIN_DEG)).abs() < 1e-9,
+            "{domain}"
+        );
+        // Turning toward the goal: no widening.
+        let turning_toward = boxes(layout.nv, &[(yaw, 1.0)], 0.05);
+        assert_eq!(heading_domain(&layout, gamma0, &g, &turning_toward), 180.0);
+        // Mirrored: a goal at −179° and a turn the other way.
+        let (gamma0, g) = heading_linearisation(&params, [a.cos(), -a.sin()]);
+        let turning_away = boxes(layout.nv, &[(yaw, 1.0)], 0.05);
+        let best = gamma0 + g[2] * 0.95 + xy;
+        assert!(best < -180.0, "{best}");
+        let domain = heading_domain(&layout, gamma0, &g, &turning_away);
+        assert!(
+            (domain - (best.abs() + HEADING_DOMAIN_MARGIN_DEG)).abs() < 1e-9,
+            "{domain}"
+        );
     }
 }
