@@ -39,16 +39,16 @@ fn a_hundred_thousand_ticks_without_a_violation_and_with_bounded_memory() {
     assert_eq!(r.solver_failures, 0);
     // Commands beyond a·Δt: only where a collision row had to win over the
     // acceleration limits (reported by the tick, `acceleration_conflict`), and rare —
-    // measured 24 in the 10⁵ ticks here (0.024 %; before the damper rows' second stage
-    // at a conflict and the heading domain's yielding, 85): pairs at d_safe that the
-    // rows' yielding cannot stop within the limits, links sliding along each other as the
-    // witness points jump between box faces.
+    // measured 2 in the 10⁵ ticks here and 28 in 10⁶ (seed 1; before the damper rows'
+    // yielding at a conflict and the heading domain's yielding, 848 in 10⁶): pairs a few
+    // millimetres apart, pushed apart or held, that no command within the limits keeps
+    // there as the links turn. Issue #11 is open for them.
     assert_eq!(
         r.acceleration_violations, r.acceleration_conflicts_reported,
         "commands beyond a·Δt that the controller did not report as a conflict"
     );
     assert!(
-        r.acceleration_violations * 2000 <= r.ticks,
+        r.acceleration_violations * 10_000 <= r.ticks,
         "{} commands beyond a·Δt in {} ticks (largest ratio {:.2})",
         r.acceleration_violations,
         r.ticks,

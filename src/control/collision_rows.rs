@@ -29,7 +29,12 @@
 //! defaults — which a pair moved by a few short links (the gripper and the forearm:
 //! three wrist joints, 0.1 m levers, ~0.6 m/s²) cannot give within the limits; the other
 //! half of the box is left for the row itself changing from tick to tick (the witness
-//! points move, the links turn). The rows live in a
+//! points move, the links turn).
+//!
+//! Rows can also conflict with each other inside the acceleration box where each alone
+//! fits it; the controller then lets the rows binding at the conflicting solution yield
+//! further, step by step ([`ConflictYield`], [`DamperRows::yield_at_conflict`]), and solves
+//! again, keeping that solution only if it needs no relaxation. The rows live in a
 //! buffer of fixed capacity ([`DamperRows`]); when more pairs are close than it holds, the
 //! nearest are kept and the rest counted as dropped.
 
@@ -71,6 +76,33 @@ pub struct DamperRows {
 /// A row yields to the acceleration limits only as far as braking at the full limits
 /// still stops the pair this fraction of `collision_safety_distance` apart.
 const YIELD_STOP_FRACTION: f64 = 0.5;
+
+/// The last step of [`ConflictYield`]: braking at the full limits still stops the pair
+/// this fraction of `collision_safety_distance` apart.
+const LAST_RESORT_STOP_FRACTION: f64 = 0.25;
+
+/// How far the rows binding at an acceleration conflict yield
+/// ([`DamperRows::yield_at_conflict`]), tried in this order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ConflictYield {
+    /// As far as braking at the full limits still stops the pair `d_safe/2` apart; a pair
+    /// already inside `d_safe` is held (`ḋ ≥ 0`) rather than pushed apart.
+    HoldInside,
+    /// As far as braking at the full limits still stops the pair `d_safe/2` apart, also
+    /// inside `d_safe`.
+    StopAtHalf,
+    /// As far as braking at the full limits still stops the pair `d_safe/4` apart.
+    StopAtQuarter,
+}
+
+impl ConflictYield {
+    /// Every step, in the order tried.
+    pub(crate) const STEPS: [ConflictYield; 3] = [
+        ConflictYield::HoldInside,
+        ConflictYield::StopAtHalf,
+        ConflictYield::StopAtQuarter,
+    ];
+}
 
 /// Lookahead (s) of the rows' rank for the capacity: 5 ticks at 20 Hz.
 const URGENCY_HORIZON: f64 = 0.25;
@@ -312,13 +344,18 @@ impl DamperRows {
         params: &ControlParams,
         v: &[f64],
         tol: f64,
-        hold_inside: bool,
+        step: ConflictYield,
     ) -> usize {
         if v.len() != self.nv {
             return 0;
         }
         let dt = params.dt();
-        let d_min = YIELD_STOP_FRACTION * params.collision_safety_distance;
+        let (hold_inside, stop_fraction) = match step {
+            ConflictYield::HoldInside => (true, YIELD_STOP_FRACTION),
+            ConflictYield::StopAtHalf => (false, YIELD_STOP_FRACTION),
+            ConflictYield::StopAtQuarter => (false, LAST_RESORT_STOP_FRACTION),
+        };
+        let d_min = stop_fraction * params.collision_safety_distance;
         let mut yielded = 0;
         for k in 0..self.len {
             let c = &self.coeffs[k * self.nv..(k + 1) * self.nv];
@@ -457,7 +494,10 @@ mod tests {
         assert!(rate(&rows, 2, &v) > -before[2] + 1e-3);
         rows.save_allowed();
         // Holding inside d_safe: only the outer pair yields.
-        assert_eq!(rows.yield_at_conflict(&p, &v, 1e-9, true), 1);
+        assert_eq!(
+            rows.yield_at_conflict(&p, &v, 1e-9, ConflictYield::HoldInside),
+            1
+        );
         // The pair's deceleration capacity Σ|row_i|·a_i at the full limits: 2 m/s².
         let stop0 = braking_speed(0.05 - d_min, 2.0, dt);
         assert!((rows.row(0).unwrap().1 - stop0).abs() < 1e-12);
@@ -465,7 +505,10 @@ mod tests {
         assert_eq!(rows.row(1).unwrap().1, before[1]);
         assert_eq!(rows.row(2).unwrap().1, before[2]);
         // Not holding: the inner pair may approach down to d_min too.
-        assert_eq!(rows.yield_at_conflict(&p, &v, 1e-9, false), 1);
+        assert_eq!(
+            rows.yield_at_conflict(&p, &v, 1e-9, ConflictYield::StopAtHalf),
+            1
+        );
         let stop1 = braking_speed(0.015 - d_min, 2.0, dt);
         assert!((rows.row(1).unwrap().1 - stop1).abs() < 1e-12);
         // Braking at the full limits from the yielded speed stops short of d_min.
@@ -489,6 +532,9 @@ mod tests {
             assert_eq!(rows.row(k).unwrap().1, *b);
         }
         // A wrong-length command yields nothing.
-        assert_eq!(rows.yield_at_conflict(&p, &[0.0], 1e-9, false), 0);
+        assert_eq!(
+            rows.yield_at_conflict(&p, &[0.0], 1e-9, ConflictYield::StopAtQuarter),
+            0
+        );
     }
 }

@@ -5,7 +5,7 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion};
 
 use super::bounds::{VariableBounds, acceleration_limit, compute_bounds};
-use super::collision_rows::DamperRows;
+use super::collision_rows::{ConflictYield, DamperRows};
 use super::pose_error::{is_valid_pose, pose_error};
 use super::posture::PosturePlanner;
 use super::problem::{
@@ -103,8 +103,9 @@ const PLAN_JOINT_SPEED: f64 = 0.75;
 const RELAXATION_TOLERANCE: f64 = 1e-6;
 
 /// Rounds of [`DamperRows::yield_at_conflict`] at an acceleration conflict (each one lets
-/// the rows binding at the last solution yield, then solves again).
-const CONFLICT_YIELD_ROUNDS: usize = 3;
+/// the rows binding at the last solution yield by the first [`ConflictYield`] step that
+/// moves one, then solves again).
+const CONFLICT_YIELD_ROUNDS: usize = 6;
 
 /// What a tick tracks.
 #[derive(Debug, Clone, Copy)]
@@ -609,7 +610,8 @@ impl Controller {
         self.out.collision_rows_yielded = self.dampers.yield_to(&self.params, &self.bounds);
         self.out.collision_rows = self.dampers.len();
         self.out.collision_rows_dropped = self.dampers.dropped();
-        let (mut status, mut iterations, mut solve_time) = self.fill_and_solve(q, base_target);
+        let (mut status, mut iterations, mut solve_time) =
+            self.fill_and_solve(q, base_target, false);
         self.used_fallback = false;
         if matches!(
             status,
@@ -617,22 +619,7 @@ impl Controller {
         ) {
             // Near-degenerate barrier cones (a joint a hair from its limit) can defeat the
             // interior-point method; the bounds alone still keep the joints inside.
-            let data = TickData {
-                jacobian: self.ext.matrix(),
-                error: &self.tracked_error,
-                q,
-                goal_xy: self.goal_xy,
-                posture: &self.posture_target,
-                posture_weight: self.posture_weight,
-                base_target,
-                bounds: &self.bounds,
-                damping: self.damping,
-                braking: self.braking,
-                tracking_scale: self.tracking_scale,
-                dampers: &self.dampers,
-            };
-            self.fallback.fill(&self.limits, &self.params, &data);
-            let (s, i, t) = self.fallback.solve();
+            let (s, i, t) = self.fill_and_solve(q, base_target, true);
             iterations += i;
             solve_time += t;
             if s.is_ok() {
@@ -648,53 +635,74 @@ impl Controller {
             // than fail the tick and zero the command.
             self.dampers.hold_instead_of_push();
             self.out.collision_pushes_dropped = true;
-            let (s, i, t) = self.fill_and_solve(q, base_target);
+            let (s, i, t) = self.fill_and_solve(q, base_target, false);
             status = s;
             iterations += i;
             solve_time += t;
         }
-        if status.is_ok() && !self.used_fallback && !self.dampers.is_empty() {
+        if status.is_ok() && !self.dampers.is_empty() {
             // An acceleration conflict among the damper rows: let the rows that bind
-            // yield as far as their pairs can still stop (`yield_at_conflict`), and keep
-            // that solution if it stays within the acceleration limits.
+            // yield as far as their pairs can still stop (`yield_at_conflict`, each step
+            // of `ConflictYield` in turn), and keep that solution if it stays within the
+            // acceleration limits.
+            let fallback = self.used_fallback;
+            let solved_status = |s: TickStatus| {
+                if fallback && s.is_ok() {
+                    TickStatus::SolvedWithoutBarriers
+                } else {
+                    s
+                }
+            };
             let nv = self.problem.layout.nv;
             let mut v = [0.0; 16];
-            let conflicting = match self.problem.solution() {
-                Some((x, _, _)) if nv <= v.len() => {
-                    v[..nv].copy_from_slice(&x[..nv]);
-                    self.problem.relaxation(x) >= RELAXATION_TOLERANCE
+            let conflicting = {
+                let p = if fallback {
+                    &self.fallback
+                } else {
+                    &self.problem
+                };
+                match p.solution() {
+                    Some((x, _, _)) if nv <= v.len() => {
+                        v[..nv].copy_from_slice(&x[..nv]);
+                        p.relaxation(x) >= RELAXATION_TOLERANCE
+                    }
+                    _ => false,
                 }
-                _ => false,
             };
             if conflicting {
                 self.dampers.save_allowed();
                 let mut yielded = 0;
                 let mut kept = false;
                 for _ in 0..CONFLICT_YIELD_ROUNDS {
-                    let mut more =
-                        self.dampers
-                            .yield_at_conflict(&self.params, &v[..nv], 1e-6, true);
-                    if more == 0 {
-                        more = self
-                            .dampers
-                            .yield_at_conflict(&self.params, &v[..nv], 1e-6, false);
-                    }
+                    let more = ConflictYield::STEPS
+                        .iter()
+                        .map(|step| {
+                            self.dampers
+                                .yield_at_conflict(&self.params, &v[..nv], 1e-6, *step)
+                        })
+                        .find(|more| *more > 0)
+                        .unwrap_or(0);
                     if more == 0 {
                         break;
                     }
                     yielded += more;
-                    let (s, i, t) = self.fill_and_solve(q, base_target);
+                    let (s, i, t) = self.fill_and_solve(q, base_target, fallback);
                     iterations += i;
                     solve_time += t;
-                    let relax = match self.problem.solution() {
+                    let p = if fallback {
+                        &self.fallback
+                    } else {
+                        &self.problem
+                    };
+                    let relax = match p.solution() {
                         Some((x, _, _)) if s.is_ok() => {
                             v[..nv].copy_from_slice(&x[..nv]);
-                            self.problem.relaxation(x)
+                            p.relaxation(x)
                         }
                         _ => f64::INFINITY,
                     };
                     if relax < RELAXATION_TOLERANCE {
-                        status = s;
+                        status = solved_status(s);
                         kept = true;
                         break;
                     }
@@ -707,8 +715,8 @@ impl Controller {
                 } else if yielded > 0 {
                     // The safety rows win after all: the first solution again.
                     self.dampers.undo_conflict_yield();
-                    let (s, i, t) = self.fill_and_solve(q, base_target);
-                    status = s;
+                    let (s, i, t) = self.fill_and_solve(q, base_target, fallback);
+                    status = solved_status(s);
                     iterations += i;
                     solve_time += t;
                 }
@@ -798,11 +806,13 @@ impl Controller {
         status
     }
 
-    /// Fills the program with this tick's data and solves it.
+    /// Fills the program (`fallback`: the one without barriers) with this tick's data and
+    /// solves it.
     fn fill_and_solve(
         &mut self,
         q: &[f64],
         base_target: Option<[f64; 3]>,
+        fallback: bool,
     ) -> (TickStatus, u32, std::time::Duration) {
         let data = TickData {
             jacobian: self.ext.matrix(),
@@ -818,8 +828,13 @@ impl Controller {
             tracking_scale: self.tracking_scale,
             dampers: &self.dampers,
         };
-        self.problem.fill(&self.limits, &self.params, &data);
-        self.problem.solve()
+        let problem = if fallback {
+            &mut self.fallback
+        } else {
+            &mut self.problem
+        };
+        problem.fill(&self.limits, &self.params, &data);
+        problem.solve()
     }
 
     /// Eq. (4) at the last tick's data for the command currently in [`Self::output`].
