@@ -39,10 +39,10 @@ fn a_hundred_thousand_ticks_without_a_violation_and_with_bounded_memory() {
     assert_eq!(r.solver_failures, 0);
     // Commands beyond a·Δt: only where a collision row had to win over the
     // acceleration limits (reported by the tick, `acceleration_conflict`), and rare —
-    // measured 2 in the 10⁵ ticks here and 28 in 10⁶ (seed 1; before the damper rows'
-    // yielding at a conflict and the heading domain's yielding, 848 in 10⁶): pairs a few
-    // millimetres apart, pushed apart or held, that no command within the limits keeps
-    // there as the links turn. Issue #11 is open for them.
+    // measured 3 in the 10⁵ ticks here and 96 in 10⁶ (seed 1; before the damper rows'
+    // yielding at a conflict and the heading domain's yielding, 848 in 10⁶): pairs about
+    // d_safe/2 apart, held or pushed apart, that no command within the limits keeps there
+    // as the links turn. Issue #11 is open for them.
     assert_eq!(
         r.acceleration_violations, r.acceleration_conflicts_reported,
         "commands beyond a·Δt that the controller did not report as a conflict"

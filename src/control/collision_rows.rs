@@ -69,6 +69,9 @@ pub struct DamperRows {
     /// The allowed rates before [`Self::yield_at_conflict`] (restored by
     /// [`Self::undo_conflict_yield`]).
     saved_allowed: Vec<f64>,
+    /// Rows `[0, program_len)` go into the program; the rest are parked
+    /// ([`Self::park_redundant`]).
+    program_len: usize,
     len: usize,
     dropped: usize,
 }
@@ -76,10 +79,6 @@ pub struct DamperRows {
 /// A row yields to the acceleration limits only as far as braking at the full limits
 /// still stops the pair this fraction of `collision_safety_distance` apart.
 const YIELD_STOP_FRACTION: f64 = 0.5;
-
-/// The last step of [`ConflictYield`]: braking at the full limits still stops the pair
-/// this fraction of `collision_safety_distance` apart.
-const LAST_RESORT_STOP_FRACTION: f64 = 0.25;
 
 /// How far the rows binding at an acceleration conflict yield
 /// ([`DamperRows::yield_at_conflict`]), tried in this order.
@@ -91,18 +90,17 @@ pub(crate) enum ConflictYield {
     /// As far as braking at the full limits still stops the pair `d_safe/2` apart, also
     /// inside `d_safe`.
     StopAtHalf,
-    /// As far as braking at the full limits still stops the pair `d_safe/4` apart.
-    StopAtQuarter,
 }
 
 impl ConflictYield {
     /// Every step, in the order tried.
-    pub(crate) const STEPS: [ConflictYield; 3] = [
-        ConflictYield::HoldInside,
-        ConflictYield::StopAtHalf,
-        ConflictYield::StopAtQuarter,
-    ];
+    pub(crate) const STEPS: [ConflictYield; 2] =
+        [ConflictYield::HoldInside, ConflictYield::StopAtHalf];
 }
+
+/// A row whose slowest approach over the acceleration box is within this (m/s) of its
+/// allowed rate is kept in the program ([`DamperRows::park_redundant`]).
+const REDUNDANCY_MARGIN: f64 = 1e-6;
 
 /// Lookahead (s) of the rows' rank for the capacity: 5 ticks at 20 Hz.
 const URGENCY_HORIZON: f64 = 0.25;
@@ -147,6 +145,7 @@ impl DamperRows {
             prev_distance: vec![0.0; capacity],
             prev_len: 0,
             saved_allowed: vec![0.0; capacity],
+            program_len: 0,
             len: 0,
             dropped: 0,
         }
@@ -178,6 +177,7 @@ impl DamperRows {
             self.prev_len += 1;
         }
         self.len = 0;
+        self.program_len = 0;
         self.dropped = 0;
     }
 
@@ -273,7 +273,72 @@ impl DamperRows {
         self.distance[slot] = d;
         self.rank[slot] = rank;
         self.tag[slot] = tag;
+        self.program_len = self.len;
         true
+    }
+
+    /// Parks every row that cannot bind inside the acceleration box of `bounds` (its
+    /// slowest approach over the box, `min rowᵀv = Σ min(c_i l_i, c_i u_i)`, already
+    /// meets its allowed rate), so that the program gets only the rows that can: most
+    /// pairs within `collision_detection_distance` are far enough that no command the
+    /// acceleration limits allow this tick can break their row. The optimum is the same
+    /// as with every row as long as the acceleration rows are not relaxed (a conflict):
+    /// the caller then puts the parked rows back ([`Self::restore_parked`]) and solves
+    /// again. (The interior-point solution moves within the solver's tolerance: the
+    /// parked rows no longer shape its central path.) Returns how many rows were parked;
+    /// the rows keep their tags and data, in a new order (the program's rows first).
+    pub(crate) fn park_redundant(&mut self, bounds: &[VariableBounds]) -> usize {
+        let mut kept = 0;
+        for k in 0..self.len {
+            let c = &self.coeffs[k * self.nv..(k + 1) * self.nv];
+            let slowest: f64 = c
+                .iter()
+                .zip(bounds)
+                .map(|(ci, b)| {
+                    let (l, u) = b.accel.map_or((b.lo, b.hi), |(l, u, _)| (l, u));
+                    (ci * l).min(ci * u)
+                })
+                .sum();
+            // (A margin for the solver's tolerance: a row this close to binding stays.)
+            if bounds.len() < self.nv || slowest < -self.allowed[k] + REDUNDANCY_MARGIN {
+                self.swap_rows(k, kept);
+                kept += 1;
+            }
+        }
+        self.program_len = kept;
+        self.len - kept
+    }
+
+    /// Puts the rows parked by [`Self::park_redundant`] back into the program.
+    pub(crate) fn restore_parked(&mut self) {
+        self.program_len = self.len;
+    }
+
+    /// Rows that go into the program (the first ones; see [`Self::park_redundant`]).
+    pub fn program_len(&self) -> usize {
+        self.program_len
+    }
+
+    /// Row `k` of the program: as [`Self::row`], `None` for a parked row.
+    pub fn program_row(&self, k: usize) -> Option<(&[f64], f64)> {
+        if k < self.program_len {
+            self.row(k)
+        } else {
+            None
+        }
+    }
+
+    fn swap_rows(&mut self, a: usize, b: usize) {
+        if a == b {
+            return;
+        }
+        for i in 0..self.nv {
+            self.coeffs.swap(a * self.nv + i, b * self.nv + i);
+        }
+        self.allowed.swap(a, b);
+        self.distance.swap(a, b);
+        self.rank.swap(a, b);
+        self.tag.swap(a, b);
     }
 
     /// Lets every row yield to the acceleration limits, as the joint-limit braking curve
@@ -350,12 +415,8 @@ impl DamperRows {
             return 0;
         }
         let dt = params.dt();
-        let (hold_inside, stop_fraction) = match step {
-            ConflictYield::HoldInside => (true, YIELD_STOP_FRACTION),
-            ConflictYield::StopAtHalf => (false, YIELD_STOP_FRACTION),
-            ConflictYield::StopAtQuarter => (false, LAST_RESORT_STOP_FRACTION),
-        };
-        let d_min = stop_fraction * params.collision_safety_distance;
+        let hold_inside = step == ConflictYield::HoldInside;
+        let d_min = YIELD_STOP_FRACTION * params.collision_safety_distance;
         let mut yielded = 0;
         for k in 0..self.len {
             let c = &self.coeffs[k * self.nv..(k + 1) * self.nv];
@@ -533,8 +594,60 @@ mod tests {
         }
         // A wrong-length command yields nothing.
         assert_eq!(
-            rows.yield_at_conflict(&p, &[0.0], 1e-9, ConflictYield::StopAtQuarter),
+            rows.yield_at_conflict(&p, &[0.0], 1e-9, ConflictYield::StopAtHalf),
             0
         );
+    }
+
+    #[test]
+    fn rows_that_cannot_bind_inside_the_acceleration_box_are_parked() {
+        let p = params();
+        let a = [2.0, 2.0, 2.0];
+        let mut rows = DamperRows::with_acceleration_limits(4, &a);
+        rows.clear();
+        // Box: v_0 ∈ [0.2, 0.3] (moving toward the first pair), v_1, v_2 ∈ [−0.1, 0.1].
+        let bound = |l: f64, u: f64| VariableBounds {
+            lo: -1.0,
+            hi: 1.0,
+            accel: Some((l, u, 0.5 * (u - l))),
+            conflict: false,
+        };
+        let bounds = [bound(0.2, 0.3), bound(-0.1, 0.1), bound(-0.1, 0.1)];
+        // A far pair closing along v_0 (slowest approach 0.3 m/s, allowed ~0.29: can bind),
+        // a far pair along v_2 (slowest 0.1 m/s: cannot), a near pair along v_1 (can).
+        assert!(rows.push(&p, &[-1.0, 0.0, 0.0], 0.15, 7));
+        assert!(rows.push(&p, &[0.0, 0.0, 1.0], 0.15, 8));
+        assert!(rows.push(&p, &[0.0, 1.0, 0.0], 0.03, 9));
+        assert_eq!(rows.program_len(), 3);
+        let parked = rows.park_redundant(&bounds);
+        assert_eq!(parked, 1);
+        assert_eq!(rows.program_len(), 2);
+        assert_eq!(rows.len(), 3);
+        let mut tags: Vec<usize> = (0..2).map(|k| rows.pair(k).unwrap().0).collect();
+        tags.sort();
+        assert_eq!(tags, [7, 9]);
+        assert_eq!(rows.pair(2).unwrap().0, 8);
+        assert!(rows.program_row(2).is_none() && rows.row(2).is_some());
+        // Every parked row holds at every command of the box (its corners suffice).
+        let (c, allowed) = rows.row(2).unwrap();
+        for corner in 0..8 {
+            let v: Vec<f64> = (0..3)
+                .map(|i| {
+                    let (l, u, _) = bounds[i].accel.unwrap();
+                    if (corner >> i) & 1 == 0 { l } else { u }
+                })
+                .collect();
+            let rate: f64 = c.iter().zip(&v).map(|(a, b)| a * b).sum();
+            assert!(rate >= -allowed, "corner {v:?}: {rate} < {}", -allowed);
+        }
+        rows.restore_parked();
+        assert_eq!(rows.program_len(), 3);
+        assert!(rows.program_row(2).is_some());
+        // A new push or a clear brings every row back into the program.
+        rows.park_redundant(&bounds);
+        assert!(rows.push(&p, &[0.0, 0.0, -1.0], 0.1, 10));
+        assert_eq!(rows.program_len(), rows.len());
+        rows.clear();
+        assert_eq!(rows.program_len(), 0);
     }
 }

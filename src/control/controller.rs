@@ -50,6 +50,10 @@ pub struct Controller {
     ws: ChainWorkspace,
     ext: ExtendedJacobian,
     problem: ConicProblem,
+    /// The same program with the other damper-row capacity (full or
+    /// [`SMALL_PROGRAM_ROWS`]), swapped with `problem` as the rows that can bind this tick
+    /// need ([`DamperRows::park_redundant`]).
+    problem_alt: ConicProblem,
     /// The program without barrier cones, solved when `problem` fails numerically.
     fallback: ConicProblem,
     /// Whether the last tick's command came from `fallback`.
@@ -106,6 +110,12 @@ const RELAXATION_TOLERANCE: f64 = 1e-6;
 /// the rows binding at the last solution yield by the first [`ConflictYield`] step that
 /// moves one, then solves again).
 const CONFLICT_YIELD_ROUNDS: usize = 6;
+
+/// Damper rows of the small program, used on ticks where at most this many rows can bind
+/// inside the acceleration box (most ticks: the rest are parked, see
+/// [`DamperRows::park_redundant`]); every unused row costs the solver's factorisation as
+/// much as a used one.
+const SMALL_PROGRAM_ROWS: usize = 8;
 
 /// What a tick tracks.
 #[derive(Debug, Clone, Copy)]
@@ -217,6 +227,12 @@ impl Controller {
             moved: Vec::new(),
         });
         let problem = ConicProblem::new(&chain, &params, &barriers, n_dampers);
+        let problem_alt = ConicProblem::new(
+            &chain,
+            &params,
+            &barriers,
+            n_dampers.min(SMALL_PROGRAM_ROWS),
+        );
         let planner = PosturePlanner::new(&chain, &params);
         let fallback = ConicProblem::without_barriers(&chain, &params, n_dampers);
         let nv = problem.layout.nv;
@@ -247,6 +263,7 @@ impl Controller {
             ws,
             ext,
             problem,
+            problem_alt,
             tracked_error: [0.0; 6],
             goal_xy: [1.0, 0.0],
             limited,
@@ -543,7 +560,7 @@ impl Controller {
                     &self.chain,
                     &self.params,
                     &self.barriers,
-                    self.dampers.capacity(),
+                    self.problem.layout.dampers,
                 );
             }
         }
@@ -610,6 +627,8 @@ impl Controller {
         self.out.collision_rows_yielded = self.dampers.yield_to(&self.params, &self.bounds);
         self.out.collision_rows = self.dampers.len();
         self.out.collision_rows_dropped = self.dampers.dropped();
+        let parked = self.dampers.park_redundant(&self.bounds);
+        self.select_program(self.dampers.program_len());
         let (mut status, mut iterations, mut solve_time) =
             self.fill_and_solve(q, base_target, false);
         self.used_fallback = false;
@@ -645,22 +664,24 @@ impl Controller {
             // yield as far as their pairs can still stop (`yield_at_conflict`, each step
             // of `ConflictYield` in turn), and keep that solution if it stays within the
             // acceleration limits.
-            let fallback = self.used_fallback;
-            let solved_status = |s: TickStatus| {
-                if fallback && s.is_ok() {
-                    TickStatus::SolvedWithoutBarriers
-                } else {
-                    s
-                }
-            };
             let nv = self.problem.layout.nv;
             let mut v = [0.0; 16];
-            let conflicting = {
-                let p = if fallback {
-                    &self.fallback
-                } else {
-                    &self.problem
-                };
+            let relaxed = |p: &ConicProblem| {
+                p.solution()
+                    .is_some_and(|(x, _, _)| p.relaxation(x) >= RELAXATION_TOLERANCE)
+            };
+            if parked > 0 && relaxed(self.solved_program()) {
+                // The rows parked for not binding inside the acceleration box may bind
+                // once it is relaxed: every row again.
+                self.dampers.restore_parked();
+                self.select_program(self.dampers.program_len());
+                let (s, i, t) = self.resolve(q, base_target);
+                status = s;
+                iterations += i;
+                solve_time += t;
+            }
+            let conflicting = status.is_ok() && {
+                let p = self.solved_program();
                 match p.solution() {
                     Some((x, _, _)) if nv <= v.len() => {
                         v[..nv].copy_from_slice(&x[..nv]);
@@ -686,14 +707,10 @@ impl Controller {
                         break;
                     }
                     yielded += more;
-                    let (s, i, t) = self.fill_and_solve(q, base_target, fallback);
+                    let (s, i, t) = self.resolve(q, base_target);
                     iterations += i;
                     solve_time += t;
-                    let p = if fallback {
-                        &self.fallback
-                    } else {
-                        &self.problem
-                    };
+                    let p = self.solved_program();
                     let relax = match p.solution() {
                         Some((x, _, _)) if s.is_ok() => {
                             v[..nv].copy_from_slice(&x[..nv]);
@@ -702,7 +719,7 @@ impl Controller {
                         _ => f64::INFINITY,
                     };
                     if relax < RELAXATION_TOLERANCE {
-                        status = solved_status(s);
+                        status = s;
                         kept = true;
                         break;
                     }
@@ -715,8 +732,8 @@ impl Controller {
                 } else if yielded > 0 {
                     // The safety rows win after all: the first solution again.
                     self.dampers.undo_conflict_yield();
-                    let (s, i, t) = self.fill_and_solve(q, base_target, fallback);
-                    status = solved_status(s);
+                    let (s, i, t) = self.resolve(q, base_target);
+                    status = s;
                     iterations += i;
                     solve_time += t;
                 }
@@ -804,6 +821,64 @@ impl Controller {
         }
         self.out.cost_terms = self.cost_of_output();
         status
+    }
+
+    /// The program whose solution the tick uses: `fallback` after a numerical failure.
+    fn solved_program(&self) -> &ConicProblem {
+        if self.used_fallback {
+            &self.fallback
+        } else {
+            &self.problem
+        }
+    }
+
+    /// Solves the tick's program again after its data changed (the damper rows): the one
+    /// solved last, falling back to the program without barriers on a numerical failure
+    /// as the first solve does.
+    fn resolve(
+        &mut self,
+        q: &[f64],
+        base_target: Option<[f64; 3]>,
+    ) -> (TickStatus, u32, std::time::Duration) {
+        let fallback = self.used_fallback;
+        let (mut status, mut iterations, mut time) = self.fill_and_solve(q, base_target, fallback);
+        if fallback {
+            if status.is_ok() {
+                status = TickStatus::SolvedWithoutBarriers;
+            }
+        } else if matches!(
+            status,
+            TickStatus::NumericalError | TickStatus::IterationLimit
+        ) {
+            let (s, i, t) = self.fill_and_solve(q, base_target, true);
+            iterations += i;
+            time += t;
+            if s.is_ok() {
+                status = TickStatus::SolvedWithoutBarriers;
+                self.used_fallback = true;
+            }
+        }
+        (status, iterations, time)
+    }
+
+    /// Makes `problem` the program with room for `rows` damper rows: the small one when
+    /// they fit it, else the full one (rebuilt first if its barriers are not the current
+    /// ones).
+    fn select_program(&mut self, rows: usize) {
+        let small = rows <= SMALL_PROGRAM_ROWS;
+        let is_small = self.problem.layout.dampers <= SMALL_PROGRAM_ROWS;
+        if small == is_small && rows <= self.problem.layout.dampers {
+            return;
+        }
+        std::mem::swap(&mut self.problem, &mut self.problem_alt);
+        if self.problem.layout.barriers != self.problem_alt.layout.barriers {
+            self.problem = ConicProblem::new(
+                &self.chain,
+                &self.params,
+                &self.problem_alt.layout.barriers,
+                self.problem.layout.dampers,
+            );
+        }
     }
 
     /// Fills the program (`fallback`: the one without barriers) with this tick's data and

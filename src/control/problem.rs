@@ -566,7 +566,7 @@ impl ConicProblem {
         }
         let damper0 = l.damper_row();
         for k in 0..l.dampers {
-            let row = d.dampers.row(k);
+            let row = d.dampers.program_row(k);
             for i in 0..nv {
                 self.a.nzval[self.damper_nz[k * nv + i]] = row.map_or(0.0, |(c, _)| -c[i]);
             }
