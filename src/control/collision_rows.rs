@@ -98,7 +98,7 @@ impl ConflictYield {
         [ConflictYield::HoldInside, ConflictYield::StopAtHalf];
 }
 
-/// A row whose slowest approach over the acceleration box is within this (m/s) of its
+/// A row whose fastest approach over the acceleration box is within this (m/s) of its
 /// allowed rate is kept in the program ([`DamperRows::park_redundant`]).
 const REDUNDANCY_MARGIN: f64 = 1e-6;
 
@@ -114,6 +114,18 @@ fn deceleration_capacity(row: &[f64], a: &[f64]) -> f64 {
         .filter(|(c, _)| **c != 0.0)
         .map(|(c, a)| c.abs() * a)
         .sum()
+}
+
+/// The smallest and largest distance rate `rowᵀv` (m/s) over the acceleration box of
+/// `bounds` (the hard box for a variable without acceleration limit): separable, so
+/// `Σ min(c_i l_i, c_i u_i)` and `Σ max(…)`.
+fn rate_range(row: &[f64], bounds: &[VariableBounds]) -> (f64, f64) {
+    row.iter()
+        .zip(bounds)
+        .fold((0.0, 0.0), |(lo, hi), (ci, b)| {
+            let (l, u) = b.accel.map_or((b.lo, b.hi), |(l, u, _)| (l, u));
+            (lo + (ci * l).min(ci * u), hi + (ci * l).max(ci * u))
+        })
 }
 
 /// Tag of a row carried over from the last tick ([`DamperRows::carry_over`]).
@@ -278,7 +290,7 @@ impl DamperRows {
     }
 
     /// Parks every row that cannot bind inside the acceleration box of `bounds` (its
-    /// slowest approach over the box, `min rowᵀv = Σ min(c_i l_i, c_i u_i)`, already
+    /// fastest approach over the box, `min rowᵀv = Σ min(c_i l_i, c_i u_i)`, already
     /// meets its allowed rate), so that the program gets only the rows that can: most
     /// pairs within `collision_detection_distance` are far enough that no command the
     /// acceleration limits allow this tick can break their row. The optimum is the same
@@ -291,16 +303,9 @@ impl DamperRows {
         let mut kept = 0;
         for k in 0..self.len {
             let c = &self.coeffs[k * self.nv..(k + 1) * self.nv];
-            let slowest: f64 = c
-                .iter()
-                .zip(bounds)
-                .map(|(ci, b)| {
-                    let (l, u) = b.accel.map_or((b.lo, b.hi), |(l, u, _)| (l, u));
-                    (ci * l).min(ci * u)
-                })
-                .sum();
+            let (fastest, _) = rate_range(c, bounds);
             // (A margin for the solver's tolerance: a row this close to binding stays.)
-            if bounds.len() < self.nv || slowest < -self.allowed[k] + REDUNDANCY_MARGIN {
+            if bounds.len() < self.nv || fastest < -self.allowed[k] + REDUNDANCY_MARGIN {
                 self.swap_rows(k, kept);
                 kept += 1;
             }
@@ -364,14 +369,8 @@ impl DamperRows {
             // The fastest approach from which braking at the full limits still stops
             // YIELD_STOP_FRACTION·d_safe apart: beyond it the row does not yield.
             let stoppable = braking_speed((self.distance[k] - d_min).max(0.0), a_row, dt);
-            let slowest: f64 = c
-                .iter()
-                .zip(bounds)
-                .map(|(ci, b)| {
-                    let (l, u) = b.accel.map_or((b.lo, b.hi), |(l, u, _)| (l, u));
-                    (ci * l).max(ci * u)
-                })
-                .sum();
+            // (The distance rate: the largest one over the box is the slowest approach.)
+            let (_, slowest) = rate_range(c, bounds);
             if slowest < -self.allowed[k] {
                 let allowed = (-slowest).min(stoppable);
                 if allowed > self.allowed[k] {

@@ -629,23 +629,11 @@ impl Controller {
         self.out.collision_rows_dropped = self.dampers.dropped();
         let parked = self.dampers.park_redundant(&self.bounds);
         self.select_program(self.dampers.program_len());
-        let (mut status, mut iterations, mut solve_time) =
-            self.fill_and_solve(q, base_target, false);
+        // Near-degenerate barrier cones (a joint a hair from its limit) can defeat the
+        // interior-point method; the program without them (`resolve`'s fallback) still
+        // keeps the joints inside by its bounds.
         self.used_fallback = false;
-        if matches!(
-            status,
-            TickStatus::NumericalError | TickStatus::IterationLimit
-        ) {
-            // Near-degenerate barrier cones (a joint a hair from its limit) can defeat the
-            // interior-point method; the bounds alone still keep the joints inside.
-            let (s, i, t) = self.fill_and_solve(q, base_target, true);
-            iterations += i;
-            solve_time += t;
-            if s.is_ok() {
-                status = TickStatus::SolvedWithoutBarriers;
-                self.used_fallback = true;
-            }
-        }
+        let (mut status, mut iterations, mut solve_time) = self.resolve(q, base_target);
         self.out.collision_pushes_dropped = false;
         if status == TickStatus::Infeasible && self.dampers.pushes_apart() {
             // Pairs inside d_safe pushed apart in directions the hard bounds cannot all
