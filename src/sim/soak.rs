@@ -19,6 +19,7 @@ use serde::Serialize;
 
 use super::experiment::ExperimentSetup;
 use super::robot_state::SimRobot;
+use super::trial::AccelerationMeter;
 use crate::control::{Controller, Mode};
 use crate::model::BaseKind;
 
@@ -294,12 +295,8 @@ fn run_episode(
         return c;
     };
     let dt = params.dt();
-    let mut allowed: Vec<f64> = params
-        .joint_acceleration_limits
-        .iter()
-        .map(|a| a * dt)
-        .collect();
-    allowed.extend(params.base_acceleration_limits.iter().map(|a| a * dt));
+    // The change of each applied command against `a·Δt` (the trials' meter).
+    let mut meter = AccelerationMeter::new(params);
     let mut bounds: Vec<(f64, f64)> = params
         .joint_velocity_min
         .iter()
@@ -316,7 +313,6 @@ fn run_episode(
     let mut goal_world = random_goal(&mut rng);
     let mut next_jump = rng.random_range(50..400_u64);
     let mut dropout_until = 0_u64;
-    let mut prev = vec![0.0; n + 3];
     let mut cur = vec![0.0; n + 3];
     // Whether the previous applied command was a fault's zero (exempt from the check).
     let mut after_fault = false;
@@ -366,16 +362,12 @@ fn run_episode(
         }) {
             c.bounds += 1;
         }
-        if ok && !after_fault {
-            let ratio = cur
-                .iter()
-                .zip(&prev)
-                .zip(&allowed)
-                .filter(|(_, a)| a.is_finite() && **a > 0.0)
-                .map(|((v, p), a)| (v - p).abs() / a)
-                .fold(0.0_f64, f64::max);
-            c.max_ratio = c.max_ratio.max(ratio);
-            if ratio > 1.0 + SLACK {
+        let base = [cur[n], cur[n + 1], cur[n + 2]];
+        let judged = ok && !after_fault;
+        meter.record(&cur[..n], base, judged, out.acceleration_conflict);
+        if judged {
+            c.max_ratio = meter.max_ratio;
+            if meter.last_ratio > 1.0 + SLACK {
                 c.accel += 1;
                 if out.acceleration_conflict {
                     c.conflicts += 1;
@@ -404,8 +396,7 @@ fn run_episode(
             next_jump = k + rng.random_range(50..400_u64);
         }
         after_fault = !ok;
-        robot.apply(&cur[..n], [cur[n], cur[n + 1], cur[n + 2]], dt);
-        prev.copy_from_slice(&cur);
+        robot.apply(&cur[..n], base, dt);
     }
     c
 }
