@@ -149,7 +149,7 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         let mut files = if outcomes.is_empty() {
             Vec::new()
         } else {
-            write_plots(dir, &outcomes)?
+            write_plots(dir, &outcomes, setup.params.collision_safety_distance)?
         };
         if !jog_results.is_empty() {
             files.extend(write_jog_plot(dir, &jog_results)?);

@@ -266,7 +266,8 @@ generic_draw!(top_view(root, outcomes: &[ScenarioOutcome]) {
     Ok(())
 });
 
-generic_draw!(safety(root, outcomes: &[ScenarioOutcome]) {
+generic_draw!(safety(root, data: (&[ScenarioOutcome], f64)) {
+    let (outcomes, safety_distance) = data;
     root.fill(&WHITE)?;
     // The table trials first (where the scene matters), else any trial with a trace.
     let pick = |o: &&ScenarioOutcome| o.scenario.name.starts_with("table-base");
@@ -325,7 +326,7 @@ generic_draw!(safety(root, outcomes: &[ScenarioOutcome]) {
         .label_font(("sans-serif", 12))
         .draw()?;
     chart.draw_series(DashedLineSeries::new(
-        [(0.0, 2.0), (t_max, 2.0)],
+        [(0.0, 100.0 * safety_distance), (t_max, 100.0 * safety_distance)],
         5,
         4,
         RED.stroke_width(1),
@@ -396,6 +397,18 @@ generic_draw!(jog_figure(root, results: &[super::jog::JogResult]) {
     Ok(())
 });
 
+/// Creates `dir` and registers the plots' font.
+fn prepare(dir: &Path) -> Result<(), PlotError> {
+    std::fs::create_dir_all(dir).map_err(|e| PlotError {
+        path: dir.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    register_font().map_err(|reason| PlotError {
+        path: dir.to_path_buf(),
+        reason,
+    })
+}
+
 /// Writes the jog figure (`jog.png` + `jog.svg`: commanded and achieved end-effector
 /// speed of each jog scenario) under `dir`; returns the files written.
 ///
@@ -405,29 +418,21 @@ pub fn write_jog_plot(
     dir: &Path,
     results: &[super::jog::JogResult],
 ) -> Result<Vec<PathBuf>, PlotError> {
-    std::fs::create_dir_all(dir).map_err(|e| PlotError {
-        path: dir.to_path_buf(),
-        reason: e.to_string(),
-    })?;
-    register_font().map_err(|reason| PlotError {
-        path: dir.to_path_buf(),
-        reason,
-    })?;
+    prepare(dir)?;
     let mut files = Vec::new();
     files.extend(both!(dir, "jog", (1500, 450), jog_figure, results));
     Ok(files)
 }
 
 /// Writes the five figures (PNG + SVG each) under `dir`; returns the files written.
-pub fn write_plots(dir: &Path, outcomes: &[ScenarioOutcome]) -> Result<Vec<PathBuf>, PlotError> {
-    std::fs::create_dir_all(dir).map_err(|e| PlotError {
-        path: dir.to_path_buf(),
-        reason: e.to_string(),
-    })?;
-    register_font().map_err(|reason| PlotError {
-        path: dir.to_path_buf(),
-        reason,
-    })?;
+/// `safety_distance` (m, the controller's `collision_safety_distance`) is drawn dashed
+/// in the safety figure.
+pub fn write_plots(
+    dir: &Path,
+    outcomes: &[ScenarioOutcome],
+    safety_distance: f64,
+) -> Result<Vec<PathBuf>, PlotError> {
+    prepare(dir)?;
     let mut files = Vec::new();
     files.extend(both!(
         dir,
@@ -451,6 +456,12 @@ pub fn write_plots(dir: &Path, outcomes: &[ScenarioOutcome]) -> Result<Vec<PathB
         outcomes
     ));
     files.extend(both!(dir, "top_view", (800, 800), top_view, outcomes));
-    files.extend(both!(dir, "safety", (1200, 450), safety, outcomes));
+    files.extend(both!(
+        dir,
+        "safety",
+        (1200, 450),
+        safety,
+        (outcomes, safety_distance)
+    ));
     Ok(files)
 }
