@@ -67,6 +67,21 @@ fn robot() -> Robot {
     }
 }
 
+impl Robot {
+    /// A node core on this robot's model at t = 0, with a goal timeout (s) and the
+    /// node settings of [`settings`].
+    fn core(&self, timeout: f64, extra: &str) -> NodeCore {
+        NodeCore::with_robot_model(
+            &self.model,
+            self.chain.clone(),
+            params(&self.chain, timeout),
+            settings(extra),
+            at(0),
+        )
+        .unwrap()
+    }
+}
+
 fn params(chain: &Chain, timeout: f64) -> ControlParams {
     let mut p = ControlConfig::from_yaml_file(repo("config/mbot.yaml"))
         .unwrap()
@@ -230,14 +245,7 @@ fn event_names(run: &Run) -> Vec<(usize, &'static str)> {
 #[test]
 fn a_world_fixed_table_from_static_obstacles_is_reached_over_without_contact() {
     let r = robot();
-    let core = NodeCore::with_robot_model(
-        &r.model,
-        r.chain.clone(),
-        params(&r.chain, 60.0),
-        settings(&table_scene()),
-        at(0),
-    )
-    .unwrap();
+    let core = r.core(60.0, &table_scene());
     assert_eq!(core.scene().len(), 1);
     let run = run(
         &r,
@@ -270,14 +278,7 @@ fn a_world_fixed_table_from_static_obstacles_is_reached_over_without_contact() {
 fn without_the_scene_the_same_goal_goes_through_the_table_edge() {
     // The control for the test above: the scene is what keeps the arm out of it.
     let r = robot();
-    let core = NodeCore::with_robot_model(
-        &r.model,
-        r.chain.clone(),
-        params(&r.chain, 60.0),
-        settings(""),
-        at(0),
-    )
-    .unwrap();
+    let core = r.core(60.0, "");
     let run = run(
         &r,
         core,
@@ -296,14 +297,7 @@ fn without_the_scene_the_same_goal_goes_through_the_table_edge() {
 #[test]
 fn a_goal_inside_the_table_ends_in_e_failure_at_rest_without_contact() {
     let r = robot();
-    let core = NodeCore::with_robot_model(
-        &r.model,
-        r.chain.clone(),
-        params(&r.chain, 15.0),
-        settings(&table_scene()),
-        at(0),
-    )
-    .unwrap();
+    let core = r.core(15.0, &table_scene());
     // 15 cm below the table top, over its middle: only reachable through it.
     let goal = Isometry3::from_parts(Translation3::new(NEAR + 0.25, 0.0, 0.25), r.nominal);
     let run = run(&r, core, goal, 1000, |_, _, _| {}, |_, _| {});
@@ -323,22 +317,8 @@ fn a_goal_inside_the_table_ends_in_e_failure_at_rest_without_contact() {
 #[test]
 fn markers_add_and_delete_obstacles_an_unplaceable_frame_is_a_fault_and_replay_is_exact() {
     let r = robot();
-    let mut replay = NodeCore::with_robot_model(
-        &r.model,
-        r.chain.clone(),
-        params(&r.chain, 60.0),
-        settings(""),
-        at(0),
-    )
-    .unwrap();
-    let core = NodeCore::with_robot_model(
-        &r.model,
-        r.chain.clone(),
-        params(&r.chain, 60.0),
-        settings(""),
-        at(0),
-    )
-    .unwrap();
+    let mut replay = r.core(60.0, "");
+    let core = r.core(60.0, "");
     let table = world_table();
     let add = |name: &str, frame: &str| ObstacleUpdate::Add {
         name: name.into(),

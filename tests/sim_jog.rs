@@ -23,6 +23,29 @@ fn run(name: &str) -> JogResult {
     r
 }
 
+/// The true end effector followed a twist of `speed` (m/s): speed within 15 %, direction
+/// within 10°, RMS velocity error under 15 % of the speed.
+fn assert_follows(r: &JogResult, speed: f64) {
+    assert!(
+        (0.85..=1.15).contains(&r.speed_ratio),
+        "{}: speed ratio {}",
+        r.name,
+        r.speed_ratio
+    );
+    assert!(
+        r.mean_direction_error_deg < 10.0,
+        "{}: {}°",
+        r.name,
+        r.mean_direction_error_deg
+    );
+    assert!(
+        r.rms_velocity_error < 0.15 * speed,
+        "{}: rms {} m/s",
+        r.name,
+        r.rms_velocity_error
+    );
+}
+
 #[test]
 fn a_push_past_the_reach_is_followed_by_the_whole_body() {
     let r = run("jog-push");
@@ -37,21 +60,7 @@ fn a_push_past_the_reach_is_followed_by_the_whole_body() {
         "end effector {} m of 1.2",
         r.ee_travel_m
     );
-    assert!(
-        (0.85..=1.15).contains(&r.speed_ratio),
-        "speed ratio {}",
-        r.speed_ratio
-    );
-    assert!(
-        r.mean_direction_error_deg < 10.0,
-        "{}°",
-        r.mean_direction_error_deg
-    );
-    assert!(
-        r.rms_velocity_error < 0.15 * 0.2,
-        "rms {} m/s",
-        r.rms_velocity_error
-    );
+    assert_follows(&r, 0.2);
     assert!(
         r.max_acceleration_ratio <= 1.0 + 1e-9,
         "acc {}",
@@ -62,21 +71,7 @@ fn a_push_past_the_reach_is_followed_by_the_whole_body() {
 #[test]
 fn a_circle_is_followed() {
     let r = run("jog-circle");
-    assert!(
-        (0.85..=1.15).contains(&r.speed_ratio),
-        "speed ratio {}",
-        r.speed_ratio
-    );
-    assert!(
-        r.mean_direction_error_deg < 10.0,
-        "{}°",
-        r.mean_direction_error_deg
-    );
-    assert!(
-        r.rms_velocity_error < 0.15 * 0.1,
-        "rms {} m/s",
-        r.rms_velocity_error
-    );
+    assert_follows(&r, 0.1);
 }
 
 #[test]

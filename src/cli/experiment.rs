@@ -8,13 +8,14 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use whole_body_servo::sim::experiment::{
-    ExperimentError, ExperimentSetup, RunOptions, ScenarioOutcome, run_experiment, select_scenarios,
+    ExperimentError, RunOptions, ScenarioOutcome, run_experiment, select_scenarios,
 };
 use whole_body_servo::sim::jog::{JogResult, JogScenario, jog_scenarios, run_jog};
 use whole_body_servo::sim::plots::{write_jog_plot, write_plots};
 use whole_body_servo::sim::scenario::all_scenarios;
 
 use super::UsageError;
+use super::setup_args::SetupArgs;
 
 /// Arguments of `experiment`.
 #[derive(Debug, clap::Args)]
@@ -34,12 +35,8 @@ pub(crate) struct Args {
     /// Write the summary as JSON to this file.
     #[arg(long)]
     json: Option<PathBuf>,
-    /// Robot config (URDF, chain, start configurations).
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml"))]
-    robot: PathBuf,
-    /// Controller parameter file.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml"))]
-    config: PathBuf,
+    #[command(flatten)]
+    setup: SetupArgs,
     /// List the scenarios and exit.
     #[arg(long)]
     list: bool,
@@ -99,7 +96,7 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         select_scenarios(all_scenarios(), &goal_names).map_err(usage)?
     };
-    let setup = ExperimentSetup::load(&args.robot, &args.config).map_err(usage)?;
+    let setup = args.setup.load().map_err(usage)?;
     let options = RunOptions {
         trials: args.trials,
         seed: args.seed,

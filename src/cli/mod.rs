@@ -15,6 +15,7 @@ mod parity;
 mod q_arg;
 #[cfg(feature = "ros")]
 mod replay;
+mod setup_args;
 #[cfg(feature = "ros")]
 mod sim_node;
 mod soak;

@@ -7,10 +7,10 @@ use std::process::ExitCode;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use whole_body_servo::control::Mode;
-use whole_body_servo::sim::experiment::ExperimentSetup;
 use whole_body_servo::sim::soak::{SoakOptions, soak};
 
 use super::UsageError;
+use super::setup_args::SetupArgs;
 
 /// `--mode`.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -39,12 +39,8 @@ pub(crate) struct Args {
     /// Write the report as JSON to this file.
     #[arg(long)]
     json: Option<PathBuf>,
-    /// Robot config (URDF, chain, collision settings).
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml"))]
-    robot: PathBuf,
-    /// Controller parameter file.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml"))]
-    config: PathBuf,
+    #[command(flatten)]
+    setup: SetupArgs,
 }
 
 /// Exit 0 when nothing that must never happen happened, 1 otherwise.
@@ -52,8 +48,7 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     if args.ticks == 0 || args.episode_ticks == 0 {
         return Err(UsageError("--ticks and --episode-ticks must be > 0".into()).into());
     }
-    let setup =
-        ExperimentSetup::load(&args.robot, &args.config).map_err(|e| UsageError(e.to_string()))?;
+    let setup = args.setup.load().map_err(|e| UsageError(e.to_string()))?;
     let options = SoakOptions {
         ticks: args.ticks,
         seed: args.seed,
