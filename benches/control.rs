@@ -1,18 +1,24 @@
 //! Criterion benchmarks of one controller tick (FK + Jacobian + problem data + Clarabel solve)
 //! on the MBot model at pregrasp with a goal 0.3 m away; `tick/arm_base_collision` adds
 //! the collision dampers: self-collision on (the URDF's geometry, robots/mbot.yaml's
-//! disabled pairs) and a table whose top is 10 cm below the gripper.
+//! disabled pairs) and a table whose top is 10 cm below the gripper. `tick_dense/*` are
+//! the same ticks with `solver: dense` (`src/control/dense_solver/`).
 //!
 //! `cargo bench --bench control`
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::IsometryMatrix3;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use whole_body_servo::control::{ControlParams, Controller, Mode};
+use whole_body_servo::control::{ControlParams, Controller, Mode, SolverKind};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
 use whole_body_servo::model::{CollisionModel, CollisionShape, Obstacle, RobotConfig};
 
-fn setup(mode: Mode, reuse: bool, fixed: bool) -> (Controller, Vec<f64>, Isometry3<f64>) {
+fn setup(
+    mode: Mode,
+    reuse: bool,
+    fixed: bool,
+    solver: SolverKind,
+) -> (Controller, Vec<f64>, Isometry3<f64>) {
     let cfg =
         RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
     let (_, chain) = cfg.load_chain().unwrap();
@@ -27,6 +33,7 @@ fn setup(mode: Mode, reuse: bool, fixed: bool) -> (Controller, Vec<f64>, Isometr
     params.mode = mode;
     params.solver_reuse = reuse;
     params.solver_fixed_structure = fixed;
+    params.solver = solver;
     let goal = Isometry3::from_parts(
         Translation3::from(pose.translation.vector + Vector3::new(0.1, -0.25, -0.13)),
         UnitQuaternion::from_rotation_matrix(&pose.rotation),
@@ -35,8 +42,8 @@ fn setup(mode: Mode, reuse: bool, fixed: bool) -> (Controller, Vec<f64>, Isometr
 }
 
 /// `setup(ArmBase)` with the collision model and a table in reach.
-fn setup_collision() -> (Controller, Vec<f64>, Isometry3<f64>) {
-    let (ctl, q, goal) = setup(Mode::ArmBase, true, false);
+fn setup_collision(solver: SolverKind) -> (Controller, Vec<f64>, Isometry3<f64>) {
+    let (ctl, q, goal) = setup(Mode::ArmBase, true, false, solver);
     let cfg =
         RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
     let (model, chain) = cfg.load_chain().unwrap();
@@ -55,24 +62,44 @@ fn setup_collision() -> (Controller, Vec<f64>, Isometry3<f64>) {
 }
 
 fn bench_tick(c: &mut Criterion) {
-    for (id, mode, reuse, fixed) in [
-        ("tick/arm", Mode::Arm, true, false),
-        ("tick/arm_base", Mode::ArmBase, true, false),
-        ("tick_rebuild/arm_base", Mode::ArmBase, false, false),
-        ("tick_fixed_structure/arm_base", Mode::ArmBase, true, true),
+    use SolverKind::{Clarabel, Dense};
+    for (id, mode, reuse, fixed, solver) in [
+        ("tick/arm", Mode::Arm, true, false, Clarabel),
+        ("tick/arm_base", Mode::ArmBase, true, false, Clarabel),
+        (
+            "tick_rebuild/arm_base",
+            Mode::ArmBase,
+            false,
+            false,
+            Clarabel,
+        ),
+        (
+            "tick_fixed_structure/arm_base",
+            Mode::ArmBase,
+            true,
+            true,
+            Clarabel,
+        ),
+        ("tick_dense/arm", Mode::Arm, true, false, Dense),
+        ("tick_dense/arm_base", Mode::ArmBase, true, false, Dense),
     ] {
-        let (mut ctl, q, goal) = setup(mode, reuse, fixed);
+        let (mut ctl, q, goal) = setup(mode, reuse, fixed, solver);
         assert!(ctl.tick(&q, &goal, None).status.is_ok());
         c.bench_function(id, |b| {
             b.iter(|| ctl.tick(std::hint::black_box(&q), &goal, None).status)
         });
     }
-    let (mut ctl, q, goal) = setup_collision();
-    let out = ctl.tick(&q, &goal, None);
-    assert!(out.status.is_ok() && out.collision_rows > 0, "{out:?}");
-    c.bench_function("tick/arm_base_collision", |b| {
-        b.iter(|| ctl.tick(std::hint::black_box(&q), &goal, None).status)
-    });
+    for (id, solver) in [
+        ("tick/arm_base_collision", Clarabel),
+        ("tick_dense/arm_base_collision", Dense),
+    ] {
+        let (mut ctl, q, goal) = setup_collision(solver);
+        let out = ctl.tick(&q, &goal, None);
+        assert!(out.status.is_ok() && out.collision_rows > 0, "{out:?}");
+        c.bench_function(id, |b| {
+            b.iter(|| ctl.tick(std::hint::black_box(&q), &goal, None).status)
+        });
+    }
 }
 
 criterion_group!(benches, bench_tick);

@@ -2,14 +2,16 @@
 //! median, which the criterion benches do not give): MBot, arm + omnidirectional base,
 //! on the ideal kinematic robot, toward a new goal in front of it every 10 s (seed 1),
 //! 10⁵ ticks. With `--collision`: self-collision on and a table in reach (as
-//! `tick/arm_base_collision`). Prints p50, p99, p99.9 and max of `TickOutput::tick_time`.
+//! `tick/arm_base_collision`). With `--dense`: `solver: dense`. Prints p50, p99, p99.9
+//! and max of `TickOutput::tick_time`, the p50 of the solver's share (`solve_time`), and
+//! the ticks on which the dense solver fell back to Clarabel.
 //!
-//! `cargo run --release --example tick_latency [-- --collision]`
+//! `cargo run --release --example tick_latency [-- --collision] [--dense]`
 
 use nalgebra::{Isometry3, IsometryMatrix3, Translation3, UnitQuaternion};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use whole_body_servo::control::{ControlParams, Controller, Mode};
+use whole_body_servo::control::{ControlParams, Controller, Mode, SolverKind};
 use whole_body_servo::model::{CollisionModel, CollisionShape, Obstacle, RobotConfig};
 use whole_body_servo::sim::robot_state::SimRobot;
 
@@ -23,6 +25,9 @@ fn main() {
     let mut params =
         ControlParams::from_yaml_file(format!("{repo}/config/mbot.yaml"), &chain).expect("params");
     params.mode = Mode::ArmBase;
+    if std::env::args().any(|a| a == "--dense") {
+        params.solver = SolverKind::Dense;
+    }
     let collision = std::env::args().any(|a| a == "--collision");
     let mut ctl = if collision {
         let geometry = CollisionModel::new(&model, &chain, &cfg.collision_options().unwrap())
@@ -50,6 +55,9 @@ fn main() {
     let mut goal = Isometry3::identity();
     let mut q = q0.clone();
     let mut times = Vec::with_capacity(TICKS);
+    let mut solve_times = Vec::with_capacity(TICKS);
+    let mut fallbacks = 0;
+    let mut iterations = 0u64;
     for k in 0..TICKS {
         if k % goal_ticks == 0 {
             // In the base frame (the table moves with the base here).
@@ -65,15 +73,24 @@ fn main() {
         q.copy_from_slice(robot.joint_positions());
         let out = ctl.tick(&q, &goal, None);
         times.push(out.tick_time.as_secs_f64() * 1e6);
+        solve_times.push(out.solve_time.as_secs_f64() * 1e6);
+        fallbacks += usize::from(out.solver_fallbacks > 0);
+        iterations += u64::from(out.iterations);
         robot.apply(&out.joint_velocities, out.base_velocity, dt);
     }
     times.sort_by(f64::total_cmp);
+    solve_times.sort_by(f64::total_cmp);
     let at = |f: f64| times[((times.len() - 1) as f64 * f) as usize];
     println!(
-        "collision {collision}: {TICKS} ticks, p50 {:.0} µs, p99 {:.0} µs, p99.9 {:.0} µs, max {:.0} µs",
+        "collision {collision}, solver {:?}: {TICKS} ticks, p50 {:.0} µs, p99 {:.0} µs, \
+         p99.9 {:.0} µs, max {:.0} µs; solve p50 {:.0} µs, {:.1} iterations a tick; \
+         {fallbacks} ticks fell back",
+        ctl.params().solver,
         at(0.5),
         at(0.99),
         at(0.999),
-        times[times.len() - 1]
+        times[times.len() - 1],
+        solve_times[solve_times.len() / 2],
+        iterations as f64 / TICKS as f64,
     );
 }

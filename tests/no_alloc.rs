@@ -165,3 +165,55 @@ fn the_collision_distance_pass_allocates_nothing() {
     assert!(pairs > 5 * qs.len(), "only {pairs} close pairs");
     assert!(checksum.is_finite());
 }
+
+/// With `solver: dense`, a steady closed-loop tick (no repulsion-zone change, no posture
+/// plan) allocates nothing: the program's refill, the dense solver and the command.
+/// (Clarabel's `solve` allocates inside the crate; a tick with it is not checked here.)
+#[test]
+fn a_steady_dense_tick_allocates_nothing() {
+    use nalgebra::{Isometry3, Translation3};
+    use whole_body_servo::control::{ControlParams, Controller, Mode, SolverKind};
+    let config =
+        RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
+    let (_, chain) = config.load_chain().unwrap();
+    let mut params = ControlParams::from_yaml_file(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml"),
+        &chain,
+    )
+    .unwrap();
+    params.mode = Mode::ArmBase;
+    params.solver = SolverKind::Dense;
+    let dt = params.dt();
+    let mut q = config.configuration("pregrasp", &chain).unwrap();
+    let mut ctl = Controller::new(chain.clone(), params).unwrap();
+    let mut ws = ChainWorkspace::new(&chain);
+    let tip = compute_forward_kinematics(&chain, &mut ws, &q)
+        .unwrap()
+        .translation
+        .vector;
+    // A goal 15 cm ahead, followed for 20 ticks (the base stays put: the goal in the
+    // base frame is fixed, so no re-planning), then 10 ticks counted.
+    let goal = Isometry3::from_parts(
+        Translation3::new(tip.x + 0.15, tip.y, tip.z),
+        Default::default(),
+    );
+    let step = |ctl: &mut Controller, q: &mut Vec<f64>| {
+        let out = ctl.tick(q, &goal, None);
+        assert!(out.status.is_ok(), "{:?}", out.status);
+        assert_eq!(out.solver_fallbacks, 0);
+        for (qi, v) in q.iter_mut().zip(&out.joint_velocities) {
+            *qi += v * dt;
+        }
+    };
+    for _ in 0..20 {
+        step(&mut ctl, &mut q);
+    }
+    let mut counted = Vec::new();
+    for _ in 0..10 {
+        counted.push(allocations_during(|| step(&mut ctl, &mut q)));
+    }
+    assert!(
+        counted.iter().all(|n| *n == 0),
+        "allocations per tick: {counted:?}"
+    );
+}

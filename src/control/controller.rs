@@ -9,8 +9,8 @@ use super::collision_rows::{ConflictYield, DamperRows};
 use super::pose_error::{is_valid_pose, pose_error};
 use super::posture::PosturePlanner;
 use super::problem::{
-    ConicProblem, LIMIT_CLEARANCE, Layout, TickData, heading_domain, heading_linearisation,
-    velocity_weight, zone,
+    ConicProblem, LIMIT_CLEARANCE, Layout, SolverComparison, TickData, heading_domain,
+    heading_linearisation, velocity_weight, zone,
 };
 use super::singularity::{damping_at, singular_measures};
 use super::{ControlError, ControlParams, CostTerms, Mode, TickInput, TickOutput, TickStatus};
@@ -394,6 +394,7 @@ impl Controller {
         let n = self.chain.dof();
         self.out.cost_terms = CostTerms::default();
         self.out.iterations = 0;
+        self.out.solver_fallbacks = 0;
         self.out.solve_time = Default::default();
         self.out.acceleration_conflict = false;
         self.out.acceleration_relaxation = 0.0;
@@ -897,7 +898,9 @@ impl Controller {
             &mut self.problem
         };
         problem.fill(&self.limits, &self.params, &data);
-        problem.solve()
+        let solved = problem.solve();
+        self.out.solver_fallbacks += u32::from(problem.fell_back());
+        solved
     }
 
     /// Eq. (4) at the last tick's data for the command currently in [`Self::output`].
@@ -1107,6 +1110,27 @@ impl Controller {
             .iter()
             .map(|b| b.accel.map(|(l, u, _)| (l, u)))
             .collect()
+    }
+
+    /// The last tick's program (the one its command came from) solved again by both
+    /// solvers, Clarabel at tolerance `tol` with at most `max_iter` iterations, the dense
+    /// solver at `dense_tol` (see [`SolverComparison`]); `None` before a tick that
+    /// reached the solver. Allocates; for checks. The command already given is not changed.
+    pub fn compare_solvers(
+        &mut self,
+        tol: f64,
+        dense_tol: f64,
+        max_iter: u32,
+    ) -> Option<SolverComparison> {
+        if self.out.iterations == 0 {
+            return None;
+        }
+        let problem = if self.used_fallback {
+            &mut self.fallback
+        } else {
+            &mut self.problem
+        };
+        Some(problem.compare_solvers(tol, dense_tol, max_iter))
     }
 
     /// A copy of the last tick's conic program and Clarabel's solution (allocates; for

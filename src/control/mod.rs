@@ -115,6 +115,7 @@
 mod bounds;
 mod collision_rows;
 mod controller;
+mod dense_solver;
 mod error;
 mod output;
 pub mod param_file;
@@ -131,7 +132,7 @@ pub use output::{CostTerms, TickInput, TickOutput, TickStatus};
 pub use param_file::{ControlConfig, OTHER_LAYER_KEYS};
 pub use params::{
     ControlParams, DEFAULT_JOINT_VELOCITY_LIMIT, MAX_RATE, MIN_RATE, Mode, OrientationErrorKind,
-    PostureMode,
+    PostureMode, SolverKind,
 };
 pub use pose_error::pose_error;
-pub use problem::LIMIT_CLEARANCE;
+pub use problem::{LIMIT_CLEARANCE, SolverComparison};

@@ -136,10 +136,13 @@ pub struct TickOutput {
     pub heading_deg: f64,
     /// Each cost term at the solution.
     pub cost_terms: CostTerms,
-    /// Clarabel iterations.
+    /// Solver iterations (every solve of the tick, both solvers).
     pub iterations: u32,
-    /// Wall time of Clarabel's `solve` call (data update / rebuild excluded).
+    /// Wall time of the solver calls (data update / rebuild excluded).
     pub solve_time: Duration,
+    /// Solves of this tick where the dense solver did not converge and Clarabel solved
+    /// the program instead (`solver: dense`; 0 with Clarabel).
+    pub solver_fallbacks: u32,
     /// The whole tick: kinematics, problem data, solve, extraction.
     pub tick_time: Duration,
     /// Smallest singular value of the arm's 6 × n Jacobian (base frame, mixed units:

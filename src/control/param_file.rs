@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::{ControlError, ControlParams, Mode, OrientationErrorKind, PostureMode};
+use super::{ControlError, ControlParams, Mode, OrientationErrorKind, PostureMode, SolverKind};
 use crate::model::{BaseKind, Chain, RobotModel};
 
 /// Keys of the other layers (ROS node, perception, servo bus) that may share a
@@ -99,6 +99,7 @@ pub const CONTROL_KEYS: &[&str] = &[
     "position_tolerance",
     "orientation_tolerance",
     "timeout",
+    "solver",
     "solver_max_iter",
     "solver_time_limit",
     "solver_tolerance",
@@ -165,6 +166,7 @@ struct RawParams {
     solver_max_iter: Option<u32>,
     solver_time_limit: Option<f64>,
     solver_tolerance: Option<f64>,
+    solver: Option<SolverKind>,
     solver_equilibrate: Option<bool>,
     solver_reuse: Option<bool>,
     solver_fixed_structure: Option<bool>,
@@ -335,6 +337,7 @@ impl ControlConfig {
             position_tolerance,
             orientation_tolerance,
             timeout,
+            solver,
             solver_max_iter,
             solver_time_limit,
             solver_tolerance,

@@ -60,6 +60,18 @@ pub enum PostureMode {
     Ik,
 }
 
+/// Which solver solves the tick program (`solver` parameter).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverKind {
+    /// The dense interior-point method written for the tick program
+    /// (`src/control/dense_solver/`), falling back to Clarabel on a failure.
+    Dense,
+    /// Clarabel, the general conic solver (the reference).
+    #[default]
+    Clarabel,
+}
+
 /// How the 3-D orientation part of the pose error is formed from the goal and
 /// current orientations `R_g`, `R_c` (both in the base frame), with
 /// `q_err = q_goal ⊗ q_cur⁻¹` taken with `w ≥ 0`.
@@ -229,7 +241,9 @@ pub struct ControlParams {
     pub orientation_tolerance: f64,
     /// Time (s) a goal may take before the servo layer reports failure. Default 120.
     pub timeout: f64,
-    /// Clarabel iteration limit per tick. Default 50.
+    /// The solver of the tick program. Default [`SolverKind::Clarabel`].
+    pub solver: SolverKind,
+    /// Iteration limit per solve (either solver). Default 50.
     pub solver_max_iter: u32,
     /// Clarabel time limit per tick (s). Default 0.02.
     pub solver_time_limit: f64,
@@ -349,6 +363,7 @@ impl ControlParams {
             position_tolerance: 0.01,
             orientation_tolerance: 0.05,
             timeout: 120.0,
+            solver: SolverKind::default(),
             solver_max_iter: 50,
             solver_time_limit: 0.02,
             solver_tolerance: 1e-7,

@@ -7,7 +7,8 @@ use nalgebra::Matrix6xX;
 
 use super::bounds::{ACCELERATION_RELAXATION_WEIGHT, VariableBounds, acceleration_limit};
 use super::collision_rows::DamperRows;
-use super::{ControlParams, Mode, TickStatus};
+use super::dense_solver::{DenseSolver, Outcome};
+use super::{ControlParams, Mode, SolverKind, TickStatus};
 use crate::model::{BaseKind, Chain};
 
 /// Clearance (rad or m) kept between a joint position and its limit when the log
@@ -201,6 +202,16 @@ pub(crate) struct ConicProblem {
     damper_nz: Vec<usize>,
     /// `x_r / r` ([`relaxation_scale`]).
     relax_scale: f64,
+    /// Which solver [`Self::solve`] runs first.
+    kind: SolverKind,
+    /// The dense solver of this layout (`None` if the pattern did not fit it).
+    dense: Option<DenseSolver>,
+    /// Whether the last solution is the dense solver's.
+    by_dense: bool,
+    /// Whether the last solve fell back from the dense solver to Clarabel.
+    fell_back: bool,
+    tol: f64,
+    max_iter: u32,
 }
 
 impl std::fmt::Debug for ConicProblem {
@@ -434,6 +445,7 @@ impl ConicProblem {
             ..DefaultSettings::default()
         };
 
+        let dense = DenseSolver::new(&layout, &p, &a);
         Self {
             layout,
             p,
@@ -447,6 +459,12 @@ impl ConicProblem {
             heading_nz,
             damper_nz,
             relax_scale,
+            kind: params.solver,
+            dense,
+            by_dense: false,
+            fell_back: false,
+            tol,
+            max_iter: params.solver_max_iter,
         }
     }
 
@@ -622,10 +640,56 @@ impl ConicProblem {
         Ok(())
     }
 
-    /// Solves with the current data: updates the cached solver's data, or builds one.
-    /// Returns the status, iterations and the wall time of Clarabel's `solve`; the primal solution
-    /// is then in [`Self::solution`].
+    /// Solves with the current data by the configured solver: the dense solver (Clarabel
+    /// after a failure of it, see [`Self::fell_back`]), or Clarabel. Returns the status,
+    /// iterations and the wall time of the solves; the solution is then in
+    /// [`Self::solution`].
     pub fn solve(&mut self) -> (TickStatus, u32, std::time::Duration) {
+        self.fell_back = false;
+        self.by_dense = false;
+        if self.kind == SolverKind::Dense {
+            if let Some((outcome, iterations, time)) = self.solve_dense(self.tol) {
+                match outcome {
+                    Outcome::Solved => {
+                        self.by_dense = true;
+                        return (TickStatus::Solved, iterations, time);
+                    }
+                    Outcome::AlmostSolved => {
+                        self.by_dense = true;
+                        return (TickStatus::AlmostSolved, iterations, time);
+                    }
+                    Outcome::Infeasible => return (TickStatus::Infeasible, iterations, time),
+                    Outcome::Failed => {
+                        self.fell_back = true;
+                        let (s, i, t) = self.solve_clarabel();
+                        return (s, i + iterations, t + time);
+                    }
+                }
+            }
+            self.fell_back = true;
+        }
+        self.solve_clarabel()
+    }
+
+    /// Runs the dense solver on the current data to tolerance `tol` (`None` without one
+    /// for this layout).
+    pub fn solve_dense(&mut self, tol: f64) -> Option<(Outcome, u32, std::time::Duration)> {
+        let dense = self.dense.as_mut()?;
+        let start = std::time::Instant::now();
+        let (outcome, iterations) =
+            dense.solve(&self.p, &self.q, &self.a, &self.b, tol, self.max_iter);
+        Some((outcome, iterations, start.elapsed()))
+    }
+
+    /// Whether the last [`Self::solve`] fell back from the dense solver to Clarabel.
+    pub fn fell_back(&self) -> bool {
+        self.fell_back
+    }
+
+    /// Clarabel with the current data: updates the cached solver's data, or builds one.
+    /// Returns the status, iterations and the wall time of Clarabel's `solve`.
+    pub fn solve_clarabel(&mut self) -> (TickStatus, u32, std::time::Duration) {
+        self.by_dense = false;
         let updated = match (&mut self.solver, self.reuse) {
             (Some(s), true) => s
                 .update_P(&self.p.nzval)
@@ -651,6 +715,90 @@ impl ConicProblem {
         (status, iterations, time)
     }
 
+    /// Solves the current data with both solvers for a check (allocates): Clarabel
+    /// freshly built at tolerance `tol` (gap and feasibility, with iterative refinement,
+    /// up to `max_iter` iterations) and again at `10·tol` (how far its velocities still
+    /// move: its own accuracy), the dense solver at `dense_tol` and at `dense_tol/100`
+    /// (a reference). The program's own last solution is left as it was.
+    pub fn compare_solvers(&mut self, tol: f64, dense_tol: f64, max_iter: u32) -> SolverComparison {
+        let nv = self.layout.nv;
+        let clarabel_at = |this: &Self, tol: f64| {
+            let settings = DefaultSettings {
+                tol_gap_abs: tol,
+                tol_gap_rel: tol,
+                tol_feas: tol,
+                max_iter,
+                time_limit: f64::INFINITY,
+                iterative_refinement_enable: true,
+                ..this.settings.clone()
+            };
+            DefaultSolver::new(&this.p, &this.q, &this.a, &this.b, &this.cones, settings)
+                .ok()
+                .map(|mut s| {
+                    s.solve();
+                    (
+                        clarabel_status(s.solution.status),
+                        s.solution.x[..nv].to_vec(),
+                        s.solution.obj_val,
+                        s.solution.iterations,
+                    )
+                })
+                .unwrap_or((TickStatus::SolverSetupFailed, vec![], f64::NAN, 0))
+        };
+        let (c_status, c_v, c_obj, c_it) = clarabel_at(self, tol);
+        let (_, c_v_loose, _, _) = clarabel_at(self, 10.0 * tol);
+        let saved = self.by_dense.then(|| self.dense.clone()).flatten();
+        let dense_at = |this: &mut Self, tol: f64| match this.solve_dense(tol) {
+            Some((outcome, it, _)) => {
+                let d = this.dense.as_ref().map_or((vec![], f64::NAN), |d| {
+                    (d.solution().0[..nv].to_vec(), d.objective())
+                });
+                (
+                    match outcome {
+                        Outcome::Solved => TickStatus::Solved,
+                        Outcome::AlmostSolved => TickStatus::AlmostSolved,
+                        Outcome::Infeasible => TickStatus::Infeasible,
+                        Outcome::Failed => TickStatus::NumericalError,
+                    },
+                    d.0,
+                    d.1,
+                    it,
+                )
+            }
+            None => (TickStatus::SolverSetupFailed, vec![], f64::NAN, 0),
+        };
+        let (d_status, d_v, d_obj, d_it) = dense_at(self, dense_tol);
+        let max_iter_saved = self.max_iter;
+        self.max_iter = self.max_iter.max(100);
+        let (r_status, r_v, _, _) = dense_at(self, dense_tol * 1e-2);
+        self.max_iter = max_iter_saved;
+        if let Some(d) = saved {
+            self.dense = Some(d);
+        }
+        let spread = |a: &[f64], b: &[f64]| {
+            if a.len() == b.len() {
+                a.iter()
+                    .zip(b)
+                    .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()))
+            } else {
+                f64::INFINITY
+            }
+        };
+        SolverComparison {
+            clarabel_status: c_status,
+            clarabel_spread: spread(&c_v, &c_v_loose),
+            clarabel_velocities: c_v,
+            clarabel_objective: c_obj,
+            clarabel_iterations: c_it,
+            dense_status: d_status,
+            dense_velocities: d_v,
+            dense_objective: d_obj,
+            dense_iterations: d_it,
+            reference_status: r_status,
+            reference_velocities: r_v,
+        }
+    }
+
     /// Runs the cached solver on its current data.
     fn solve_cached(&mut self) -> (TickStatus, u32, std::time::Duration) {
         let Some(solver) = self.solver.as_mut() else {
@@ -661,21 +809,7 @@ impl ConicProblem {
         solver.solve();
         let time = start.elapsed();
         let sol = &solver.solution;
-        let status = match sol.status {
-            SolverStatus::Solved => TickStatus::Solved,
-            SolverStatus::AlmostSolved => TickStatus::AlmostSolved,
-            SolverStatus::PrimalInfeasible
-            | SolverStatus::DualInfeasible
-            | SolverStatus::AlmostPrimalInfeasible
-            | SolverStatus::AlmostDualInfeasible => TickStatus::Infeasible,
-            SolverStatus::MaxIterations => TickStatus::IterationLimit,
-            SolverStatus::MaxTime => TickStatus::TimeLimit,
-            SolverStatus::NumericalError
-            | SolverStatus::InsufficientProgress
-            | SolverStatus::CallbackTerminated
-            | SolverStatus::Unsolved => TickStatus::NumericalError,
-        };
-        (status, sol.iterations, time)
+        (clarabel_status(sol.status), sol.iterations, time)
     }
 
     /// The acceleration rows' relaxation `r` (≥ 0) in the primal solution `x`; 0 without
@@ -688,6 +822,9 @@ impl ConicProblem {
 
     /// The last solution's `(x, z, s)` (primal, dual, slack), if a solver exists.
     pub fn solution(&self) -> Option<(&[f64], &[f64], &[f64])> {
+        if self.by_dense {
+            return self.dense.as_ref().map(DenseSolver::solution);
+        }
         self.solver.as_ref().map(|s| {
             (
                 s.solution.x.as_slice(),
@@ -696,6 +833,52 @@ impl ConicProblem {
             )
         })
     }
+}
+
+/// The tick status of a Clarabel solver status.
+fn clarabel_status(status: SolverStatus) -> TickStatus {
+    match status {
+        SolverStatus::Solved => TickStatus::Solved,
+        SolverStatus::AlmostSolved => TickStatus::AlmostSolved,
+        SolverStatus::PrimalInfeasible
+        | SolverStatus::DualInfeasible
+        | SolverStatus::AlmostPrimalInfeasible
+        | SolverStatus::AlmostDualInfeasible => TickStatus::Infeasible,
+        SolverStatus::MaxIterations => TickStatus::IterationLimit,
+        SolverStatus::MaxTime => TickStatus::TimeLimit,
+        SolverStatus::NumericalError
+        | SolverStatus::InsufficientProgress
+        | SolverStatus::CallbackTerminated
+        | SolverStatus::Unsolved => TickStatus::NumericalError,
+    }
+}
+
+/// One program solved by both solvers ([`super::Controller::compare_solvers`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverComparison {
+    /// Clarabel's status.
+    pub clarabel_status: TickStatus,
+    /// Clarabel's velocities `v` (rad/s, m/s; the decision vector's order).
+    pub clarabel_velocities: Vec<f64>,
+    /// Clarabel's objective `½xᵀPx + qᵀx` (the program's scaled units).
+    pub clarabel_objective: f64,
+    /// Clarabel's iterations.
+    pub clarabel_iterations: u32,
+    /// How far Clarabel's velocities move between tolerance `10·tol` and `tol`
+    /// (∞-norm): where this is not small, Clarabel has not yet settled its velocities.
+    pub clarabel_spread: f64,
+    /// The dense solver's status (`NumericalError` when it did not converge).
+    pub dense_status: TickStatus,
+    /// The dense solver's velocities.
+    pub dense_velocities: Vec<f64>,
+    /// The dense solver's objective.
+    pub dense_objective: f64,
+    /// The dense solver's iterations.
+    pub dense_iterations: u32,
+    /// The dense solver's status at a thousandth of its tolerance (the reference).
+    pub reference_status: TickStatus,
+    /// Its velocities.
+    pub reference_velocities: Vec<f64>,
 }
 
 /// The program's relaxation variable is `x_r = κM·r` (κ = 1/Δt², M =

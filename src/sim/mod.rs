@@ -24,5 +24,5 @@ pub use error::SimError;
 pub use robot_state::{BasePose, SimRobot, wrap_angle};
 pub use trial::{
     AccelerationMeter, EeSource, FailureCause, Faults, TraceSample, TrialResult, TrialSpec,
-    pose_distance, run_trial, run_trial_with_collision,
+    pose_distance, run_trial, run_trial_observed, run_trial_with_collision,
 };

@@ -212,6 +212,22 @@ pub fn run_trial_with_collision(
     collision: Option<&CollisionModel>,
     spec: &TrialSpec,
 ) -> Result<TrialResult, SimError> {
+    run_trial_observed(chain, camera, collision, spec, &mut |_| {})
+}
+
+/// [`run_trial_with_collision`], calling `observe` with the controller after each of
+/// its ticks (for checks of the controller's state along a closed loop, e.g. the
+/// solver agreement test; the observer must not change what the controller commands).
+///
+/// # Errors
+/// As [`run_trial`].
+pub fn run_trial_observed(
+    chain: &Chain,
+    camera: Option<&Chain>,
+    collision: Option<&CollisionModel>,
+    spec: &TrialSpec,
+    observe: &mut dyn FnMut(&mut Controller),
+) -> Result<TrialResult, SimError> {
     let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
     let dt = spec.params.dt();
     let calib = spec.faults.calibration.draw(chain.dof(), &mut rng);
@@ -481,7 +497,9 @@ pub fn run_trial_with_collision(
         if let Some(obstacles) = controller.obstacles_mut() {
             obstacles.clone_from(&base_obstacles);
         }
-        let out = controller.tick(&q_meas, &goal, ee_override.as_ref());
+        controller.tick(&q_meas, &goal, ee_override.as_ref());
+        observe(&mut controller);
+        let out = controller.output();
         if out.within_tolerance {
             let tol_ok = p_err <= spec.params.position_tolerance
                 && r_err <= spec.params.orientation_tolerance;

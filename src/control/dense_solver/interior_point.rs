@@ -1,0 +1,469 @@
+//! A primal-dual interior-point method (Mehrotra predictor–corrector) for the program
+//! of [`DenseProgram`]: a strictly convex quadratic plus log terms, under linear rows.
+//!
+//! With slacks `s = h − G y ≥ 0` and duals `z ≥ 0`, each iteration takes a Newton step
+//! on the perturbed KKT conditions
+//!
+//! ```text
+//!   P y + q + Gᵀz = 0,   G y + s − h = 0,   sᵢ zᵢ = σμ (linear rows),  sₖ zₖ = λₖ (log rows)
+//! ```
+//!
+//! A log term `−λ ln(c − aᵀy)` is its row `aᵀy ≤ c` with the complementarity held at
+//! `λ` instead of driven to 0 (its stationarity `λ a/(c − aᵀy) = a z`): the primal-dual
+//! form of a barrier, which stays well-behaved where the primal form's Newton step
+//! overshoots near the barrier's edge. Eliminating `ds` and `dz` leaves
+//! `(P + Gᵀ S⁻¹Z G) dy = −r_d − Gᵀ S⁻¹(Z r_p − r_c)`, a dense symmetric positive-definite
+//! system factored once per iteration by [`super::cholesky`] and solved for the
+//! predictor and the corrector (`σ = (μ_aff/μ)³`), each refined once against the
+//! unreduced system. The step keeps `s` and `z` positive (fraction to the boundary
+//! 0.99). Everything lives in a [`Workspace`] allocated with the program: no allocation
+//! per solve.
+
+use super::cholesky;
+use super::program::DenseProgram;
+
+/// Fraction of the distance to the boundary a step may go.
+const TO_BOUNDARY: f64 = 0.99;
+/// Smallest pivot of the Newton matrix (relative to its column's diagonal entry).
+const PIVOT_FLOOR: f64 = 1e-14;
+/// A dual ray `z` with `‖Gᵀz‖∞ ≤` this `× (−hᵀz)` certifies that `G y ≤ h` has no solution.
+const INFEASIBILITY_TOLERANCE: f64 = 1e-9;
+/// The dual residual must be this much below the tolerance: the objective's flattest
+/// directions (curvature `2ρ`, 2e-3 with the default damping) turn a residual `r` into a
+/// velocity error of `r/2ρ`, so `r` is held tighter than the primal residual.
+const DUAL_TOLERANCE_FACTOR: f64 = 1e-2;
+/// The gap `sᵀz` of the linear rows (absolute, the program's scaled units) must be this
+/// much below the tolerance: in the objective's flat directions a gap `g` can leave a
+/// velocity error up to `√(g/ρ)`, and the last iterations that close it are cheap
+/// (quadratic convergence). The log rows' `sₖzₖ` must be within the same of `λₖ`.
+const GAP_TOLERANCE_FACTOR: f64 = 1e-3;
+/// Smallest slack of the starting point.
+const MIN_START_SLACK: f64 = 1e-3;
+/// The corrector is refined once the gap per row is below this.
+const REFINE_BELOW_MU: f64 = 1e-6;
+/// Iterative-refinement steps of each Newton direction.
+const REFINEMENT_STEPS: usize = 1;
+/// The centring target `σμ` is kept above this fraction of the gap tolerance per row:
+/// a complementarity far below it only spoils the Newton matrix's conditioning.
+const MU_FLOOR_FRACTION: f64 = 1e-2;
+/// Once the residuals meet the tolerance times this, a solve that stops improving
+/// (the dual residual not halving in [`STALL_ITERATIONS`]) ends as almost solved.
+const ALMOST_FACTOR: f64 = 100.0;
+/// See [`ALMOST_FACTOR`].
+const STALL_ITERATIONS: u32 = 3;
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Outcome {
+    /// Residuals and gap within the tolerance.
+    Solved,
+    /// Within [`ALMOST_FACTOR`] times the tolerance, and no longer improving.
+    AlmostSolved,
+    /// A Farkas certificate: the rows (log domains included) admit no point.
+    Infeasible,
+    /// No convergence within the iteration limit, or steps stalled.
+    Failed,
+}
+
+/// Buffers of one solve, sized for one [`DenseProgram`].
+#[derive(Debug, Clone)]
+pub(crate) struct Workspace {
+    /// Primal point.
+    pub y: Vec<f64>,
+    /// Slacks of the rows (for a log row, the log's argument).
+    pub s: Vec<f64>,
+    /// Duals of the rows.
+    pub z: Vec<f64>,
+    grad: Vec<f64>,
+    rd: Vec<f64>,
+    rp: Vec<f64>,
+    rc: Vec<f64>,
+    w: Vec<f64>,
+    dy: Vec<f64>,
+    ds: Vec<f64>,
+    dz: Vec<f64>,
+    e1: Vec<f64>,
+    e2: Vec<f64>,
+    e3: Vec<f64>,
+    ddy: Vec<f64>,
+    dds: Vec<f64>,
+    ddz: Vec<f64>,
+    kkt: Vec<f64>,
+    nonzero: Vec<usize>,
+    diag: Vec<f64>,
+    /// Objective at the last point (`+∞` outside a log term's domain).
+    pub objective: f64,
+}
+
+impl Workspace {
+    /// Buffers for `prog`.
+    pub fn new(prog: &DenseProgram) -> Self {
+        let (ny, m) = (prog.ny, prog.m);
+        Self {
+            y: vec![0.0; ny],
+            s: vec![0.0; m],
+            z: vec![0.0; m],
+            grad: vec![0.0; ny],
+            rd: vec![0.0; ny],
+            rp: vec![0.0; m],
+            rc: vec![0.0; m],
+            w: vec![0.0; m],
+            dy: vec![0.0; ny],
+            ds: vec![0.0; m],
+            dz: vec![0.0; m],
+            e1: vec![0.0; ny],
+            e2: vec![0.0; m],
+            e3: vec![0.0; m],
+            ddy: vec![0.0; ny],
+            dds: vec![0.0; m],
+            ddz: vec![0.0; m],
+            kkt: vec![0.0; ny * ny],
+            nonzero: vec![0; ny],
+            diag: vec![0.0; ny],
+            objective: 0.0,
+        }
+    }
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |a, x| a.max(x.abs()))
+}
+
+/// Where the current point stands against the stopping rules.
+struct Progress {
+    rp: f64,
+    rd: f64,
+    gap: f64,
+    log_gap: f64,
+}
+
+impl Progress {
+    fn within(&self, factor: f64, tol: f64, q_norm: f64) -> bool {
+        let gap_limit = factor * GAP_TOLERANCE_FACTOR * tol;
+        self.rp <= factor * tol
+            && self.rd <= factor * DUAL_TOLERANCE_FACTOR * tol * (1.0 + q_norm)
+            && self.gap <= gap_limit
+            && self.log_gap <= gap_limit
+    }
+}
+
+/// Solves `prog` from the origin to tolerance `tol` (see the constants for how it
+/// applies to each residual) within `max_iter` iterations. Returns the outcome and the
+/// iterations taken; the solution is in `ws`.
+pub(crate) fn solve(
+    prog: &DenseProgram,
+    ws: &mut Workspace,
+    tol: f64,
+    max_iter: u32,
+) -> (Outcome, u32) {
+    let (ny, m, m_lin) = (prog.ny, prog.m, prog.m_lin);
+    start_point(prog, ws);
+    let q_norm = inf_norm(&prog.q);
+    let per_row = 1.0 / m_lin.max(1) as f64;
+    let mut best_rd = f64::INFINITY;
+    let mut since_best = 0;
+    for iteration in 0..max_iter {
+        residuals(prog, ws);
+        let gap: f64 = (0..m_lin).map(|i| ws.s[i] * ws.z[i]).sum();
+        let log_gap = (m_lin..m).fold(0.0_f64, |a, i| {
+            a.max((ws.s[i] * ws.z[i] - prog.lambda[i - m_lin]).abs())
+        });
+        let progress = Progress {
+            // Per row, relative to its own right-hand side.
+            rp: ws
+                .rp
+                .iter()
+                .zip(&prog.h)
+                .fold(0.0_f64, |a, (r, h)| a.max(r.abs() / (1.0 + h.abs()))),
+            rd: inf_norm(&ws.rd),
+            gap,
+            log_gap,
+        };
+        if progress.within(1.0, tol, q_norm) {
+            return (Outcome::Solved, iteration);
+        }
+        if progress.rd < 0.5 * best_rd {
+            best_rd = progress.rd;
+            since_best = 0;
+        } else {
+            since_best += 1;
+        }
+        if since_best >= STALL_ITERATIONS && progress.within(ALMOST_FACTOR, tol, q_norm) {
+            return (Outcome::AlmostSolved, iteration);
+        }
+        if certifies_infeasibility(prog, ws) {
+            return (Outcome::Infeasible, iteration);
+        }
+        let mu = gap * per_row;
+        newton_matrix(prog, ws);
+        // Predictor: r_c = s∘z − (0 | λ).
+        for i in 0..m {
+            ws.rc[i] = ws.s[i] * ws.z[i]
+                - if i < m_lin {
+                    0.0
+                } else {
+                    prog.lambda[i - m_lin]
+                };
+        }
+        // The predictor only sets σ and the corrector's second-order term: no refinement.
+        direction(prog, ws, false);
+        let alpha_aff = max_step(prog, ws).min(1.0);
+        let mu_aff = (0..m_lin)
+            .map(|i| (ws.s[i] + alpha_aff * ws.ds[i]) * (ws.z[i] + alpha_aff * ws.dz[i]))
+            .sum::<f64>()
+            * per_row;
+        let sigma = if mu > 0.0 {
+            (mu_aff / mu).clamp(0.0, 1.0).powi(3)
+        } else {
+            0.0
+        };
+        let target = (sigma * mu).max(MU_FLOOR_FRACTION * GAP_TOLERANCE_FACTOR * tol * per_row);
+        // Corrector: r_c = s∘z + ds_aff∘dz_aff − (σμ | λ).
+        for i in 0..m {
+            let goal = if i < m_lin {
+                target
+            } else {
+                prog.lambda[i - m_lin]
+            };
+            ws.rc[i] = ws.s[i] * ws.z[i] + ws.ds[i] * ws.dz[i] - goal;
+        }
+        // Refined once the gap is small, where the Newton matrix's `zᵢ/sᵢ` spread wide.
+        direction(prog, ws, mu < REFINE_BELOW_MU);
+        let alpha = (TO_BOUNDARY * max_step(prog, ws)).min(1.0);
+        if !(alpha > 1e-12) {
+            return (Outcome::Failed, iteration + 1);
+        }
+        for j in 0..ny {
+            ws.y[j] += alpha * ws.dy[j];
+        }
+        for i in 0..m {
+            ws.s[i] += alpha * ws.ds[i];
+            ws.z[i] += alpha * ws.dz[i];
+        }
+        if ws.y.iter().any(|v| !v.is_finite()) {
+            return (Outcome::Failed, iteration + 1);
+        }
+    }
+    residuals(prog, ws);
+    (Outcome::Failed, max_iter)
+}
+
+/// The starting point: velocities 0, and every other variable (L1 epigraphs, the
+/// heading's `h`, the relaxation) in the middle of the interval its rows leave it with
+/// the velocities at 0 (one above its lower end when it has no upper one). A start
+/// with all variables 0 can stall: the heading's `h` must land in
+/// `[|γ₀|/180, Γ/180)`, a few thousandths wide when the goal is near ±179°, and its
+/// log row's slack reaches the boundary long before its other rows are met.
+/// Slacks are the rows' room there (at least [`MIN_START_SLACK`]), duals 1 (a log
+/// row's `λ/s`).
+fn start_point(prog: &DenseProgram, ws: &mut Workspace) {
+    let (m, m_lin) = (prog.m, prog.m_lin);
+    ws.y.fill(0.0);
+    for k in 0..prog.ny - prog.nv {
+        let j = prog.non_velocity(k);
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for i in 0..m {
+            let mut coef = 0.0;
+            let mut others = false;
+            for e in prog.row_ptr[i]..prog.row_ptr[i + 1] {
+                if prog.col[e] == j {
+                    coef = prog.g[e];
+                } else if prog.g[e] != 0.0 && !prog.is_velocity(prog.col[e]) {
+                    others = true;
+                }
+            }
+            if coef == 0.0 || others {
+                continue;
+            }
+            let bound = prog.h[i] / coef;
+            if coef > 0.0 {
+                hi = hi.min(bound);
+            } else {
+                lo = lo.max(bound);
+            }
+        }
+        ws.y[j] = match (lo.is_finite(), hi.is_finite()) {
+            (true, true) if lo < hi => 0.5 * (lo + hi),
+            (true, false) => lo + 1.0,
+            (false, true) => hi - 1.0,
+            _ => 0.0,
+        };
+    }
+    for i in 0..m {
+        ws.s[i] = (prog.h[i] - prog.row_dot(i, &ws.y)).max(MIN_START_SLACK);
+        ws.z[i] = if i < m_lin {
+            1.0
+        } else {
+            prog.lambda[i - m_lin] / ws.s[i]
+        };
+    }
+}
+
+/// Objective, `r_d = P y + q + Gᵀz`, `r_p = G y + s − h` at the current point.
+fn residuals(prog: &DenseProgram, ws: &mut Workspace) {
+    let y = &ws.y;
+    let mut f = 0.0;
+    ws.grad.copy_from_slice(&prog.q);
+    for (qj, yj) in prog.q.iter().zip(y) {
+        f += qj * yj;
+    }
+    for (&(i, j), &p) in prog.p_at.iter().zip(&prog.p) {
+        if i == j {
+            ws.grad[i] += p * y[i];
+            f += 0.5 * p * y[i] * y[i];
+        } else {
+            ws.grad[i] += p * y[j];
+            ws.grad[j] += p * y[i];
+            f += p * y[i] * y[j];
+        }
+    }
+    ws.rd.copy_from_slice(&ws.grad);
+    for i in 0..prog.m {
+        let (a, b) = (prog.row_ptr[i], prog.row_ptr[i + 1]);
+        let mut gy = 0.0;
+        for e in a..b {
+            gy += prog.g[e] * y[prog.col[e]];
+            ws.rd[prog.col[e]] += prog.g[e] * ws.z[i];
+        }
+        ws.rp[i] = gy + ws.s[i] - prog.h[i];
+        if i >= prog.m_lin {
+            let arg = prog.h[i] - gy;
+            f -= prog.lambda[i - prog.m_lin]
+                * if arg > 0.0 {
+                    arg.ln()
+                } else {
+                    f64::NEG_INFINITY
+                };
+        }
+    }
+    ws.objective = f;
+}
+
+/// Factors `P + Gᵀ S⁻¹Z G` (lower triangle) into `ws.kkt`.
+fn newton_matrix(prog: &DenseProgram, ws: &mut Workspace) {
+    let n = prog.ny;
+    let k = &mut ws.kkt;
+    k.fill(0.0);
+    let mut add = |i: usize, j: usize, v: f64| {
+        let (r, c) = if i >= j { (i, j) } else { (j, i) };
+        k[r * n + c] += v;
+    };
+    for (&(i, j), &p) in prog.p_at.iter().zip(&prog.p) {
+        add(i, j, p);
+    }
+    for i in 0..prog.m {
+        let d = ws.z[i] / ws.s[i];
+        let (a, b) = (prog.row_ptr[i], prog.row_ptr[i + 1]);
+        for e1 in a..b {
+            let g1 = d * prog.g[e1];
+            if g1 == 0.0 {
+                continue;
+            }
+            for e2 in a..=e1 {
+                add(prog.col[e1], prog.col[e2], g1 * prog.g[e2]);
+            }
+        }
+    }
+    cholesky::factor(k, n, PIVOT_FLOOR, &mut ws.nonzero, &mut ws.diag);
+}
+
+/// The step `(dy, ds, dz)` for complementarity residual `ws.rc`, with the factored
+/// matrix: the Newton system `P dy + Gᵀdz = −r_d`, `G dy + ds = −r_p`,
+/// `Z ds + S dz = −r_c` solved through the reduced matrix, then refined against that
+/// unreduced system (the reduced matrix holds `zᵢ/sᵢ` up to 1e20 near the end).
+fn direction(prog: &DenseProgram, ws: &mut Workspace, refine: bool) {
+    let m = prog.m;
+    for j in 0..prog.ny {
+        ws.e1[j] = -ws.rd[j];
+    }
+    for i in 0..m {
+        ws.e2[i] = -ws.rp[i];
+        ws.e3[i] = -ws.rc[i];
+    }
+    reduced_solve(prog, ws);
+    ws.dy.copy_from_slice(&ws.ddy);
+    ws.ds.copy_from_slice(&ws.dds);
+    ws.dz.copy_from_slice(&ws.ddz);
+    for _ in 0..if refine { REFINEMENT_STEPS } else { 0 } {
+        // e = rhs − K·(dy, ds, dz).
+        ws.e1.fill(0.0);
+        for (&(i, j), &p) in prog.p_at.iter().zip(&prog.p) {
+            ws.e1[i] += p * ws.dy[j];
+            if i != j {
+                ws.e1[j] += p * ws.dy[i];
+            }
+        }
+        for j in 0..prog.ny {
+            ws.e1[j] = -ws.rd[j] - ws.e1[j];
+        }
+        for i in 0..m {
+            let (a, b) = (prog.row_ptr[i], prog.row_ptr[i + 1]);
+            let mut gdy = 0.0;
+            for e in a..b {
+                gdy += prog.g[e] * ws.dy[prog.col[e]];
+                ws.e1[prog.col[e]] -= prog.g[e] * ws.dz[i];
+            }
+            ws.e2[i] = -ws.rp[i] - gdy - ws.ds[i];
+            ws.e3[i] = -ws.rc[i] - ws.z[i] * ws.ds[i] - ws.s[i] * ws.dz[i];
+        }
+        reduced_solve(prog, ws);
+        for j in 0..prog.ny {
+            ws.dy[j] += ws.ddy[j];
+        }
+        for i in 0..m {
+            ws.ds[i] += ws.dds[i];
+            ws.dz[i] += ws.ddz[i];
+        }
+    }
+}
+
+/// Solves `P ddy + Gᵀddz = e1`, `G ddy + dds = e2`, `Z dds + S ddz = e3` with the
+/// factored reduced matrix: `ddz = w + S⁻¹Z G ddy` with `w = S⁻¹(e3 − Z e2)`,
+/// `(P + GᵀS⁻¹ZG) ddy = e1 − Gᵀw`, `dds = e2 − G ddy`.
+fn reduced_solve(prog: &DenseProgram, ws: &mut Workspace) {
+    let m = prog.m;
+    for i in 0..m {
+        ws.w[i] = (ws.e3[i] - ws.z[i] * ws.e2[i]) / ws.s[i];
+    }
+    ws.ddy.copy_from_slice(&ws.e1);
+    for i in 0..m {
+        for e in prog.row_ptr[i]..prog.row_ptr[i + 1] {
+            ws.ddy[prog.col[e]] -= prog.g[e] * ws.w[i];
+        }
+    }
+    cholesky::solve(&ws.kkt, prog.ny, &mut ws.ddy);
+    for i in 0..m {
+        let gdy = prog.row_dot(i, &ws.ddy);
+        ws.dds[i] = ws.e2[i] - gdy;
+        ws.ddz[i] = ws.w[i] + ws.z[i] / ws.s[i] * gdy;
+    }
+}
+
+/// The largest step along `(dy, ds, dz)` keeping `s` and `z` positive.
+fn max_step(prog: &DenseProgram, ws: &Workspace) -> f64 {
+    let mut alpha = f64::INFINITY;
+    for i in 0..prog.m {
+        if ws.ds[i] < 0.0 {
+            alpha = alpha.min(-ws.s[i] / ws.ds[i]);
+        }
+        if ws.dz[i] < 0.0 {
+            alpha = alpha.min(-ws.z[i] / ws.dz[i]);
+        }
+    }
+    alpha
+}
+
+/// Whether `z ≥ 0` is (numerically) a Farkas certificate for `G y ≤ h`: `Gᵀz ≈ 0` and
+/// `hᵀz < 0` (`Gᵀz = r_d − ∇f` from [`residuals`]).
+fn certifies_infeasibility(prog: &DenseProgram, ws: &Workspace) -> bool {
+    let hz: f64 = prog.h.iter().zip(&ws.z).map(|(h, z)| h * z).sum();
+    if !(hz < 0.0) {
+        return false;
+    }
+    let gz_max = ws
+        .rd
+        .iter()
+        .zip(&ws.grad)
+        .fold(0.0_f64, |a, (rd, g)| a.max((rd - g).abs()));
+    gz_max <= INFEASIBILITY_TOLERANCE * -hz
+}
