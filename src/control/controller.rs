@@ -821,6 +821,15 @@ impl Controller {
         }
     }
 
+    /// [`Self::solved_program`], mutable.
+    fn solved_program_mut(&mut self) -> &mut ConicProblem {
+        if self.used_fallback {
+            &mut self.fallback
+        } else {
+            &mut self.problem
+        }
+    }
+
     /// Solves the tick's program again after its data changed (the damper rows): the one
     /// solved last, falling back to the program without barriers on a numerical failure
     /// as the first solve does.
@@ -1125,22 +1134,16 @@ impl Controller {
         if self.out.iterations == 0 {
             return None;
         }
-        let problem = if self.used_fallback {
-            &mut self.fallback
-        } else {
-            &mut self.problem
-        };
-        Some(problem.compare_solvers(tol, dense_tol, max_iter))
+        Some(
+            self.solved_program_mut()
+                .compare_solvers(tol, dense_tol, max_iter),
+        )
     }
 
     /// A copy of the last tick's conic program and Clarabel's solution (allocates; for
     /// checks): the barrier-free program after a [`TickStatus::SolvedWithoutBarriers`] tick.
     pub fn conic_snapshot(&self) -> Option<ConicSnapshot> {
-        let problem = if self.used_fallback {
-            &self.fallback
-        } else {
-            &self.problem
-        };
+        let problem = self.solved_program();
         let (x, z, s) = problem.solution()?;
         let triplets = |m: &clarabel::algebra::CscMatrix<f64>| {
             let mut t = Vec::with_capacity(m.nzval.len());

@@ -204,14 +204,15 @@ pub(crate) struct ConicProblem {
     relax_scale: f64,
     /// Which solver [`Self::solve`] runs first.
     kind: SolverKind,
-    /// The dense solver of this layout (`None` if the pattern did not fit it).
+    /// The dense solver of this layout, built when first needed (`None` before, or if
+    /// the pattern did not fit it: see `dense_tried`).
     dense: Option<DenseSolver>,
+    /// Whether building `dense` was tried.
+    dense_tried: bool,
     /// Whether the last solution is the dense solver's.
     by_dense: bool,
     /// Whether the last solve fell back from the dense solver to Clarabel.
     fell_back: bool,
-    tol: f64,
-    max_iter: u32,
 }
 
 impl std::fmt::Debug for ConicProblem {
@@ -445,7 +446,6 @@ impl ConicProblem {
             ..DefaultSettings::default()
         };
 
-        let dense = DenseSolver::new(&layout, &p, &a);
         Self {
             layout,
             p,
@@ -460,11 +460,10 @@ impl ConicProblem {
             damper_nz,
             relax_scale,
             kind: params.solver,
-            dense,
+            dense: None,
+            dense_tried: false,
             by_dense: false,
             fell_back: false,
-            tol,
-            max_iter: params.solver_max_iter,
         }
     }
 
@@ -648,36 +647,35 @@ impl ConicProblem {
         self.fell_back = false;
         self.by_dense = false;
         if self.kind == SolverKind::Dense {
-            if let Some((outcome, iterations, time)) = self.solve_dense(self.tol) {
-                match outcome {
-                    Outcome::Solved => {
-                        self.by_dense = true;
-                        return (TickStatus::Solved, iterations, time);
-                    }
-                    Outcome::AlmostSolved => {
-                        self.by_dense = true;
-                        return (TickStatus::AlmostSolved, iterations, time);
-                    }
-                    Outcome::Infeasible => return (TickStatus::Infeasible, iterations, time),
-                    Outcome::Failed => {
-                        self.fell_back = true;
-                        let (s, i, t) = self.solve_clarabel();
-                        return (s, i + iterations, t + time);
-                    }
+            let (tol, max_iter) = (self.settings.tol_gap_abs, self.settings.max_iter);
+            if let Some((outcome, iterations, time)) = self.solve_dense(tol, max_iter) {
+                if outcome != Outcome::Failed {
+                    self.by_dense = outcome != Outcome::Infeasible;
+                    return (outcome.tick_status(), iterations, time);
                 }
+                self.fell_back = true;
+                let (s, i, t) = self.solve_clarabel();
+                return (s, i + iterations, t + time);
             }
             self.fell_back = true;
         }
         self.solve_clarabel()
     }
 
-    /// Runs the dense solver on the current data to tolerance `tol` (`None` without one
-    /// for this layout).
-    pub fn solve_dense(&mut self, tol: f64) -> Option<(Outcome, u32, std::time::Duration)> {
+    /// Runs the dense solver on the current data to tolerance `tol` within `max_iter`
+    /// iterations, building it on first use (`None` if the pattern does not fit it).
+    pub fn solve_dense(
+        &mut self,
+        tol: f64,
+        max_iter: u32,
+    ) -> Option<(Outcome, u32, std::time::Duration)> {
+        if !self.dense_tried {
+            self.dense_tried = true;
+            self.dense = DenseSolver::new(&self.layout, &self.p, &self.a);
+        }
         let dense = self.dense.as_mut()?;
         let start = std::time::Instant::now();
-        let (outcome, iterations) =
-            dense.solve(&self.p, &self.q, &self.a, &self.b, tol, self.max_iter);
+        let (outcome, iterations) = dense.solve(&self.p, &self.q, &self.a, &self.b, tol, max_iter);
         Some((outcome, iterations, start.elapsed()))
     }
 
@@ -748,30 +746,19 @@ impl ConicProblem {
         let (c_status, c_v, c_obj, c_it) = clarabel_at(self, tol);
         let (_, c_v_loose, _, _) = clarabel_at(self, 10.0 * tol);
         let saved = self.by_dense.then(|| self.dense.clone()).flatten();
-        let dense_at = |this: &mut Self, tol: f64| match this.solve_dense(tol) {
-            Some((outcome, it, _)) => {
-                let d = this.dense.as_ref().map_or((vec![], f64::NAN), |d| {
-                    (d.solution().0[..nv].to_vec(), d.objective())
-                });
-                (
-                    match outcome {
-                        Outcome::Solved => TickStatus::Solved,
-                        Outcome::AlmostSolved => TickStatus::AlmostSolved,
-                        Outcome::Infeasible => TickStatus::Infeasible,
-                        Outcome::Failed => TickStatus::NumericalError,
-                    },
-                    d.0,
-                    d.1,
-                    it,
-                )
-            }
-            None => (TickStatus::SolverSetupFailed, vec![], f64::NAN, 0),
-        };
-        let (d_status, d_v, d_obj, d_it) = dense_at(self, dense_tol);
-        let max_iter_saved = self.max_iter;
-        self.max_iter = self.max_iter.max(100);
-        let (r_status, r_v, _, _) = dense_at(self, dense_tol * 1e-2);
-        self.max_iter = max_iter_saved;
+        let dense_at =
+            |this: &mut Self, tol: f64, max_iter: u32| match this.solve_dense(tol, max_iter) {
+                Some((outcome, it, _)) => {
+                    let (v, obj) = this.dense.as_ref().map_or((vec![], f64::NAN), |d| {
+                        (d.solution().0[..nv].to_vec(), d.objective())
+                    });
+                    (outcome.tick_status(), v, obj, it)
+                }
+                None => (TickStatus::SolverSetupFailed, vec![], f64::NAN, 0),
+            };
+        let own_max_iter = self.settings.max_iter;
+        let (d_status, d_v, d_obj, d_it) = dense_at(self, dense_tol, own_max_iter);
+        let (r_status, r_v, _, _) = dense_at(self, dense_tol * 1e-2, own_max_iter.max(100));
         if let Some(d) = saved {
             self.dense = Some(d);
         }
@@ -875,7 +862,8 @@ pub struct SolverComparison {
     pub dense_objective: f64,
     /// The dense solver's iterations.
     pub dense_iterations: u32,
-    /// The dense solver's status at a thousandth of its tolerance (the reference).
+    /// The dense solver's status at a hundredth of its tolerance (at least 100
+    /// iterations; the reference).
     pub reference_status: TickStatus,
     /// Its velocities.
     pub reference_velocities: Vec<f64>,

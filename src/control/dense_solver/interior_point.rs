@@ -65,6 +65,20 @@ pub(crate) enum Outcome {
     Failed,
 }
 
+impl Outcome {
+    /// The tick status it reports (a failure as a numerical error: the tick then falls
+    /// back to Clarabel).
+    pub fn tick_status(self) -> crate::control::TickStatus {
+        use crate::control::TickStatus;
+        match self {
+            Self::Solved => TickStatus::Solved,
+            Self::AlmostSolved => TickStatus::AlmostSolved,
+            Self::Infeasible => TickStatus::Infeasible,
+            Self::Failed => TickStatus::NumericalError,
+        }
+    }
+}
+
 /// Buffers of one solve, sized for one [`DenseProgram`].
 #[derive(Debug, Clone)]
 pub(crate) struct Workspace {
