@@ -248,15 +248,55 @@ fn commands_near_the_body_stay_within_the_acceleration_limits() {
         10,
         1,
     );
-    for o in &outcomes {
-        let s = &o.summary;
-        assert!(
-            s.max_acceleration_ratio <= 1.0 + 1e-6,
-            "{}: ratio {}",
-            s.name,
-            s.max_acceleration_ratio
-        );
-        assert_eq!(s.acceleration_conflicts, 0, "{}", s.name);
-        assert_eq!(s.collisions, 0, "{}: contacts", s.name);
-    }
+    outcomes.iter().for_each(assert_safe);
+}
+
+/// Every command of the scenario within the acceleration limits, no conflict, no contact.
+fn assert_safe(o: &whole_body_servo::sim::experiment::ScenarioOutcome) {
+    let s = &o.summary;
+    assert!(
+        s.max_acceleration_ratio <= 1.0 + 1e-6,
+        "{}: ratio {}",
+        s.name,
+        s.max_acceleration_ratio
+    );
+    assert_eq!(s.acceleration_conflicts, 0, "{}", s.name);
+    assert_eq!(s.collisions, 0, "{}: contacts", s.name);
+}
+
+#[test]
+fn joints_braking_to_their_limits_under_encoder_noise_keep_the_acceleration_limits() {
+    // The real-robot-like model measures the joints with encoder noise (3 mrad) through
+    // backlash (a 10 mrad dead band): the measured position can come nearer a limit than
+    // the braking curve left the joint, and the hard position bound then asked for more
+    // than aΔt (ratios 1.18 and 1.34 in these rows of the README's table, seed 1).
+    // `joint_braking_margin` (5 mrad by default) leaves the room; without it the same
+    // trials break the limits again, so the test sees what it is for.
+    let names: Vec<String> = ["real-arm-front-hold-marker", "real-base-front-hold-marker"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let scenarios = select_scenarios(all_scenarios(), &names).unwrap();
+    let options = RunOptions {
+        trials: Some(20),
+        seed: 1,
+        traced_trials: 0,
+    };
+    let setup = ExperimentSetup::load(ROBOT, CONFIG).unwrap();
+    assert!(setup.params.joint_braking_margin >= 0.003);
+    run_experiment(&setup, &scenarios, &options, &|| {})
+        .unwrap()
+        .iter()
+        .for_each(assert_safe);
+    let mut no_margin = setup.clone();
+    no_margin.params.joint_braking_margin = 0.0;
+    let worst = run_experiment(&no_margin, &scenarios, &options, &|| {})
+        .unwrap()
+        .iter()
+        .map(|o| o.summary.max_acceleration_ratio)
+        .fold(0.0, f64::max);
+    assert!(
+        worst > 1.0 + 1e-6,
+        "without the margin the noise no longer breaks the limits (ratio {worst}): the test would not see the margin work"
+    );
 }

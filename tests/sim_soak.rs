@@ -37,21 +37,17 @@ fn a_hundred_thousand_ticks_without_a_violation_and_with_bounded_memory() {
     assert_eq!(r.bound_violations, 0);
     assert_eq!(r.limit_violations, 0);
     assert_eq!(r.solver_failures, 0);
-    // Commands beyond a·Δt: only where a collision row had to win over the
-    // acceleration limits (reported by the tick, `acceleration_conflict`), and rare —
-    // measured 3 in the 10⁵ ticks here and 96 in 10⁶ (seed 1; before the damper rows'
-    // yielding at a conflict and the heading domain's yielding, 848 in 10⁶): pairs about
-    // d_safe/2 apart, held or pushed apart, that no command within the limits keeps there
-    // as the links turn. Issue #11 is open for them.
+    // No command beyond a·Δt, not even one a collision row needed: 3 here and 96 in 10⁶
+    // ticks (seed 1) before the damper rows yielded at a conflict only as far as the
+    // clamped command needs and the rows of the features the last command turns toward
+    // came in (`DamperRows::push_lookahead`); 0 in 10⁶ ticks since (seeds 1 and 2).
     assert_eq!(
-        r.acceleration_violations, r.acceleration_conflicts_reported,
-        "commands beyond a·Δt that the controller did not report as a conflict"
-    );
-    assert!(
-        r.acceleration_violations * 10_000 <= r.ticks,
-        "{} commands beyond a·Δt in {} ticks (largest ratio {:.2})",
+        r.acceleration_violations,
+        0,
+        "{} commands beyond a·Δt in {} ticks ({} reported as a conflict; largest ratio {:.2})",
         r.acceleration_violations,
         r.ticks,
+        r.acceleration_conflicts_reported,
         r.max_acceleration_ratio
     );
     // Bounded memory: what the first tenth of the episodes used is all the rest needs.

@@ -32,9 +32,16 @@
 //! points move, the links turn).
 //!
 //! Rows can also conflict with each other inside the acceleration box where each alone
-//! fits it; the controller then lets the rows binding at the conflicting solution yield
-//! further, step by step ([`ConflictYield`], [`DamperRows::yield_at_conflict`]), and solves
-//! again, keeping that solution only if it needs no relaxation. The rows live in a
+//! fits it; the controller then lets the rows that the conflicting solution, clamped into
+//! the box, breaks yield just as far as that clamped command needs (never beyond what
+//! still stops the pair), step by step ([`ConflictYield`],
+//! [`DamperRows::yield_at_conflict`]), and solves again, keeping that solution only if it
+//! needs no relaxation. Between boxes the nearest features switch as links turn (a
+//! gripper's corner rolling toward the forearm), and the new feature's row can approach
+//! faster than one tick of the box can brake: near a contact the controller also takes
+//! the pairs at the configuration the last command leads to in [`LOOKAHEAD_TIME`], and a
+//! pair whose row there differs from its row now gets that row too
+//! ([`DamperRows::push_lookahead`]). The rows live in a
 //! buffer of fixed capacity ([`DamperRows`]); when more pairs are close than it holds, the
 //! nearest are kept and the rest counted as dropped.
 
@@ -98,6 +105,13 @@ impl ConflictYield {
         [ConflictYield::HoldInside, ConflictYield::StopAtHalf];
 }
 
+/// How much (m/s) beyond the approach rate of the clamped conflicting command a row
+/// yields at a conflict ([`DamperRows::yield_at_conflict`]): the clamped command sits at
+/// a corner of the acceleration box, and a row through that very corner would leave the
+/// program a sliver of a feasible set (a degenerate optimum, hard for an interior-point
+/// method). 1 mm/s lets the pair come 0.05 mm nearer in a tick at 20 Hz.
+const CONFLICT_YIELD_MARGIN: f64 = 1e-3;
+
 /// A row whose fastest approach over the acceleration box is within this (m/s) of its
 /// allowed rate is kept in the program ([`DamperRows::park_redundant`]).
 const REDUNDANCY_MARGIN: f64 = 1e-6;
@@ -130,6 +144,18 @@ fn rate_range(row: &[f64], bounds: &[VariableBounds]) -> (f64, f64) {
 
 /// Tag of a row carried over from the last tick ([`DamperRows::carry_over`]).
 pub const CARRIED_OVER: usize = usize::MAX;
+
+/// Tag of a row taken from the configuration the last command leads to
+/// ([`DamperRows::push_lookahead`]).
+pub const LOOKAHEAD: usize = usize::MAX - 1;
+
+/// How far ahead (s) [`DamperRows::push_lookahead`]'s configuration is: 5 ticks at 20 Hz.
+pub const LOOKAHEAD_TIME: f64 = URGENCY_HORIZON;
+
+/// Pairs within `collision_safety_distance` plus this (m) make the controller look
+/// ahead ([`DamperRows::push_lookahead`]); farther pairs have the damper's room to
+/// follow a feature change.
+pub const LOOKAHEAD_RANGE: f64 = 0.03;
 
 impl DamperRows {
     /// Room for `capacity` rows over `nv` decision velocities (no acceleration limits:
@@ -180,7 +206,7 @@ impl DamperRows {
     pub fn clear(&mut self) {
         self.prev_len = 0;
         for k in 0..self.len {
-            if self.tag[k] == CARRIED_OVER {
+            if self.tag[k] == CARRIED_OVER || self.tag[k] == LOOKAHEAD {
                 continue;
             }
             let (src, dst) = (k * self.nv, self.prev_len * self.nv);
@@ -218,6 +244,40 @@ impl DamperRows {
             self.push(params, &row[c..c + self.nv], d, CARRIED_OVER);
             self.prev_coeffs = row;
         }
+    }
+
+    /// Adds the row of a pair found at the configuration the last command `v_prev`
+    /// (decision order) leads to in [`LOOKAHEAD_TIME`] (`row_ahead`, at distance
+    /// `d_ahead` there), when it differs from the pair's row now (`row_now`, `None`:
+    /// the pair is not close now) by more than one tick of the acceleration box can
+    /// change its rate at `v_prev`. Between boxes the nearest features switch (a
+    /// gripper's corner turning toward the forearm as the wrist rolls): the row of the
+    /// pair jumps, and where the new feature approaches faster than the box can brake
+    /// within a tick no command within the limits keeps it. Constraining the coming
+    /// feature now — at the distance it has now to first order,
+    /// `d_ahead − LOOKAHEAD_TIME·row_aheadᵀv_prev` — gives the box the ticks it needs.
+    /// Returns whether a row was added (tag [`LOOKAHEAD`]).
+    pub fn push_lookahead(
+        &mut self,
+        params: &ControlParams,
+        v_prev: &[f64],
+        row_ahead: &[f64],
+        d_ahead: f64,
+        row_now: Option<&[f64]>,
+    ) -> bool {
+        if v_prev.len() != self.nv || row_ahead.len() != self.nv {
+            return false;
+        }
+        let dot = |r: &[f64]| -> f64 { r.iter().zip(v_prev).map(|(a, b)| a * b).sum() };
+        let rate_ahead = dot(row_ahead);
+        if let Some(now) = row_now {
+            let one_tick = params.dt() * deceleration_capacity(now, &self.acceleration_limits);
+            if now.len() != self.nv || (rate_ahead - dot(now)).abs() <= one_tick {
+                return false;
+            }
+        }
+        let d_now = d_ahead - LOOKAHEAD_TIME * rate_ahead;
+        self.push(params, row_ahead, d_now, LOOKAHEAD)
     }
 
     /// The allowed approach rate `ξ·max(d − d_safe, 0)/(d_detect − d_safe)` (m/s) at distance `d`.
@@ -397,20 +457,25 @@ impl DamperRows {
     /// other inside the acceleration box even where each alone fits it (two faces of a
     /// patch, the gripper at the forearm and at the torso), which the one-row test of
     /// [`Self::yield_to`] cannot see. Every row that holds with equality at the
-    /// conflicting solution `v` (decision order, within `tol` m/s) yields as far as
+    /// conflicting solution `v` (decision order, within `tol` m/s) yields just enough for
+    /// `v` clamped into the acceleration box of `bounds` to meet it (the command the limits
+    /// allow that is nearest the conflicting one), and never beyond the speed from which
     /// braking at the full limits still stops its pair `YIELD_STOP_FRACTION·d_safe` apart
     /// (with `hold_inside`, a pair inside `d_safe` is held instead: the caller tries that
-    /// first, and lets such pairs yield too only when it is not enough); the caller solves again
-    /// and keeps that solution only if it needs no relaxation ([`Self::save_allowed`]
-    /// before, [`Self::undo_conflict_yield`] otherwise). Returns how many rows yielded.
+    /// first, and lets such pairs yield too only when it is not enough). A row let approach
+    /// as fast as it could still stop would take the room the next ticks need: its link
+    /// keeps turning toward the pair while the solver uses the freedom, and a few ticks
+    /// later no command within the limits holds it. The caller solves again and keeps
+    /// that solution only if it needs no relaxation ([`Self::save_allowed`] before,
+    /// [`Self::undo_conflict_yield`] otherwise). Returns how many rows yielded.
     pub(crate) fn yield_at_conflict(
         &mut self,
         params: &ControlParams,
         v: &[f64],
-        tol: f64,
+        bounds: &[VariableBounds],
         step: ConflictYield,
     ) -> usize {
-        if v.len() != self.nv {
+        if v.len() != self.nv || bounds.len() < self.nv {
             return 0;
         }
         let dt = params.dt();
@@ -419,18 +484,22 @@ impl DamperRows {
         let mut yielded = 0;
         for k in 0..self.len {
             let c = &self.coeffs[k * self.nv..(k + 1) * self.nv];
-            let rate: f64 = c.iter().zip(v).map(|(a, b)| a * b).sum();
-            if rate > -self.allowed[k] + tol {
-                continue;
-            }
             // Inside d_safe a pair is held, not let closer: the next ticks' rows would
             // have even less room there.
-            let allowed = if hold_inside && self.distance[k] < params.collision_safety_distance {
+            let cap = if hold_inside && self.distance[k] < params.collision_safety_distance {
                 0.0
             } else {
                 let a_row = deceleration_capacity(c, &self.acceleration_limits);
                 braking_speed((self.distance[k] - d_min).max(0.0), a_row, dt)
             };
+            // The approach rate of `v` clamped into the acceleration box.
+            let clamped: f64 = c
+                .iter()
+                .zip(v)
+                .zip(bounds)
+                .map(|((ci, vi), b)| ci * b.clamp(*vi, 0.0))
+                .sum();
+            let allowed = cap.min(-clamped + CONFLICT_YIELD_MARGIN);
             if allowed > self.allowed[k] {
                 self.allowed[k] = allowed;
                 yielded += 1;
@@ -537,42 +606,76 @@ mod tests {
     }
 
     #[test]
-    fn rows_binding_at_a_conflict_yield_to_their_stopping_speed() {
+    fn rows_yield_at_a_conflict_only_as_far_as_the_clamped_command_needs() {
         let p = params();
         let (dt, d_safe) = (p.dt(), p.collision_safety_distance);
         let d_min = YIELD_STOP_FRACTION * d_safe;
-        let a = [2.0, 2.0, 2.0];
+        let a = [2.0, 2.0, 2.0, 2.0];
         let mut rows = DamperRows::with_acceleration_limits(4, &a);
         rows.clear();
-        // Outside d_safe, inside d_safe, and a far row.
-        assert!(rows.push(&p, &[1.0, 0.0, 0.0], 0.05, 0));
-        assert!(rows.push(&p, &[0.0, 1.0, 0.0], 0.015, 1));
-        assert!(rows.push(&p, &[0.0, 0.0, 1.0], 0.15, 2));
-        let before: Vec<f64> = (0..3).map(|k| rows.row(k).unwrap().1).collect();
-        // A command on the first two rows' bounds, well inside the third's.
-        let v = [-before[0], -before[1], 0.0];
-        assert!(rate(&rows, 2, &v) > -before[2] + 1e-3);
+        // Outside d_safe twice (one that the cap stops), inside d_safe, and a far row.
+        assert!(rows.push(&p, &[1.0, 0.0, 0.0, 0.0], 0.05, 0));
+        assert!(rows.push(&p, &[0.0, 1.0, 0.0, 0.0], 0.03, 1));
+        assert!(rows.push(&p, &[0.0, 0.0, 1.0, 0.0], 0.015, 2));
+        assert!(rows.push(&p, &[0.0, 0.0, 0.0, 1.0], 0.15, 3));
+        let before: Vec<f64> = (0..4).map(|k| rows.row(k).unwrap().1).collect();
+        // The acceleration boxes (aΔt = 0.1 around the last command): variable 0 can
+        // slow to an approach of 0.15 m/s, variable 1 only to 0.6 m/s, variable 2 to
+        // 0.1 m/s; variable 3 is at rest.
+        let a_dt = 2.0 * dt;
+        let boxed = |v_prev: f64| VariableBounds {
+            lo: -1.0,
+            hi: 1.0,
+            accel: Some((v_prev - a_dt, v_prev + a_dt, a_dt)),
+            conflict: false,
+        };
+        let bounds = [boxed(-0.25), boxed(-0.7), boxed(-0.2), boxed(0.0)];
+        // The conflicting (relaxed) solution: on the first three rows, well inside the
+        // fourth's.
+        let v = [-before[0], -before[1], -before[2], 0.0];
+        for k in 0..3 {
+            assert!(
+                bounds[k].clamp(v[k], 0.0) < v[k] - 1e-3,
+                "row {k} conflicts"
+            );
+        }
         rows.save_allowed();
-        // Holding inside d_safe: only the outer pair yields.
+        // Holding inside d_safe: the two outer pairs yield, the inner one is held.
         assert_eq!(
-            rows.yield_at_conflict(&p, &v, 1e-9, ConflictYield::HoldInside),
-            1
+            rows.yield_at_conflict(&p, &v, &bounds, ConflictYield::HoldInside),
+            2
         );
-        // The pair's deceleration capacity Σ|row_i|·a_i at the full limits: 2 m/s².
+        // Row 0 yields to the clamped command's approach (0.15 m/s), not to the speed
+        // from which its pair could still stop (much more).
         let stop0 = braking_speed(0.05 - d_min, 2.0, dt);
-        assert!((rows.row(0).unwrap().1 - stop0).abs() < 1e-12);
-        assert!(stop0 > before[0]);
-        assert_eq!(rows.row(1).unwrap().1, before[1]);
+        let yielded0 = rows.row(0).unwrap().1;
+        assert!((yielded0 - (0.15 + CONFLICT_YIELD_MARGIN)).abs() < 1e-12);
+        assert!(stop0 > yielded0 + 0.1);
+        // Row 1's clamped command (0.6 m/s) is faster than its pair can stop from: it
+        // yields only to that stopping speed.
+        let stop1 = braking_speed(0.03 - d_min, 2.0, dt);
+        assert!(stop1 < 0.6);
+        assert!((rows.row(1).unwrap().1 - stop1).abs() < 1e-12);
         assert_eq!(rows.row(2).unwrap().1, before[2]);
-        // Not holding: the inner pair may approach down to d_min too.
+        assert_eq!(rows.row(3).unwrap().1, before[3]);
+        // Not holding: the inner pair yields too, to the clamped command (0.1 m/s) or
+        // its stopping speed, whichever is less.
         assert_eq!(
-            rows.yield_at_conflict(&p, &v, 1e-9, ConflictYield::StopAtHalf),
+            rows.yield_at_conflict(&p, &v, &bounds, ConflictYield::StopAtHalf),
             1
         );
-        let stop1 = braking_speed(0.015 - d_min, 2.0, dt);
-        assert!((rows.row(1).unwrap().1 - stop1).abs() < 1e-12);
-        // Braking at the full limits from the yielded speed stops short of d_min.
-        for (k, d) in [(0, 0.05), (1, 0.015)] {
+        let stop2 = braking_speed(0.015 - d_min, 2.0, dt);
+        let want2 = stop2.min(0.1 + CONFLICT_YIELD_MARGIN);
+        assert!((rows.row(2).unwrap().1 - want2).abs() < 1e-12);
+        // Where no cap bound, the clamped command now meets the row.
+        let clamped: Vec<f64> = v
+            .iter()
+            .zip(&bounds)
+            .map(|(x, b)| b.clamp(*x, 0.0))
+            .collect();
+        assert!(rate(&rows, 0, &clamped) >= -rows.row(0).unwrap().1);
+        // Braking at the full limits from every yielded speed stops short of d_min.
+        for (k, d) in [(0, 0.05), (1, 0.03), (2, 0.015)] {
             let mut s = rows.row(k).unwrap().1;
             let mut travelled = 0.0;
             while s > 0.0 {
@@ -585,17 +688,58 @@ mod tests {
                 d - travelled
             );
         }
-        // A row that does not bind never yields; undo restores every row.
-        assert_eq!(rows.row(2).unwrap().1, before[2]);
+        // A row the clamped command meets never yields; undo restores every row.
+        assert_eq!(rows.row(3).unwrap().1, before[3]);
         rows.undo_conflict_yield();
         for (k, b) in before.iter().enumerate() {
             assert_eq!(rows.row(k).unwrap().1, *b);
         }
-        // A wrong-length command yields nothing.
+        // A wrong-length command or too few bounds yields nothing.
         assert_eq!(
-            rows.yield_at_conflict(&p, &[0.0], 1e-9, ConflictYield::StopAtHalf),
+            rows.yield_at_conflict(&p, &[0.0], &bounds, ConflictYield::StopAtHalf),
             0
         );
+        assert_eq!(
+            rows.yield_at_conflict(&p, &v, &bounds[..2], ConflictYield::StopAtHalf),
+            0
+        );
+    }
+
+    #[test]
+    fn a_feature_the_last_command_turns_toward_is_constrained_ahead_of_time() {
+        let p = params();
+        let dt = p.dt();
+        let a = [2.0, 2.0, 2.0];
+        let mut rows = DamperRows::with_acceleration_limits(4, &a);
+        rows.clear();
+        let v_prev = [0.0, 0.5, 0.0];
+        // The row now: the pair separates slowly at v_prev.
+        let now = [0.0, 0.02, 0.0];
+        // The same feature ahead (its rate within one tick of the box): nothing added.
+        let same = [0.001, 0.021, 0.0];
+        assert!(!rows.push_lookahead(&p, &v_prev, &same, 0.022, Some(&now)));
+        assert_eq!(rows.len(), 0);
+        // Another feature ahead (a corner turning in: −0.05 m/s at v_prev against
+        // +0.01 now, more than the 0.002 m/s one tick of the box can change it): its
+        // row comes in now, at the distance it has now to first order.
+        let corner = [0.0, -0.1, 0.0];
+        let one_tick = dt * 2.0 * 0.02;
+        assert!((-0.05_f64 - 0.01).abs() > one_tick);
+        assert!(rows.push_lookahead(&p, &v_prev, &corner, 0.021, Some(&now)));
+        let (row, allowed) = rows.row(0).unwrap();
+        assert_eq!(row, &corner);
+        let (tag, d) = rows.pair(0).unwrap();
+        assert_eq!(tag, LOOKAHEAD);
+        assert!((d - (0.021 + LOOKAHEAD_TIME * 0.05)).abs() < 1e-12);
+        assert!((allowed - rows.allowed_approach_braking(&p, &corner, d)).abs() < 1e-12);
+        // A pair that is not close now comes in too; lookahead rows are not carried over.
+        assert!(rows.push_lookahead(&p, &v_prev, &[0.0, 0.0, -0.1], 0.05, None));
+        rows.clear();
+        rows.carry_over(&p, &v_prev);
+        assert_eq!(rows.len(), 0);
+        // Wrong lengths add nothing.
+        assert!(!rows.push_lookahead(&p, &[0.0], &corner, 0.02, None));
+        assert!(!rows.push_lookahead(&p, &v_prev, &[0.0], 0.02, None));
     }
 
     #[test]

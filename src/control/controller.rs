@@ -5,7 +5,7 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion};
 
 use super::bounds::{VariableBounds, acceleration_limit, compute_bounds};
-use super::collision_rows::{ConflictYield, DamperRows};
+use super::collision_rows::{ConflictYield, DamperRows, LOOKAHEAD_RANGE, LOOKAHEAD_TIME};
 use super::pose_error::{is_valid_pose, pose_error};
 use super::posture::PosturePlanner;
 use super::problem::{
@@ -32,6 +32,10 @@ struct Collision {
     obstacles: Vec<Obstacle>,
     /// Scratch for vetting whole-body IK plans: the obstacles seen from the planned base.
     moved: Vec<Obstacle>,
+    /// The distance workspace of the configuration the last command leads to
+    /// ([`DamperRows::push_lookahead`]), and that configuration (rad or m).
+    ahead_ws: CollisionWorkspace,
+    q_ahead: Vec<f64>,
 }
 
 /// The whole-body velocity controller of one chain (root = the mobile base frame).
@@ -106,10 +110,10 @@ const PLAN_JOINT_SPEED: f64 = 0.75;
 /// tolerance, not a conflict.
 const RELAXATION_TOLERANCE: f64 = 1e-6;
 
-/// Rounds of [`DamperRows::yield_at_conflict`] at an acceleration conflict (each one lets
-/// the rows binding at the last solution yield by the first [`ConflictYield`] step that
-/// moves one, then solves again).
-const CONFLICT_YIELD_ROUNDS: usize = 6;
+/// Solves per step of [`ConflictYield`] at an acceleration conflict (each one lets the
+/// rows that the conflicting solution, clamped into the acceleration box, breaks yield
+/// as far as that step allows — [`DamperRows::yield_at_conflict`] — then solves again).
+const CONFLICT_YIELD_ROUNDS: usize = 3;
 
 /// Damper rows of the small program, used on ticks where at most this many rows can bind
 /// inside the acceleration box (most ticks: the rest are parked, see
@@ -222,6 +226,8 @@ impl Controller {
         };
         let collision = model.map(|model| Collision {
             ws: CollisionWorkspace::new(&model, base, OBSTACLE_CAPACITY),
+            ahead_ws: CollisionWorkspace::new(&model, base, OBSTACLE_CAPACITY),
+            q_ahead: vec![0.0; n],
             model,
             obstacles: Vec::with_capacity(OBSTACLE_CAPACITY),
             moved: Vec::new(),
@@ -612,6 +618,33 @@ impl Controller {
                 }
                 self.dampers.push(&self.params, row, p.distance, k);
             }
+            let near = self.params.collision_safety_distance + LOOKAHEAD_RANGE;
+            if self.out.closest_distance < near && self.v_prev.len() >= q.len() {
+                // Where the last command leads (the arm's joints; the scene is taken as
+                // it is, the base moving little over the lookahead near a contact).
+                for (qa, (qi, vi)) in c.q_ahead.iter_mut().zip(q.iter().zip(&self.v_prev)) {
+                    *qa = qi + LOOKAHEAD_TIME * vi;
+                }
+                if c.ahead_ws
+                    .compute_proximities(&c.model, &c.q_ahead, &c.obstacles, detect)
+                    .is_ok()
+                {
+                    for (p, row) in c.ahead_ws.damper_rows() {
+                        let self_pair = matches!(p.pair, PairKind::SelfCollision { .. });
+                        if (self_pair && !self.params.self_collision) || p.distance >= near {
+                            continue;
+                        }
+                        let now = c.ws.damper_rows().find(|(n, _)| n.pair == p.pair);
+                        self.dampers.push_lookahead(
+                            &self.params,
+                            &self.v_prev,
+                            row,
+                            p.distance,
+                            now.map(|(_, r)| r),
+                        );
+                    }
+                }
+            }
             self.dampers.carry_over(&self.params, &self.v_prev);
         }
         compute_bounds(
@@ -683,18 +716,24 @@ impl Controller {
                 self.dampers.save_allowed();
                 let mut yielded = 0;
                 let mut kept = false;
-                for _ in 0..CONFLICT_YIELD_ROUNDS {
-                    let more = ConflictYield::STEPS
-                        .iter()
-                        .map(|step| {
-                            self.dampers
-                                .yield_at_conflict(&self.params, &v[..nv], 1e-6, *step)
-                        })
-                        .find(|more| *more > 0)
-                        .unwrap_or(0);
-                    if more == 0 {
-                        break;
+                // Each step of `ConflictYield` in turn, up to CONFLICT_YIELD_ROUNDS solves
+                // with each: a step whose caps keep the conflict gives way to the next.
+                let (mut step, mut step_rounds) = (0, 0);
+                while let Some(&kind) = ConflictYield::STEPS.get(step) {
+                    if step_rounds == CONFLICT_YIELD_ROUNDS {
+                        step += 1;
+                        step_rounds = 0;
+                        continue;
                     }
+                    let more =
+                        self.dampers
+                            .yield_at_conflict(&self.params, &v[..nv], &self.bounds, kind);
+                    if more == 0 {
+                        step += 1;
+                        step_rounds = 0;
+                        continue;
+                    }
+                    step_rounds += 1;
                     yielded += more;
                     let (s, i, t) = self.resolve(q, base_target);
                     iterations += i;

@@ -223,6 +223,14 @@ pub struct ControlParams {
     pub singularity_threshold: f64,
     /// Extra damping `ρ₁` reached at `σ_min = 0` (unitless, as `damping`). Default 0.05.
     pub singularity_damping: f64,
+    /// Room (rad for a revolute joint, m for a prismatic one) the joint-limit braking
+    /// curve leaves before each position limit: a joint braking toward a limit comes to
+    /// rest this far inside it, so that encoder noise and backlash, which can put the
+    /// measured position that much nearer the limit from one tick to the next, do not
+    /// make the hard position bound ask for more than the acceleration limit. Take the
+    /// encoder's noise plus backlash (peak); the hard bound itself stays at the limit.
+    /// Default 0.005.
+    pub joint_braking_margin: f64,
     /// Self-collision avoidance between the robot's own links (needs collision geometry
     /// in the URDF). Default true.
     pub self_collision: bool,
@@ -355,6 +363,7 @@ impl ControlParams {
             max_angular_acceleration: 1.5,
             singularity_threshold: 0.04,
             singularity_damping: 0.05,
+            joint_braking_margin: 0.005,
             self_collision: true,
             collision_safety_distance: 0.02,
             collision_detection_distance: 0.2,
@@ -577,6 +586,16 @@ impl ControlParams {
         positive_or_inf("max_angular_acceleration", self.max_angular_acceleration)?;
         non_negative("singularity_threshold", self.singularity_threshold)?;
         non_negative("singularity_damping", self.singularity_damping)?;
+        non_negative("joint_braking_margin", self.joint_braking_margin)?;
+        if self.joint_braking_margin > 0.1 {
+            return Err(ControlError::invalid(
+                "joint_braking_margin",
+                format!(
+                    "{} is more than 0.1 (rad or m): it is room for the encoder noise and backlash, not a limit of its own",
+                    self.joint_braking_margin
+                ),
+            ));
+        }
         non_negative("collision_safety_distance", self.collision_safety_distance)?;
         positive(
             "collision_detection_distance",
