@@ -130,6 +130,11 @@ fn deceleration_capacity(row: &[f64], a: &[f64]) -> f64 {
         .sum()
 }
 
+/// The distance rate `rowᵀv` (m/s) of a row at the command `v` (decision order).
+fn rate_at(row: &[f64], v: &[f64]) -> f64 {
+    row.iter().zip(v).map(|(a, b)| a * b).sum()
+}
+
 /// The smallest and largest distance rate `rowᵀv` (m/s) over the acceleration box of
 /// `bounds` (the hard box for a variable without acceleration limit): separable, so
 /// `Σ min(c_i l_i, c_i u_i)` and `Σ max(…)`.
@@ -234,11 +239,7 @@ impl DamperRows {
         let dt = params.dt();
         for k in 0..self.prev_len {
             let c = k * self.nv;
-            let rate: f64 = self.prev_coeffs[c..c + self.nv]
-                .iter()
-                .zip(v_prev)
-                .map(|(a, b)| a * b)
-                .sum();
+            let rate = rate_at(&self.prev_coeffs[c..c + self.nv], v_prev);
             let d = self.prev_distance[k] + dt * rate;
             let row = std::mem::take(&mut self.prev_coeffs);
             self.push(params, &row[c..c + self.nv], d, CARRIED_OVER);
@@ -268,11 +269,10 @@ impl DamperRows {
         if v_prev.len() != self.nv || row_ahead.len() != self.nv {
             return false;
         }
-        let dot = |r: &[f64]| -> f64 { r.iter().zip(v_prev).map(|(a, b)| a * b).sum() };
-        let rate_ahead = dot(row_ahead);
+        let rate_ahead = rate_at(row_ahead, v_prev);
         if let Some(now) = row_now {
             let one_tick = params.dt() * deceleration_capacity(now, &self.acceleration_limits);
-            if now.len() != self.nv || (rate_ahead - dot(now)).abs() <= one_tick {
+            if now.len() != self.nv || (rate_ahead - rate_at(now, v_prev)).abs() <= one_tick {
                 return false;
             }
         }
@@ -311,7 +311,7 @@ impl DamperRows {
             return false;
         }
         let carried = tag == CARRIED_OVER;
-        let rate: f64 = row.iter().zip(&self.reference).map(|(a, b)| a * b).sum();
+        let rate = rate_at(row, &self.reference);
         let rank = d + URGENCY_HORIZON * rate.min(0.0);
         let slot = if self.len < self.capacity {
             self.len += 1;
@@ -456,10 +456,10 @@ impl DamperRows {
     /// rows' relaxation with the rows of [`Self::yield_to`]): rows can conflict with each
     /// other inside the acceleration box even where each alone fits it (two faces of a
     /// patch, the gripper at the forearm and at the torso), which the one-row test of
-    /// [`Self::yield_to`] cannot see. Every row that holds with equality at the
-    /// conflicting solution `v` (decision order, within `tol` m/s) yields just enough for
-    /// `v` clamped into the acceleration box of `bounds` to meet it (the command the limits
-    /// allow that is nearest the conflicting one), and never beyond the speed from which
+    /// [`Self::yield_to`] cannot see. Every row that the conflicting solution `v`
+    /// (decision order) clamped into the acceleration box of `bounds` (the command the
+    /// limits allow that is nearest the conflicting one) breaks yields just enough for
+    /// that clamped command to meet it, plus [`CONFLICT_YIELD_MARGIN`], and never beyond the speed from which
     /// braking at the full limits still stops its pair `YIELD_STOP_FRACTION·d_safe` apart
     /// (with `hold_inside`, a pair inside `d_safe` is held instead: the caller tries that
     /// first, and lets such pairs yield too only when it is not enough). A row let approach
@@ -577,8 +577,7 @@ impl DamperRows {
     pub fn active_at(&self, v: &[f64], tol: f64) -> Option<usize> {
         (0..self.len).find(|&k| {
             let (c, allowed) = self.row(k).unwrap_or((&[], 0.0));
-            let rate: f64 = c.iter().zip(v).map(|(a, b)| a * b).sum();
-            rate <= -allowed + tol
+            rate_at(c, v) <= -allowed + tol
         })
     }
 }
@@ -601,8 +600,7 @@ mod tests {
     }
 
     fn rate(rows: &DamperRows, k: usize, v: &[f64]) -> f64 {
-        let (c, _) = rows.row(k).unwrap();
-        c.iter().zip(v).map(|(a, b)| a * b).sum()
+        rate_at(rows.row(k).unwrap().0, v)
     }
 
     #[test]
@@ -780,7 +778,7 @@ mod tests {
                     if (corner >> i) & 1 == 0 { l } else { u }
                 })
                 .collect();
-            let rate: f64 = c.iter().zip(&v).map(|(a, b)| a * b).sum();
+            let rate = rate_at(c, &v);
             assert!(rate >= -allowed, "corner {v:?}: {rate} < {}", -allowed);
         }
         rows.restore_parked();
