@@ -26,6 +26,10 @@ pub struct IkSettings {
     pub orientation_tolerance: f64,
     /// Solutions stay this far inside each joint limit (rad or m).
     pub limit_margin: f64,
+    /// A start whose error (position in m plus 0.2 × orientation in rad) has not fallen
+    /// below 0.99 × its best for this many iterations gives up (pinned at a joint
+    /// limit, or the goal out of reach); 0: every start runs `max_iterations`.
+    pub stall_iterations: usize,
 }
 
 impl Default for IkSettings {
@@ -38,7 +42,68 @@ impl Default for IkSettings {
             position_tolerance: 1e-3,
             orientation_tolerance: 5e-3,
             limit_margin: 0.0,
+            stall_iterations: 0,
         }
+    }
+}
+
+/// What one IK start did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct IkAttempt {
+    /// Whether it reached the goal within the tolerances.
+    pub converged: bool,
+    /// Iterations it took (each one FK + Jacobian + a 6 × 6 Cholesky solve).
+    pub iterations: usize,
+}
+
+/// Where a resumable IK start stands (see [`IkSolver::resume`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IkProgress {
+    /// It goes on at the next call.
+    Running,
+    /// It reached the goal within the tolerances.
+    Converged,
+    /// It ran out of iterations, stalled, or met non-finite data.
+    Failed,
+}
+
+/// The iteration count and progress record of a start in progress, shared by
+/// [`IkSolver`] and [`super::WholeBodyIk`].
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct StartRecord {
+    /// Iterations done.
+    pub(super) iterations: usize,
+    /// Smallest error so far (m + 0.2 × rad), and the iteration it was reached at.
+    best: f64,
+    best_at: usize,
+}
+
+impl StartRecord {
+    pub(super) fn new() -> Self {
+        Self {
+            iterations: 0,
+            best: f64::INFINITY,
+            best_at: 0,
+        }
+    }
+
+    /// Whether the start has converged at pose error `e`, and otherwise whether it has
+    /// stalled (`settings.stall_iterations`) or used its iterations: `None` to go on.
+    /// Counts the iteration.
+    pub(super) fn judge(&mut self, e: &Vector6<f64>, s: &IkSettings) -> Option<IkProgress> {
+        let (pos, rot) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
+        self.iterations += 1;
+        if pos < s.position_tolerance && rot < s.orientation_tolerance {
+            return Some(IkProgress::Converged);
+        }
+        let error = pos + 0.2 * rot;
+        if error < 0.99 * self.best {
+            self.best = error;
+            self.best_at = self.iterations;
+        }
+        let stalled =
+            s.stall_iterations > 0 && self.iterations - self.best_at >= s.stall_iterations;
+        (stalled || self.iterations >= s.max_iterations).then_some(IkProgress::Failed)
     }
 }
 
@@ -52,6 +117,8 @@ pub struct IkSolver {
     q: Vec<f64>,
     /// Scratch: the step of one iteration.
     dq: Vec<f64>,
+    /// The start in progress.
+    record: StartRecord,
 }
 
 /// The damped-least-squares step `out = Jᵀ (J Jᵀ + δ² I)⁻¹ e` of a 6 × `out.len()`
@@ -170,6 +237,7 @@ impl IkSolver {
             settings,
             q: vec![0.0; chain.dof()],
             dq: vec![0.0; chain.dof()],
+            record: StartRecord::new(),
         }
     }
 
@@ -194,34 +262,78 @@ impl IkSolver {
         seed: &[f64],
         rng: &mut impl RngExt,
     ) -> Option<Vec<f64>> {
-        start_configuration(&mut self.q, seed, &self.limits, rng);
-        self.descend(goal).then(|| self.q.clone())
+        self.attempt(goal, seed, rng)
+            .converged
+            .then(|| self.q.clone())
     }
 
-    fn descend(&mut self, goal: &Isometry3<f64>) -> bool {
+    /// One start as [`Self::solve_once`], allocating nothing: on convergence the
+    /// solution is [`Self::solution`] until the next attempt.
+    pub fn attempt(
+        &mut self,
+        goal: &Isometry3<f64>,
+        seed: &[f64],
+        rng: &mut impl RngExt,
+    ) -> IkAttempt {
+        self.begin(seed, rng);
+        let (progress, _) = self.resume(goal, usize::MAX);
+        IkAttempt {
+            converged: progress == IkProgress::Converged,
+            iterations: self.record.iterations,
+        }
+    }
+
+    /// Begins a start (from `seed` as in [`Self::solve_once`]) to be run by [`Self::resume`].
+    pub fn begin(&mut self, seed: &[f64], rng: &mut impl RngExt) {
+        start_configuration(&mut self.q, seed, &self.limits, rng);
+        self.record = StartRecord::new();
+    }
+
+    /// Runs at most `budget` more iterations of the start begun last, toward `goal`
+    /// (root frame); returns where it stands and the iterations this call ran. A start
+    /// run in several calls ends exactly as one run in a single call.
+    pub fn resume(&mut self, goal: &Isometry3<f64>, budget: usize) -> (IkProgress, usize) {
+        let first = self.record.iterations;
+        let progress = self.descend(goal, budget);
+        (progress, self.record.iterations - first)
+    }
+
+    /// Iterations of the current (or last) start so far.
+    #[must_use]
+    pub fn iterations(&self) -> usize {
+        self.record.iterations
+    }
+
+    /// The joint positions of the last attempt (rad or m, chain order): a solution
+    /// when that attempt converged.
+    #[must_use]
+    pub fn solution(&self) -> &[f64] {
+        &self.q
+    }
+
+    fn descend(&mut self, goal: &Isometry3<f64>, budget: usize) -> IkProgress {
         let s = self.settings;
-        for _ in 0..s.max_iterations {
+        let first = self.record.iterations;
+        while self.record.iterations - first < budget {
             let Ok((tip, jac)) = compute_jacobian(&self.chain, &mut self.ws, &self.q) else {
-                return false;
+                return IkProgress::Failed;
             };
             let current = Isometry3::from_parts(
                 tip.translation,
                 UnitQuaternion::from_rotation_matrix(&tip.rotation),
             );
             let e = pose_error(goal, &current);
-            if e.fixed_rows::<3>(0).norm() < s.position_tolerance
-                && e.fixed_rows::<3>(3).norm() < s.orientation_tolerance
-            {
-                return true;
+            if let Some(end) = self.record.judge(&e, &s) {
+                return end;
             }
             if !damped_step(jac, &e, s.damping, &mut self.dq) {
-                return false;
+                return IkProgress::Failed;
             }
             let scale = (s.max_step / max_abs(&self.dq)).min(1.0);
             for ((q, d), l) in self.q.iter_mut().zip(&self.dq).zip(&self.limits) {
                 *q = l.clamp(*q + scale * d);
             }
         }
-        false
+        IkProgress::Running
     }
 }

@@ -33,7 +33,7 @@ pub use collision::{Clearance, CollisionWorkspace, PairKind, Proximity};
 pub use error::KinematicsError;
 pub use extended_jacobian::ExtendedJacobian;
 pub use forward::{compute_forward_kinematics, compute_joint_frames, joint_motion};
-pub use ik::{IkSettings, IkSolver};
+pub use ik::{IkAttempt, IkProgress, IkSettings, IkSolver};
 pub use jacobian::compute_jacobian;
 pub use whole_body_ik::{BaseMotion, WholeBodyIk, WholeBodySolution, planar_pose};
 pub use workspace::ChainWorkspace;

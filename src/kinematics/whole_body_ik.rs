@@ -11,7 +11,10 @@
 use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion, Vector3};
 use rand::RngExt;
 
-use super::ik::{damped_step, ik_limits, max_abs, multi_start, pose_error, start_configuration};
+use super::ik::{
+    IkAttempt, IkProgress, StartRecord, damped_step, ik_limits, max_abs, multi_start, pose_error,
+    start_configuration,
+};
 use super::{ChainWorkspace, IkSettings, compute_jacobian};
 use crate::model::{Chain, PositionLimits};
 
@@ -84,6 +87,8 @@ pub struct WholeBodyIk {
     jac: Matrix6xX<f64>,
     /// Scratch: the step `[Δq; Δbase]` of one iteration.
     dv: Vec<f64>,
+    /// The start in progress.
+    record: StartRecord,
 }
 
 impl WholeBodyIk {
@@ -127,6 +132,7 @@ impl WholeBodyIk {
             turn_drive: [0.0; 2],
             jac: Matrix6xX::zeros(n + motion.dof()),
             dv: vec![0.0; n + motion.dof()],
+            record: StartRecord::new(),
         }
     }
 
@@ -152,21 +158,61 @@ impl WholeBodyIk {
         seed: &[f64],
         rng: &mut impl RngExt,
     ) -> Option<WholeBodySolution> {
+        self.attempt(goal, seed, rng)
+            .converged
+            .then(|| WholeBodySolution {
+                q: self.q.clone(),
+                base: self.base,
+            })
+    }
+
+    /// One start as [`Self::solve_once`], allocating nothing: on convergence the
+    /// solution is [`Self::solution`] until the next attempt.
+    pub fn attempt(
+        &mut self,
+        goal: &Isometry3<f64>,
+        seed: &[f64],
+        rng: &mut impl RngExt,
+    ) -> IkAttempt {
+        self.begin(seed, rng);
+        let (progress, _) = self.resume(goal, usize::MAX);
+        IkAttempt {
+            converged: progress == IkProgress::Converged,
+            iterations: self.record.iterations,
+        }
+    }
+
+    /// Begins a start (from `seed` as in [`Self::solve_once`]) to be run by [`Self::resume`].
+    pub fn begin(&mut self, seed: &[f64], rng: &mut impl RngExt) {
         start_configuration(&mut self.q, seed, &self.limits, rng);
         self.base = [0.0; 3];
         self.turn_drive = [0.0; 2];
-        self.descend(goal).then(|| WholeBodySolution {
-            q: self.q.clone(),
-            base: self.base,
-        })
+        self.record = StartRecord::new();
     }
 
-    fn descend(&mut self, goal: &Isometry3<f64>) -> bool {
+    /// Runs at most `budget` more iterations of the start begun last, toward `goal`
+    /// (current base frame); returns where it stands and the iterations this call ran.
+    /// A start run in several calls ends exactly as one run in a single call.
+    pub fn resume(&mut self, goal: &Isometry3<f64>, budget: usize) -> (IkProgress, usize) {
+        let first = self.record.iterations;
+        let progress = self.descend(goal, budget);
+        (progress, self.record.iterations - first)
+    }
+
+    /// The last attempt's arm joint positions (rad or m, chain order) and base pose
+    /// `[x, y, θ]` (m, m, rad; current base frame): a solution when it converged.
+    #[must_use]
+    pub fn solution(&self) -> (&[f64], [f64; 3]) {
+        (&self.q, self.base)
+    }
+
+    fn descend(&mut self, goal: &Isometry3<f64>, budget: usize) -> IkProgress {
         let s = self.settings;
         let n = self.q.len();
-        for _ in 0..s.max_iterations {
+        let first = self.record.iterations;
+        while self.record.iterations - first < budget {
             let Ok((tip, arm_jac)) = compute_jacobian(&self.chain, &mut self.ws, &self.q) else {
-                return false;
+                return IkProgress::Failed;
             };
             let base = planar_pose(self.base);
             let local = Isometry3::from_parts(
@@ -175,10 +221,8 @@ impl WholeBodyIk {
             );
             let current = base * local;
             let e = pose_error(goal, &current);
-            if e.fixed_rows::<3>(0).norm() < s.position_tolerance
-                && e.fixed_rows::<3>(3).norm() < s.orientation_tolerance
-            {
-                return true;
+            if let Some(end) = self.record.judge(&e, &s) {
+                return end;
             }
             // Arm columns rotated into the current base frame; base columns for
             // increments of [x, y, θ] (θ about the base origin's z).
@@ -231,7 +275,7 @@ impl WholeBodyIk {
             }
             let dv = &mut self.dv;
             if !damped_step(&self.jac, &e, s.damping, dv) || dv.iter().any(|v| !v.is_finite()) {
-                return false;
+                return IkProgress::Failed;
             }
             let scale = (s.max_step / max_abs(&dv[..n]))
                 .min(self.max_base_step / max_abs(&dv[n..]))
@@ -258,6 +302,6 @@ impl WholeBodyIk {
                 }
             }
         }
-        false
+        IkProgress::Running
     }
 }
