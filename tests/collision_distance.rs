@@ -628,3 +628,88 @@ fn mbot_disabled_pairs_never_collide_or_always_touch() {
         );
     }
 }
+
+/// The planner's check `is_clear(q, clearance)` says what the exact pass says: every
+/// pair at least `clearance` apart (self pairs only when asked), on random MBot
+/// configurations in the table scene — many of them overlapping — and with the scene
+/// seen from a displaced base, as the moved obstacles of the exact pass.
+#[test]
+fn is_clear_agrees_with_the_exact_clearance_pass() {
+    let (_, _, chain, collision) = mbot();
+    let scene = table_scene();
+    let mut ws = CollisionWorkspace::new(&collision, BaseKind::Omnidirectional, scene.len());
+    let mut exact = CollisionWorkspace::new(&collision, BaseKind::Omnidirectional, scene.len());
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let limits = chain.position_limits();
+    let (mut clear, mut blocked) = (0, 0);
+    for k in 0..400 {
+        let q: Vec<f64> = limits
+            .iter()
+            .map(|l| rng.random_range(l.lower..l.upper))
+            .collect();
+        let moved_t_base = if k % 2 == 0 {
+            IsometryMatrix3::identity()
+        } else {
+            pose(
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+                0.0,
+                0.0,
+                0.0,
+                rng.random_range(-0.5..0.5),
+            )
+        };
+        let moved: Vec<Obstacle> = scene
+            .iter()
+            .map(|o| Obstacle::new(o.name(), *o.shape(), moved_t_base * o.pose()).unwrap())
+            .collect();
+        let clearance = [0.0, 0.01, 0.05][k % 3];
+        let self_pairs = k % 5 != 0;
+        exact.compute_clearance(&collision, &q, &moved).unwrap();
+        let expected = exact.proximities().iter().all(|p| {
+            (!self_pairs && matches!(p.pair, PairKind::SelfCollision { .. }))
+                || (p.distance > 0.0 && p.distance >= clearance)
+        });
+        let got = ws
+            .is_clear(&collision, &q, &scene, &moved_t_base, clearance, self_pairs)
+            .unwrap();
+        // Within parry's GJK tolerance of the boundary either answer is right.
+        let margin = exact
+            .proximities()
+            .iter()
+            .filter(|p| self_pairs || !matches!(p.pair, PairKind::SelfCollision { .. }))
+            .map(|p| (p.distance - clearance).abs().min(p.distance.abs()))
+            .fold(f64::INFINITY, f64::min);
+        if margin > 1e-9 {
+            assert_eq!(got, expected, "configuration {k}: {q:?}");
+        }
+        if expected {
+            clear += 1;
+        } else {
+            blocked += 1;
+        }
+    }
+    assert!(clear > 40 && blocked > 40, "{clear} clear, {blocked} not");
+    assert!(
+        ws.is_clear(
+            &collision,
+            &[0.0; 2],
+            &scene,
+            &IsometryMatrix3::identity(),
+            0.0,
+            true
+        )
+        .is_err()
+    );
+    assert!(
+        ws.is_clear(
+            &collision,
+            &vec![0.0; chain.dof()],
+            &scene,
+            &IsometryMatrix3::identity(),
+            f64::NAN,
+            true
+        )
+        .is_err()
+    );
+}

@@ -85,6 +85,18 @@ pub(super) fn contact(
     found.ok().flatten()
 }
 
+/// The distance between `a` at `pose_a` and `b` at `pose_b` (m; 0 when they overlap):
+/// parry's `distance` (GJK, no penetration depth: unlike [`contact`] on overlapping
+/// shapes, it allocates nothing). A half-space is passed first, as in [`contact`].
+pub(super) fn distance(pose_a: &Pose, a: &Primitive, pose_b: &Pose, b: &Primitive) -> f64 {
+    let found = match b {
+        Primitive::HalfSpace(_) => query::distance(pose_b, b.as_shape(), pose_a, a.as_shape()),
+        _ => query::distance(pose_a, a.as_shape(), pose_b, b.as_shape()),
+    };
+    // Every pair of our primitives is supported; `Err` cannot happen (and would not pass).
+    found.map_or(f64::NEG_INFINITY, |d| d.distance)
+}
+
 fn to_pose(t: &Vector3<f64>, r: &Rotation3<f64>) -> Pose {
     let m = r.matrix();
     let column = |c: usize| Vector::new(m[(0, c)], m[(1, c)], m[(2, c)]);

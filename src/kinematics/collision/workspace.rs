@@ -5,7 +5,7 @@ use nalgebra::{IsometryMatrix3, Vector3};
 use parry3d_f64::math::Pose;
 use parry3d_f64::query::Contact;
 
-use super::primitive::{Primitive, contact, to_vector3};
+use super::primitive::{Primitive, contact, distance, to_vector3};
 use super::proximity::{Clearance, PairKind, Proximity};
 use crate::kinematics::forward::{joint_motion, update_frames};
 use crate::kinematics::{ChainWorkspace, KinematicsError};
@@ -167,6 +167,90 @@ impl CollisionWorkspace {
             }
         }
         Ok(clearance)
+    }
+
+    /// Whether every checked pair at `q` is at least `clearance` (m) apart — the
+    /// self-collision pairs only when `self_pairs` — stopping at the first that is not,
+    /// with each obstacle at `moved_t_base · base_T_obstacle`: the scene seen from the
+    /// base displaced to `moved` (a whole-body plan's base pose; identity: where it is).
+    /// Touching or overlapping pairs never pass. Unlike the proximity passes it finds
+    /// no witness points or rows (it leaves [`Self::proximities`] empty), so it is
+    /// cheaper and allocates nothing even on overlapping shapes: the check for the IK
+    /// posture planner's candidates, which may collide. Errors as
+    /// [`CollisionWorkspace::compute_proximities`].
+    pub fn is_clear(
+        &mut self,
+        model: &CollisionModel,
+        q: &[f64],
+        obstacles: &[Obstacle],
+        moved_t_base: &IsometryMatrix3<f64>,
+        clearance: f64,
+        self_pairs: bool,
+    ) -> Result<bool, KinematicsError> {
+        if !(clearance.is_finite() && clearance >= 0.0) {
+            return Err(KinematicsError::InvalidDistance {
+                what: "clearance",
+                value: clearance,
+            });
+        }
+        if self.model_id != model.id() {
+            return Err(KinematicsError::CollisionModelMismatch {
+                expected: model.id(),
+                found: self.model_id,
+            });
+        }
+        self.chain_ws.check(model.chain(), q)?;
+        self.place_bodies(model, q);
+        self.proximities.clear();
+        self.rows.clear();
+        let passes = |d: f64| d > 0.0 && d >= clearance;
+        if self_pairs {
+            for &[a, b] in model.self_collision_pairs() {
+                let (pa, pb) = (self.placed[a], self.placed[b]);
+                let gap = (pb.centre - pa.centre).norm()
+                    - self.bounding_radii[a]
+                    - self.bounding_radii[b];
+                if gap > clearance {
+                    continue;
+                }
+                if !passes(distance(
+                    &pa.pose,
+                    &self.primitives[a],
+                    &pb.pose,
+                    &self.primitives[b],
+                )) {
+                    return Ok(false);
+                }
+            }
+        }
+        for obstacle in obstacles {
+            let primitive = Primitive::of(obstacle.shape());
+            let placed_obstacle = moved_t_base * obstacle.pose();
+            let pose = primitive.parry_pose(&placed_obstacle);
+            let centre = placed_obstacle.translation.vector;
+            let plane_normal = placed_obstacle.rotation.matrix().column(2).into_owned();
+            let radius = obstacle.shape().bounding_radius();
+            for body in 0..self.placed.len() {
+                let placed = self.placed[body];
+                let gap = if radius.is_finite() {
+                    (centre - placed.centre).norm() - radius
+                } else {
+                    plane_normal.dot(&(placed.centre - centre))
+                } - self.bounding_radii[body];
+                if gap > clearance {
+                    continue;
+                }
+                if !passes(distance(
+                    &placed.pose,
+                    &self.primitives[body],
+                    &pose,
+                    &primitive,
+                )) {
+                    return Ok(false);
+                }
+            }
+        }
+        Ok(true)
     }
 
     /// The pairs found by the last pass.

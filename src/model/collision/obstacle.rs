@@ -14,11 +14,30 @@ use crate::model::error::ModelError;
 /// Obstacles are taken as fixed in the world: when the base drives, the caller
 /// updates the pose ([`Obstacle::set_pose`]) and the damper rows account for the
 /// base's motion. Construction checks the shape, so every `Obstacle` is usable.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Obstacle {
     name: String,
     shape: CollisionShape,
     pose: IsometryMatrix3<f64>,
+}
+
+// By hand rather than derived: the derived `clone_from` clones the name into a new
+// `String`, while this one reuses the name's buffer, so refreshing a copy of the
+// scene (the planner's moved obstacles) allocates nothing.
+impl Clone for Obstacle {
+    fn clone(&self) -> Self {
+        Self {
+            name: self.name.clone(),
+            shape: self.shape,
+            pose: self.pose,
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.name.clone_from(&source.name);
+        self.shape = source.shape;
+        self.pose = source.pose;
+    }
 }
 
 impl Obstacle {
