@@ -166,13 +166,14 @@ fn the_collision_distance_pass_allocates_nothing() {
     assert!(checksum.is_finite());
 }
 
-/// With `solver: dense`, a steady closed-loop tick (no repulsion-zone change, no posture
-/// plan) allocates nothing: the program's refill, the dense solver and the command.
-/// (Clarabel's `solve` allocates inside the crate; a tick with it is not checked here.)
-#[test]
-fn a_steady_dense_tick_allocates_nothing() {
-    use nalgebra::{Isometry3, Translation3};
-    use whole_body_servo::control::{ControlParams, Controller, Mode, SolverKind};
+/// MBot (robots/mbot.yaml), its chain and config/mbot.yaml's parameters with arm + base
+/// mode and `solver: dense`.
+fn mbot_dense_arm_base() -> (
+    RobotConfig,
+    whole_body_servo::model::Chain,
+    whole_body_servo::control::ControlParams,
+) {
+    use whole_body_servo::control::{ControlParams, Mode, SolverKind};
     let config =
         RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml")).unwrap();
     let (_, chain) = config.load_chain().unwrap();
@@ -183,6 +184,17 @@ fn a_steady_dense_tick_allocates_nothing() {
     .unwrap();
     params.mode = Mode::ArmBase;
     params.solver = SolverKind::Dense;
+    (config, chain, params)
+}
+
+/// With `solver: dense`, a steady closed-loop tick (no repulsion-zone change, no posture
+/// plan) allocates nothing: the program's refill, the dense solver and the command.
+/// (Clarabel's `solve` allocates inside the crate; a tick with it is not checked here.)
+#[test]
+fn a_steady_dense_tick_allocates_nothing() {
+    use nalgebra::{Isometry3, Translation3};
+    use whole_body_servo::control::Controller;
+    let (config, chain, params) = mbot_dense_arm_base();
     let dt = params.dt();
     let mut q = config.configuration("pregrasp", &chain).unwrap();
     let mut ctl = Controller::new(chain.clone(), params).unwrap();
@@ -215,5 +227,82 @@ fn a_steady_dense_tick_allocates_nothing() {
     assert!(
         counted.iter().all(|n| *n == 0),
         "allocations per tick: {counted:?}"
+    );
+}
+
+/// With `solver: dense`, whole closed-loop ticks allocate nothing — planning ticks
+/// included: a low goal 0.9 m ahead (arm + omnidirectional base, from pregrasp) stalls the
+/// tracking, the IK posture planner searches over several ticks (arm, then whole body)
+/// and the robot follows the whole-body plan to the goal. Every tick is counted, from the
+/// first (after one warm-up tick) to the one that reaches the goal; the post is fixed in
+/// the base frame (the scene is not refreshed, which the controller's caller does).
+#[test]
+fn closed_loop_ticks_allocate_nothing_while_the_planner_searches() {
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+    use whole_body_servo::control::Controller;
+    use whole_body_servo::kinematics::planar_pose;
+    let (config, chain, mut params) = mbot_dense_arm_base();
+    params.base_kind = BaseKind::Omnidirectional;
+    let dt = params.dt();
+    let limits = chain.position_limits();
+    let mut q = config.configuration("pregrasp", &chain).unwrap();
+    // Self-collision on (robots/mbot.yaml) and a post behind the robot: the planner vets
+    // every IK solution and path with the collision pass, the whole-body ones with the
+    // obstacles moved to the planned base pose.
+    let (model, _) = config.load_chain().unwrap();
+    let collision =
+        CollisionModel::new(&model, &chain, &config.collision_options().unwrap()).unwrap();
+    let mut ctl = Controller::with_collision_model(chain.clone(), params, collision).unwrap();
+    let post = Obstacle::new(
+        "post",
+        CollisionShape::Cylinder {
+            radius: 0.05,
+            length: 1.5,
+        },
+        nalgebra::IsometryMatrix3::translation(-0.8, 0.0, 0.75),
+    )
+    .unwrap();
+    ctl.obstacles_mut().unwrap().push(post);
+    // From the base-front experiment (seed 1): the base stops where the arm alone
+    // cannot reach down to the goal.
+    let world_goal = Isometry3::from_parts(
+        Translation3::new(0.902_016_219, 0.012_137_665, 0.378_798_369),
+        UnitQuaternion::from_euler_angles(-2.280_758_565, -1.541_582_320, 2.617_552_199),
+    );
+    let mut base = Isometry3::identity();
+    let (mut searching, mut planned, mut ticks) = (0, 0, 0);
+    let mut allocating = Vec::new();
+    let mut reached = false;
+    for tick in 0..6000 {
+        let goal = base.inverse() * world_goal;
+        let n = allocations_during(|| {
+            ctl.tick(&q, &goal, None);
+        });
+        let out = ctl.output();
+        assert!(out.status.is_ok(), "tick {tick}: {:?}", out.status);
+        assert_eq!(out.solver_fallbacks, 0, "tick {tick}");
+        if tick > 0 && n > 0 {
+            allocating.push((tick, n, ctl.output().ik_searching));
+        }
+        ticks += 1;
+        searching += usize::from(out.ik_searching);
+        planned += usize::from(out.ik_plan_held);
+        if out.within_tolerance {
+            reached = true;
+            break;
+        }
+        for (i, qi) in q.iter_mut().enumerate() {
+            *qi = (*qi + out.joint_velocities[i] * dt).clamp(limits[i].lower, limits[i].upper);
+        }
+        base *= planar_pose(out.base_velocity.map(|v| v * dt));
+    }
+    assert!(reached, "the goal was not reached in {ticks} ticks");
+    assert!(
+        searching >= 2 && planned > 0,
+        "{searching} searching ticks, {planned} ticks with a plan: the planner was not exercised"
+    );
+    assert!(
+        allocating.is_empty(),
+        "ticks that allocated (tick, allocations) of {ticks}: {allocating:?}"
     );
 }

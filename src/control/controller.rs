@@ -13,7 +13,9 @@ use super::problem::{
     heading_linearisation, velocity_weight, zone,
 };
 use super::singularity::{damping_at, singular_measures};
-use super::{ControlError, ControlParams, CostTerms, Mode, TickInput, TickOutput, TickStatus};
+use super::{
+    ControlError, ControlParams, CostTerms, Mode, SolverKind, TickInput, TickOutput, TickStatus,
+};
 use crate::kinematics::{
     ChainWorkspace, CollisionWorkspace, ExtendedJacobian, PairKind, compute_jacobian, planar_pose,
 };
@@ -30,8 +32,6 @@ struct Collision {
     ws: CollisionWorkspace,
     /// Scene obstacles, posed in the base frame (refreshed by the caller each tick).
     obstacles: Vec<Obstacle>,
-    /// Scratch for vetting whole-body IK plans: the obstacles seen from the planned base.
-    moved: Vec<Obstacle>,
     /// The distance workspace of the configuration the last command leads to
     /// ([`DamperRows::push_lookahead`]), and that configuration (rad or m).
     ahead_ws: CollisionWorkspace,
@@ -45,7 +45,7 @@ struct Collision {
 /// solving the conic program of the module docs with Clarabel. The program's data are
 /// updated in place each tick; its structure changes (and the solver is rebuilt) only on
 /// ticks where the set of joints inside their repulsion zones changes (never with
-/// `solver_fixed_structure`).
+/// `solver_fixed_structure` or `solver: dense`).
 #[derive(Debug)]
 pub struct Controller {
     chain: Chain,
@@ -98,6 +98,9 @@ pub struct Controller {
 /// The damping ρ of a braking tick's joint-space objective `ρ‖vΔt‖²` (its only term
 /// besides the L1 weights and the barriers): unit size keeps the program well scaled.
 const BRAKING_DAMPING: f64 = 1.0;
+/// A joint's barrier cone leaves the program only once the joint is this fraction of its
+/// repulsion zone's width outside the zone (see `zone_with_hysteresis`).
+const ZONE_HYSTERESIS: f64 = 0.1;
 
 /// A braking command within this (rad/s or m/s) of the slowest speed its acceleration
 /// box allows is set to it: the solver's tolerance, not motion.
@@ -214,7 +217,7 @@ impl Controller {
         let ext = ExtendedJacobian::new(n, base);
         let all = Layout::all_barriers(&chain);
         let limited: Vec<usize> = all.iter().filter(|b| !b.1).map(|b| b.0).collect();
-        let barriers = if params.solver_fixed_structure {
+        let barriers = if fixed_structure(&params) {
             all.clone()
         } else {
             active_barriers(&params, &limited, &q0)
@@ -230,7 +233,6 @@ impl Controller {
             q_ahead: vec![0.0; n],
             model,
             obstacles: Vec::with_capacity(OBSTACLE_CAPACITY),
-            moved: Vec::new(),
         });
         let problem = ConicProblem::new(&chain, &params, &barriers, n_dampers);
         let problem_alt = ConicProblem::new(
@@ -545,15 +547,18 @@ impl Controller {
                 self.posture_weight = 0.0;
             }
         }
+        self.out.ik_searching = self.planner.searching();
+        self.out.ik_plan_held = self.planner.holds_plan();
         self.out.heading_deg = if self.params.mode == Mode::ArmBase {
             heading_linearisation(&self.params, self.goal_xy).0
         } else {
             0.0
         };
-        if !self.params.solver_fixed_structure {
+        if !fixed_structure(&self.params) {
             self.barriers.clear();
+            let present = &self.problem.layout.barriers;
             for &j in &self.limited {
-                let (lo, hi) = zone(&self.params, j, q[j]);
+                let (lo, hi) = zone_with_hysteresis(&self.params, &self.limits, present, j, q[j]);
                 if lo {
                     self.barriers.push((j, false));
                 }
@@ -1211,6 +1216,39 @@ impl Controller {
     }
 }
 
+/// Whether every barrier cone stays in the program (`solver_fixed_structure`, and always
+/// with the dense solver: no tick rebuilds the program, so none allocates).
+fn fixed_structure(params: &ControlParams) -> bool {
+    params.solver_fixed_structure || params.solver == SolverKind::Dense
+}
+
+/// Whether joint `j` at `q` keeps (or gets) its low / high barrier cone: inside its
+/// repulsion zone, or — when the cone is `present` already — less than
+/// [`ZONE_HYSTERESIS`] of the zone's width outside it. Outside the zone the cone's slope
+/// is the negligible `barrier_inactive_lambda`, so keeping it changes the command by
+/// nothing measurable, while a joint hovering at the zone's edge (encoder noise, a goal
+/// beyond reach) no longer rebuilds the program on every crossing.
+fn zone_with_hysteresis(
+    params: &ControlParams,
+    limits: &[PositionLimits],
+    present: &[(usize, bool)],
+    j: usize,
+    q: f64,
+) -> (bool, bool) {
+    let (lo, hi) = zone(params, j, q);
+    let lim = limits[j];
+    let (lo_edge, hi_edge) = (
+        params.joint_repulsion_low[j],
+        params.joint_repulsion_high[j],
+    );
+    let lo_band = ZONE_HYSTERESIS * (lo_edge - lim.lower);
+    let hi_band = ZONE_HYSTERESIS * (lim.upper - hi_edge);
+    (
+        lo || (present.contains(&(j, false)) && q < lo_edge + lo_band),
+        hi || (present.contains(&(j, true)) && q > hi_edge - hi_band),
+    )
+}
+
 /// The barrier cones `(joint, high side?)` of the joints in a repulsion zone at `q`.
 fn active_barriers(params: &ControlParams, limited: &[usize], q: &[f64]) -> Vec<(usize, bool)> {
     let mut v = Vec::new();
@@ -1236,35 +1274,21 @@ impl Collision {
         d_safe: f64,
         self_pairs: bool,
     ) -> bool {
-        let obstacles = match base {
-            None => &self.obstacles,
-            Some(b) => {
-                // Seen from the planned base pose: `new_base_T_obstacle`.
-                let new_t_old = planar_pose(b).inverse();
-                let new_t_old = nalgebra::IsometryMatrix3::from_parts(
-                    new_t_old.translation,
-                    new_t_old.rotation.to_rotation_matrix(),
-                );
-                self.moved.clone_from(&self.obstacles);
-                for (m, o) in self.moved.iter_mut().zip(&self.obstacles) {
-                    if m.set_pose(new_t_old * o.pose()).is_err() {
-                        return false;
-                    }
-                }
-                &self.moved
-            }
-        };
-        // Only the pairs nearer than `d_safe` can fail the check: a pass cut off there
-        // (bounding spheres prune the rest) decides it as the exact all-pairs pass would.
-        let Ok(close) = self
-            .ws
-            .compute_proximities(&self.model, arm, obstacles, d_safe)
-        else {
-            return false;
-        };
-        close.iter().all(|p| {
-            (!self_pairs && matches!(p.pair, PairKind::SelfCollision { .. }))
-                || p.distance >= d_safe
-        })
+        // Seen from the planned base pose: `new_base_T_old_base`.
+        let new_t_old = planar_pose(base.unwrap_or([0.0; 3])).inverse();
+        let new_t_old = nalgebra::IsometryMatrix3::from_parts(
+            new_t_old.translation,
+            new_t_old.rotation.to_rotation_matrix(),
+        );
+        self.ws
+            .is_clear(
+                &self.model,
+                arm,
+                &self.obstacles,
+                &new_t_old,
+                d_safe,
+                self_pairs,
+            )
+            .unwrap_or(false)
     }
 }

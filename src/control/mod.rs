@@ -88,10 +88,14 @@
 //! and hands them to Clarabel's `update_P/q/A/b`, which reuse the solver, its KKT
 //! pattern and symbolic factorisation (presolve is disabled, as data updates require;
 //! equilibration is computed once at set-up and re-applied to each update). When the set
-//! changes, the program is rebuilt (allocating) on that tick. `solver_fixed_structure:
-//! true` instead keeps every barrier cone always present (inactive ones with slope
-//! `barrier_inactive_lambda`), so no tick ever rebuilds; it was measured slower
-//! (benches: MBot arm ≈ 2× the iterations' cost), hence not the default.
+//! changes, the program is rebuilt (allocating) on that tick; a cone leaves the program
+//! only once its joint is 10 % of the zone's width outside the zone (hysteresis: a joint
+//! hovering at the zone's edge does not rebuild the program on every crossing).
+//! `solver_fixed_structure: true` instead keeps every barrier cone always present
+//! (inactive ones with slope `barrier_inactive_lambda`), so no tick ever rebuilds; with
+//! Clarabel it was measured slower (benches: MBot arm ≈ 2× the iterations' cost), hence
+//! not the default. `solver: dense` always keeps the fixed structure: its log terms cost
+//! little (≈ 10 % of a tick), and no tick then rebuilds or allocates.
 //!
 //! ```
 //! use nalgebra::{Isometry3, Translation3};

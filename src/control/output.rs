@@ -180,6 +180,11 @@ pub struct TickOutput {
     pub limiting_pair: Option<PairKind>,
     /// The command is exactly zero (after [`super::Controller::tick_stop`]: braking is over).
     pub at_rest: bool,
+    /// The IK posture planner is searching (`posture_mode: ik`; a bounded share of the
+    /// search runs each tick).
+    pub ik_searching: bool,
+    /// The posture term pulls toward an IK plan (weight `ik_posture_weight`) this tick.
+    pub ik_plan_held: bool,
 }
 
 impl TickOutput {

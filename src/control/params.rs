@@ -266,7 +266,8 @@ pub struct ControlParams {
     /// Keep every joint-limit barrier cone in the program at all times (true: the
     /// structure never changes, inactive cones get `barrier_inactive_lambda`), or only the
     /// cones of joints inside a repulsion zone (false, default: a smaller program; the solver
-    /// is rebuilt on the ticks where the set of joints in their zones changes). Either way
+    /// is rebuilt on the ticks where the set of joints in their zones changes; `solver: dense`
+    /// always keeps every cone). Either way
     /// the velocity bounds keep the next position inside the limits.
     pub solver_fixed_structure: bool,
     /// URDF file (relative paths are resolved against the parameter file's folder).

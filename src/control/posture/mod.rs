@@ -16,6 +16,10 @@
 //! base displacement; for a differential base a turn in place then a straight drive) and pulls the base
 //! toward its planned pose with the same weight. That pose is kept relative to the
 //! goal, so the base target stays put in the world while the base moves.
+//!
+//! The IK search runs off the tick's critical path: a bounded share of it per tick,
+//! continued over the following ticks ([`search`]), so a planning tick costs at most a
+//! few plain ticks and allocates nothing.
 
 use nalgebra::Isometry3;
 use rand::SeedableRng;
@@ -25,10 +29,21 @@ use super::{ControlParams, PostureMode};
 use crate::kinematics::{BaseMotion, IkSettings, IkSolver, WholeBodyIk, planar_pose};
 use crate::model::{BaseKind, Chain};
 
-/// Starts of one planning attempt (the first from the current configuration).
-const IK_STARTS: usize = 12;
-/// Iterations per start.
+mod blocked;
+mod search;
+
+use blocked::BlockedPlans;
+use search::{IK_STARTS, Progress, Search};
+
+/// A search begins once the pose error has not improved for this fraction of
+/// `ik_stall_time`, so that its result (spread over ticks) is ready when the stall is
+/// confirmed; progress before then cancels it.
+const SEARCH_AHEAD: f64 = 0.5;
+/// Iterations per IK start.
 const IK_ITERATIONS: usize = 100;
+/// A start whose error has not fallen by 1 % for this many iterations gives up (pinned
+/// at a limit or out of reach: the rest of its iterations would be wasted).
+const IK_STALL_ITERATIONS: usize = 15;
 /// An improvement of the pose error smaller than this does not count as progress
 /// (m; orientation counted as 0.2 m per rad).
 const PROGRESS: f64 = 2e-3;
@@ -38,12 +53,6 @@ const ARRIVED: f64 = 0.05;
 /// `ik_stall_time` is blocked (a damper row holds the arm on its way): it is dropped and
 /// another solution is planned at once.
 const PLAN_PROGRESS: f64 = 0.01;
-/// Spacing (max-norm, rad or m) of the configurations at which a plan's straight
-/// joint-space path is checked for clearance, and the most checked per candidate.
-const PATH_STEP: f64 = 0.1;
-const PATH_POINTS: usize = 24;
-/// Plans found blocked for the current goal, not planned again (nearer than [`ARRIVED`]·2).
-const BLOCKED_CAPACITY: usize = 8;
 
 /// Vets an IK solution `(arm, whole-body base displacement)` before it becomes the target.
 pub(crate) type AcceptPlan<'a> = dyn FnMut(&[f64], Option<[f64; 3]>) -> bool + 'a;
@@ -51,17 +60,15 @@ pub(crate) type AcceptPlan<'a> = dyn FnMut(&[f64], Option<[f64; 3]>) -> bool + '
 /// Plans and holds the posture target between ticks.
 #[derive(Debug, Clone)]
 pub(crate) struct PosturePlanner {
-    ik: IkSolver,
-    /// Whole-body IK (`arm_base` mode with `ik_move_base` only).
-    whole_body: Option<WholeBodyIk>,
-    rng: ChaCha8Rng,
-    /// The IK target, when one is held.
-    target: Option<Vec<f64>>,
+    search: Search,
+    /// The IK target (valid while `holds` is true).
+    target: Vec<f64>,
+    holds: bool,
     /// With a whole-body plan: the planned base pose relative to the goal (`goal_T_base`).
     goal_t_base: Option<Isometry3<f64>>,
     /// The base displacement `[x, y, θ]` still to go (current base frame), this tick.
     base_target: Option<[f64; 3]>,
-    /// The goal the target was planned for (base frame).
+    /// The goal the target (or the running search) was planned for (base frame).
     planned_for: Option<Isometry3<f64>>,
     /// Best pose error seen since the last progress, and ticks since then.
     best: f64,
@@ -71,7 +78,11 @@ pub(crate) struct PosturePlanner {
     plan_best: f64,
     plan_stalled_ticks: u32,
     /// Targets (arm) found blocked for the current goal.
-    blocked: Vec<Vec<f64>>,
+    blocked: BlockedPlans,
+    /// The result of a finished search not yet used: the candidate chosen, or none found.
+    outcome: Option<Option<usize>>,
+    /// A stall (or a blocked plan) calls for a plan: the next search result is used.
+    stall_confirmed: bool,
 }
 
 impl PosturePlanner {
@@ -80,6 +91,7 @@ impl PosturePlanner {
             starts: IK_STARTS,
             max_iterations: IK_ITERATIONS,
             limit_margin: params.ik_limit_margin,
+            stall_iterations: IK_STALL_ITERATIONS,
             ..IkSettings::default()
         };
         let motion = match (params.mode, params.base_kind) {
@@ -87,34 +99,42 @@ impl PosturePlanner {
             (super::Mode::ArmBase, BaseKind::Differential) => Some(BaseMotion::TurnDrive),
             _ => None,
         };
+        let whole_body = motion
+            .filter(|_| params.ik_move_base)
+            .map(|m| WholeBodyIk::new(chain, settings, m));
+        // Fixed seed: the same inputs give the same commands (bag replay relies on it).
+        let rng = ChaCha8Rng::seed_from_u64(0x0057_0a11);
         Self {
-            ik: IkSolver::new(chain, settings),
-            whole_body: motion
-                .filter(|_| params.ik_move_base)
-                .map(|m| WholeBodyIk::new(chain, settings, m)),
+            search: Search::new(IkSolver::new(chain, settings), whole_body, rng),
+            target: vec![0.0; chain.dof()],
+            holds: false,
             goal_t_base: None,
             base_target: None,
-            // Fixed seed: the same inputs give the same commands (bag replay relies on it).
-            rng: ChaCha8Rng::seed_from_u64(0x0057_0a11),
-            target: None,
             planned_for: None,
             best: f64::INFINITY,
             stalled_ticks: 0,
             plan_best: f64::INFINITY,
             plan_stalled_ticks: 0,
-            blocked: Vec::with_capacity(BLOCKED_CAPACITY),
+            blocked: BlockedPlans::new(chain.dof()),
+            outcome: None,
+            stall_confirmed: false,
         }
     }
 
     /// Whether an arm-only IK plan is held (it reaches the goal with the base where it
     /// is: the base waits meanwhile).
     pub(crate) fn locks_base(&self) -> bool {
-        self.target.is_some() && self.goal_t_base.is_none()
+        self.holds && self.goal_t_base.is_none()
     }
 
     /// Whether an IK plan (arm-only or whole-body) is held.
     pub(crate) fn holds_plan(&self) -> bool {
-        self.target.is_some()
+        self.holds
+    }
+
+    /// Whether an IK search is running (its result becomes the target on a later tick).
+    pub(crate) fn searching(&self) -> bool {
+        self.search.running()
     }
 
     /// With a whole-body plan: the base displacement `[x, y, θ]` (m, m, rad; current
@@ -132,6 +152,10 @@ impl PosturePlanner {
     ///
     /// `accept(arm, base)` vets an IK solution before it becomes the target (the
     /// controller rejects colliding ones; `base` is a whole-body plan's displacement).
+    ///
+    /// A stall begins an IK search, which this and the following ticks advance by a
+    /// bounded share ([`search`]); the target it finds is pulled toward from the tick
+    /// the search ends on.
     pub(crate) fn update<'a>(
         &'a mut self,
         params: &'a ControlParams,
@@ -148,31 +172,26 @@ impl PosturePlanner {
         if let Some(g) = self.planned_for.as_mut() {
             *g = planar_pose(base_step).inverse() * *g;
         }
-        // A goal that moved (in the world) invalidates the plan and the progress record.
+        // A goal that moved (in the world) invalidates the plan, the search and the
+        // progress record.
         let moved = self.planned_for.is_some_and(|g| {
             (g.translation.vector - goal.translation.vector).norm() > params.ik_replan_distance
                 || g.rotation.angle_to(&goal.rotation) > params.ik_replan_angle
         });
         if moved {
             self.drop_plan();
+            self.search.cancel();
+            self.outcome = None;
+            self.stall_confirmed = false;
             self.planned_for = None;
             self.blocked.clear();
         }
-        self.base_target = self.goal_t_base.map(|g| {
-            let b = goal * g;
-            [
-                b.translation.x,
-                b.translation.y,
-                b.rotation.euler_angles().2,
-            ]
-        });
+        self.base_target = self.goal_t_base.map(|g| planar_displacement(&(goal * g)));
         let stall_ticks = params.ik_stall_time * params.rate;
         let mut blocked = false;
-        if let Some(t) = &self.target {
-            let arm_left = max_abs_diff(t, q);
-            let base_left = self
-                .base_target
-                .map_or(0.0, |d| d.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
+        if self.holds {
+            let arm_left = max_abs_diff(&self.target, q);
+            let base_left = self.base_target.map_or(0.0, |d| max_abs(&d));
             if arm_left < ARRIVED && base_left < ARRIVED {
                 self.drop_plan();
             } else {
@@ -185,161 +204,96 @@ impl PosturePlanner {
                 }
                 if f64::from(self.plan_stalled_ticks) >= stall_ticks {
                     // Held on its way (a damper row): remember it and plan another.
-                    if self.blocked.len() == BLOCKED_CAPACITY {
-                        self.blocked.remove(0);
-                    }
-                    self.blocked.push(t.clone());
+                    self.blocked.push(&self.target);
                     self.drop_plan();
                     blocked = true;
                 }
             }
         }
         let error = position_error + 0.2 * orientation_error;
-        if error < self.best - PROGRESS {
+        let progressed = error < self.best - PROGRESS;
+        if progressed {
             self.best = error;
             self.stalled_ticks = 0;
         } else {
             self.stalled_ticks = self.stalled_ticks.saturating_add(1);
         }
-        let stalled = blocked || f64::from(self.stalled_ticks) >= stall_ticks;
+        if progressed && !self.stall_confirmed {
+            // Tracking moves on: a search begun ahead of a stall is not needed.
+            self.search.cancel();
+            self.outcome = None;
+        }
+        if blocked || f64::from(self.stalled_ticks) >= stall_ticks {
+            self.stall_confirmed = true;
+        }
         let reached = position_error <= params.position_tolerance
             && orientation_error <= params.orientation_tolerance;
-        if self.target.is_none() && stalled && !reached {
-            self.target = self.nearest_solution(goal, q, accept);
-            if self.target.is_none() {
-                if let Some((arm, base)) = self.nearest_whole_body_solution(goal, q, accept) {
-                    self.target = Some(arm);
-                    self.goal_t_base = Some(goal.inverse() * planar_pose(base));
-                    self.base_target = Some(base);
-                }
-            }
+        let early = f64::from(self.stalled_ticks) >= SEARCH_AHEAD * stall_ticks;
+        if reached {
+            // Cartesian tracking got there: no plan is needed.
+            self.search.cancel();
+            self.outcome = None;
+            self.stall_confirmed = false;
+        } else if !self.holds
+            && !self.search.running()
+            && self.outcome.is_none()
+            && (self.stall_confirmed || early)
+        {
+            self.search.begin(goal, q);
             self.planned_for = Some(*goal);
+        }
+        if let Progress::Finished(chosen) = self.search.advance(&self.blocked, accept) {
+            self.outcome = Some(chosen);
+        }
+        if let (true, Some(chosen)) = (self.stall_confirmed, self.outcome) {
+            if let Some(k) = chosen {
+                let (arm, base) = self.search.candidate(k);
+                self.target.copy_from_slice(arm);
+                self.holds = true;
+                self.goal_t_base = base.map(|b| self.search.goal().inverse() * planar_pose(b));
+                self.base_target = self.goal_t_base.map(|g| planar_displacement(&(goal * g)));
+                self.plan_best = f64::INFINITY;
+                self.plan_stalled_ticks = 0;
+            }
             // Whether or not a plan was found, wait a full stall period before the next attempt.
+            self.outcome = None;
+            self.stall_confirmed = false;
             self.stalled_ticks = 0;
             self.best = error;
-            self.plan_best = f64::INFINITY;
-            self.plan_stalled_ticks = 0;
         }
-        match &self.target {
-            Some(t) => (t, params.ik_posture_weight),
-            None => (&params.posture, params.posture_weight),
+        if self.holds {
+            (&self.target, params.ik_posture_weight)
+        } else {
+            (&params.posture, params.posture_weight)
         }
     }
 
     /// Drops the plan and the progress record.
     fn drop_plan(&mut self) {
-        self.target = None;
+        self.holds = false;
         self.goal_t_base = None;
         self.base_target = None;
         self.best = f64::INFINITY;
         self.plan_best = f64::INFINITY;
         self.plan_stalled_ticks = 0;
     }
+}
 
-    /// The whole-body solution (arm, base `[x, y, θ]`) nearest to `q` and the base
-    /// where it is (max-norm over joints and base coordinates), over all starts.
-    fn nearest_whole_body_solution(
-        &mut self,
-        goal: &Isometry3<f64>,
-        q: &[f64],
-        accept: &mut AcceptPlan<'_>,
-    ) -> Option<(Vec<f64>, [f64; 3])> {
-        let ik = self.whole_body.as_mut()?;
-        let rng = &mut self.rng;
-        let best = nearest_of_starts(
-            q,
-            |seed| ik.solve_once(goal, seed, rng),
-            |sol| (&sol.q, Some(sol.base)),
-            &self.blocked,
-            accept,
-        )?;
-        Some((best.q, best.base))
-    }
+/// The planar part `[x, y, yaw]` of a pose (m, m, rad).
+fn planar_displacement(pose: &Isometry3<f64>) -> [f64; 3] {
+    [
+        pose.translation.x,
+        pose.translation.y,
+        pose.rotation.euler_angles().2,
+    ]
+}
 
-    /// The accepted IK solution nearest to `q` (max-norm) over all starts that converge.
-    fn nearest_solution(
-        &mut self,
-        goal: &Isometry3<f64>,
-        q: &[f64],
-        accept: &mut AcceptPlan<'_>,
-    ) -> Option<Vec<f64>> {
-        let (ik, rng) = (&mut self.ik, &mut self.rng);
-        nearest_of_starts(
-            q,
-            |seed| ik.solve_once(goal, seed, rng),
-            |sol| (sol, None),
-            &self.blocked,
-            accept,
-        )
-    }
+/// The largest `|v_i|`.
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
 
 /// The largest `|a_i − b_i|`.
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
-}
-
-/// Whether `target` is within `2·ARRIVED` of a plan found blocked.
-fn is_blocked(blocked: &[Vec<f64>], target: &[f64]) -> bool {
-    blocked
-        .iter()
-        .any(|b| max_abs_diff(b, target) < 2.0 * ARRIVED)
-}
-
-/// Whether the straight path from `q` to `target` (and, for a whole-body plan, the base
-/// from where it is to `base`) passes `accept` at configurations [`PATH_STEP`] apart
-/// (at most [`PATH_POINTS`], the ends excluded: `target` was vetted on its own).
-fn path_clear(
-    q: &[f64],
-    target: &[f64],
-    base: Option<[f64; 3]>,
-    accept: &mut AcceptPlan<'_>,
-) -> bool {
-    let span = base.map_or(0.0, |b| b.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
-    let span = max_abs_diff(q, target).max(span);
-    // Checks at most PATH_POINTS configurations (coarser on very long paths).
-    let steps = ((span / PATH_STEP).ceil() as usize).clamp(1, PATH_POINTS + 1);
-    let mut point = q.to_vec();
-    (1..steps).all(|k| {
-        let s = k as f64 / steps as f64;
-        for ((p, a), b) in point.iter_mut().zip(q).zip(target) {
-            *p = a + s * (b - a);
-        }
-        accept(&point, base.map(|b| b.map(|v| v * s)))
-    })
-}
-
-/// Over [`IK_STARTS`] starts of `once` (the first seeded with `q`, the others with an
-/// empty seed: random), the accepted solution (`parts`: its arm and whole-body base
-/// displacement) nearest to `q` and the base where it is (max-norm) among those whose
-/// straight path is clear ([`path_clear`]); the nearest accepted one when no path is
-/// clear (the dampers then hold the arm where the path is blocked, and the plan is
-/// dropped as blocked). Solutions near a `blocked` plan are skipped.
-fn nearest_of_starts<T>(
-    q: &[f64],
-    mut once: impl FnMut(&[f64]) -> Option<T>,
-    parts: impl Fn(&T) -> (&[f64], Option<[f64; 3]>),
-    blocked: &[Vec<f64>],
-    accept: &mut AcceptPlan<'_>,
-) -> Option<T> {
-    let mut found: Vec<(f64, T)> = Vec::new();
-    for start in 0..IK_STARTS {
-        let seed = if start == 0 { q } else { &[] };
-        let Some(sol) = once(seed) else { continue };
-        let (arm, base) = parts(&sol);
-        if is_blocked(blocked, arm) || !accept(arm, base) {
-            continue;
-        }
-        let base_span = base.map_or(0.0, |b| b.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
-        found.push((max_abs_diff(arm, q).max(base_span), sol));
-    }
-    found.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let k = found
-        .iter()
-        .position(|(_, sol)| {
-            let (arm, base) = parts(sol);
-            path_clear(q, arm, base, accept)
-        })
-        .unwrap_or(0);
-    (k < found.len()).then(|| found.swap_remove(k).1)
 }

@@ -1,0 +1,300 @@
+//! The planner's multi-start IK search, spread over ticks so that no tick waits for it.
+//!
+//! A search runs [`IK_STARTS`] starts of the arm's IK (the first from the configuration
+//! the search began at, the others random) and, when none gives an accepted solution and
+//! a whole-body IK exists, as many starts of that; then it checks the straight paths to
+//! the accepted solutions, nearest first, and picks the first whose path is clear (the
+//! nearest accepted one when none is). Each tick it does at most [`TICK_BUDGET`] units of
+//! that work — one unit per IK iteration (FK, Jacobian and a 6 × 6 Cholesky solve), and
+//! [`CHECK_COST`] per clearance check — and carries on at the next tick, so the tick time
+//! stays within a small multiple of a plain tick, planning or not.
+//!
+//! The budget is counted in work, not in time, so the same inputs give the same plan on
+//! the same tick (bag replay and the experiments rely on it), and the starts draw from
+//! the planner's seeded generator in a fixed order. Every buffer is allocated when the
+//! planner is built: a planning tick allocates nothing.
+
+use nalgebra::Isometry3;
+use rand_chacha::ChaCha8Rng;
+
+use super::blocked::BlockedPlans;
+use super::{AcceptPlan, max_abs, max_abs_diff};
+use crate::kinematics::{IkProgress, IkSolver, WholeBodyIk};
+
+/// Starts of one stage (arm, then whole body) of a search.
+pub(super) const IK_STARTS: usize = 12;
+/// Work done per tick, in IK iterations (see the module documentation); a start that
+/// does not end within a tick's share goes on at the next tick. A tick exceeds it by at
+/// most one clearance check.
+pub(super) const TICK_BUDGET: usize = 60;
+/// What one clearance check (`accept`: a collision distance pass) costs against the
+/// budget, in IK iterations (both measured at a few µs on MBot: a pass with a table in
+/// reach costs about ten iterations).
+pub(super) const CHECK_COST: usize = 10;
+/// Spacing (max-norm, rad or m) of the configurations at which a candidate's straight
+/// joint-space path is checked for clearance, and the most checked per candidate.
+const PATH_STEP: f64 = 0.1;
+const PATH_POINTS: usize = 24;
+
+/// Where a search is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stage {
+    /// No search.
+    Idle,
+    /// Running start `index` of a stage (arm, or whole body); `begun`: it has begun and
+    /// goes on.
+    Starts {
+        whole_body: bool,
+        index: usize,
+        begun: bool,
+    },
+    /// Checking the path to candidate `candidate` (in order of distance) at its `point`-th
+    /// configuration.
+    Paths { candidate: usize, point: usize },
+}
+
+/// An accepted IK solution.
+#[derive(Debug, Clone)]
+struct Candidate {
+    /// Max-norm distance from the search's configuration (joints and base coordinates).
+    distance: f64,
+    /// The start that found it (ties in distance keep the starts' order).
+    start: usize,
+    arm: Vec<f64>,
+    /// A whole-body solution's base displacement `[x, y, θ]` (m, m, rad).
+    base: Option<[f64; 3]>,
+}
+
+/// What [`Search::advance`] did this tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Progress {
+    /// No search is running.
+    Idle,
+    /// The search goes on next tick.
+    Running,
+    /// The search ended: the chosen candidate (see [`Search::candidate`]), or none.
+    Finished(Option<usize>),
+}
+
+/// A multi-start IK search in progress (see the module documentation).
+#[derive(Debug, Clone)]
+pub(super) struct Search {
+    ik: IkSolver,
+    /// Whole-body IK (`arm_base` mode with `ik_move_base` only).
+    whole_body: Option<WholeBodyIk>,
+    rng: ChaCha8Rng,
+    stage: Stage,
+    /// The goal searched for (base frame when the search began).
+    goal: Isometry3<f64>,
+    /// The configuration the search began at.
+    q: Vec<f64>,
+    /// Candidates found (the first `found` entries of `candidates`).
+    candidates: Vec<Candidate>,
+    found: usize,
+    /// Scratch: a configuration on a candidate's path.
+    point: Vec<f64>,
+}
+
+impl Search {
+    /// An idle search with its buffers for `dof` joints.
+    pub(super) fn new(ik: IkSolver, whole_body: Option<WholeBodyIk>, rng: ChaCha8Rng) -> Self {
+        let dof = ik.solution().len();
+        let candidate = Candidate {
+            distance: 0.0,
+            start: 0,
+            arm: vec![0.0; dof],
+            base: None,
+        };
+        Self {
+            ik,
+            whole_body,
+            rng,
+            stage: Stage::Idle,
+            goal: Isometry3::identity(),
+            q: vec![0.0; dof],
+            candidates: vec![candidate; IK_STARTS],
+            found: 0,
+            point: vec![0.0; dof],
+        }
+    }
+
+    /// Whether a search is running.
+    pub(super) fn running(&self) -> bool {
+        self.stage != Stage::Idle
+    }
+
+    /// Begins a search for `goal` (base frame) from positions `q`, dropping any running one.
+    pub(super) fn begin(&mut self, goal: &Isometry3<f64>, q: &[f64]) {
+        self.goal = *goal;
+        self.q.copy_from_slice(q);
+        self.found = 0;
+        self.stage = Stage::Starts {
+            whole_body: false,
+            index: 0,
+            begun: false,
+        };
+    }
+
+    /// Stops a running search.
+    pub(super) fn cancel(&mut self) {
+        self.stage = Stage::Idle;
+    }
+
+    /// The goal of the current (or last) search.
+    pub(super) fn goal(&self) -> &Isometry3<f64> {
+        &self.goal
+    }
+
+    /// Candidate `k` of a finished search: its arm positions and whole-body base
+    /// displacement.
+    pub(super) fn candidate(&self, k: usize) -> (&[f64], Option<[f64; 3]>) {
+        let c = &self.candidates[k];
+        (&c.arm, c.base)
+    }
+
+    /// Does this tick's share of the search. Solutions near a `blocked` plan are
+    /// skipped; `accept` vets solutions and the configurations on their paths.
+    pub(super) fn advance(
+        &mut self,
+        blocked: &BlockedPlans,
+        accept: &mut AcceptPlan<'_>,
+    ) -> Progress {
+        let mut spent = 0;
+        while spent < TICK_BUDGET {
+            match self.stage {
+                Stage::Idle => return Progress::Idle,
+                Stage::Starts {
+                    whole_body, index, ..
+                } if index == IK_STARTS => {
+                    if self.found > 0 {
+                        self.candidates[..self.found].sort_unstable_by(|a, b| {
+                            a.distance
+                                .total_cmp(&b.distance)
+                                .then(a.start.cmp(&b.start))
+                        });
+                        self.stage = Stage::Paths {
+                            candidate: 0,
+                            point: 1,
+                        };
+                    } else if !whole_body && self.whole_body.is_some() {
+                        self.stage = Stage::Starts {
+                            whole_body: true,
+                            index: 0,
+                            begun: false,
+                        };
+                    } else {
+                        return self.finish(None);
+                    }
+                }
+                Stage::Starts {
+                    whole_body,
+                    index,
+                    begun,
+                } => {
+                    let (done, cost) = self.run_start(
+                        whole_body,
+                        index,
+                        begun,
+                        TICK_BUDGET - spent,
+                        blocked,
+                        accept,
+                    );
+                    spent += cost;
+                    self.stage = Stage::Starts {
+                        whole_body,
+                        index: if done { index + 1 } else { index },
+                        begun: !done,
+                    };
+                }
+                Stage::Paths { candidate, .. } if candidate == self.found => {
+                    // No clear path: the nearest accepted solution (the dampers hold the
+                    // arm where its path is blocked, and the plan is dropped as blocked).
+                    return self.finish(Some(0));
+                }
+                Stage::Paths { candidate, point } => {
+                    let c = &self.candidates[candidate];
+                    let span = c.base.map_or(0.0, |b| max_abs(&b));
+                    let span = max_abs_diff(&self.q, &c.arm).max(span);
+                    // At most PATH_POINTS configurations (coarser on very long paths),
+                    // the ends excluded: the solution was vetted on its own.
+                    let steps = ((span / PATH_STEP).ceil() as usize).clamp(1, PATH_POINTS + 1);
+                    if point >= steps {
+                        return self.finish(Some(candidate));
+                    }
+                    let s = point as f64 / steps as f64;
+                    for ((p, a), b) in self.point.iter_mut().zip(&self.q).zip(&c.arm) {
+                        *p = a + s * (b - a);
+                    }
+                    spent += CHECK_COST;
+                    self.stage = if accept(&self.point, c.base.map(|b| b.map(|v| v * s))) {
+                        Stage::Paths {
+                            candidate,
+                            point: point + 1,
+                        }
+                    } else {
+                        Stage::Paths {
+                            candidate: candidate + 1,
+                            point: 1,
+                        }
+                    };
+                }
+            }
+        }
+        Progress::Running
+    }
+
+    /// Runs start `index` of a stage for at most `budget` iterations (beginning it unless
+    /// `begun`), and when it ends keeps its solution if it converged, is not near a
+    /// blocked plan and is accepted. Returns whether the start ended, and the work it
+    /// cost this tick.
+    fn run_start(
+        &mut self,
+        whole_body: bool,
+        index: usize,
+        begun: bool,
+        budget: usize,
+        blocked: &BlockedPlans,
+        accept: &mut AcceptPlan<'_>,
+    ) -> (bool, usize) {
+        let seed: &[f64] = if index == 0 { &self.q } else { &[] };
+        let (progress, mut cost, (arm, base)) = match (whole_body, self.whole_body.as_mut()) {
+            (true, Some(wb)) => {
+                if !begun {
+                    wb.begin(seed, &mut self.rng);
+                }
+                let (progress, cost) = wb.resume(&self.goal, budget);
+                let (arm, base) = wb.solution();
+                (progress, cost, (arm, Some(base)))
+            }
+            _ => {
+                if !begun {
+                    self.ik.begin(seed, &mut self.rng);
+                }
+                let (progress, cost) = self.ik.resume(&self.goal, budget);
+                (progress, cost, (self.ik.solution(), None))
+            }
+        };
+        match progress {
+            IkProgress::Running => return (false, cost),
+            IkProgress::Failed => return (true, cost),
+            IkProgress::Converged if blocked.contains(arm) => return (true, cost),
+            IkProgress::Converged => {}
+        }
+        cost += CHECK_COST;
+        if accept(arm, base) {
+            let base_span = base.map_or(0.0, |b| max_abs(&b));
+            let c = &mut self.candidates[self.found];
+            c.distance = max_abs_diff(arm, &self.q).max(base_span);
+            c.start = index;
+            c.arm.copy_from_slice(arm);
+            c.base = base;
+            self.found += 1;
+        }
+        (true, cost)
+    }
+
+    fn finish(&mut self, chosen: Option<usize>) -> Progress {
+        self.stage = Stage::Idle;
+        Progress::Finished(chosen)
+    }
+}
