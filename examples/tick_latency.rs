@@ -58,6 +58,7 @@ fn main() {
     let mut solve_times = Vec::with_capacity(TICKS);
     let mut fallbacks = 0;
     let mut iterations = 0u64;
+    let mut search_times = Vec::new();
     for k in 0..TICKS {
         if k % goal_ticks == 0 {
             // In the base frame (the table moves with the base here).
@@ -73,11 +74,21 @@ fn main() {
         q.copy_from_slice(robot.joint_positions());
         let out = ctl.tick(&q, &goal, None);
         times.push(out.tick_time.as_secs_f64() * 1e6);
+        if out.ik_searching || out.ik_plan_held {
+            search_times.push((out.ik_searching, out.tick_time.as_secs_f64() * 1e6));
+        }
         solve_times.push(out.solve_time.as_secs_f64() * 1e6);
         fallbacks += usize::from(out.solver_fallbacks > 0);
         iterations += u64::from(out.iterations);
         robot.apply(&out.joint_velocities, out.base_velocity, dt);
     }
+    let searching: Vec<f64> = search_times.iter().filter(|s| s.0).map(|s| s.1).collect();
+    println!(
+        "searching ticks {}, max {:.0} µs; plan-held ticks {}",
+        searching.len(),
+        searching.iter().fold(0.0_f64, |m, x| m.max(*x)),
+        search_times.len() - searching.len()
+    );
     times.sort_by(f64::total_cmp);
     solve_times.sort_by(f64::total_cmp);
     let at = |f: f64| times[((times.len() - 1) as f64 * f) as usize];
