@@ -73,7 +73,7 @@ fn bench_replay_60s(c: &mut Criterion) {
         once.ticks.len(),
         once.ticks
             .iter()
-            .filter(|t| t.command == whole_body_servo::ros::node::state::CommandKind::Move)
+            .filter(|t| t.command == whole_body_servo::servo::supervisor::CommandKind::Move)
             .count(),
         once.bag_duration
     );

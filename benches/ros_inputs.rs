@@ -7,9 +7,9 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Isometry3, Vector3};
-use whole_body_servo::ros::Stamp;
-use whole_body_servo::ros::joint_state_cache::JointStateCache;
-use whole_body_servo::ros::tf::TfBuffer;
+use whole_body_servo::servo::Stamp;
+use whole_body_servo::servo::joint_state_cache::JointStateCache;
+use whole_body_servo::servo::tf::TfBuffer;
 
 fn stamp(secs: f64) -> Stamp {
     Stamp::from_secs_f64(secs).expect("valid stamp")

@@ -8,11 +8,15 @@
 //! * [`model`]: URDF → immutable [`model::Chain`], limits, named configurations;
 //! * [`kinematics`]: FK, geometric and whole-body Jacobians into a pre-allocated workspace;
 //! * [`control`]: the whole-body controller, one Clarabel conic program per tick;
+//! * [`servo`]: the node's logic without middleware ([`servo::NodeCore`]: supervisor,
+//!   goal hold, end-effector marker correction, jog, obstacles), a tf2-compatible tf
+//!   buffer and joint-state merging — the one copy the ROS node and bag replay run;
 //! * [`sim`]: kinematic simulator, real-robot faults and the paper's experiments;
 //! * [`dynamixel`]: servo velocity driver (Dynamixel protocol 1.0/2.0 bus, joint table,
 //!   safety rules) and an emulated servo bus on a pty;
-//! * `ros` (feature `ros`, on by default): rosrust message types, a tf2-compatible tf
-//!   buffer, joint-state merging, private parameters as YAML;
+//! * `ros` (feature `ros`, on by default): the rosrust adapters — message types, the
+//!   node, sim node and Dynamixel node, messages into the tf buffer and the joint-state
+//!   cache, private parameters as YAML;
 //! * `bag` (feature `ros`): offline replay of recorded runs through the node's logic.
 //!
 //! Units follow REP 103: metres, radians, seconds, right-handed frames;
@@ -28,4 +32,5 @@ pub mod kinematics;
 pub mod model;
 #[cfg(feature = "ros")]
 pub mod ros;
+pub mod servo;
 pub mod sim;

@@ -40,7 +40,7 @@ fn paper_cost_config_is_the_default_with_a_fixed_posture() {
 #[test]
 fn node_keys_are_accepted_by_the_controller_loader() {
     use whole_body_servo::control::OTHER_LAYER_KEYS;
-    use whole_body_servo::ros::node::settings::NODE_KEYS;
+    use whole_body_servo::servo::settings::NODE_KEYS;
     for key in NODE_KEYS.iter().filter(|k| **k != "urdf_file") {
         assert!(
             OTHER_LAYER_KEYS.contains(key),
@@ -54,8 +54,8 @@ fn node_keys_are_accepted_by_the_controller_loader() {
 #[cfg(feature = "ros")]
 #[test]
 fn shipped_scenes_load_into_the_node_and_the_simulator() {
-    use whole_body_servo::ros::node::NodeSettings;
     use whole_body_servo::ros::sim_node::SimSettings;
+    use whole_body_servo::servo::NodeSettings;
     let mut names = Vec::new();
     for entry in std::fs::read_dir(format!("{DIR}/scenes")).unwrap() {
         let path = entry.unwrap().path();

@@ -20,8 +20,8 @@ use serde_norway::{Mapping, Value};
 use whole_body_servo::control::{ControlConfig, MAX_RATE, MIN_RATE};
 use whole_body_servo::dynamixel::DriverConfig;
 use whole_body_servo::model::{Chain, RobotConfig};
-use whole_body_servo::ros::node::NodeSettings;
-use whole_body_servo::ros::node::settings::MAX_TIMEOUT;
+use whole_body_servo::servo::NodeSettings;
+use whole_body_servo::servo::settings::MAX_TIMEOUT;
 
 fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)

@@ -1,5 +1,5 @@
 //! Fuzz target: the node's message handling — `/tf` and `/tf_static` into the
-//! `TfBuffer` (`ros::tf`) and `/joint_states` into the `JointStateCache`. Each case is
+//! `TfBuffer` (`servo::tf`) and `/joint_states` into the `JointStateCache`. Each case is
 //! a sequence of messages built from nasty parts — frame and joint names from a small
 //! pool (so that loops, re-parenting, static/dynamic conflicts, duplicates and
 //! unknown names happen) plus empty and odd ones; stamps at 0, at the `u32` limits
@@ -19,10 +19,11 @@ use fuzz_support::{Outcome, Target, names_one_of, nasty_f64, run};
 use nalgebra::Isometry3;
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
-use whole_body_servo::ros::Stamp;
-use whole_body_servo::ros::joint_state_cache::JointStateCache;
 use whole_body_servo::ros::msgs::{geometry_msgs, sensor_msgs, std_msgs, tf2_msgs};
-use whole_body_servo::ros::tf::{TfBuffer, transform_msg_from_isometry};
+use whole_body_servo::ros::tf_msgs::transform_msg_from_isometry;
+use whole_body_servo::servo::Stamp;
+use whole_body_servo::servo::joint_state_cache::JointStateCache;
+use whole_body_servo::servo::tf::TfBuffer;
 
 const FRAMES: &[&str] = &[
     "map",

@@ -1,4 +1,4 @@
-//! The node's tick logic (`ros::node::NodeCore`) in closed loop with the kinematic
+//! The node's tick logic (`servo::NodeCore`) in closed loop with the kinematic
 //! robot, without a master: joint states into the real `JointStateCache`, the goal and
 //! the end-effector marker into the real `TfBuffer`, the real controller. Checks
 //! success, the end-effector-marker calibration bypass, and a never-seen goal.
@@ -8,12 +8,12 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use whole_body_servo::control::ControlConfig;
 use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
 use whole_body_servo::model::{BaseKind, Chain, RobotConfig};
-use whole_body_servo::ros::Stamp;
-use whole_body_servo::ros::joint_state_cache::JointStateCache;
-use whole_body_servo::ros::node::settings::EeSourceSetting;
-use whole_body_servo::ros::node::state::{CommandKind, EventOut, Phase};
-use whole_body_servo::ros::node::{NodeCore, NodeSettings};
-use whole_body_servo::ros::tf::TfBuffer;
+use whole_body_servo::servo::Stamp;
+use whole_body_servo::servo::joint_state_cache::JointStateCache;
+use whole_body_servo::servo::settings::EeSourceSetting;
+use whole_body_servo::servo::supervisor::{CommandKind, EventOut, Phase};
+use whole_body_servo::servo::tf::TfBuffer;
+use whole_body_servo::servo::{NodeCore, NodeSettings};
 use whole_body_servo::sim::{SimRobot, pose_distance};
 
 const DT: f64 = 0.05;

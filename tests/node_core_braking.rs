@@ -8,11 +8,11 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use whole_body_servo::control::{ControlConfig, ControlParams};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
 use whole_body_servo::model::{BaseKind, Chain, RobotConfig};
-use whole_body_servo::ros::Stamp;
-use whole_body_servo::ros::joint_state_cache::JointStateCache;
-use whole_body_servo::ros::node::state::{CommandKind, EventOut, Phase};
-use whole_body_servo::ros::node::{NodeCore, NodeSettings};
-use whole_body_servo::ros::tf::TfBuffer;
+use whole_body_servo::servo::Stamp;
+use whole_body_servo::servo::joint_state_cache::JointStateCache;
+use whole_body_servo::servo::supervisor::{CommandKind, EventOut, Phase};
+use whole_body_servo::servo::tf::TfBuffer;
+use whole_body_servo::servo::{NodeCore, NodeSettings};
 use whole_body_servo::sim::{BasePose, SimRobot};
 
 const DT: f64 = 0.05;

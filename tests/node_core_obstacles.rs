@@ -12,13 +12,13 @@ use whole_body_servo::kinematics::{
     ChainWorkspace, CollisionWorkspace, PairKind, compute_forward_kinematics,
 };
 use whole_body_servo::model::{BaseKind, Chain, CollisionModel, Obstacle, RobotConfig, RobotModel};
-use whole_body_servo::ros::Stamp;
-use whole_body_servo::ros::joint_state_cache::JointStateCache;
 use whole_body_servo::ros::node::messages::diagnostics;
-use whole_body_servo::ros::node::obstacles::ObstacleUpdate;
-use whole_body_servo::ros::node::state::{CommandKind, EventOut, Phase};
-use whole_body_servo::ros::node::{InputStatus, NodeCore, NodeSettings, TickReport};
-use whole_body_servo::ros::tf::TfBuffer;
+use whole_body_servo::servo::Stamp;
+use whole_body_servo::servo::joint_state_cache::JointStateCache;
+use whole_body_servo::servo::obstacles::ObstacleUpdate;
+use whole_body_servo::servo::supervisor::{CommandKind, EventOut, Phase};
+use whole_body_servo::servo::tf::TfBuffer;
+use whole_body_servo::servo::{InputStatus, NodeCore, NodeSettings, TickReport};
 use whole_body_servo::sim::SimRobot;
 
 const DT: f64 = 0.05;

@@ -10,10 +10,10 @@ use whole_body_servo::bag::{ReplayOptions, Timing, replay};
 use whole_body_servo::control::{ControlConfig, ControlParams, MAX_RATE, MIN_RATE};
 use whole_body_servo::dynamixel::DriverConfig;
 use whole_body_servo::model::RobotConfig;
-use whole_body_servo::ros::Stamp;
-use whole_body_servo::ros::joint_state_cache::JointStateCache;
-use whole_body_servo::ros::node::{NodeCore, NodeSettings};
-use whole_body_servo::ros::tf::TfBuffer;
+use whole_body_servo::servo::Stamp;
+use whole_body_servo::servo::joint_state_cache::JointStateCache;
+use whole_body_servo::servo::tf::TfBuffer;
+use whole_body_servo::servo::{NodeCore, NodeSettings};
 
 fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)

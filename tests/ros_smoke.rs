@@ -11,11 +11,11 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use support::ros_harness::{Roscore, first_echoed_message, is_test_child, process_alive};
-use whole_body_servo::ros::Stamp;
-use whole_body_servo::ros::joint_state_cache::JointStateCache;
 use whole_body_servo::ros::msgs::{geometry_msgs, sensor_msgs, tf2_msgs};
 use whole_body_servo::ros::params::private_params_as_yaml;
-use whole_body_servo::ros::tf::TfBuffer;
+use whole_body_servo::servo::Stamp;
+use whole_body_servo::servo::joint_state_cache::JointStateCache;
+use whole_body_servo::servo::tf::TfBuffer;
 
 const TIMEOUT: Duration = Duration::from_secs(60);
 

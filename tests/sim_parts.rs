@@ -219,7 +219,7 @@ fn detector_timeline_has_rate_latency_and_dropouts() {
         ..Default::default()
     };
     let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let mut tr = MarkerTracker::new(faults);
+    let mut tr: MarkerTracker = MarkerTracker::new(faults);
     let dt = 0.01;
     let mut detections = 0;
     for k in 0..100 {
@@ -230,7 +230,7 @@ fn detector_timeline_has_rate_latency_and_dropouts() {
         }
         if let Some(d) = tr.latest(t) {
             assert!(t - d.stamp >= 0.25 - 1e-9, "delivered early at {t}: {d:?}");
-            assert_eq!(d.odom_t_marker.translation.x, d.stamp);
+            assert_eq!(d.pose.translation.x, d.stamp);
         } else {
             assert!(t < 0.25 + 1e-9);
         }
@@ -244,7 +244,7 @@ fn detector_timeline_has_rate_latency_and_dropouts() {
         },
         ..Default::default()
     };
-    let mut tr = MarkerTracker::new(dropout);
+    let mut tr: MarkerTracker = MarkerTracker::new(dropout);
     let visible = (0..100_000)
         .filter(|k| tr.dropout_allows(*k as f64 * 0.01, &mut rng))
         .count();

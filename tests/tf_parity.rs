@@ -16,7 +16,7 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
-use whole_body_servo::ros::tf::{ExtrapolationDirection, Stamp, TfBuffer, TfLookupError};
+use whole_body_servo::servo::tf::{ExtrapolationDirection, Stamp, TfBuffer, TfLookupError};
 
 const SCENARIOS: usize = 300;
 const QUERIES_PER_SCENARIO: usize = 24;

@@ -9,8 +9,8 @@ use serde::Serialize;
 
 use super::error::BagError;
 use super::reader::BagFile;
-use crate::ros::Stamp;
 use crate::ros::msgs::{geometry_msgs, std_msgs};
+use crate::servo::Stamp;
 
 /// Which part of the command a topic carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

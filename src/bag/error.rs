@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use crate::ros::Stamp;
+use crate::servo::Stamp;
 
 /// Why a bag could not be read, decoded or replayed.
 #[derive(Debug, thiserror::Error)]

@@ -18,8 +18,8 @@ use serde::Serialize;
 
 use super::error::BagError;
 use super::reader::BagFile;
-use crate::ros::Stamp;
 use crate::ros::msgs::{geometry_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs};
+use crate::servo::Stamp;
 
 /// One input message.
 #[derive(Debug, Clone)]
@@ -242,7 +242,7 @@ mod tests {
     use std::time::Duration;
 
     use super::{DenseSpan, dense_run, resolve};
-    use crate::ros::Stamp;
+    use crate::servo::Stamp;
 
     fn at(secs: &[f64]) -> Vec<Stamp> {
         secs.iter()

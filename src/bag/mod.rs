@@ -1,6 +1,6 @@
 //! Offline replay of recorded runs (feature `ros`, no ROS master needed): a ROS 1 bag
 //! of the node's inputs (and, ideally, its `~diagnostics`) goes through the same
-//! [`NodeCore`](crate::ros::node::NodeCore) the live node runs.
+//! [`NodeCore`](crate::servo::NodeCore) the live node runs.
 //!
 //! * [`reader`]: the bag's messages (uncompressed, lz4, bz2 chunks) and typed decoding
 //!   with checked type and md5sum; [`error`]: what went wrong, named;

@@ -11,7 +11,7 @@ use rosbag::{ChunkRecord, MessageRecord, RosBag};
 
 use super::error::BagError;
 use super::wire_check;
-use crate::ros::Stamp;
+use crate::servo::Stamp;
 
 const VERSION_LINE: &[u8] = b"#ROSBAG V2.0\n";
 

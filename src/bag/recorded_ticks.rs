@@ -4,10 +4,10 @@
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
-use crate::ros::Stamp;
 use crate::ros::msgs::diagnostic_msgs::DiagnosticArray;
-use crate::ros::node::goal::{GoalSource, ResolvedGoal};
-use crate::ros::node::{InputStatus, RecordedInputs};
+use crate::servo::Stamp;
+use crate::servo::goal::{GoalSource, ResolvedGoal};
+use crate::servo::{InputStatus, RecordedInputs};
 
 /// One recorded tick.
 #[derive(Debug, Clone, PartialEq)]

@@ -32,13 +32,14 @@ use super::reader::BagFile;
 use super::recorded_ticks::RecordedTick;
 use crate::control::Mode;
 use crate::model::RobotModel;
-use crate::ros::Stamp;
-use crate::ros::joint_state_cache::JointStateCache;
 use crate::ros::msgs::{diagnostic_msgs, std_msgs};
-use crate::ros::node::goal::PoseGoal;
-use crate::ros::node::state::{CommandKind, EventOut, Phase};
-use crate::ros::node::{InputStatus, NodeCore, NodeSettings};
-use crate::ros::tf::{TfBuffer, isometry_from_pose_msg};
+use crate::ros::tf_msgs::isometry_from_pose_msg;
+use crate::servo::Stamp;
+use crate::servo::goal::PoseGoal;
+use crate::servo::joint_state_cache::JointStateCache;
+use crate::servo::supervisor::{CommandKind, EventOut, Phase};
+use crate::servo::tf::TfBuffer;
+use crate::servo::{InputStatus, NodeCore, NodeSettings};
 
 /// How ticks are timed and fed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -434,7 +435,7 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
         if !timeline.has_events {
             settings.autostart = true;
         }
-        let dt = crate::ros::saturating_duration(params.dt());
+        let dt = crate::servo::saturating_duration(params.dt());
         let tick_count = aligned_tick_count(bag, span.start, span.end, dt)?;
         let mut core = NodeCore::with_robot_model(&model, chain, params, settings, span.start)
             .map_err(config_error)?;
@@ -586,7 +587,7 @@ fn feed(
     }
 }
 
-fn row_of(report: &crate::ros::node::TickReport) -> ReplayedTick {
+fn row_of(report: &crate::servo::TickReport) -> ReplayedTick {
     let out = report.controller.as_ref();
     ReplayedTick {
         time: report.now,

@@ -9,8 +9,8 @@ use super::command_comparison::Comparison;
 use super::error::BagError;
 use super::input_timeline::OutlierInput;
 use super::replay::Replay;
-use crate::ros::Stamp;
-use crate::ros::node::state::{CommandKind, EventOut};
+use crate::servo::Stamp;
+use crate::servo::supervisor::{CommandKind, EventOut};
 
 /// What a replay found, for `--json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -1,7 +1,9 @@
-//! ROS 1 integration (feature `ros`): generated message types ([`msgs`]), a tf buffer
-//! ([`tf`]), joint-state merging ([`joint_state_cache`]) and private parameters as YAML
-//! ([`params`]). Apart from the conversions from messages and [`params`], everything
-//! here is plain Rust, testable without a ROS master.
+//! ROS 1 integration (feature `ros`): the rosrust adapters around [`crate::servo`] —
+//! generated message types ([`msgs`]), the nodes ([`node`], [`sim_node`],
+//! [`dynamixel_node`]), `/tf` messages into the tf buffer ([`tf_msgs`]),
+//! `sensor_msgs/JointState` into the joint-state cache, `Stamp` ⇄ `rosrust::Time`, and
+//! private parameters as YAML ([`params`]). The decisions between inputs and command
+//! are not here: they live once in [`crate::servo`].
 //!
 //! ## rosrust 0.9 facts a node must respect (checked in `tests/ros_smoke.rs` where noted)
 //! * `rosrust::init` is once per process (a second call fails) and panics if the
@@ -31,13 +33,11 @@
 //!   private namespace ([`params::private_params_as_yaml`]). (tested)
 
 pub mod dynamixel_node;
-pub mod joint_state_cache;
+mod joint_state_msgs;
 mod lock;
 pub mod msgs;
 pub mod node;
 pub mod params;
 pub mod sim_node;
 mod stamp;
-pub mod tf;
-
-pub use stamp::{Stamp, saturating_duration};
+pub mod tf_msgs;

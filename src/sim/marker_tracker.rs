@@ -8,29 +8,30 @@ use rand::RngExt;
 
 use super::faults::{Occlusion, PerceptionFaults};
 
-/// One marker detection as the robot believes it: the marker pose in odom.
+/// One marker detection: what the detector measured (by default the marker's pose, in
+/// the frame the caller records it in), stamped.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Detection {
+pub struct Detection<T = Isometry3<f64>> {
     /// When the image was taken (s, simulated).
     pub stamp: f64,
     /// When the detection reached the controller (s).
     pub available_at: f64,
-    /// The measured pose, odometry frame.
-    pub odom_t_marker: Isometry3<f64>,
+    /// The measurement.
+    pub pose: T,
 }
 
 /// Detection schedule, latency queue and drop-out state of one marker.
 #[derive(Debug, Clone)]
-pub struct MarkerTracker {
+pub struct MarkerTracker<T = Isometry3<f64>> {
     faults: PerceptionFaults,
     next_detection: f64,
-    pending: VecDeque<Detection>,
-    latest: Option<Detection>,
+    pending: VecDeque<Detection<T>>,
+    latest: Option<Detection<T>>,
     dropout_visible: bool,
     dropout_switch_at: f64,
 }
 
-impl MarkerTracker {
+impl<T> MarkerTracker<T> {
     /// A tracker whose first detection happens at time 0.
     pub fn new(faults: PerceptionFaults) -> Self {
         Self {
@@ -88,16 +89,16 @@ impl MarkerTracker {
     }
 
     /// Records a detection of an image taken at `stamp`.
-    pub fn record(&mut self, stamp: f64, odom_t_marker: Isometry3<f64>) {
+    pub fn record(&mut self, stamp: f64, pose: T) {
         self.pending.push_back(Detection {
             stamp,
             available_at: stamp + self.faults.latency.max(0.0),
-            odom_t_marker,
+            pose,
         });
     }
 
     /// The newest detection that has reached the controller by time `t`.
-    pub fn latest(&mut self, t: f64) -> Option<&Detection> {
+    pub fn latest(&mut self, t: f64) -> Option<&Detection<T>> {
         while self
             .pending
             .front()

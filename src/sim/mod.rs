@@ -14,6 +14,7 @@ pub mod faults;
 pub mod goal_sampling;
 pub mod jog;
 pub mod marker_tracker;
+pub mod node_inputs;
 pub mod plots;
 pub mod robot_state;
 pub mod scenario;

@@ -13,12 +13,15 @@ use super::faults::{
     CalibrationFaults, JointFaults, Occlusion, PerceptionFaults, gaussian, noisy_pose,
 };
 use super::marker_tracker::MarkerTracker;
+use super::node_inputs::{EE_MARKER_FRAME, FIXED_FRAME, GOAL_FRAME, NodeInputs, stamp_at};
 use super::robot_state::{BasePose, SimRobot};
 use crate::control::{ControlParams, Controller};
-use crate::kinematics::{
-    ChainWorkspace, CollisionWorkspace, compute_forward_kinematics, compute_joint_frames,
-};
+use crate::kinematics::{ChainWorkspace, CollisionWorkspace, compute_joint_frames};
 use crate::model::{Chain, CollisionModel, Obstacle};
+use crate::servo::obstacles::ObstacleUpdate;
+use crate::servo::settings::EeSourceSetting;
+use crate::servo::supervisor::{CommandKind, Phase, RunFailure};
+use crate::servo::{InputStatus, NodeCore, NodeSettings};
 
 /// Where the controller's end-effector pose comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -236,7 +239,6 @@ pub fn run_trial_observed(
         .with_joint_offsets(&calib.joint_offsets)
         .unwrap_or_else(|| chain.clone());
     let mut true_ws = ChainWorkspace::new(&true_chain);
-    let mut model_ws = ChainWorkspace::new(chain);
     let mut robot = SimRobot::new(
         chain.position_limits(),
         spec.params.base_kind,
@@ -244,16 +246,21 @@ pub fn run_trial_observed(
         spec.faults.joints.backlash,
     )?;
     let mut camera = camera.map(|c| Camera::new(c.clone()));
-    let mut params = spec.params.clone();
-    if params.mode == crate::control::Mode::Arm {
-        params.base_kind = crate::model::BaseKind::None;
-    }
-    let truth_base = params.base_kind;
-    let built = match collision {
-        Some(model) => Controller::with_collision_model(chain.clone(), params, model.clone()),
-        None => Controller::new(chain.clone(), params),
+    let truth_base = if spec.params.mode == crate::control::Mode::Arm {
+        crate::model::BaseKind::None
+    } else {
+        spec.params.base_kind
     };
-    let mut controller = match built {
+    // The node's logic, as the ROS node runs it: goal look-up and hold, end-effector
+    // marker correction, run supervision (success, timeout, error spells).
+    let built = NodeCore::with_collision_model(
+        chain.clone(),
+        spec.params.clone(),
+        node_settings(spec),
+        stamp_at(0.0),
+        collision.cloned(),
+    );
+    let mut core = match built {
         Ok(c) => c,
         Err(_) => {
             return Ok(TrialResult {
@@ -271,21 +278,43 @@ pub fn run_trial_observed(
             });
         }
     };
+    let mut inputs = NodeInputs::new(
+        &spec.params.base_frame,
+        chain.joint_names().map(str::to_owned).collect(),
+    );
+    // The scene, fixed in the world: the node places it in its base frame each tick
+    // through odometry (without collision geometry it is refused, as by the node).
+    core.update_obstacles(
+        spec.obstacles.iter().map(|o| ObstacleUpdate::Add {
+            name: o.name().to_owned(),
+            frame: FIXED_FRAME.to_owned(),
+            shape: *o.shape(),
+            frame_t_obstacle: *o.pose(),
+            lifetime: None,
+        }),
+        std::iter::empty(),
+        stamp_at(0.0),
+    );
+    // An unknown event is impossible here: "e_start" is the node's own.
+    let _ = core.handle_event("e_start", stamp_at(0.0));
+
     let perception = spec.faults.perception;
-    let mut goal_tracker = perception.map(MarkerTracker::new);
-    let mut ee_tracker = perception.map(|p| {
+    // The goal detector: `(odom_T_marker as believed, for aiming the head;
+    // camera_T_marker as measured, published on tf)`.
+    let mut goal_tracker: Option<MarkerTracker<(Isometry3<f64>, Isometry3<f64>)>> =
+        perception.map(MarkerTracker::new);
+    // The end-effector marker's detector: `camera_T_marker` as measured.
+    let mut ee_tracker: Option<MarkerTracker> = perception.map(|p| {
         MarkerTracker::new(PerceptionFaults {
             occlusion: Occlusion::None,
             ..p
         })
     });
-    // Correction `base_T_ee(marker) · base_T_ee(fk)⁻¹`, applied to FK between detections.
-    let mut ee_correction: Option<Isometry3<f64>> = None;
+    let (mut goal_published, mut ee_published) = (None, None);
     let mut q_meas = vec![0.0; chain.dof()];
     let mut arm_points: Vec<Vector3<f64>> = Vec::with_capacity(chain.dof() + 1);
     let mut trace = Vec::new();
     let (mut best_p, mut best_r, mut best_at) = (f64::INFINITY, f64::INFINITY, 0.0);
-    let mut error_since: Option<f64> = None;
     let mut t = 0.0;
     let mut ticks = 0;
     let mut accel = AccelerationMeter::new(&spec.params);
@@ -378,20 +407,13 @@ pub fn run_trial_observed(
         if collided {
             break (Some(FailureCause::Collision), p_err, r_err, false);
         }
-        // Progress bookkeeping (on the truth: the simulator's privilege).
+        // Progress bookkeeping (on the truth: the simulator's privilege). The run
+        // timeout is the node's.
         if p_err < best_p - PROGRESS_POSITION || r_err < best_r - PROGRESS_ORIENTATION {
             best_at = t;
         }
         best_p = best_p.min(p_err);
         best_r = best_r.min(r_err);
-        if t >= spec.params.timeout {
-            let cause = if robot.joint_at_limit(AT_LIMIT).is_some() && t - best_at > STALL_WINDOW {
-                FailureCause::JointLimit
-            } else {
-                FailureCause::Timeout
-            };
-            break (Some(cause), p_err, r_err, false);
-        }
         if t - best_at > STALL_WINDOW {
             let cause = if robot.joint_at_limit(AT_LIMIT).is_some() {
                 FailureCause::JointLimit
@@ -401,22 +423,26 @@ pub fn run_trial_observed(
             break (Some(cause), p_err, r_err, false);
         }
 
-        // Sensing: encoders.
+        // Sensing: encoders and odometry.
         for (m, e) in q_meas.iter_mut().zip(robot.encoder_positions()) {
             *m = e + gaussian(&mut rng, spec.faults.joints.encoder_noise);
         }
+        inputs.publish_joints(t, &q_meas);
+        inputs.publish_odometry(t, &odom_t_base);
 
         // Sensing: the goal (and the end-effector marker) through the camera.
-        let goal_for_controller = match (&mut goal_tracker, &mut camera) {
+        match (&mut goal_tracker, &mut camera) {
             (Some(tracker), Some(cam)) => {
                 let p = perception.unwrap_or_default();
+                // The operator keeps the head on the goal as last seen.
                 let aim = tracker
                     .latest(t)
-                    .map(|d| (odom_t_base.inverse() * d.odom_t_marker).translation.vector)
+                    .map(|d| (odom_t_base.inverse() * d.pose.0).translation.vector)
                     .unwrap_or(base_t_goal.translation.vector);
                 cam.aim_at(&aim);
                 let base_t_cam = cam.base_t_camera();
                 let base_t_cam_believed = base_t_cam * calib.camera_offset;
+                inputs.publish_camera(t, &base_t_cam_believed);
                 if tracker.due(t, &mut rng) {
                     let cam_t_goal = base_t_cam.inverse() * base_t_goal;
                     let mut visible =
@@ -438,7 +464,13 @@ pub fn run_trial_observed(
                             p.orientation_noise,
                             &mut rng,
                         );
-                        tracker.record(t, odom_t_base * base_t_cam_believed * meas);
+                        tracker.record(t, (odom_t_base * base_t_cam_believed * meas, meas));
+                    }
+                }
+                if let Some(d) = tracker.latest(t).copied() {
+                    if goal_published != Some(d.stamp) {
+                        inputs.publish_detection(GOAL_FRAME, d.stamp, &d.pose.1);
+                        goal_published = Some(d.stamp);
                     }
                 }
                 if let (EeSource::Marker, Some(ee_tr)) = (spec.ee_source, &mut ee_tracker) {
@@ -451,73 +483,61 @@ pub fn run_trial_observed(
                                 p.orientation_noise,
                                 &mut rng,
                             );
-                            if let Ok(fk) =
-                                compute_forward_kinematics(chain, &mut model_ws, &q_meas)
-                            {
-                                // Stored in odom so that the latency queue can carry it.
-                                let correction =
-                                    base_t_cam_believed * meas * to_isometry(fk).inverse();
-                                ee_tr.record(t, correction);
-                            }
+                            ee_tr.record(t, meas);
                         }
                     }
-                    if let Some(d) = ee_tr.latest(t) {
-                        ee_correction = Some(d.odom_t_marker);
+                    if let Some(d) = ee_tr.latest(t).copied() {
+                        if ee_published != Some(d.stamp) {
+                            inputs.publish_detection(EE_MARKER_FRAME, d.stamp, &d.pose);
+                            ee_published = Some(d.stamp);
+                        }
                     }
-                }
-                match tracker.latest(t) {
-                    Some(d) if t - d.stamp <= spec.goal_hold_timeout.max(dt) + p.latency => {
-                        Some(odom_t_base.inverse() * d.odom_t_marker)
-                    }
-                    Some(_) => None,
-                    None if t <= spec.goal_hold_timeout + p.latency => {
-                        // Nothing seen yet: wait (zero command) up to the hold timeout.
-                        robot.apply(&[], [0.0; 3], dt);
-                        t += dt;
-                        ticks += 1;
-                        continue;
-                    }
-                    None => None,
                 }
             }
-            _ => Some(base_t_goal),
-        };
-        let Some(goal) = goal_for_controller else {
-            break (Some(FailureCause::LostGoal), p_err, r_err, false);
-        };
+            _ => inputs.publish_exact_goal(t, &base_t_goal),
+        }
 
-        let ee_override = match (spec.ee_source, ee_correction) {
-            (EeSource::Marker, Some(c)) => {
-                compute_forward_kinematics(chain, &mut model_ws, &q_meas)
-                    .ok()
-                    .map(|fk| c * to_isometry(fk))
+        // The node's tick.
+        let report = core.tick(stamp_at(t), inputs.joints(), inputs.tf());
+        let controller_ran = report.input_status == InputStatus::Used;
+        let moved = report.command == CommandKind::Move;
+        let (ok, conflict) = report.controller.as_ref().map_or((false, false), |o| {
+            (o.status.is_ok(), o.acceleration_conflict)
+        });
+        if controller_ran {
+            observe(core.controller_mut());
+        }
+        match core.phase() {
+            Phase::Succeeded => {
+                let tol_ok = p_err <= spec.params.position_tolerance
+                    && r_err <= spec.params.orientation_tolerance;
+                let failure = (!tol_ok).then_some(FailureCause::Calibration);
+                break (failure, p_err, r_err, tol_ok);
             }
-            _ => None,
-        };
-        if let Some(obstacles) = controller.obstacles_mut() {
-            obstacles.clone_from(&base_obstacles);
+            Phase::Failed | Phase::Stopped | Phase::Idle => {
+                let cause = match core.run_failure() {
+                    Some(RunFailure::Timeout) => {
+                        if robot.joint_at_limit(AT_LIMIT).is_some() && t - best_at > STALL_WINDOW {
+                            FailureCause::JointLimit
+                        } else {
+                            FailureCause::Timeout
+                        }
+                    }
+                    Some(RunFailure::GoalLost) => FailureCause::LostGoal,
+                    Some(RunFailure::Errors) | None => FailureCause::ControllerError,
+                };
+                break (Some(cause), p_err, r_err, false);
+            }
+            Phase::Running => {}
         }
-        controller.tick(&q_meas, &goal, ee_override.as_ref());
-        observe(&mut controller);
-        let out = controller.output();
-        if out.within_tolerance {
-            let tol_ok = p_err <= spec.params.position_tolerance
-                && r_err <= spec.params.orientation_tolerance;
-            let failure = (!tol_ok).then_some(FailureCause::Calibration);
-            break (failure, p_err, r_err, tol_ok);
-        }
+        let report = core.report();
         accel.record(
-            &out.joint_velocities,
-            out.base_velocity,
-            out.status.is_ok(),
-            out.acceleration_conflict,
+            &report.joint_velocities,
+            report.base_velocity,
+            moved && ok,
+            conflict,
         );
-        if out.status.is_ok() {
-            error_since = None;
-        } else if t - *error_since.get_or_insert(t) > 1.0 {
-            break (Some(FailureCause::ControllerError), p_err, r_err, false);
-        }
-        robot.apply(&out.joint_velocities, out.base_velocity, dt);
+        robot.apply(&report.joint_velocities, report.base_velocity, dt);
         t += dt;
         ticks += 1;
     };
@@ -534,6 +554,23 @@ pub fn run_trial_observed(
         acceleration_conflicts: accel.conflicts,
         trace,
     })
+}
+
+/// The node settings of a trial: the simulated robot's frames ([`super::node_inputs`]),
+/// the spec's goal hold and end-effector source; everything else the node's defaults
+/// (error timeout 1 s, joint states stale after 0.25 s).
+fn node_settings(spec: &TrialSpec) -> NodeSettings {
+    NodeSettings {
+        goal_frame: GOAL_FRAME.to_owned(),
+        fixed_frame: FIXED_FRAME.to_owned(),
+        ee_source: match spec.ee_source {
+            EeSource::Fk => EeSourceSetting::Fk,
+            EeSource::Marker => EeSourceSetting::Marker,
+        },
+        ee_marker_frame: EE_MARKER_FRAME.to_owned(),
+        goal_hold_timeout: spec.goal_hold_timeout,
+        ..NodeSettings::default()
+    }
 }
 
 /// Measures how far each applied command differs from the one before, against the

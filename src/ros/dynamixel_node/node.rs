@@ -122,7 +122,7 @@ fn serve(config: DriverConfig) -> Result<(), DynamixelNodeError> {
         let _ = status.send(std_msgs::String { data: line });
     };
 
-    let period = crate::ros::saturating_duration(1.0 / config.rate);
+    let period = crate::servo::saturating_duration(1.0 / config.rate);
     let mut refused = vec![false; config.joints.len()];
     let mut driver = Driver::new(config);
     let mut last_state: Option<DriverState> = None;

@@ -7,23 +7,24 @@ use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use super::core::{InputKind, NodeCore, TickReport};
-use super::goal::PoseGoal;
-use super::jog::JogCommand;
 use super::messages::{diagnostics, group_command, markers, twist};
 use super::obstacle_markers::{markers_from_obstacles, updates_from_markers};
-use super::settings::{JointCommand, NodeSettings, SettingsError, Trigger};
-use super::state::{CommandKind, EventOut};
 use crate::control::{ControlError, Mode};
 use crate::model::RobotModel;
-use crate::ros::Stamp;
-use crate::ros::joint_state_cache::JointStateCache;
 use crate::ros::lock::lock;
 use crate::ros::msgs::{
     diagnostic_msgs, geometry_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
 };
 use crate::ros::params::{ParamError, private_params_as_yaml};
-use crate::ros::tf::{TfBuffer, isometry_from_pose_msg};
+use crate::ros::tf_msgs::isometry_from_pose_msg;
+use crate::servo::Stamp;
+use crate::servo::goal::PoseGoal;
+use crate::servo::jog::JogCommand;
+use crate::servo::joint_state_cache::JointStateCache;
+use crate::servo::node_core::{InputKind, NodeCore, TickReport};
+use crate::servo::settings::{JointCommand, NodeSettings, SettingsError, Trigger};
+use crate::servo::supervisor::{CommandKind, EventOut};
+use crate::servo::tf::TfBuffer;
 
 /// Why the node could not start or stopped with an error.
 #[derive(Debug, thiserror::Error)]
@@ -317,7 +318,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     let tf = Arc::new(Mutex::new(TfBuffer::default()));
     let (wake, woken) = mpsc::channel::<Wake>();
     let js_trigger = settings.trigger == Trigger::JointStates;
-    let period = crate::ros::saturating_duration(core.params().dt());
+    let period = crate::servo::saturating_duration(core.params().dt());
     let ticker = Arc::new(Mutex::new(Ticker {
         core,
         period,

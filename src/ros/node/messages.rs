@@ -40,10 +40,10 @@
 
 use nalgebra::Isometry3;
 
-use super::core::TickReport;
-use super::state::{CommandKind, EventOut};
-use crate::ros::Stamp;
 use crate::ros::msgs::{diagnostic_msgs, geometry_msgs, std_msgs, visualization_msgs};
+use crate::servo::Stamp;
+use crate::servo::node_core::TickReport;
+use crate::servo::supervisor::{CommandKind, EventOut};
 
 /// The base twist as `geometry_msgs/Twist` (base frame, REP 103).
 #[must_use]

@@ -16,10 +16,10 @@ use std::time::Duration;
 
 use nalgebra::{IsometryMatrix3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
-use super::obstacles::ObstacleUpdate;
 use crate::model::{CollisionShape, Obstacle};
-use crate::ros::Stamp;
 use crate::ros::msgs::{geometry_msgs, std_msgs, visualization_msgs};
+use crate::servo::Stamp;
+use crate::servo::obstacles::ObstacleUpdate;
 
 /// The scene key of a marker: `ns/id` (`id` alone for an empty `ns`).
 #[must_use]

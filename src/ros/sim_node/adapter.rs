@@ -16,16 +16,16 @@ use serde::Deserialize;
 use super::camera_view::ViewLimits;
 use super::world::{SimWorld, WorldConfig};
 use crate::model::{BaseKind, RobotConfig, RobotModel};
-use crate::ros::Stamp;
 use crate::ros::lock::lock;
 use crate::ros::msgs::{
     geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
 };
 use crate::ros::node::NodeError;
 use crate::ros::node::obstacle_markers::markers_from_obstacles;
-use crate::ros::node::settings::{SettingsError, isometry_from_xyz_rpy};
 use crate::ros::params::private_params_as_yaml;
-use crate::ros::tf::{isometry_from_pose_msg, transform_msg_from_isometry};
+use crate::ros::tf_msgs::{isometry_from_pose_msg, transform_msg_from_isometry};
+use crate::servo::Stamp;
+use crate::servo::settings::{SettingsError, isometry_from_xyz_rpy};
 use crate::sim::faults::{CalibrationFaults, Occlusion, PerceptionFaults};
 use crate::sim::pose_distance;
 
@@ -551,7 +551,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             if (image_time - t).abs() < 1e-9 {
                 stamp
             } else {
-                started.saturating_add(crate::ros::saturating_duration(image_time))
+                started.saturating_add(crate::servo::saturating_duration(image_time))
             }
         };
         if let Some((image_time, camera_t_marker)) = seen.object {

@@ -102,8 +102,8 @@ impl MarkerChannel {
             return None;
         }
         self.last_published = Some(latest.stamp);
-        // The tracker's pose slot carries `camera_T_marker` here.
-        Some((latest.stamp, latest.odom_t_marker))
+        // The measurement is `camera_T_marker`.
+        Some((latest.stamp, latest.pose))
     }
 }
 

@@ -10,13 +10,13 @@ use super::goal::{GoalTracker, GoalUnavailable, PoseGoal, ResolvedGoal};
 use super::jog::{JogCommand, JogInput};
 use super::obstacles::{ObstacleUpdate, SceneObstacles};
 use super::settings::{EeSourceSetting, NodeSettings};
-use super::state::{CommandKind, EventOut, Phase, Supervisor, UnknownEvent};
+use super::supervisor::{CommandKind, EventOut, Phase, Supervisor, UnknownEvent};
 use crate::control::{ControlParams, Controller, TickOutput};
 use crate::kinematics::{ChainWorkspace, compute_forward_kinematics};
 use crate::model::{Chain, Obstacle};
-use crate::ros::Stamp;
-use crate::ros::joint_state_cache::JointStateCache;
-use crate::ros::tf::TfBuffer;
+use crate::servo::Stamp;
+use crate::servo::joint_state_cache::JointStateCache;
+use crate::servo::tf::TfBuffer;
 
 /// Everything one tick decided and used (inputs with their stamps, for diagnostics
 /// and exact replay).
@@ -264,6 +264,21 @@ impl NodeCore {
         Self::build(chain, params, settings, now, None)
     }
 
+    /// As [`Self::new`], with collision geometry already built (`None`: none), e.g. the
+    /// simulator's, which builds it once for many trials.
+    ///
+    /// # Errors
+    /// The controller's validation error.
+    pub fn with_collision_model(
+        chain: Chain,
+        params: ControlParams,
+        settings: NodeSettings,
+        now: Stamp,
+        collision: Option<crate::model::CollisionModel>,
+    ) -> Result<Self, crate::control::ControlError> {
+        Self::build(chain, params, settings, now, collision)
+    }
+
     /// As [`Self::new`], with the robot's collision geometry from `model` (the URDF
     /// `chain` came from) and the collision settings of `~robot_config`: with
     /// `self_collision` the controller keeps the arm out of the robot's own body.
@@ -335,7 +350,7 @@ impl NodeCore {
         };
         let scene = SceneObstacles::new(
             &settings.static_obstacles,
-            crate::ros::saturating_duration(settings.obstacle_tf_timeout),
+            crate::servo::saturating_duration(settings.obstacle_tf_timeout),
         )
         .map_err(|e| crate::control::ControlError::invalid("static_obstacles", e.to_string()))?;
         if !scene.is_empty() && controller.collision_model().is_none() {
@@ -432,6 +447,18 @@ impl NodeCore {
     #[must_use]
     pub fn report(&self) -> &TickReport {
         &self.report
+    }
+
+    /// Why the last run failed (`None` while running, after a success or a stop).
+    #[must_use]
+    pub fn run_failure(&self) -> Option<super::supervisor::RunFailure> {
+        self.supervisor.failure()
+    }
+
+    /// The controller, for checks and benchmarks that look into its solves after a tick
+    /// (e.g. the solver agreement test); what they change is not the node's business.
+    pub fn controller_mut(&mut self) -> &mut Controller {
+        &mut self.controller
     }
 
     /// The scene (parameter and topic obstacles).
@@ -595,7 +622,7 @@ impl NodeCore {
         self.begin_tick(now);
 
         // Joint positions (always recorded for the marker history when fresh).
-        let max_age = crate::ros::saturating_duration(self.settings.joint_state_timeout);
+        let max_age = crate::servo::saturating_duration(self.settings.joint_state_timeout);
         let joint_result = joints.positions_into(&self.joint_names, now, max_age, &mut self.q);
         let stamps = self
             .joint_names
@@ -673,7 +700,7 @@ impl NodeCore {
         self.finish_tick(decision)
     }
 
-    fn finish_tick(&mut self, decision: super::state::Decision) -> &TickReport {
+    fn finish_tick(&mut self, decision: super::supervisor::Decision) -> &TickReport {
         self.report.phase = self.supervisor.phase();
         self.report.command = decision.command;
         self.report.event = decision.event;
@@ -772,7 +799,7 @@ impl NodeCore {
 
     /// Whether this tick jogs: no goal run (the supervisor publishes nothing) and a
     /// fresh twist.
-    fn jogging(&self, now: Stamp, decision: &super::state::Decision) -> bool {
+    fn jogging(&self, now: Stamp, decision: &super::supervisor::Decision) -> bool {
         self.settings.jog.enabled
             && decision.command == CommandKind::Nothing
             && decision.event.is_none()
@@ -781,7 +808,7 @@ impl NodeCore {
                 .jog
                 .fresh(
                     now,
-                    crate::ros::saturating_duration(self.settings.jog.timeout),
+                    crate::servo::saturating_duration(self.settings.jog.timeout),
                 )
                 .is_some()
     }
@@ -793,8 +820,8 @@ impl NodeCore {
         now: Stamp,
         tf: &TfBuffer,
         joints: Result<(), String>,
-    ) -> super::state::Decision {
-        use super::state::Decision;
+    ) -> super::supervisor::Decision {
+        use super::supervisor::Decision;
         if let Err(reason) = joints {
             let reason = self.input_failed(InputStatus::JointsUnavailable, reason);
             return Decision::jog(CommandKind::Zero, reason);
@@ -815,7 +842,7 @@ impl NodeCore {
             .jog
             .fresh(
                 now,
-                crate::ros::saturating_duration(self.settings.jog.timeout),
+                crate::servo::saturating_duration(self.settings.jog.timeout),
             )
             .cloned()
         else {
@@ -843,8 +870,8 @@ impl NodeCore {
 
     /// The controller's velocity-target tick toward `twist` (base frame), and what
     /// limited it.
-    fn run_jog(&mut self, twist: [f64; 6], scaled: bool) -> super::state::Decision {
-        use super::state::Decision;
+    fn run_jog(&mut self, twist: [f64; 6], scaled: bool) -> super::supervisor::Decision {
+        use super::supervisor::Decision;
         self.report.input_status = InputStatus::Jogging;
         self.report.jog_twist = Some(twist);
         self.report.jog_scaled = scaled;
@@ -918,7 +945,11 @@ impl NodeCore {
         reason
     }
 
-    fn decide_recorded(&mut self, now: Stamp, inputs: &RecordedInputs) -> super::state::Decision {
+    fn decide_recorded(
+        &mut self,
+        now: Stamp,
+        inputs: &RecordedInputs,
+    ) -> super::supervisor::Decision {
         let reason = inputs.reason.clone();
         match inputs.status {
             InputStatus::NotUsed => {
@@ -984,7 +1015,7 @@ impl NodeCore {
         now: Stamp,
         tf: &TfBuffer,
         joints: Result<(), String>,
-    ) -> super::state::Decision {
+    ) -> super::supervisor::Decision {
         if let Err(reason) = joints {
             let reason = self.input_failed(InputStatus::JointsUnavailable, reason);
             return self.supervisor.input_error(now, reason);
@@ -1040,7 +1071,7 @@ impl NodeCore {
         now: Stamp,
         goal: ResolvedGoal,
         ee_override: Option<Isometry3<f64>>,
-    ) -> super::state::Decision {
+    ) -> super::supervisor::Decision {
         let end_effector = match ee_override {
             Some(ee) => ee,
             None => match compute_forward_kinematics(&self.chain, &mut self.ws, &self.q) {

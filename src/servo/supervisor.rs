@@ -18,7 +18,7 @@
 use std::fmt;
 use std::time::Duration;
 
-use crate::ros::Stamp;
+use crate::servo::Stamp;
 
 /// Where the node is in its cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -116,6 +116,30 @@ impl Decision {
     }
 }
 
+/// Why a run failed (the reason text says more).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunFailure {
+    /// The run timeout passed before the goal was reached.
+    Timeout,
+    /// The goal was not seen for longer than the hold timeout.
+    GoalLost,
+    /// Errors (stale or missing inputs, failed solves) lasted longer than the error
+    /// timeout.
+    Errors,
+}
+
+impl RunFailure {
+    /// snake_case name (diagnostics).
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Timeout => "timeout",
+            Self::GoalLost => "goal_lost",
+            Self::Errors => "errors",
+        }
+    }
+}
+
 /// An unknown `~event_in` text.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("unknown event '{0}' on ~event_in (expected e_start or e_stop)")]
@@ -133,6 +157,7 @@ pub struct Supervisor {
     phase: Phase,
     run_started: Stamp,
     error_since: Option<Stamp>,
+    failure: Option<RunFailure>,
 }
 
 fn secs_between(later: Stamp, earlier: Stamp) -> f64 {
@@ -154,6 +179,7 @@ impl Supervisor {
             phase: Phase::Idle,
             run_started: Stamp::ZERO,
             error_since: None,
+            failure: None,
         }
     }
 
@@ -175,6 +201,12 @@ impl Supervisor {
     #[must_use]
     pub fn reached(&self) -> bool {
         self.reached
+    }
+
+    /// Why the last run failed (`None` while running, after a success or a stop).
+    #[must_use]
+    pub fn failure(&self) -> Option<RunFailure> {
+        self.failure
     }
 
     /// When the current (or last) run started.
@@ -207,6 +239,7 @@ impl Supervisor {
         self.run_started = now;
         self.error_since = None;
         self.reached = false;
+        self.failure = None;
     }
 
     /// Handles an `~event_in` text: `e_start` starts a run (no event out), `e_stop`
@@ -228,6 +261,7 @@ impl Supervisor {
             "e_stop" => {
                 self.phase = Phase::Stopped;
                 self.error_since = None;
+                self.failure = None;
                 Ok(Some(EventOut::Stopped))
             }
             other => Err(UnknownEvent(other.to_owned())),
@@ -242,10 +276,10 @@ impl Supervisor {
         }
         let elapsed = self.run_time(now);
         if elapsed > self.timeout && !self.reached {
-            return Some(self.fail(format!(
-                "timeout: goal not reached within {} s",
-                self.timeout
-            )));
+            return Some(self.fail(
+                RunFailure::Timeout,
+                format!("timeout: goal not reached within {} s", self.timeout),
+            ));
         }
         None
     }
@@ -257,10 +291,13 @@ impl Supervisor {
         let reason = reason.into();
         let since = *self.error_since.get_or_insert(now);
         if secs_between(now, since) > self.error_timeout {
-            return self.fail(format!(
-                "{reason} (for more than error_timeout = {} s)",
-                self.error_timeout
-            ));
+            return self.fail(
+                RunFailure::Errors,
+                format!(
+                    "{reason} (for more than error_timeout = {} s)",
+                    self.error_timeout
+                ),
+            );
         }
         Decision::new(CommandKind::Zero, None, reason)
     }
@@ -274,7 +311,7 @@ impl Supervisor {
 
     /// The goal is lost beyond its hold timeout: fail.
     pub fn goal_lost(&mut self, reason: impl Into<String>) -> Decision {
-        self.fail(reason.into())
+        self.fail(RunFailure::GoalLost, reason.into())
     }
 
     /// The controller produced a command; `within_tolerance` ends the run successfully
@@ -301,8 +338,9 @@ impl Supervisor {
         Decision::new(CommandKind::Move, None, "")
     }
 
-    fn fail(&mut self, reason: String) -> Decision {
+    fn fail(&mut self, failure: RunFailure, reason: String) -> Decision {
         self.phase = Phase::Failed;
+        self.failure = Some(failure);
         self.error_since = None;
         Decision::new(CommandKind::Zero, Some(EventOut::Failure), reason)
     }
@@ -357,6 +395,7 @@ mod tests {
         // The run timeout no longer applies; a lost goal and e_stop still end it.
         assert!(s.check_running(at(30.0)).is_none());
         assert_eq!(s.goal_lost("gone").event, Some(EventOut::Failure));
+        assert_eq!(s.failure(), Some(RunFailure::GoalLost));
         s.start(at(40.0));
         assert!(!s.reached());
         assert_eq!(
@@ -381,7 +420,10 @@ mod tests {
         assert_eq!(d.event, Some(EventOut::Failure));
         assert!(d.reason.contains("timeout"), "{}", d.reason);
         assert_eq!(s.phase(), Phase::Failed);
+        assert_eq!(s.failure(), Some(RunFailure::Timeout));
         assert_eq!(s.check_running(at(111.0)).unwrap().event, None);
+        s.start(at(112.0));
+        assert_eq!(s.failure(), None);
     }
 
     #[test]
@@ -397,6 +439,7 @@ mod tests {
         let d = s.input_error(at(3.51), "stale joints");
         assert_eq!(d.event, Some(EventOut::Failure));
         assert!(d.reason.contains("stale joints"), "{}", d.reason);
+        assert_eq!(s.failure(), Some(RunFailure::Errors));
     }
 
     #[test]
@@ -418,6 +461,7 @@ mod tests {
         assert!(e.to_string().contains("'go'"));
         assert_eq!(s.phase(), Phase::Stopped);
         assert_eq!(s.goal_lost("gone").event, Some(EventOut::Failure));
+        assert_eq!(s.failure(), Some(RunFailure::GoalLost));
         assert_eq!(EventOut::Stopped.to_string(), "e_stopped");
     }
 }

@@ -1,6 +1,6 @@
 //! A tf buffer with tf2's semantics (time-stamped and static transforms, interpolation,
-//! lookups across the tree at a time or at the latest common time), plus filling it
-//! from `/tf` / `/tf_static` messages.
+//! lookups across the tree at a time or at the latest common time). Filling it from
+//! `/tf` / `/tf_static` messages is the ROS adapter's part (`ros::tf_msgs`).
 //!
 //! Lookups return `target_T_source` as `Isometry3<f64>`: the pose of the source frame in
 //! the target frame (metres, unit quaternion; REP 103).
@@ -8,11 +8,9 @@
 mod buffer;
 mod error;
 mod frame_cache;
-mod from_msg;
 
-pub use crate::ros::Stamp;
+pub use crate::servo::Stamp;
+#[cfg(feature = "ros")]
+pub(crate) use buffer::check_normalized;
 pub use buffer::{DEFAULT_CACHE_DURATION, DEFAULT_FUTURE_TOLERANCE, StampedTransform, TfBuffer};
 pub use error::{ExtrapolationDirection, TfInsertError, TfLookupError};
-pub use from_msg::{
-    isometry_from_pose_msg, isometry_from_transform_msg, transform_msg_from_isometry,
-};

@@ -8,7 +8,6 @@ use std::collections::HashMap;
 use std::time::Duration;
 
 use super::Stamp;
-use super::msgs::sensor_msgs::JointState;
 
 /// Why joint positions could not be taken from the cache, or a message was rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -141,23 +140,6 @@ impl JointStateCache {
             }
         }
         Ok(())
-    }
-
-    /// Merges a `sensor_msgs/JointState`, stamped with its `header.stamp`, or with
-    /// `received` when that is zero (publishers that leave it unset).
-    ///
-    /// # Errors
-    /// As [`Self::update`].
-    pub fn update_from_msg(
-        &mut self,
-        message: &JointState,
-        received: Stamp,
-    ) -> Result<(), JointStateError> {
-        let stamp = match Stamp::from_ros(message.header.stamp) {
-            stamp if stamp.is_zero() => received,
-            stamp => stamp,
-        };
-        self.update(&message.name, &message.position, &message.velocity, stamp)
     }
 
     /// The newest state of `joint`, if any.
@@ -345,20 +327,5 @@ mod tests {
         // Effort-only: no positions, nothing stored, no error.
         cache.update(&names(&["a"]), &[], &[], at(1.0)).unwrap();
         assert!(cache.is_empty());
-    }
-
-    #[test]
-    fn messages_without_stamp_use_the_receive_time() {
-        let mut cache = JointStateCache::new();
-        let mut message = JointState {
-            name: names(&["a"]),
-            position: vec![0.3],
-            ..JointState::default()
-        };
-        cache.update_from_msg(&message, at(5.0)).unwrap();
-        assert_eq!(cache.get("a").unwrap().stamp, at(5.0));
-        message.header.stamp = at(4.5).to_ros();
-        cache.update_from_msg(&message, at(5.0)).unwrap();
-        assert_eq!(cache.get("a").unwrap().stamp, at(4.5));
     }
 }

@@ -2,7 +2,7 @@
 //! command topics, safety timeouts), split from the controller's keys, which go to
 //! [`crate::control::ControlConfig`] and are validated there.
 //!
-//! Plain Rust on a YAML mapping (what [`crate::ros::params::private_params_as_yaml`]
+//! Plain Rust on a YAML mapping (what `ros::params::private_params_as_yaml`
 //! returns), so it is tested without a ROS master.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};

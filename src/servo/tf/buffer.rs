@@ -562,7 +562,7 @@ pub(crate) fn check_normalized(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros::tf::ExtrapolationDirection;
+    use crate::servo::tf::ExtrapolationDirection;
     use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
     fn secs(s: f64) -> Stamp {

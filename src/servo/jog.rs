@@ -11,8 +11,8 @@ use std::time::Duration;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::ros::Stamp;
-use crate::ros::tf::TfBuffer;
+use crate::servo::Stamp;
+use crate::servo::tf::TfBuffer;
 
 /// One twist command as received.
 #[derive(Debug, Clone, PartialEq)]

@@ -14,8 +14,8 @@ use std::collections::VecDeque;
 
 use nalgebra::Isometry3;
 
-use crate::ros::Stamp;
-use crate::ros::tf::TfBuffer;
+use crate::servo::Stamp;
+use crate::servo::tf::TfBuffer;
 
 /// How many past joint samples are kept for `q(s)` (at 100 Hz: 2 s).
 const HISTORY: usize = 200;

@@ -3,9 +3,9 @@
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
-use super::buffer::check_normalized;
-use super::{Stamp, TfBuffer, TfInsertError};
 use crate::ros::msgs::{geometry_msgs, tf2_msgs};
+use crate::servo::Stamp;
+use crate::servo::tf::{TfBuffer, TfInsertError, check_normalized};
 
 /// `geometry_msgs/Transform` → `Isometry3`, rejecting NaN and a quaternion that is not
 /// normalised (tf2's test); `parent`/`child` only name the transform in the error.

@@ -7,7 +7,7 @@ use std::time::Duration;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
 use super::ExtrapolationDirection;
-use crate::ros::Stamp;
+use crate::servo::Stamp;
 
 /// Index of a frame name in the buffer's name table.
 pub(crate) type FrameId = usize;

@@ -5,15 +5,15 @@
 //! the damper rows through the whole-body Jacobians).
 //!
 //! Middleware-free: the ROS adapter turns `visualization_msgs/MarkerArray` messages
-//! into [`ObstacleUpdate`]s (see [`super::obstacle_markers`]).
+//! into [`ObstacleUpdate`]s (`ros::node::obstacle_markers`).
 
 use std::time::Duration;
 
 use nalgebra::{Isometry3, IsometryMatrix3};
 
 use crate::model::{CollisionShape, ModelError, Obstacle, ObstacleSpec};
-use crate::ros::Stamp;
-use crate::ros::tf::TfBuffer;
+use crate::servo::Stamp;
+use crate::servo::tf::TfBuffer;
 
 /// Where an obstacle came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -10,8 +10,8 @@
 
 use nalgebra::Isometry3;
 
-use crate::ros::Stamp;
-use crate::ros::tf::TfBuffer;
+use crate::servo::Stamp;
+use crate::servo::tf::TfBuffer;
 
 /// A goal received on `~goal_pose`: `frame_T_goal`, stamped.
 #[derive(Debug, Clone, PartialEq)]
