@@ -1,13 +1,16 @@
 //! Kinematic simulator and the paper's experiments.
 //!
 //! An ideal-velocity model of the robot ([`SimRobot`]: joints integrated and
-//! clamped, base pose integrated in odom), the controller run at its own rate on
-//! simulated time ([`run_trial`]), optional real-robot faults ([`Faults`]), goal
+//! clamped, base pose integrated in odom), the node's logic ([`crate::servo::NodeCore`],
+//! the copy the ROS node and `replay` run) ticking at its own rate on simulated time
+//! and fed through simulated joint states and tf ([`node_inputs`], [`run_trial`]),
+//! optional real-robot faults ([`Faults`]), goal
 //! generation by the paper's protocol ([`goal_sampling`], with
 //! [`crate::kinematics::IkSolver`] for reachability) and the
 //! scenarios and their runner ([`scenario`], [`experiment`]).
 
 pub mod camera;
+pub mod detector;
 mod error;
 pub mod experiment;
 pub mod faults;

@@ -1,18 +1,18 @@
-//! One simulated trial: the controller runs at its own rate on simulated time
-//! against the kinematic robot, optionally through the perception and actuation
-//! faults, until it reports the goal reached, stalls, loses the goal or times out.
+//! One simulated trial: the node's logic ([`NodeCore`]: goal look-up and hold,
+//! end-effector marker correction, supervisor, controller) runs at its own rate on
+//! simulated time against the kinematic robot, fed through simulated joint states and
+//! tf ([`NodeInputs`]), optionally through the perception and actuation faults, until
+//! the node reports success or failure (timeout, lost goal, error spell) or the truth
+//! shows a stall or a contact.
 
 use nalgebra::{Isometry3, IsometryMatrix3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use super::camera::{Camera, in_field_of_view, line_of_sight_blocked};
+use super::detector::{Detector, DetectorConfig, Scene};
 use super::error::SimError;
-use super::faults::{
-    CalibrationFaults, JointFaults, Occlusion, PerceptionFaults, gaussian, noisy_pose,
-};
-use super::marker_tracker::MarkerTracker;
+use super::faults::{CalibrationFaults, JointFaults, PerceptionFaults, gaussian};
 use super::node_inputs::{EE_MARKER_FRAME, FIXED_FRAME, GOAL_FRAME, NodeInputs, stamp_at};
 use super::robot_state::{BasePose, SimRobot};
 use crate::control::{ControlParams, Controller};
@@ -97,7 +97,8 @@ pub struct TrialSpec {
     pub faults: Faults,
     /// Where the controller's end-effector pose comes from.
     pub ee_source: EeSource,
-    /// How long the last seen goal is kept when the marker is not detected (s).
+    /// The node's `goal_hold_timeout` (s): the goal is kept while its newest image is at
+    /// most this old, and the run waits this long from `e_start` for the first one.
     pub goal_hold_timeout: f64,
     /// Seed of this trial's noise.
     pub seed: u64,
@@ -245,7 +246,15 @@ pub fn run_trial_observed(
         &spec.start,
         spec.faults.joints.backlash,
     )?;
-    let mut camera = camera.map(|c| Camera::new(c.clone()));
+    // The head camera's detector (the `sim` node's model): only with perception faults.
+    let mut detector = match (spec.faults.perception, camera) {
+        (Some(p), Some(c)) => Some(Detector::new(
+            c.clone(),
+            calib.camera_offset,
+            DetectorConfig::from_faults(p),
+        )),
+        _ => None,
+    };
     let truth_base = if spec.params.mode == crate::control::Mode::Arm {
         crate::model::BaseKind::None
     } else {
@@ -298,19 +307,6 @@ pub fn run_trial_observed(
     // An unknown event is impossible here: "e_start" is the node's own.
     let _ = core.handle_event("e_start", stamp_at(0.0));
 
-    let perception = spec.faults.perception;
-    // The goal detector: `(odom_T_marker as believed, for aiming the head;
-    // camera_T_marker as measured, published on tf)`.
-    let mut goal_tracker: Option<MarkerTracker<(Isometry3<f64>, Isometry3<f64>)>> =
-        perception.map(MarkerTracker::new);
-    // The end-effector marker's detector: `camera_T_marker` as measured.
-    let mut ee_tracker: Option<MarkerTracker> = perception.map(|p| {
-        MarkerTracker::new(PerceptionFaults {
-            occlusion: Occlusion::None,
-            ..p
-        })
-    });
-    let (mut goal_published, mut ee_published) = (None, None);
     let mut q_meas = vec![0.0; chain.dof()];
     let mut arm_points: Vec<Vector3<f64>> = Vec::with_capacity(chain.dof() + 1);
     let mut trace = Vec::new();
@@ -430,71 +426,27 @@ pub fn run_trial_observed(
         inputs.publish_joints(t, &q_meas);
         inputs.publish_odometry(t, &odom_t_base);
 
-        // Sensing: the goal (and the end-effector marker) through the camera.
-        match (&mut goal_tracker, &mut camera) {
-            (Some(tracker), Some(cam)) => {
-                let p = perception.unwrap_or_default();
-                // The operator keeps the head on the goal as last seen.
-                let aim = tracker
-                    .latest(t)
-                    .map(|d| (odom_t_base.inverse() * d.pose.0).translation.vector)
-                    .unwrap_or(base_t_goal.translation.vector);
-                cam.aim_at(&aim);
-                let base_t_cam = cam.base_t_camera();
-                let base_t_cam_believed = base_t_cam * calib.camera_offset;
-                inputs.publish_camera(t, &base_t_cam_believed);
-                if tracker.due(t, &mut rng) {
-                    let cam_t_goal = base_t_cam.inverse() * base_t_goal;
-                    let mut visible =
-                        in_field_of_view(&cam_t_goal.translation.vector, p.field_of_view)
-                            && tracker.dropout_allows(t, &mut rng);
-                    if let Occlusion::ArmBetween { link_radius } = p.occlusion {
-                        visible &= !line_of_sight_blocked(
-                            &base_t_cam.translation.vector,
-                            &base_t_goal.translation.vector,
-                            &arm_points,
-                            link_radius,
-                            0.0,
-                        );
-                    }
-                    if visible {
-                        let meas = noisy_pose(
-                            &cam_t_goal,
-                            p.position_noise,
-                            p.orientation_noise,
-                            &mut rng,
-                        );
-                        tracker.record(t, (odom_t_base * base_t_cam_believed * meas, meas));
-                    }
+        // Sensing: the goal (and the end-effector marker) through the camera, reported
+        // on tf as `camera_T_marker` at the image time; without perception the exact goal.
+        match &mut detector {
+            Some(det) => {
+                let base_t_marker = (spec.ee_source == EeSource::Marker).then_some(base_t_ee);
+                let scene = Scene {
+                    odom_t_base: &odom_t_base,
+                    base_t_goal: &base_t_goal,
+                    base_t_ee_marker: base_t_marker.as_ref(),
+                    arm: &arm_points,
+                };
+                let seen = det.perceive(t, &scene, &mut rng);
+                inputs.publish_camera(t, &det.base_t_camera_model());
+                if let Some((stamp, camera_t_marker)) = seen.goal {
+                    inputs.publish_detection(GOAL_FRAME, stamp, &camera_t_marker);
                 }
-                if let Some(d) = tracker.latest(t).copied() {
-                    if goal_published != Some(d.stamp) {
-                        inputs.publish_detection(GOAL_FRAME, d.stamp, &d.pose.1);
-                        goal_published = Some(d.stamp);
-                    }
-                }
-                if let (EeSource::Marker, Some(ee_tr)) = (spec.ee_source, &mut ee_tracker) {
-                    if ee_tr.due(t, &mut rng) {
-                        let cam_t_ee = base_t_cam.inverse() * base_t_ee;
-                        if in_field_of_view(&cam_t_ee.translation.vector, p.field_of_view) {
-                            let meas = noisy_pose(
-                                &cam_t_ee,
-                                p.position_noise,
-                                p.orientation_noise,
-                                &mut rng,
-                            );
-                            ee_tr.record(t, meas);
-                        }
-                    }
-                    if let Some(d) = ee_tr.latest(t).copied() {
-                        if ee_published != Some(d.stamp) {
-                            inputs.publish_detection(EE_MARKER_FRAME, d.stamp, &d.pose);
-                            ee_published = Some(d.stamp);
-                        }
-                    }
+                if let Some((stamp, camera_t_marker)) = seen.ee_marker {
+                    inputs.publish_detection(EE_MARKER_FRAME, stamp, &camera_t_marker);
                 }
             }
-            _ => inputs.publish_exact_goal(t, &base_t_goal),
+            None => inputs.publish_exact_goal(t, &base_t_goal),
         }
 
         // The node's tick.

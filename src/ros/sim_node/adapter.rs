@@ -13,8 +13,7 @@ use std::sync::{Arc, Mutex};
 use nalgebra::{Isometry3, Vector3};
 use serde::Deserialize;
 
-use super::camera_view::ViewLimits;
-use super::world::{SimWorld, WorldConfig};
+use super::world::{SimWorld, ViewLimits, WorldConfig};
 use crate::model::{BaseKind, RobotConfig, RobotModel};
 use crate::ros::lock::lock;
 use crate::ros::msgs::{

@@ -2,20 +2,40 @@
 //! MBot's Gazebo controllers take them (per-joint velocities, base twist, each
 //! zeroed when older than the command timeout), the object, and what the head camera
 //! sees of the object marker and of the end-effector marker: `camera_T_marker` at the
-//! image time, through the offline simulator's perception faults (field of view,
-//! arm occlusion, rate, latency, noise, drop-outs) and calibration error. Plain Rust
-//! on simulated seconds since start.
+//! image time, through the experiments' detector model ([`crate::sim::detector`]: field
+//! of view, range, arm occlusion, rate, latency, noise, drop-outs) and calibration
+//! error. Plain Rust on simulated seconds since start.
 
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::camera_view::{CameraView, ViewLimits};
 use crate::kinematics::{ChainWorkspace, compute_joint_frames};
 use crate::model::{BaseKind, Chain};
-use crate::sim::faults::{CalibrationFaults, Occlusion, PerceptionFaults, noisy_pose};
-use crate::sim::marker_tracker::MarkerTracker;
+use crate::sim::detector::{Detector, DetectorConfig, Scene};
+use crate::sim::faults::{CalibrationFaults, PerceptionFaults};
 use crate::sim::{BasePose, SimError, SimRobot};
+
+/// What limits the camera's view (all off: it sees everything).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewLimits {
+    /// Full horizontal and vertical field of view (rad); `None`: unlimited.
+    pub field_of_view: Option<[f64; 2]>,
+    /// Largest camera-to-marker distance (m); `f64::INFINITY`: unlimited.
+    pub max_range: f64,
+    /// Capsule radius of the arm links blocking the line of sight (m); 0: no occlusion.
+    pub occlusion_radius: f64,
+}
+
+impl Default for ViewLimits {
+    fn default() -> Self {
+        Self {
+            field_of_view: None,
+            max_range: f64::INFINITY,
+            occlusion_radius: 0.0,
+        }
+    }
+}
 
 /// How the simulated world is set up (units SI, poses in odom).
 #[derive(Debug, Clone)]
@@ -80,33 +100,6 @@ pub struct Sightings {
     pub ee_marker: Option<MarkerSighting>,
 }
 
-/// Detection timeline of one marker and the stamp last handed out.
-#[derive(Debug, Clone)]
-struct MarkerChannel {
-    tracker: MarkerTracker,
-    last_published: Option<f64>,
-}
-
-impl MarkerChannel {
-    fn new(faults: PerceptionFaults) -> Self {
-        Self {
-            tracker: MarkerTracker::new(faults),
-            last_published: None,
-        }
-    }
-
-    /// The newest detection available at `t` if not handed out yet.
-    fn take_new(&mut self, t: f64) -> Option<MarkerSighting> {
-        let latest = self.tracker.latest(t).copied()?;
-        if self.last_published == Some(latest.stamp) {
-            return None;
-        }
-        self.last_published = Some(latest.stamp);
-        // The measurement is `camera_T_marker`.
-        Some((latest.stamp, latest.pose))
-    }
-}
-
 /// The simulated world.
 #[derive(Debug, Clone)]
 pub struct SimWorld {
@@ -114,19 +107,14 @@ pub struct SimWorld {
     true_chain: Chain,
     ws: ChainWorkspace,
     arm_points: Vec<Vector3<f64>>,
-    camera: CameraView,
+    detector: Detector,
+    camera_joint_names: Vec<String>,
     joint_commands: Vec<(f64, f64)>,
     base_command: ([f64; 3], f64),
     command_timeout: f64,
     object: Isometry3<f64>,
     object_velocity: Vector3<f64>,
-    perception: PerceptionFaults,
-    occlusion_clearance: f64,
     ee_marker: Option<Isometry3<f64>>,
-    object_channel: MarkerChannel,
-    ee_channel: MarkerChannel,
-    /// Where the camera last saw the object (odom): the pan joint aims there.
-    aim_odom: Option<Vector3<f64>>,
     rng: ChaCha8Rng,
 }
 
@@ -153,30 +141,30 @@ impl SimWorld {
             .unwrap_or_else(|| chain.clone());
         let mut start = config.start.clone();
         start.resize(chain.dof(), 0.0);
-        let perception = PerceptionFaults {
-            field_of_view: config.view.field_of_view,
-            ..config.perception
+        let detector = DetectorConfig {
+            faults: PerceptionFaults {
+                field_of_view: config.view.field_of_view,
+                ..config.perception
+            },
+            max_range: config.view.max_range,
+            occlusion_radius: config.view.occlusion_radius,
+            occlusion_clearance: config.occlusion_clearance,
+            occlude_ee_marker: true,
         };
+        let camera_joint_names = camera_chain.joint_names().map(str::to_owned).collect();
         Ok(Self {
             robot: SimRobot::new(chain.position_limits(), config.base_kind, &start, 0.0)?,
             ws: ChainWorkspace::new(&true_chain),
             true_chain,
             arm_points: Vec::with_capacity(chain.dof() + 1),
-            camera: CameraView::new(camera_chain, config.view, calib.camera_offset),
+            detector: Detector::new(camera_chain, calib.camera_offset, detector),
+            camera_joint_names,
             joint_commands: vec![(0.0, f64::NEG_INFINITY); chain.dof()],
             base_command: ([0.0; 3], f64::NEG_INFINITY),
             command_timeout: config.command_timeout,
             object: config.object,
             object_velocity: config.object_velocity,
-            perception,
-            occlusion_clearance: config.occlusion_clearance,
             ee_marker: config.ee_marker,
-            object_channel: MarkerChannel::new(perception),
-            ee_channel: MarkerChannel::new(PerceptionFaults {
-                occlusion: Occlusion::None,
-                ..perception
-            }),
-            aim_odom: None,
             rng,
         })
     }
@@ -225,12 +213,16 @@ impl SimWorld {
 
     /// The camera chain's movable joints and positions (rad), to publish with the arm's.
     pub fn camera_joint_states(&self) -> impl Iterator<Item = (&str, f64)> {
-        self.camera.joint_states()
+        let pan = self.detector.pan();
+        self.camera_joint_names
+            .iter()
+            .enumerate()
+            .map(move |(i, n)| (n.as_str(), if i == 0 { pan } else { 0.0 }))
     }
 
     /// `base_T_camera` as the model (URDF, tf) has it at the current pan.
     pub fn base_t_camera_model(&mut self) -> Isometry3<f64> {
-        self.camera.base_t_camera_model()
+        self.detector.base_t_camera_model()
     }
 
     /// The base pose in odom.
@@ -263,74 +255,27 @@ impl SimWorld {
         Some(to_isometry(tip))
     }
 
-    /// One camera step at time `t` (call after [`Self::step`]): aims the pan joint at
-    /// where the object was last seen (its true place before), takes an image when the
-    /// detector is due, and returns the detections that became available. Each marker
-    /// is seen when its origin is in the field of view and range and, with an
-    /// occlusion radius, no arm link crosses the line of sight; the measurement is
-    /// `camera_T_marker` of the true camera with noise, published in the model's
-    /// camera frame (so a mount error shifts what tf makes of it).
+    /// One camera step at time `t` (call after [`Self::step`]): the detector model of
+    /// the experiments ([`Detector::perceive`]) on the true arm, object and
+    /// end-effector marker; returns the detections that became available.
     pub fn perceive(&mut self, t: f64) -> Sightings {
         let odom_t_base = self.robot.base().odom_t_base();
         let base_t_object = odom_t_base.inverse() * self.object;
-        let aim = self
-            .aim_odom
-            .map(|p| odom_t_base.inverse_transform_point(&Point3::from(p)).coords)
-            .unwrap_or(base_t_object.translation.vector);
-        self.camera.aim_at(&aim);
-        let base_t_cam = self.camera.base_t_camera_true();
-        let base_t_ee = self.update_arm();
-        let p = self.perception;
-        let clearance = self.occlusion_clearance;
-
-        let channel = &mut self.object_channel;
-        if channel.tracker.due(t, &mut self.rng)
-            && channel.tracker.dropout_allows(t, &mut self.rng)
-            && self.camera.sees(
-                &base_t_cam,
-                &base_t_object.translation.vector,
-                &self.arm_points,
-                clearance,
-            )
-        {
-            let cam_t_object = base_t_cam.inverse() * base_t_object;
-            let measured = noisy_pose(
-                &cam_t_object,
-                p.position_noise,
-                p.orientation_noise,
-                &mut self.rng,
-            );
-            channel.tracker.record(t, measured);
-            let model_cam = self.camera.base_t_camera_model();
-            self.aim_odom = Some((odom_t_base * model_cam * measured).translation.vector);
-        }
-        let object = channel.take_new(t);
-
-        let ee_marker = match (self.ee_marker, base_t_ee) {
-            (Some(marker_t_ee), Some(base_t_ee)) => {
-                let base_t_marker = base_t_ee * marker_t_ee.inverse();
-                let channel = &mut self.ee_channel;
-                if channel.tracker.due(t, &mut self.rng)
-                    && self.camera.sees(
-                        &base_t_cam,
-                        &base_t_marker.translation.vector,
-                        &self.arm_points,
-                        clearance,
-                    )
-                {
-                    let measured = noisy_pose(
-                        &(base_t_cam.inverse() * base_t_marker),
-                        p.position_noise,
-                        p.orientation_noise,
-                        &mut self.rng,
-                    );
-                    channel.tracker.record(t, measured);
-                }
-                channel.take_new(t)
-            }
-            _ => None,
+        let base_t_marker = self
+            .update_arm()
+            .zip(self.ee_marker)
+            .map(|(base_t_ee, marker_t_ee)| base_t_ee * marker_t_ee.inverse());
+        let scene = Scene {
+            odom_t_base: &odom_t_base,
+            base_t_goal: &base_t_object,
+            base_t_ee_marker: base_t_marker.as_ref(),
+            arm: &self.arm_points,
         };
-        Sightings { object, ee_marker }
+        let seen = self.detector.perceive(t, &scene, &mut self.rng);
+        Sightings {
+            object: seen.goal,
+            ee_marker: seen.ee_marker,
+        }
     }
 }
 
