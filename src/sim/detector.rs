@@ -236,3 +236,212 @@ impl Detector {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Translation3, UnitQuaternion};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::model::RobotConfig;
+
+    /// MBot's head camera chain (`base_link → head_camera_optical_frame`, one pan joint).
+    fn camera_chain() -> Chain {
+        let cfg = RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml"))
+            .unwrap();
+        let (model, _) = cfg.load_chain().unwrap();
+        model
+            .chain("base_link", "head_camera_optical_frame")
+            .unwrap()
+    }
+
+    fn goal_at(x: f64, y: f64, z: f64) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(x, y, z),
+            UnitQuaternion::from_euler_angles(0.0, -std::f64::consts::FRAC_PI_2, 0.0),
+        )
+    }
+
+    fn close(a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
+        let (p, r) = crate::sim::pose_distance(a, b);
+        p < 1e-12 && r < 1e-12
+    }
+
+    /// A two-point arm polyline crossing the line of sight from `eye` to `target` at
+    /// `fraction` of its length, `half` m to either side (perpendicular, horizontal).
+    fn crossing(
+        eye: &Vector3<f64>,
+        target: &Vector3<f64>,
+        fraction: f64,
+        half: f64,
+    ) -> Vec<Vector3<f64>> {
+        let sight = target - eye;
+        let side = sight.cross(&Vector3::z()).normalize() * half;
+        let at = eye + sight * fraction;
+        vec![at - side, at + side]
+    }
+
+    #[test]
+    fn reports_are_in_the_model_camera_frame_after_the_latency() {
+        let mount_error = Isometry3::from_parts(
+            Translation3::new(0.01, -0.005, 0.0),
+            UnitQuaternion::from_euler_angles(0.0, 0.01, 0.0),
+        );
+        let config = DetectorConfig::from_faults(PerceptionFaults {
+            latency: 0.1,
+            ..PerceptionFaults::default()
+        });
+        let mut det = Detector::new(camera_chain(), mount_error, config);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let odom_t_base = Isometry3::translation(0.3, 0.0, 0.0);
+        let goal = goal_at(0.7, 0.2, 0.75);
+        let scene = Scene {
+            odom_t_base: &odom_t_base,
+            base_t_goal: &goal,
+            base_t_ee_marker: None,
+            arm: &[],
+        };
+        assert_eq!(det.perceive(0.0, &scene, &mut rng), Sightings::default());
+        // The camera the image of t = 0 was taken with (aimed at the true goal).
+        let model = det.base_t_camera_model();
+        assert_eq!(det.perceive(0.05, &scene, &mut rng), Sightings::default());
+        let (stamp, camera_t_goal) = det.perceive(0.1, &scene, &mut rng).goal.unwrap();
+        assert!(stamp.abs() < 1e-12, "the image of t = 0: {stamp}");
+        // Measured by the true camera, read in the model's frame: tf (the model) puts
+        // the goal off by the mount error.
+        assert!(close(
+            &camera_t_goal,
+            &((model * mount_error).inverse() * goal)
+        ));
+        assert!(!close(&(model * camera_t_goal), &goal));
+        // Each report is returned once.
+        let again = det.perceive(0.1, &scene, &mut rng).goal;
+        assert!(again.is_none_or(|(s, _)| s > stamp));
+        // The pan joint turned toward the goal (it is 0.2 m to the left).
+        assert!(det.pan() > 0.05, "pan {}", det.pan());
+    }
+
+    #[test]
+    fn the_head_follows_the_reports_not_the_truth() {
+        let config = DetectorConfig::from_faults(PerceptionFaults {
+            field_of_view: Some([1.012, 0.785]),
+            ..PerceptionFaults::default()
+        });
+        let mut det = Detector::new(camera_chain(), Isometry3::identity(), config);
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let odom_t_base = Isometry3::identity();
+        let left = goal_at(0.7, 0.3, 0.75);
+        let scene = |goal| Scene {
+            odom_t_base: &odom_t_base,
+            base_t_goal: goal,
+            base_t_ee_marker: None,
+            arm: &[],
+        };
+        assert!(det.perceive(0.0, &scene(&left), &mut rng).goal.is_some());
+        let pan_left = det.pan();
+        // The object jumps far to the right, out of the view of a head still aimed
+        // left: it is not seen, so the head does not follow it.
+        let right = goal_at(0.3, -1.5, 0.75);
+        for k in 1..5 {
+            assert_eq!(
+                det.perceive(f64::from(k) * 0.1, &scene(&right), &mut rng)
+                    .goal,
+                None
+            );
+            assert!((det.pan() - pan_left).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_arm_hides_a_marker_except_within_the_clearance_and_as_configured() {
+        let chain = camera_chain();
+        let mut probe = Detector::new(
+            chain.clone(),
+            Isometry3::identity(),
+            DetectorConfig::from_faults(PerceptionFaults::default()),
+        );
+        let goal = goal_at(0.7, 0.0, 0.75);
+        let odom_t_base = Isometry3::identity();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let open = Scene {
+            odom_t_base: &odom_t_base,
+            base_t_goal: &goal,
+            base_t_ee_marker: Some(&goal),
+            arm: &[],
+        };
+        probe.perceive(0.0, &open, &mut rng);
+        let eye = probe.base_t_camera_model().translation.vector;
+        let target = goal.translation.vector;
+        let detector = |clearance, occlude_ee_marker| {
+            Detector::new(
+                chain.clone(),
+                Isometry3::identity(),
+                DetectorConfig {
+                    occlusion_radius: 0.04,
+                    occlusion_clearance: clearance,
+                    occlude_ee_marker,
+                    ..DetectorConfig::from_faults(PerceptionFaults::default())
+                },
+            )
+        };
+        let seen = |det: &mut Detector, arm: &[Vector3<f64>], rng: &mut ChaCha8Rng| {
+            let scene = Scene { arm, ..open };
+            det.perceive(0.0, &scene, rng)
+        };
+        // A link across the middle of the line of sight hides both markers.
+        let middle = crossing(&eye, &target, 0.5, 0.2);
+        let s = seen(&mut detector(0.1, true), &middle, &mut rng);
+        assert_eq!((s.goal, s.ee_marker), (None, None));
+        // The same link 5 cm before the marker is its support when the clearance is
+        // 10 cm, and blocks with no clearance.
+        let near = crossing(&eye, &target, 1.0 - 0.05 / (target - eye).norm(), 0.03);
+        let s = seen(&mut detector(0.1, true), &near, &mut rng);
+        assert!(s.goal.is_some() && s.ee_marker.is_some());
+        assert_eq!(seen(&mut detector(0.0, true), &near, &mut rng).goal, None);
+        // An end-effector marker that faces the camera is not hidden by the arm.
+        let s = seen(&mut detector(0.1, false), &middle, &mut rng);
+        assert_eq!(s.goal, None);
+        assert!(s.ee_marker.is_some());
+        // `ArmBetween` in the faults is the same occlusion radius.
+        let mut from_faults = Detector::new(
+            chain.clone(),
+            Isometry3::identity(),
+            DetectorConfig::from_faults(PerceptionFaults {
+                occlusion: Occlusion::ArmBetween { link_radius: 0.04 },
+                ..PerceptionFaults::default()
+            }),
+        );
+        assert_eq!(seen(&mut from_faults, &middle, &mut rng).goal, None);
+    }
+
+    #[test]
+    fn range_and_field_of_view_cut_the_view() {
+        let odom_t_base = Isometry3::identity();
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut seen = |det: &mut Detector, goal: Isometry3<f64>| {
+            let scene = Scene {
+                odom_t_base: &odom_t_base,
+                base_t_goal: &goal,
+                base_t_ee_marker: None,
+                arm: &[],
+            };
+            det.perceive(0.0, &scene, &mut rng).goal.is_some()
+        };
+        let ranged = DetectorConfig {
+            max_range: 1.0,
+            ..DetectorConfig::from_faults(PerceptionFaults::default())
+        };
+        let mut det = Detector::new(camera_chain(), Isometry3::identity(), ranged);
+        assert!(seen(&mut det, goal_at(0.7, 0.0, 0.75)));
+        assert!(!seen(&mut det, goal_at(3.0, 0.0, 0.75)), "beyond the range");
+        let narrow = DetectorConfig::from_faults(PerceptionFaults {
+            field_of_view: Some([1.012, 0.785]),
+            ..PerceptionFaults::default()
+        });
+        let mut det = Detector::new(camera_chain(), Isometry3::identity(), narrow);
+        assert!(seen(&mut det, goal_at(0.7, 0.0, 0.75)));
+        // Behind the head: the pan joint cannot turn that far, the view does not reach.
+        assert!(!seen(&mut det, goal_at(-1.0, 0.0, 0.75)), "behind the head");
+    }
+}
