@@ -26,9 +26,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use ros_harness::Roscore;
-use whole_body_servo::ros::msgs::{
-    diagnostic_msgs, geometry_msgs, sensor_msgs, std_msgs, tf2_msgs,
-};
+use whole_body_servo::msgs::{diagnostic_msgs, geometry_msgs, sensor_msgs, std_msgs, tf2_msgs};
 
 const SAMPLES: usize = 3000;
 const WARM_UP: usize = 200;

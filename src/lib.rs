@@ -31,6 +31,8 @@ pub mod dynamixel;
 pub mod kinematics;
 pub mod model;
 #[cfg(feature = "ros")]
+pub mod msgs;
+#[cfg(feature = "ros")]
 pub mod ros;
 pub mod servo;
 pub mod sim;

@@ -332,7 +332,7 @@ fn flipped_bytes_never_panic() {
                         ),
                     )
                     .and_then(|_| {
-                        b.decode_topic::<whole_body_servo::ros::msgs::diagnostic_msgs::DiagnosticArray>(
+                        b.decode_topic::<whole_body_servo::msgs::diagnostic_msgs::DiagnosticArray>(
                             "/whole_body_servo/diagnostics",
                         )
                     })

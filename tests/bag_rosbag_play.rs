@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use support::ros_harness::Roscore;
 use whole_body_servo::bag::BagFile;
-use whole_body_servo::ros::msgs::{geometry_msgs, std_msgs};
+use whole_body_servo::msgs::{geometry_msgs, std_msgs};
 use whole_body_servo::servo::Stamp;
 
 const TIMEOUT: Duration = Duration::from_secs(60);

@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 use whole_body_servo::bag::input_timeline::{InputTimeline, InputTopics};
 use whole_body_servo::bag::recorded_ticks::RecordedTick;
 use whole_body_servo::bag::{BagError, BagFile, ReplayOptions, Timing, replay_bag};
-use whole_body_servo::ros::msgs::{diagnostic_msgs, geometry_msgs, std_msgs};
+use whole_body_servo::msgs::{diagnostic_msgs, geometry_msgs, std_msgs};
 
 const VERSION_LINE: &[u8] = b"#ROSBAG V2.0\n";
 

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::process::Command;
 
 use rosrust::Message;
-use whole_body_servo::ros::msgs::{
+use whole_body_servo::msgs::{
     diagnostic_msgs, geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
 };
 

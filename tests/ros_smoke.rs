@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use support::ros_harness::{Roscore, first_echoed_message, is_test_child, process_alive};
-use whole_body_servo::ros::msgs::{geometry_msgs, sensor_msgs, tf2_msgs};
+use whole_body_servo::msgs::{geometry_msgs, sensor_msgs, tf2_msgs};
 use whole_body_servo::ros::params::private_params_as_yaml;
 use whole_body_servo::servo::Stamp;
 use whole_body_servo::servo::joint_state_cache::JointStateCache;

@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use super::error::BagError;
 use super::reader::BagFile;
-use crate::ros::msgs::{geometry_msgs, std_msgs};
+use crate::msgs::{geometry_msgs, std_msgs};
 use crate::servo::Stamp;
 
 /// Which part of the command a topic carries.

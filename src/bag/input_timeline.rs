@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use super::error::BagError;
 use super::reader::BagFile;
-use crate::ros::msgs::{geometry_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs};
+use crate::msgs::{geometry_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs};
 use crate::servo::Stamp;
 
 /// One input message.

@@ -4,7 +4,7 @@
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
-use crate::ros::msgs::diagnostic_msgs::DiagnosticArray;
+use crate::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::servo::Stamp;
 use crate::servo::goal::{GoalSource, ResolvedGoal};
 use crate::servo::{InputStatus, RecordedInputs};

@@ -32,8 +32,8 @@ use super::reader::BagFile;
 use super::recorded_ticks::RecordedTick;
 use crate::control::Mode;
 use crate::model::RobotModel;
-use crate::ros::msgs::{diagnostic_msgs, std_msgs};
-use crate::ros::tf_msgs::isometry_from_pose_msg;
+use crate::msgs::tf::isometry_from_pose_msg;
+use crate::msgs::{diagnostic_msgs, std_msgs};
 use crate::servo::Stamp;
 use crate::servo::goal::PoseGoal;
 use crate::servo::joint_state_cache::JointStateCache;
@@ -578,7 +578,7 @@ fn feed(
             }
         }
         Input::Obstacles(m) => {
-            let (updates, errors) = crate::ros::node::obstacle_markers::updates_from_markers(
+            let (updates, errors) = crate::msgs::obstacle_markers::updates_from_markers(
                 m,
                 &core.params().base_frame.clone(),
             );

@@ -1,7 +1,7 @@
 //! Merging `sensor_msgs/JointState` messages into the middleware-free
 //! [`JointStateCache`].
 
-use crate::ros::msgs::sensor_msgs::JointState;
+use crate::msgs::sensor_msgs::JointState;
 use crate::servo::Stamp;
 use crate::servo::joint_state_cache::{JointStateCache, JointStateError};
 

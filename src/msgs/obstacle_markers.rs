@@ -17,7 +17,7 @@ use std::time::Duration;
 use nalgebra::{IsometryMatrix3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use crate::model::{CollisionShape, Obstacle};
-use crate::ros::msgs::{geometry_msgs, std_msgs, visualization_msgs};
+use crate::msgs::{geometry_msgs, std_msgs, visualization_msgs};
 use crate::servo::Stamp;
 use crate::servo::obstacles::ObstacleUpdate;
 

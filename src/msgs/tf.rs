@@ -3,7 +3,7 @@
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
-use crate::ros::msgs::{geometry_msgs, tf2_msgs};
+use crate::msgs::{geometry_msgs, tf2_msgs};
 use crate::servo::Stamp;
 use crate::servo::tf::{TfBuffer, TfInsertError, check_normalized};
 
@@ -128,7 +128,7 @@ impl TfBuffer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros::msgs::std_msgs;
+    use crate::msgs::std_msgs;
 
     fn stamped(
         parent: &str,

@@ -1,9 +1,8 @@
-//! ROS 1 integration (feature `ros`): the rosrust adapters around [`crate::servo`] —
-//! generated message types ([`msgs`]), the nodes ([`node`], [`sim_node`],
-//! [`dynamixel_node`]), `/tf` messages into the tf buffer ([`tf_msgs`]),
-//! `sensor_msgs/JointState` into the joint-state cache, `Stamp` ⇄ `rosrust::Time`, and
-//! private parameters as YAML ([`params`]). The decisions between inputs and command
-//! are not here: they live once in [`crate::servo`].
+//! ROS 1 integration (feature `ros`): the rosrust nodes around [`crate::servo`] — the
+//! controller ([`node`]), the simulator ([`sim_node`]), the Dynamixel driver
+//! ([`dynamixel_node`]) — and private parameters as YAML ([`params`]). Message types and
+//! their decoding are in [`crate::msgs`] (shared with the bag replay); the decisions
+//! between inputs and command are not here: they live once in [`crate::servo`].
 //!
 //! ## rosrust 0.9 facts a node must respect (checked in `tests/ros_smoke.rs` where noted)
 //! * `rosrust::init` is once per process (a second call fails) and panics if the
@@ -33,11 +32,7 @@
 //!   private namespace ([`params::private_params_as_yaml`]). (tested)
 
 pub mod dynamixel_node;
-mod joint_state_msgs;
 mod lock;
-pub mod msgs;
 pub mod node;
 pub mod params;
 pub mod sim_node;
-mod stamp;
-pub mod tf_msgs;

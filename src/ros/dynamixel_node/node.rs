@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use super::report::{Severity, event_report, state_report};
 use super::settings::{DynamixelNodeError, NodeParams, TableOverrides, TableSource, load_table};
 use crate::dynamixel::{CycleReport, Driver, DriverConfig, DriverState};
-use crate::ros::msgs::{sensor_msgs, std_msgs};
+use crate::msgs::{sensor_msgs, std_msgs};
 use crate::ros::params::private_params_as_yaml;
 
 /// The default node name (roslaunch's `__name:=` replaces it).

@@ -8,15 +8,15 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use super::messages::{diagnostics, group_command, markers, twist};
-use super::obstacle_markers::{markers_from_obstacles, updates_from_markers};
 use crate::control::{ControlError, Mode};
 use crate::model::RobotModel;
-use crate::ros::lock::lock;
-use crate::ros::msgs::{
+use crate::msgs::obstacle_markers::{markers_from_obstacles, updates_from_markers};
+use crate::msgs::tf::isometry_from_pose_msg;
+use crate::msgs::{
     diagnostic_msgs, geometry_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
 };
+use crate::ros::lock::lock;
 use crate::ros::params::{ParamError, private_params_as_yaml};
-use crate::ros::tf_msgs::isometry_from_pose_msg;
 use crate::servo::Stamp;
 use crate::servo::goal::PoseGoal;
 use crate::servo::jog::JogCommand;

@@ -40,7 +40,7 @@
 
 use nalgebra::Isometry3;
 
-use crate::ros::msgs::{diagnostic_msgs, geometry_msgs, std_msgs, visualization_msgs};
+use crate::msgs::{diagnostic_msgs, geometry_msgs, std_msgs, visualization_msgs};
 use crate::servo::Stamp;
 use crate::servo::node_core::TickReport;
 use crate::servo::supervisor::{CommandKind, EventOut};

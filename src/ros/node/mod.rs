@@ -1,11 +1,10 @@
 //! The controller as a ROS 1 node (`whole_body_servo node`), a drop-in for MBot's
 //! Python controller. The node's decisions are middleware-free, in [`crate::servo`]
 //! ([`crate::servo::NodeCore`]); here are only [`adapter`] (the rosrust layer: topics,
-//! parameters, timer), [`messages`] (report → ROS messages) and [`obstacle_markers`]
-//! (`visualization_msgs/MarkerArray` ⇄ obstacles).
+//! parameters, timer) and [`messages`] (report → ROS messages); message decoding is in
+//! [`crate::msgs`].
 
 pub mod adapter;
 pub mod messages;
-pub mod obstacle_markers;
 
 pub use adapter::{NodeError, run};

@@ -15,14 +15,12 @@ use serde::Deserialize;
 
 use super::world::{SimWorld, ViewLimits, WorldConfig};
 use crate::model::{BaseKind, RobotConfig, RobotModel};
+use crate::msgs::obstacle_markers::markers_from_obstacles;
+use crate::msgs::tf::{isometry_from_pose_msg, transform_msg_from_isometry};
+use crate::msgs::{geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs};
 use crate::ros::lock::lock;
-use crate::ros::msgs::{
-    geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
-};
 use crate::ros::node::NodeError;
-use crate::ros::node::obstacle_markers::markers_from_obstacles;
 use crate::ros::params::private_params_as_yaml;
-use crate::ros::tf_msgs::{isometry_from_pose_msg, transform_msg_from_isometry};
 use crate::servo::Stamp;
 use crate::servo::settings::{SettingsError, isometry_from_xyz_rpy};
 use crate::sim::faults::{CalibrationFaults, Occlusion, PerceptionFaults};

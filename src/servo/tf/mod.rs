@@ -1,6 +1,6 @@
 //! A tf buffer with tf2's semantics (time-stamped and static transforms, interpolation,
 //! lookups across the tree at a time or at the latest common time). Filling it from
-//! `/tf` / `/tf_static` messages is the ROS adapter's part (`ros::tf_msgs`).
+//! `/tf` / `/tf_static` messages is the ROS messages' part (`msgs::tf`).
 //!
 //! Lookups return `target_T_source` as `Isometry3<f64>`: the pose of the source frame in
 //! the target frame (metres, unit quaternion; REP 103).
