@@ -251,7 +251,7 @@ fn dense_solver_agrees_with_clarabel_on_ten_thousand_tick_programs() {
     let setup = ExperimentSetup::load(ROBOT, CONFIG).unwrap();
     let mut tally = Tally::default();
     closed_loop(&setup, 4, &mut tally);
-    random_states(&setup, 1100, &mut tally);
+    random_states(&setup, 1250, &mut tally);
     eprintln!(
         "{} programs: {} velocity comparisons with Clarabel (max |Δv| {:.2e}, {} above 1e-6), \
          {} with the dense reference (max {:.2e}), {} by objective only, {} weakly determined; max relative Δobjective {:.2e}; {} almost solved by \

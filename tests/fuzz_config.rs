@@ -308,6 +308,7 @@ fn fuzz_yaml_loaders() {
         ("joint_state_timeout", "0.25"),
         ("goal_hold_timeout", "1.0"),
         ("error_timeout", "1.0"),
+        ("success_hold_time", "0.3"),
         ("goal_offset", "[0, 0, 0.1, 0, 0, 0]"),
         ("trigger", "joint_states"),
     ] {

@@ -46,7 +46,12 @@ fn control_rates_outside_the_documented_range_are_named_errors() {
 
 #[test]
 fn node_timeouts_beyond_a_day_are_named_errors() {
-    for key in ["joint_state_timeout", "goal_hold_timeout", "error_timeout"] {
+    for key in [
+        "joint_state_timeout",
+        "goal_hold_timeout",
+        "error_timeout",
+        "success_hold_time",
+    ] {
         for value in ["1e300", "86401", ".inf"] {
             let yaml = serde_norway::from_str(&format!("{{{key}: {value}}}")).unwrap();
             let e = NodeSettings::from_private_params(&yaml).unwrap_err();
@@ -56,6 +61,21 @@ fn node_timeouts_beyond_a_day_are_named_errors() {
         let yaml = serde_norway::from_str(&format!("{{{key}: 86400}}")).unwrap();
         NodeSettings::from_private_params(&yaml).unwrap();
     }
+}
+
+#[test]
+fn success_hold_time_is_a_duration_of_0_3_s_by_default() {
+    let yaml = serde_norway::from_str("{}").unwrap();
+    let (settings, _) = NodeSettings::from_private_params(&yaml).unwrap();
+    assert_eq!(settings.success_hold_time, 0.3);
+    for value in ["-0.1", ".nan", "'soon'"] {
+        let yaml = serde_norway::from_str(&format!("{{success_hold_time: {value}}}")).unwrap();
+        let e = NodeSettings::from_private_params(&yaml).unwrap_err();
+        assert!(e.to_string().contains("success_hold_time"), "{value}: {e}");
+    }
+    let yaml = serde_norway::from_str("{success_hold_time: 0}").unwrap();
+    let (settings, _) = NodeSettings::from_private_params(&yaml).unwrap();
+    assert_eq!(settings.success_hold_time, 0.0);
 }
 
 #[test]

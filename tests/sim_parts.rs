@@ -266,6 +266,7 @@ fn a_start_configuration_that_does_not_fit_the_chain_is_an_error() {
         faults: Faults::default(),
         ee_source: EeSource::Fk,
         goal_hold_timeout: 1.0,
+        success_hold_time: 0.3,
         seed: 1,
         record_trace: false,
         obstacles: Vec::new(),

@@ -64,6 +64,7 @@ fn trial(s: &Setup, latency: Option<f64>, hold: f64) -> TrialResult {
         },
         ee_source: EeSource::Fk,
         goal_hold_timeout: hold,
+        success_hold_time: 0.3,
         seed: 7,
         record_trace: false,
         obstacles: Vec::new(),

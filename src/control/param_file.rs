@@ -40,6 +40,7 @@ pub const OTHER_LAYER_KEYS: &[&str] = &[
     "goal_hold_timeout",
     "fixed_frame",
     "error_timeout",
+    "success_hold_time",
     "trigger",
     "static_obstacles",
     "obstacle_tf_timeout",

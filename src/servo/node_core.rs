@@ -330,8 +330,9 @@ impl NodeCore {
         if params.mode == crate::control::Mode::Arm {
             params.base_kind = crate::model::BaseKind::None;
         }
-        let supervisor =
-            Supervisor::new(params.timeout, settings.error_timeout).following(settings.follow);
+        let supervisor = Supervisor::new(params.timeout, settings.error_timeout)
+            .following(settings.follow)
+            .success_hold(settings.success_hold_time);
         let goal = GoalTracker::new(
             &params.base_frame,
             &settings.goal_frame,
@@ -1093,7 +1094,7 @@ impl NodeCore {
         self.report.controller = Some(out.clone());
         copy_obstacles(&mut self.report.obstacles, self.controller.obstacles());
         if status.is_ok() {
-            self.supervisor.solved(within)
+            self.supervisor.solved(within, now)
         } else {
             self.supervisor
                 .input_error(now, format!("solver: {}", status.as_str()))

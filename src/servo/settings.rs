@@ -44,6 +44,10 @@ pub enum Trigger {
     JointStates,
 }
 
+/// The default `~success_hold_time` (s): a few ticks at the paper's 20 Hz, enough that
+/// a single noisy detection under the tolerance does not end the run.
+pub const DEFAULT_SUCCESS_HOLD_TIME: f64 = 0.3;
+
 /// Longest timeout accepted (`joint_state_timeout`, `goal_hold_timeout`,
 /// `error_timeout`): a day, in seconds.
 pub const MAX_TIMEOUT: f64 = 86_400.0;
@@ -85,6 +89,10 @@ pub struct NodeSettings {
     /// `~error_timeout`: how long zero commands from stale joints or failed solves are
     /// tolerated before the run fails with `e_failure` (s); in `[0, MAX_TIMEOUT]`.
     pub error_timeout: f64,
+    /// `~success_hold_time`: how long the error must stay within the tolerances, on
+    /// every tick with a good solve, before `e_success` (s); in `[0, MAX_TIMEOUT]`; 0:
+    /// the first tick within them (the original node).
+    pub success_hold_time: f64,
     /// `~trigger`.
     pub trigger: Trigger,
     /// `~urdf_file`: the robot model file; `None` (absent or empty) means the URDF
@@ -125,6 +133,7 @@ impl Default for NodeSettings {
             joint_state_timeout: 0.25,
             goal_hold_timeout: 1.0,
             error_timeout: 1.0,
+            success_hold_time: DEFAULT_SUCCESS_HOLD_TIME,
             trigger: Trigger::Timer,
             urdf_file: None,
             robot_config: None,
@@ -152,6 +161,7 @@ pub const NODE_KEYS: &[&str] = &[
     "joint_state_timeout",
     "goal_hold_timeout",
     "error_timeout",
+    "success_hold_time",
     "trigger",
     "urdf_file",
     "static_obstacles",
@@ -179,6 +189,7 @@ struct RawNodeSettings {
     joint_state_timeout: Option<f64>,
     goal_hold_timeout: Option<f64>,
     error_timeout: Option<f64>,
+    success_hold_time: Option<f64>,
     trigger: Option<Trigger>,
     urdf_file: Option<String>,
     robot_config: Option<String>,
@@ -279,6 +290,7 @@ impl NodeSettings {
             joint_state_timeout,
             goal_hold_timeout,
             error_timeout,
+            success_hold_time,
             trigger,
             static_obstacles,
             obstacle_tf_timeout
@@ -325,6 +337,7 @@ impl NodeSettings {
             ("joint_state_timeout", self.joint_state_timeout),
             ("goal_hold_timeout", self.goal_hold_timeout),
             ("error_timeout", self.error_timeout),
+            ("success_hold_time", self.success_hold_time),
             ("obstacle_tf_timeout", self.obstacle_tf_timeout),
             ("jog_timeout", self.jog.timeout),
         ] {

@@ -152,6 +152,11 @@ pub struct Supervisor {
     error_timeout: f64,
     /// Keep servoing after the goal is reached (see the module docs).
     follow: bool,
+    /// How long the error must stay within the tolerances before the goal counts as
+    /// reached (s; 0: the first tick within them).
+    success_hold: f64,
+    /// Since when the error has been within the tolerances (this run, unbroken).
+    within_since: Option<Stamp>,
     /// The current run has reached its goal (and said `e_success`).
     reached: bool,
     phase: Phase,
@@ -175,6 +180,8 @@ impl Supervisor {
             timeout,
             error_timeout,
             follow: false,
+            success_hold: 0.0,
+            within_since: None,
             reached: false,
             phase: Phase::Idle,
             run_started: Stamp::ZERO,
@@ -188,6 +195,16 @@ impl Supervisor {
     #[must_use]
     pub fn following(mut self, follow: bool) -> Self {
         self.follow = follow;
+        self
+    }
+
+    /// The goal counts as reached only once the error has stayed within the tolerances
+    /// on every tick for `secs` (the node's `~success_hold_time`), so a noisy dip under
+    /// the tolerance does not end a run; a tick outside them, or one without a good
+    /// solve, starts the hold again.
+    #[must_use]
+    pub fn success_hold(mut self, secs: f64) -> Self {
+        self.success_hold = secs;
         self
     }
 
@@ -231,6 +248,7 @@ impl Supervisor {
         let nanos = u64::try_from(elapsed.as_nanos()).unwrap_or(u64::MAX);
         self.run_started = Stamp::from_nanos(new_now.as_nanos().saturating_sub(nanos));
         self.error_since = None;
+        self.within_since = None;
     }
 
     /// Starts a run at `now` (from any phase; a running run restarts).
@@ -238,6 +256,7 @@ impl Supervisor {
         self.phase = Phase::Running;
         self.run_started = now;
         self.error_since = None;
+        self.within_since = None;
         self.reached = false;
         self.failure = None;
     }
@@ -261,6 +280,7 @@ impl Supervisor {
             "e_stop" => {
                 self.phase = Phase::Stopped;
                 self.error_since = None;
+                self.within_since = None;
                 self.failure = None;
                 Ok(Some(EventOut::Stopped))
             }
@@ -289,6 +309,7 @@ impl Supervisor {
     /// longer than the error timeout.
     pub fn input_error(&mut self, now: Stamp, reason: impl Into<String>) -> Decision {
         let reason = reason.into();
+        self.within_since = None;
         let since = *self.error_since.get_or_insert(now);
         if secs_between(now, since) > self.error_timeout {
             return self.fail(
@@ -314,11 +335,22 @@ impl Supervisor {
         self.fail(RunFailure::GoalLost, reason.into())
     }
 
-    /// The controller produced a command; `within_tolerance` ends the run successfully
-    /// (zero once, `e_success`). With `follow` the run goes on: `e_success` the first
-    /// time, and the command is published every tick.
-    pub fn solved(&mut self, within_tolerance: bool) -> Decision {
+    /// The controller produced a command at `now`; `within_tolerance` held for the
+    /// success hold ends the run successfully (zero once, `e_success`). With `follow`
+    /// the run goes on: `e_success` the first time, and the command is published every
+    /// tick.
+    pub fn solved(&mut self, within_tolerance: bool, now: Stamp) -> Decision {
         self.error_since = None;
+        if !within_tolerance {
+            self.within_since = None;
+        }
+        let held = within_tolerance && {
+            let since = *self.within_since.get_or_insert(now);
+            secs_between(now, since) >= self.success_hold - 1e-9
+        };
+        if within_tolerance && !held {
+            return Decision::new(CommandKind::Move, None, "");
+        }
         if within_tolerance && self.follow {
             if !self.reached {
                 self.reached = true;
@@ -342,6 +374,7 @@ impl Supervisor {
         self.phase = Phase::Failed;
         self.failure = Some(failure);
         self.error_since = None;
+        self.within_since = None;
         Decision::new(CommandKind::Zero, Some(EventOut::Failure), reason)
     }
 }
@@ -364,8 +397,8 @@ mod tests {
         );
         assert_eq!(s.handle_event("e_start", at(2.0)), Ok(None));
         assert!(s.check_running(at(2.1)).is_none());
-        assert_eq!(s.solved(false).command, CommandKind::Move);
-        let done = s.solved(true);
+        assert_eq!(s.solved(false, at(2.1)).command, CommandKind::Move);
+        let done = s.solved(true, at(2.2));
         assert_eq!(done.command, CommandKind::Zero);
         assert_eq!(done.event, Some(EventOut::Success));
         assert_eq!(s.phase(), Phase::Succeeded);
@@ -379,8 +412,8 @@ mod tests {
     fn following_says_success_once_keeps_moving_and_outlives_the_timeout() {
         let mut s = Supervisor::new(10.0, 1.0).following(true);
         s.start(at(0.0));
-        assert_eq!(s.solved(false).event, None);
-        let reached = s.solved(true);
+        assert_eq!(s.solved(false, at(0.1)).event, None);
+        let reached = s.solved(true, at(0.2));
         assert_eq!(
             (reached.command, reached.event),
             (CommandKind::Move, Some(EventOut::Success))
@@ -389,7 +422,7 @@ mod tests {
         assert!(s.reached());
         // Within or outside the tolerance afterwards: moving, no second e_success.
         for within in [true, false, true] {
-            let d = s.solved(within);
+            let d = s.solved(within, at(0.3));
             assert_eq!((d.command, d.event), (CommandKind::Move, None));
         }
         // The run timeout no longer applies; a lost goal and e_stop still end it.
@@ -403,7 +436,7 @@ mod tests {
             Some(EventOut::Failure)
         );
         s.start(at(60.0));
-        s.solved(true);
+        s.solved(true, at(60.5));
         assert_eq!(
             s.handle_event("e_stop", at(61.0)),
             Ok(Some(EventOut::Stopped))
@@ -433,7 +466,7 @@ mod tests {
         assert_eq!(s.input_error(at(1.0), "stale").command, CommandKind::Zero);
         assert_eq!(s.input_error(at(1.9), "stale").event, None);
         // A good tick resets the spell.
-        assert_eq!(s.solved(false).command, CommandKind::Move);
+        assert_eq!(s.solved(false, at(0.0)).command, CommandKind::Move);
         assert_eq!(s.input_error(at(2.5), "stale").event, None);
         assert_eq!(s.input_error(at(3.5), "stale").event, None);
         let d = s.input_error(at(3.51), "stale joints");
@@ -463,5 +496,41 @@ mod tests {
         assert_eq!(s.goal_lost("gone").event, Some(EventOut::Failure));
         assert_eq!(s.failure(), Some(RunFailure::GoalLost));
         assert_eq!(EventOut::Stopped.to_string(), "e_stopped");
+    }
+
+    #[test]
+    fn success_needs_the_error_within_the_tolerance_for_the_hold() {
+        let mut s = Supervisor::new(120.0, 1.0).success_hold(0.3);
+        s.start(at(0.0));
+        // A dip under the tolerance shorter than the hold: still running, moving.
+        for t in [1.0, 1.1, 1.2] {
+            let d = s.solved(true, at(t));
+            assert_eq!((d.command, d.event), (CommandKind::Move, None), "{t}");
+        }
+        assert_eq!(s.solved(false, at(1.25)).event, None);
+        // The hold starts again at the next tick within the tolerance.
+        for t in [1.3, 1.4, 1.5] {
+            assert_eq!(s.solved(true, at(t)).event, None, "{t}");
+        }
+        // A failed solve also breaks it.
+        let _ = s.input_error(at(1.55), "solver: max_iterations");
+        assert_eq!(s.solved(true, at(1.6)).event, None);
+        assert_eq!(s.solved(true, at(1.8)).event, None);
+        let done = s.solved(true, at(1.9));
+        assert_eq!(
+            (done.command, done.event),
+            (CommandKind::Zero, Some(EventOut::Success))
+        );
+        assert_eq!(s.phase(), Phase::Succeeded);
+        // A new run starts without the old hold; with follow the hold applies too.
+        let mut f = Supervisor::new(120.0, 1.0)
+            .success_hold(0.3)
+            .following(true);
+        f.start(at(10.0));
+        assert_eq!(f.solved(true, at(10.0)).event, None);
+        assert_eq!(f.solved(true, at(10.3)).event, Some(EventOut::Success));
+        assert!(f.reached());
+        f.start(at(20.0));
+        assert_eq!(f.solved(true, at(20.1)).event, None);
     }
 }

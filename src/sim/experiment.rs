@@ -362,6 +362,7 @@ pub fn trial_spec(
         faults: scenario.faults,
         ee_source: scenario.ee_source,
         goal_hold_timeout: scenario.goal_hold_timeout,
+        success_hold_time: scenario.success_hold_time,
         seed: seed ^ 0x5eed,
         record_trace: index < options.traced_trials,
         obstacles: scenario.obstacles.clone(),

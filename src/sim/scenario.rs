@@ -8,6 +8,7 @@ use super::goal_sampling::GoalBox;
 use super::trial::{EeSource, Faults};
 use crate::control::Mode;
 use crate::model::{CollisionShape, Obstacle};
+use crate::servo::settings::DEFAULT_SUCCESS_HOLD_TIME;
 use nalgebra::IsometryMatrix3;
 
 /// How goal orientations are drawn, relative to the robot's nominal grasp orientation.
@@ -55,6 +56,9 @@ pub struct Scenario {
     pub ee_source: EeSource,
     /// How long the last seen goal is kept through missed detections (s).
     pub goal_hold_timeout: f64,
+    /// The node's `success_hold_time` (s): how long the error must stay within the
+    /// tolerances before the trial counts as reached (0: the original node).
+    pub success_hold_time: f64,
     /// Scene obstacles, fixed in the world (odometry frame = the start base frame).
     #[serde(skip)]
     pub obstacles: Vec<Obstacle>,
@@ -154,6 +158,7 @@ fn scenario(
         faults: Faults::default(),
         ee_source: EeSource::Fk,
         goal_hold_timeout: HOLD,
+        success_hold_time: DEFAULT_SUCCESS_HOLD_TIME,
         obstacles: Vec::new(),
     }
 }
@@ -208,12 +213,18 @@ const TABLE_BASE_ON: GoalBox = GoalBox {
     z: [0.46, 0.55],
 };
 
+/// A real-robot-like scenario. The original node's behaviour (`hold` =
+/// [`ORIGINAL_HOLD`]) also said `e_success` on the first tick within the tolerances;
+/// our fixes keep the node's default success hold.
 fn real(mut s: Scenario, hold: f64, ee_source: EeSource) -> Scenario {
     s.position_tolerance = 0.05;
     s.orientation_tolerance = 0.1;
     s.faults = REAL_FAULTS;
     s.goal_hold_timeout = hold;
     s.ee_source = ee_source;
+    if hold == ORIGINAL_HOLD {
+        s.success_hold_time = 0.0;
+    }
     s
 }
 

@@ -100,6 +100,9 @@ pub struct TrialSpec {
     /// The node's `goal_hold_timeout` (s): the goal is kept while its newest image is at
     /// most this old, and the run waits this long from `e_start` for the first one.
     pub goal_hold_timeout: f64,
+    /// The node's `success_hold_time` (s): the error must stay within the tolerances
+    /// this long (0: the first tick within them counts).
+    pub success_hold_time: f64,
     /// Seed of this trial's noise.
     pub seed: u64,
     /// Keep a per-tick trace (for plots).
@@ -521,6 +524,7 @@ fn node_settings(spec: &TrialSpec) -> NodeSettings {
         },
         ee_marker_frame: EE_MARKER_FRAME.to_owned(),
         goal_hold_timeout: spec.goal_hold_timeout,
+        success_hold_time: spec.success_hold_time,
         ..NodeSettings::default()
     }
 }
