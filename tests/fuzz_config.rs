@@ -309,6 +309,7 @@ fn fuzz_yaml_loaders() {
         ("goal_hold_timeout", "1.0"),
         ("error_timeout", "1.0"),
         ("success_hold_time", "0.3"),
+        ("ee_marker_filter_time", "0.5"),
         ("goal_offset", "[0, 0, 0.1, 0, 0, 0]"),
         ("trigger", "joint_states"),
     ] {

@@ -51,6 +51,7 @@ fn node_timeouts_beyond_a_day_are_named_errors() {
         "goal_hold_timeout",
         "error_timeout",
         "success_hold_time",
+        "ee_marker_filter_time",
     ] {
         for value in ["1e300", "86401", ".inf"] {
             let yaml = serde_norway::from_str(&format!("{{{key}: {value}}}")).unwrap();
@@ -64,18 +65,22 @@ fn node_timeouts_beyond_a_day_are_named_errors() {
 }
 
 #[test]
-fn success_hold_time_is_a_duration_of_0_3_s_by_default() {
+fn success_hold_and_marker_filter_are_durations_with_documented_defaults() {
     let yaml = serde_norway::from_str("{}").unwrap();
     let (settings, _) = NodeSettings::from_private_params(&yaml).unwrap();
     assert_eq!(settings.success_hold_time, 0.3);
-    for value in ["-0.1", ".nan", "'soon'"] {
-        let yaml = serde_norway::from_str(&format!("{{success_hold_time: {value}}}")).unwrap();
-        let e = NodeSettings::from_private_params(&yaml).unwrap_err();
-        assert!(e.to_string().contains("success_hold_time"), "{value}: {e}");
+    assert_eq!(settings.ee_marker_filter_time, 0.5);
+    for key in ["success_hold_time", "ee_marker_filter_time"] {
+        for value in ["-0.1", ".nan", "'soon'"] {
+            let yaml = serde_norway::from_str(&format!("{{{key}: {value}}}")).unwrap();
+            let e = NodeSettings::from_private_params(&yaml).unwrap_err();
+            assert!(e.to_string().contains(key), "{key}: {value}: {e}");
+        }
     }
-    let yaml = serde_norway::from_str("{success_hold_time: 0}").unwrap();
+    let yaml = serde_norway::from_str("{success_hold_time: 0, ee_marker_filter_time: 0}").unwrap();
     let (settings, _) = NodeSettings::from_private_params(&yaml).unwrap();
     assert_eq!(settings.success_hold_time, 0.0);
+    assert_eq!(settings.ee_marker_filter_time, 0.0);
 }
 
 #[test]

@@ -32,6 +32,7 @@ pub const OTHER_LAYER_KEYS: &[&str] = &[
     "ee_source",
     "ee_marker_frame",
     "ee_marker_offset",
+    "ee_marker_filter_time",
     "joint_command",
     "joint_group_command_topic",
     "autostart",

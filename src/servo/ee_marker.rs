@@ -9,10 +9,19 @@
 //!
 //! `q(s)` is interpolated from the joint positions of recent ticks, so the camera's
 //! latency is compensated; while the marker is hidden the last correction is kept.
+//!
+//! With a filter time τ > 0 (the node's `~ee_marker_filter_time`) `C` is a filtered
+//! estimate of the calibration offset instead of the latest measurement: each new
+//! measurement `C_k` moves it by the fraction `α = 1 − exp(−Δt/τ)` of the way (Δt: the
+//! time since the previous detection; translation linearly, rotation by slerp), a
+//! first-order low-pass on the detections, so one noisy detection moves the arm by
+//! only `α` of its error (at 15 Hz and τ = 0.5 s: 12 %). The first detection is taken
+//! as it is. The RMS of the measurements' distance from the estimate (m and rad, same
+//! low-pass) is its spread, for diagnostics.
 
 use std::collections::VecDeque;
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Translation3};
 
 use crate::servo::Stamp;
 use crate::servo::tf::TfBuffer;
@@ -27,7 +36,11 @@ pub struct EeMarkerCorrection {
     marker_frame: String,
     marker_t_ee: Isometry3<f64>,
     history: VecDeque<(Stamp, Vec<f64>)>,
+    /// Low-pass time constant of the correction (s); 0: the latest measurement.
+    filter_time: f64,
     correction: Option<Isometry3<f64>>,
+    /// Low-passed squared distances of the measurements from the estimate (m², rad²).
+    spread_sq: [f64; 2],
     last_detection: Option<Stamp>,
 }
 
@@ -41,9 +54,19 @@ impl EeMarkerCorrection {
             marker_frame: marker_frame.to_owned(),
             marker_t_ee,
             history: VecDeque::with_capacity(HISTORY),
+            filter_time: 0.0,
             correction: None,
+            spread_sq: [0.0; 2],
             last_detection: None,
         }
+    }
+
+    /// Filters the correction with time constant `secs` (0: the latest measurement);
+    /// see the module docs.
+    #[must_use]
+    pub fn with_filter_time(mut self, secs: f64) -> Self {
+        self.filter_time = secs.max(0.0);
+        self
     }
 
     /// Forgets the joint history, the correction and the last detection (time went
@@ -51,6 +74,7 @@ impl EeMarkerCorrection {
     pub fn reset(&mut self) {
         self.history.clear();
         self.correction = None;
+        self.spread_sq = [0.0; 2];
         self.last_detection = None;
     }
 
@@ -117,9 +141,43 @@ impl EeMarkerCorrection {
         let Some(fk_then) = fk(&q) else {
             return false;
         };
-        self.correction = Some(found.target_t_source * self.marker_t_ee * fk_then.inverse());
+        let measured = found.target_t_source * self.marker_t_ee * fk_then.inverse();
+        let previous = self.last_detection;
         self.last_detection = Some(stamp);
+        let (Some(estimate), Some(previous), true) =
+            (self.correction, previous, self.filter_time > 0.0)
+        else {
+            self.correction = Some(measured);
+            self.spread_sq = [0.0; 2];
+            return true;
+        };
+        let dt = stamp
+            .checked_since(previous)
+            .unwrap_or_default()
+            .as_secs_f64();
+        let alpha = 1.0 - (-dt / self.filter_time).exp();
+        let offset = measured.translation.vector - estimate.translation.vector;
+        let angle = estimate.rotation.angle_to(&measured.rotation);
+        for (s, d) in self.spread_sq.iter_mut().zip([offset.norm(), angle]) {
+            *s += alpha * (d * d - *s);
+        }
+        let rotation = estimate
+            .rotation
+            .try_slerp(&measured.rotation, alpha, 1e-9)
+            // Half a turn apart (no unique path): keep the estimate's rotation.
+            .unwrap_or(estimate.rotation);
+        self.correction = Some(Isometry3::from_parts(
+            Translation3::from(estimate.translation.vector + alpha * offset),
+            rotation,
+        ));
         true
+    }
+
+    /// The spread of the measurements about the filtered correction: RMS distance (m)
+    /// and angle (rad), low-passed like the estimate; zeros without a filter.
+    #[must_use]
+    pub fn spread(&self) -> [f64; 2] {
+        self.spread_sq.map(f64::sqrt)
     }
 
     /// `C · fk_now`, once a detection has been seen.
@@ -187,5 +245,87 @@ mod tests {
         c.record_joints(at(1.0), &[0.0]);
         assert!(!c.update(&TfBuffer::default(), fk));
         assert!(c.end_effector(&Isometry3::identity()).is_none());
+    }
+
+    #[test]
+    fn the_filter_averages_noisy_detections_and_follows_a_changed_offset() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        // A fixed arm (q = 0.4) whose true end effector is 2 cm above FK; detections at
+        // 15 Hz with 5 mm noise per axis.
+        let sigma = 0.005;
+        let noise = Normal::new(0.0, sigma).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let run = |filter_time: f64,
+                   rng: &mut rand_chacha::ChaCha8Rng,
+                   true_z: &dyn Fn(f64) -> f64| {
+            let mut c = EeMarkerCorrection::new("base_link", "ee_marker", Isometry3::identity())
+                .with_filter_time(filter_time);
+            let mut tf = TfBuffer::default();
+            let mut errors = Vec::new();
+            for k in 0..150 {
+                let t = 1.0 + f64::from(k) / 15.0;
+                c.record_joints(at(t), &[0.4]);
+                let n = Vector3::from_fn(|_, _| noise.sample(rng));
+                let seen = Translation3::from(Vector3::new(0.4, 0.0, true_z(t)) + n);
+                tf.insert_dynamic(
+                    "base_link",
+                    "ee_marker",
+                    at(t),
+                    &Isometry3::from_parts(seen, UnitQuaternion::identity()),
+                )
+                .unwrap();
+                assert!(c.update(&tf, fk));
+                let ee = c.end_effector(&fk(&[0.4]).unwrap()).unwrap();
+                errors.push((
+                    t,
+                    (ee.translation.vector - Vector3::new(0.4, 0.0, true_z(t))).norm(),
+                ));
+            }
+            (errors, c.spread())
+        };
+        let rms = |e: &[(f64, f64)], from: f64, to: f64| {
+            let v: Vec<f64> = e
+                .iter()
+                .filter(|(t, _)| *t >= from && *t < to)
+                .map(|(_, x)| x * x)
+                .collect();
+            (v.iter().sum::<f64>() / v.len() as f64).sqrt()
+        };
+        let still = |_: f64| 0.52;
+        let (raw, raw_spread) = run(0.0, &mut rng, &still);
+        let (filtered, spread) = run(0.5, &mut rng, &still);
+        // Raw: the noise itself (σ√3 ≈ 8.7 mm); filtered after 2 s: a fraction of it.
+        let (raw_rms, filtered_rms) = (rms(&raw, 3.0, 11.0), rms(&filtered, 3.0, 11.0));
+        eprintln!(
+            "end-effector error RMS: raw {:.2} mm, filtered {:.2} mm; spread {:.2} mm",
+            raw_rms * 1e3,
+            filtered_rms * 1e3,
+            spread[0] * 1e3
+        );
+        assert!(raw_rms > 0.006, "{raw_rms}");
+        assert!(
+            filtered_rms < 0.4 * raw_rms,
+            "filtered {filtered_rms} m vs raw {raw_rms} m"
+        );
+        assert_eq!(raw_spread, [0.0, 0.0]);
+        // The spread estimates the measurements' scatter (σ√3 in position).
+        assert!(
+            (spread[0] - sigma * 3f64.sqrt()).abs() < 0.4 * sigma * 3f64.sqrt(),
+            "{spread:?}"
+        );
+        // The offset changes by 3 cm at t = 5 s (the arm moved to a posture with another
+        // calibration error): the estimate follows within a few τ.
+        let step = |t: f64| if t < 5.0 { 0.52 } else { 0.55 };
+        let (moved, _) = run(0.5, &mut rng, &step);
+        assert!(
+            rms(&moved, 5.0, 5.1) > 0.02,
+            "the step is not followed at once"
+        );
+        assert!(
+            rms(&moved, 7.5, 11.0) < 0.4 * raw_rms,
+            "{}",
+            rms(&moved, 7.5, 11.0)
+        );
     }
 }

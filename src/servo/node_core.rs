@@ -344,7 +344,8 @@ impl NodeCore {
             &params.base_frame,
             &settings.ee_marker_frame,
             settings.ee_marker_offset,
-        );
+        )
+        .with_filter_time(settings.ee_marker_filter_time);
         let controller = match collision {
             Some(model) => Controller::with_collision_model(chain.clone(), params, model)?,
             None => Controller::new(chain.clone(), params)?,

@@ -44,6 +44,11 @@ pub enum Trigger {
     JointStates,
 }
 
+/// The default `~ee_marker_filter_time` (s): at a 15 Hz detector each detection moves
+/// the correction by 12 %, which cuts the noise of a still marker to about a quarter
+/// while following a changing offset within a second or two.
+pub const DEFAULT_EE_MARKER_FILTER_TIME: f64 = 0.5;
+
 /// The default `~success_hold_time` (s): a few ticks at the paper's 20 Hz, enough that
 /// a single noisy detection under the tolerance does not end the run.
 pub const DEFAULT_SUCCESS_HOLD_TIME: f64 = 0.3;
@@ -71,6 +76,10 @@ pub struct NodeSettings {
     pub ee_marker_frame: String,
     /// `~ee_marker_offset`: the end effector in the marker frame (`marker_T_ee`).
     pub ee_marker_offset: Isometry3<f64>,
+    /// `~ee_marker_filter_time`: time constant (s) of the low-pass on the end-effector
+    /// marker's correction (see [`super::ee_marker`]); 0: the latest measurement; in
+    /// `[0, MAX_TIMEOUT]`.
+    pub ee_marker_filter_time: f64,
     /// `~joint_command`.
     pub joint_command: JointCommand,
     /// `~joint_group_command_topic`.
@@ -126,6 +135,7 @@ impl Default for NodeSettings {
             ee_source: EeSourceSetting::Fk,
             ee_marker_frame: "ee_marker".into(),
             ee_marker_offset: Isometry3::identity(),
+            ee_marker_filter_time: DEFAULT_EE_MARKER_FILTER_TIME,
             joint_command: JointCommand::PerJoint,
             joint_group_command_topic: "joint_group_velocity_controller/command".into(),
             autostart: false,
@@ -154,6 +164,7 @@ pub const NODE_KEYS: &[&str] = &[
     "ee_source",
     "ee_marker_frame",
     "ee_marker_offset",
+    "ee_marker_filter_time",
     "joint_command",
     "joint_group_command_topic",
     "autostart",
@@ -182,6 +193,7 @@ struct RawNodeSettings {
     ee_source: Option<EeSourceSetting>,
     ee_marker_frame: Option<String>,
     ee_marker_offset: Option<[f64; 6]>,
+    ee_marker_filter_time: Option<f64>,
     joint_command: Option<JointCommand>,
     joint_group_command_topic: Option<String>,
     autostart: Option<bool>,
@@ -283,6 +295,7 @@ impl NodeSettings {
             fixed_frame,
             ee_source,
             ee_marker_frame,
+            ee_marker_filter_time,
             joint_command,
             joint_group_command_topic,
             autostart,
@@ -338,6 +351,7 @@ impl NodeSettings {
             ("goal_hold_timeout", self.goal_hold_timeout),
             ("error_timeout", self.error_timeout),
             ("success_hold_time", self.success_hold_time),
+            ("ee_marker_filter_time", self.ee_marker_filter_time),
             ("obstacle_tf_timeout", self.obstacle_tf_timeout),
             ("jog_timeout", self.jog.timeout),
         ] {
