@@ -310,6 +310,9 @@ fn fuzz_yaml_loaders() {
         ("error_timeout", "1.0"),
         ("success_hold_time", "0.3"),
         ("ee_marker_filter_time", "0.5"),
+        ("goal_filter", "average"),
+        ("goal_filter_time", "0.5"),
+        ("goal_outlier_distance", "0.05"),
         ("goal_offset", "[0, 0, 0.1, 0, 0, 0]"),
         ("trigger", "joint_states"),
     ] {

@@ -52,6 +52,7 @@ fn node_timeouts_beyond_a_day_are_named_errors() {
         "error_timeout",
         "success_hold_time",
         "ee_marker_filter_time",
+        "goal_filter_time",
     ] {
         for value in ["1e300", "86401", ".inf"] {
             let yaml = serde_norway::from_str(&format!("{{{key}: {value}}}")).unwrap();
@@ -77,6 +78,23 @@ fn success_hold_and_marker_filter_are_durations_with_documented_defaults() {
             assert!(e.to_string().contains(key), "{key}: {value}: {e}");
         }
     }
+    for (key, value) in [
+        ("goal_outlier_distance", "-0.01"),
+        ("goal_outlier_distance", ".inf"),
+        ("goal_filter", "kalman"),
+    ] {
+        let yaml = serde_norway::from_str(&format!("{{{key}: {value}}}")).unwrap();
+        let e = NodeSettings::from_private_params(&yaml).unwrap_err();
+        assert!(e.to_string().contains(key), "{key}: {value}: {e}");
+    }
+    let yaml = serde_norway::from_str("{goal_filter: constant_velocity, goal_outlier_distance: 0}")
+        .unwrap();
+    let (settings, _) = NodeSettings::from_private_params(&yaml).unwrap();
+    assert_eq!(
+        settings.goal_filter.kind,
+        whole_body_servo::servo::goal_filter::GoalFilterKind::ConstantVelocity
+    );
+    assert_eq!(settings.goal_filter.outlier_distance, 0.0);
     let yaml = serde_norway::from_str("{success_hold_time: 0, ee_marker_filter_time: 0}").unwrap();
     let (settings, _) = NodeSettings::from_private_params(&yaml).unwrap();
     assert_eq!(settings.success_hold_time, 0.0);

@@ -276,7 +276,13 @@ fn joints_braking_to_their_limits_under_encoder_noise_keep_the_acceleration_limi
         .iter()
         .map(|s| s.to_string())
         .collect();
-    let scenarios = select_scenarios(all_scenarios(), &names).unwrap();
+    // With the goal's latest detection, as when the ratios above were measured: the
+    // averaged goal of these rows moves their paths, and in these 20 trials no joint
+    // then brakes onto a limit hard enough to show the margin.
+    let mut scenarios = select_scenarios(all_scenarios(), &names).unwrap();
+    for s in &mut scenarios {
+        s.goal_filter = whole_body_servo::servo::goal_filter::GoalFilterKind::Latest;
+    }
     let options = RunOptions {
         trials: Some(20),
         seed: 1,

@@ -9,6 +9,7 @@ use whole_body_servo::kinematics::{
     ChainWorkspace, IkSettings, IkSolver, compute_forward_kinematics,
 };
 use whole_body_servo::model::{BaseKind, PositionLimits, RobotConfig};
+use whole_body_servo::servo::goal_filter::GoalFilterKind;
 use whole_body_servo::sim::camera::{in_field_of_view, line_of_sight_blocked, segment_distance};
 use whole_body_servo::sim::faults::{Occlusion, PerceptionFaults};
 use whole_body_servo::sim::goal_sampling::{GoalBox, OrientationRule, uniform_rotation};
@@ -267,6 +268,7 @@ fn a_start_configuration_that_does_not_fit_the_chain_is_an_error() {
         ee_source: EeSource::Fk,
         goal_hold_timeout: 1.0,
         success_hold_time: 0.3,
+        goal_filter: GoalFilterKind::Latest,
         seed: 1,
         record_trace: false,
         obstacles: Vec::new(),

@@ -8,6 +8,7 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use whole_body_servo::control::{ControlParams, Mode};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
 use whole_body_servo::model::{BaseKind, Chain, RobotConfig};
+use whole_body_servo::servo::goal_filter::GoalFilterKind;
 use whole_body_servo::sim::faults::PerceptionFaults;
 use whole_body_servo::sim::{
     EeSource, FailureCause, Faults, TrialResult, TrialSpec, pose_distance, run_trial,
@@ -65,6 +66,7 @@ fn trial(s: &Setup, latency: Option<f64>, hold: f64) -> TrialResult {
         ee_source: EeSource::Fk,
         goal_hold_timeout: hold,
         success_hold_time: 0.3,
+        goal_filter: GoalFilterKind::Latest,
         seed: 7,
         record_trace: false,
         obstacles: Vec::new(),

@@ -163,6 +163,16 @@ impl RecordedTick {
                     "held" => GoalSource::Held,
                     other => return Err(format!("goal_source: unknown '{other}'")),
                 },
+                // Absent in bags recorded before the goal filter: no spread.
+                spread: match get("goal_spread").map(|t| numbers("goal_spread", t)) {
+                    Ok(Ok(v)) if v.len() == 3 => [v[0], v[1], v[2]],
+                    Ok(Ok(v)) if v.is_empty() => [0.0; 3],
+                    Ok(Ok(v)) => {
+                        return Err(format!("goal_spread: {} values, expected 3", v.len()));
+                    }
+                    Ok(Err(e)) => return Err(e),
+                    Err(_) => [0.0; 3],
+                },
             }),
         };
         let end_effector = pose("end_effector", get("end_effector")?)?;

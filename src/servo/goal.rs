@@ -7,10 +7,14 @@
 //! fixed_T_goal(latest common time of the marker path)`, so a goal seen a moment ago
 //! stays put in the world while the base moves. Without it, `base_T_goal` is looked up
 //! directly (exact while the base stands still).
+//!
+//! With `~goal_filter` other than `latest`, the anchored goal is the estimate of a
+//! [`GoalFilter`] fed with each new detection (see [`super::goal_filter`]).
 
 use nalgebra::Isometry3;
 
 use crate::servo::Stamp;
+use crate::servo::goal_filter::{GoalFilter, GoalFilterSettings};
 use crate::servo::tf::TfBuffer;
 
 /// A goal received on `~goal_pose`: `frame_T_goal`, stamped.
@@ -56,6 +60,8 @@ pub struct ResolvedGoal {
     pub stamp: Stamp,
     /// Source.
     pub source: GoalSource,
+    /// The goal filter's spread per axis of the anchor frame (m); zeros without one.
+    pub spread: [f64; 3],
 }
 
 /// Why there is no goal this tick.
@@ -84,6 +90,7 @@ pub struct GoalTracker {
     fixed_frame: String,
     hold: f64,
     last: Option<(Anchor, Stamp)>,
+    filter: GoalFilter,
 }
 
 fn age_secs(now: Stamp, stamp: Stamp) -> f64 {
@@ -108,12 +115,54 @@ impl GoalTracker {
             fixed_frame: fixed_frame.to_owned(),
             hold,
             last: None,
+            filter: GoalFilter::new(GoalFilterSettings::default()),
         }
     }
 
-    /// Forgets the held goal (a new run must see its goal).
+    /// Estimates the goal from its detections with `settings` (default: the latest).
+    #[must_use]
+    pub fn with_filter(mut self, settings: GoalFilterSettings) -> Self {
+        self.filter = GoalFilter::new(settings);
+        self
+    }
+
+    /// The goal filter (its spread, velocity and rejections).
+    #[must_use]
+    pub fn filter(&self) -> &GoalFilter {
+        &self.filter
+    }
+
+    /// Forgets the held goal and the estimate (a new run must see its goal).
     pub fn reset(&mut self) {
         self.last = None;
+        self.filter.reset();
+    }
+
+    /// The filtered anchor for a detection `anchor` seen at `seen`, and `base_T_goal`
+    /// for it (`base_t_goal` is the unfiltered one); unchanged with the latest.
+    fn filtered(
+        &mut self,
+        anchor: Anchor,
+        base_t_goal: Isometry3<f64>,
+        seen: Stamp,
+        now: Stamp,
+    ) -> (Anchor, Isometry3<f64>) {
+        if self.filter.is_latest() {
+            return (anchor, base_t_goal);
+        }
+        let (Anchor::Fixed(measured) | Anchor::Base(measured)) = anchor;
+        self.filter.update(&measured, seen);
+        let Some(estimate) = self.filter.estimate_at(now) else {
+            return (anchor, base_t_goal);
+        };
+        match anchor {
+            // base_T_fixed = base_T_goal · (fixed_T_goal)⁻¹
+            Anchor::Fixed(t) => (
+                Anchor::Fixed(estimate),
+                base_t_goal * t.inverse() * estimate,
+            ),
+            Anchor::Base(_) => (Anchor::Base(estimate), estimate),
+        }
     }
 
     fn base_t_fixed(&self, tf: &TfBuffer) -> Option<Isometry3<f64>> {
@@ -211,11 +260,21 @@ impl GoalTracker {
         };
         match looked_up {
             Ok((anchor, base_t_goal, seen, source)) => {
+                let (anchor, base_t_goal) = if source == GoalSource::Tf {
+                    self.filtered(anchor, base_t_goal, seen, now)
+                } else {
+                    (anchor, base_t_goal)
+                };
                 self.last = Some((anchor, seen));
                 Ok(ResolvedGoal {
                     base_t_goal,
                     stamp: seen,
                     source,
+                    spread: if source == GoalSource::Tf {
+                        self.filter.spread()
+                    } else {
+                        [0.0; 3]
+                    },
                 })
             }
             Err(reason) => self.held(tf, now, run_started, reason),
@@ -248,6 +307,7 @@ impl GoalTracker {
                     base_t_goal,
                     stamp: seen,
                     source: GoalSource::Held,
+                    spread: self.filter.spread(),
                 })
             }
             Some((_, seen)) => Err(GoalUnavailable::Lost(format!(
@@ -373,5 +433,61 @@ mod tests {
         };
         let goal = g.resolve(&tf, at(3.0), at(3.0), Some(&in_base)).unwrap();
         assert!((goal.base_t_goal.translation.vector - Vector3::new(1.5, 0.2, 0.6)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_filtered_goal_stays_put_in_the_world_through_noisy_detections() {
+        use crate::servo::goal_filter::{GoalFilterKind, GoalFilterSettings};
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        // The base drives at 0.2 m/s; the object stands at (1.0, 0.5, 0.7) in odom and
+        // is detected at 15 Hz with 5 mm noise per axis.
+        let run = |kind| {
+            let mut g = GoalTracker::new(
+                "base_link",
+                "ar_marker_0",
+                Isometry3::identity(),
+                "odom",
+                1.0,
+            )
+            .with_filter(GoalFilterSettings {
+                kind,
+                ..GoalFilterSettings::default()
+            });
+            let noise = Normal::new(0.0, 0.005).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+            let mut tf = TfBuffer::default();
+            let mut sq = Vec::new();
+            for k in 0..100 {
+                let t = 10.0 + f64::from(k) / 15.0;
+                let x = 0.2 * (t - 10.0);
+                tf.insert_dynamic("odom", "base_link", at(t), &xyz(x, 0.0, 0.0))
+                    .unwrap();
+                let n = Vector3::from_fn(|_, _| noise.sample(&mut rng));
+                let seen = xyz(1.0 - x + n.x, 0.5 + n.y, 0.7 + n.z);
+                tf.insert_dynamic("base_link", "ar_marker_0", at(t), &seen)
+                    .unwrap();
+                let goal = g.resolve(&tf, at(t), at(10.0), None).unwrap();
+                assert_eq!(goal.source, GoalSource::Tf);
+                if t >= 12.0 {
+                    let truth = Vector3::new(1.0 - x, 0.5, 0.7);
+                    sq.push((goal.base_t_goal.translation.vector - truth).norm_squared());
+                }
+            }
+            let spread = g.filter().spread();
+            ((sq.iter().sum::<f64>() / sq.len() as f64).sqrt(), spread)
+        };
+        let (latest, none) = run(GoalFilterKind::Latest);
+        let (averaged, spread) = run(GoalFilterKind::Average);
+        assert_eq!(none, [0.0; 3]);
+        assert!(latest > 0.006, "{latest}");
+        assert!(
+            averaged < 0.4 * latest,
+            "averaged {averaged} m vs latest {latest} m"
+        );
+        assert!(
+            spread.iter().all(|s| (0.003..0.007).contains(s)),
+            "{spread:?}"
+        );
     }
 }

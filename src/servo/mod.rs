@@ -8,6 +8,7 @@
 //! * [`supervisor`]: the phases (idle / running / succeeded / failed / stopped) and the
 //!   `e_start` / `e_stop` events;
 //! * [`goal`]: the goal frame, its offset and the hold through occlusion;
+//!   [`goal_filter`]: the goal estimated from its detections (average, constant velocity);
 //! * [`ee_marker`]: the end-effector marker correction of FK;
 //! * [`jog`]: MoveIt Servo's teleoperation input, whole-body;
 //! * [`obstacles`]: scene obstacles (static and from markers) in the base frame;
@@ -17,6 +18,7 @@
 
 pub mod ee_marker;
 pub mod goal;
+pub mod goal_filter;
 pub mod jog;
 pub mod joint_state_cache;
 pub mod node_core;

@@ -339,7 +339,8 @@ impl NodeCore {
             settings.goal_offset,
             &settings.fixed_frame,
             settings.goal_hold_timeout,
-        );
+        )
+        .with_filter(settings.goal_filter);
         let ee_marker = EeMarkerCorrection::new(
             &params.base_frame,
             &settings.ee_marker_frame,

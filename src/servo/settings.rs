@@ -95,6 +95,10 @@ pub struct NodeSettings {
     /// `~goal_hold_timeout`: how long the last goal is kept while it is not seen (s);
     /// in `[0, MAX_TIMEOUT]`.
     pub goal_hold_timeout: f64,
+    /// `~goal_filter`, `~goal_filter_time` (s, in `[0, MAX_TIMEOUT]`),
+    /// `~goal_outlier_distance` (m, ≥ 0 and finite): the goal estimated from its
+    /// detections (see [`super::goal_filter`]); the latest detection by default.
+    pub goal_filter: super::goal_filter::GoalFilterSettings,
     /// `~error_timeout`: how long zero commands from stale joints or failed solves are
     /// tolerated before the run fails with `e_failure` (s); in `[0, MAX_TIMEOUT]`.
     pub error_timeout: f64,
@@ -142,6 +146,7 @@ impl Default for NodeSettings {
             follow: false,
             joint_state_timeout: 0.25,
             goal_hold_timeout: 1.0,
+            goal_filter: super::goal_filter::GoalFilterSettings::default(),
             error_timeout: 1.0,
             success_hold_time: DEFAULT_SUCCESS_HOLD_TIME,
             trigger: Trigger::Timer,
@@ -171,6 +176,9 @@ pub const NODE_KEYS: &[&str] = &[
     "follow",
     "joint_state_timeout",
     "goal_hold_timeout",
+    "goal_filter",
+    "goal_filter_time",
+    "goal_outlier_distance",
     "error_timeout",
     "success_hold_time",
     "trigger",
@@ -200,6 +208,9 @@ struct RawNodeSettings {
     follow: Option<bool>,
     joint_state_timeout: Option<f64>,
     goal_hold_timeout: Option<f64>,
+    goal_filter: Option<super::goal_filter::GoalFilterKind>,
+    goal_filter_time: Option<f64>,
+    goal_outlier_distance: Option<f64>,
     error_timeout: Option<f64>,
     success_hold_time: Option<f64>,
     trigger: Option<Trigger>,
@@ -314,6 +325,15 @@ impl NodeSettings {
         if let Some(v) = raw.ee_marker_offset {
             self.ee_marker_offset = isometry_from_xyz_rpy(&v);
         }
+        if let Some(v) = raw.goal_filter {
+            self.goal_filter.kind = v;
+        }
+        if let Some(v) = raw.goal_filter_time {
+            self.goal_filter.time = v;
+        }
+        if let Some(v) = raw.goal_outlier_distance {
+            self.goal_filter.outlier_distance = v;
+        }
         if let Some(v) = raw.jog_enabled {
             self.jog.enabled = v;
         }
@@ -352,6 +372,7 @@ impl NodeSettings {
             ("error_timeout", self.error_timeout),
             ("success_hold_time", self.success_hold_time),
             ("ee_marker_filter_time", self.ee_marker_filter_time),
+            ("goal_filter_time", self.goal_filter.time),
             ("obstacle_tf_timeout", self.obstacle_tf_timeout),
             ("jog_timeout", self.jog.timeout),
         ] {
@@ -371,6 +392,13 @@ impl NodeSettings {
                     ),
                 );
             }
+        }
+        let gate = self.goal_filter.outlier_distance;
+        if !(gate.is_finite() && gate >= 0.0) {
+            return invalid(
+                "goal_outlier_distance",
+                format!("{gate} m must be a finite distance ≥ 0 (0: no outlier rejection)"),
+            );
         }
         for (key, value) in [
             ("goal_frame", &self.goal_frame),

@@ -363,6 +363,7 @@ pub fn trial_spec(
         ee_source: scenario.ee_source,
         goal_hold_timeout: scenario.goal_hold_timeout,
         success_hold_time: scenario.success_hold_time,
+        goal_filter: scenario.goal_filter,
         seed: seed ^ 0x5eed,
         record_trace: index < options.traced_trials,
         obstacles: scenario.obstacles.clone(),

@@ -8,6 +8,7 @@ use super::goal_sampling::GoalBox;
 use super::trial::{EeSource, Faults};
 use crate::control::Mode;
 use crate::model::{CollisionShape, Obstacle};
+use crate::servo::goal_filter::GoalFilterKind;
 use crate::servo::settings::DEFAULT_SUCCESS_HOLD_TIME;
 use nalgebra::IsometryMatrix3;
 
@@ -59,6 +60,8 @@ pub struct Scenario {
     /// The node's `success_hold_time` (s): how long the error must stay within the
     /// tolerances before the trial counts as reached (0: the original node).
     pub success_hold_time: f64,
+    /// The node's `goal_filter`: how the goal is estimated from its detections.
+    pub goal_filter: GoalFilterKind,
     /// Scene obstacles, fixed in the world (odometry frame = the start base frame).
     #[serde(skip)]
     pub obstacles: Vec<Obstacle>,
@@ -159,6 +162,7 @@ fn scenario(
         ee_source: EeSource::Fk,
         goal_hold_timeout: HOLD,
         success_hold_time: DEFAULT_SUCCESS_HOLD_TIME,
+        goal_filter: GoalFilterKind::Latest,
         obstacles: Vec::new(),
     }
 }
@@ -214,8 +218,9 @@ const TABLE_BASE_ON: GoalBox = GoalBox {
 };
 
 /// A real-robot-like scenario. The original node's behaviour (`hold` =
-/// [`ORIGINAL_HOLD`]) also said `e_success` on the first tick within the tolerances;
-/// our fixes keep the node's default success hold.
+/// [`ORIGINAL_HOLD`]) also said `e_success` on the first tick within the tolerances
+/// and used the latest detection; our fixes keep the node's default success hold and
+/// average the detections of the (still) object.
 fn real(mut s: Scenario, hold: f64, ee_source: EeSource) -> Scenario {
     s.position_tolerance = 0.05;
     s.orientation_tolerance = 0.1;
@@ -224,6 +229,8 @@ fn real(mut s: Scenario, hold: f64, ee_source: EeSource) -> Scenario {
     s.ee_source = ee_source;
     if hold == ORIGINAL_HOLD {
         s.success_hold_time = 0.0;
+    } else {
+        s.goal_filter = GoalFilterKind::Average;
     }
     s
 }

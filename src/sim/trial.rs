@@ -18,6 +18,7 @@ use super::robot_state::{BasePose, SimRobot};
 use crate::control::{ControlParams, Controller};
 use crate::kinematics::{ChainWorkspace, CollisionWorkspace, compute_joint_frames};
 use crate::model::{Chain, CollisionModel, Obstacle};
+use crate::servo::goal_filter::{GoalFilterKind, GoalFilterSettings};
 use crate::servo::obstacles::ObstacleUpdate;
 use crate::servo::settings::EeSourceSetting;
 use crate::servo::supervisor::{CommandKind, Phase, RunFailure};
@@ -103,6 +104,9 @@ pub struct TrialSpec {
     /// The node's `success_hold_time` (s): the error must stay within the tolerances
     /// this long (0: the first tick within them counts).
     pub success_hold_time: f64,
+    /// The node's `goal_filter` (its time constant and outlier gate: the node's
+    /// defaults).
+    pub goal_filter: GoalFilterKind,
     /// Seed of this trial's noise.
     pub seed: u64,
     /// Keep a per-tick trace (for plots).
@@ -525,6 +529,10 @@ fn node_settings(spec: &TrialSpec) -> NodeSettings {
         ee_marker_frame: EE_MARKER_FRAME.to_owned(),
         goal_hold_timeout: spec.goal_hold_timeout,
         success_hold_time: spec.success_hold_time,
+        goal_filter: GoalFilterSettings {
+            kind: spec.goal_filter,
+            ..GoalFilterSettings::default()
+        },
         ..NodeSettings::default()
     }
 }

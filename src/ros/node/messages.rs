@@ -22,6 +22,7 @@
 //! | `goal_stamp` | tf stamp of the goal used (marker path's latest common time) |
 //! | `goal_source` | tf / topic / held |
 //! | `goal` | goal in the base frame: x,y,z,qx,qy,qz,qw |
+//! | `goal_spread` | the goal filter's spread per axis of its anchor frame (m): x,y,z; zeros with `goal_filter: latest` |
 //! | `end_effector` | end effector used, same layout |
 //! | `ee_marker_stamp` | end-effector marker detection in use |
 //! | `solver_status` | the controller's `TickStatus` (`solved`, …) |
@@ -185,6 +186,10 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
                 .goal
                 .map(|g| pose_text(&g.base_t_goal))
                 .unwrap_or_default(),
+        ),
+        kv(
+            "goal_spread",
+            report.goal.map(|g| list(&g.spread)).unwrap_or_default(),
         ),
         kv(
             "end_effector",
