@@ -16,6 +16,13 @@
   <!-- end effector from forward kinematics (fk) or from a marker fixed to it (marker) -->
   <arg name="ee_source" default="fk"/>
   <arg name="ee_marker_frame" default="ee_marker"/>
+  <!-- the marker correction's low-pass time constant (s; 0: the latest detection) -->
+  <arg name="ee_marker_filter_time" default="0.5"/>
+  <!-- the goal from its detections: latest | average (a still object) |
+       constant_velocity (a moving one, with follow) -->
+  <arg name="goal_filter" default="latest"/>
+  <!-- e_success once the error has stayed within the tolerances this long (s) -->
+  <arg name="success_hold_time" default="0.3"/>
   <!-- scene obstacles for the node's lifetime (a YAML file with `static_obstacles`, e.g.
        config/scenes/table.yaml); more arrive on /whole_body_servo/obstacles
        (visualization_msgs/MarkerArray: CUBE, SPHERE, CYLINDER in any tf frame) -->
@@ -47,5 +54,8 @@
     <param name="orientation_tolerance" value="$(arg orientation_tolerance)"/>
     <param name="ee_source" value="$(arg ee_source)"/>
     <param name="ee_marker_frame" value="$(arg ee_marker_frame)"/>
+    <param name="ee_marker_filter_time" value="$(arg ee_marker_filter_time)"/>
+    <param name="goal_filter" value="$(arg goal_filter)"/>
+    <param name="success_hold_time" value="$(arg success_hold_time)"/>
   </node>
 </launch>

@@ -22,6 +22,9 @@
   <arg name="ee_source" default="fk"/>
   <arg name="ee_marker" default="true"/>
   <arg name="ee_marker_frame" default="ee_marker"/>
+  <arg name="ee_marker_filter_time" default="0.5"/>
+  <arg name="goal_filter" default="latest"/>
+  <arg name="success_hold_time" default="0.3"/>
   <!-- the head camera and its perception faults; the defaults are ideal perception -->
   <arg name="camera_frame" default="head_camera_optical_frame"/>
   <arg name="camera_fov" default="[]"/>             <!-- [h, v] full angles (rad), e.g. [1.012, 0.785] -->
@@ -52,6 +55,9 @@
     <arg name="orientation_tolerance" value="$(arg orientation_tolerance)"/>
     <arg name="ee_source" value="$(arg ee_source)"/>
     <arg name="ee_marker_frame" value="$(arg ee_marker_frame)"/>
+    <arg name="ee_marker_filter_time" value="$(arg ee_marker_filter_time)"/>
+    <arg name="goal_filter" value="$(arg goal_filter)"/>
+    <arg name="success_hold_time" value="$(arg success_hold_time)"/>
   </include>
 
   <node pkg="whole_body_servo" type="whole_body_servo_sim" name="sim" output="screen">

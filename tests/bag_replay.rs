@@ -160,6 +160,59 @@ fn aligned_replay_reports_figures_against_the_recorded_commands() {
     }
 }
 
+#[test]
+fn a_bag_recorded_with_the_filters_on_replays_exactly() {
+    // filtered.bag (record.sh): a front grasp through a late, noisy 15 Hz detector with
+    // calibration error, the goal averaged (`goal_filter: average`) and the end effector
+    // from its low-passed marker correction (`ee_source: marker`).
+    let exact = ReplayOptions {
+        timing: Timing::Exact,
+        compare_topic: Some("/cmd_vel".into()),
+        ..ReplayOptions::default()
+    };
+    let r = replay(bag("filtered"), &exact).unwrap();
+    assert_eq!(
+        r.parameters_source,
+        "the bag's /whole_body_servo/parameters"
+    );
+    assert_eq!(r.max_recorded_diff, Some(0.0));
+    assert_eq!(r.mismatched_ticks, 0);
+    let s = Summary::of(&r);
+    assert!(s.goal_reached, "{s:?}");
+    assert_eq!(s.events.iter().filter(|(e, _)| e == "e_success").count(), 1);
+    let c = s.comparison.unwrap();
+    assert!(c.matched > 10 && c.max_abs_diff <= 1e-9, "{c:?}");
+    // Offline from the recorded tf and joint states, the filters run again: with the
+    // bag's parameters the open-loop replay reaches the goal; with the latest detection
+    // instead of the average it sees other goals.
+    let aligned = |set: Vec<(String, String)>| {
+        let o = ReplayOptions {
+            timing: Timing::Aligned,
+            set,
+            ..ReplayOptions::default()
+        };
+        replay(bag("filtered"), &o).unwrap()
+    };
+    let averaged = aligned(Vec::new());
+    assert!(Summary::of(&averaged).goal_reached);
+    let latest = aligned(vec![("goal_filter".into(), "latest".into())]);
+    let moved = averaged
+        .ticks
+        .iter()
+        .zip(&latest.ticks)
+        .filter_map(|(a, b)| Some((a.pose_error?, b.pose_error?)))
+        .map(|(a, b)| {
+            a.iter()
+                .zip(&b)
+                .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()))
+        })
+        .fold(0.0_f64, f64::max);
+    assert!(
+        moved > 1e-3,
+        "the goal filter changed nothing offline ({moved})"
+    );
+}
+
 /// `whole_body_servo replay` with the arguments `args` adds, which must succeed: its
 /// standard output.
 fn cli_replay(args: impl FnOnce(&mut Command) -> &mut Command) -> String {
