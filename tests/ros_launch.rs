@@ -507,12 +507,23 @@ fn the_end_effector_marker_bypasses_a_calibration_error_fk_cannot() {
     // believes the goal is; the true end effector is centimetres off.
     let (fk_truth, fk_report) = front_goal_with_calibration_error("fk");
     assert!(diag(&fk_report, "ee_marker_stamp").is_empty());
+    assert!(diag(&fk_report, "ee_marker_spread").is_empty());
     assert!(fk_truth.0 > 0.015, "true error with fk {fk_truth:?}");
     // The end-effector marker seen by the same camera: the true error is the measured
     // one (within the 1 cm tolerance) up to the joint motion between the marker's
     // image and the tick (a millimetre allowed).
     let (marker_truth, marker_report) = front_goal_with_calibration_error("marker");
     assert!(!diag(&marker_report, "ee_marker_stamp").is_empty());
+    // The filtered correction's spread: distance (m) and angle (rad) of the detections
+    // from it, small but present (the correction changes with the posture).
+    let spread = numbers(diag(&marker_report, "ee_marker_spread"));
+    assert!(
+        spread.len() == 2
+            && spread
+                .iter()
+                .all(|v| v.is_finite() && (0.0..0.05).contains(v)),
+        "{spread:?}"
+    );
     assert!(
         marker_truth.0 <= POSITION_TOLERANCE + 0.001 && marker_truth.1 <= ORIENTATION_TOLERANCE,
         "true error with the marker {marker_truth:?}"

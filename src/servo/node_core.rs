@@ -46,6 +46,9 @@ pub struct TickReport {
     pub end_effector: Option<Isometry3<f64>>,
     /// Stamp of the end-effector marker detection in use (`ee_source: marker`).
     pub ee_marker_stamp: Option<Stamp>,
+    /// The filtered marker correction's spread: RMS distance (m) and angle (rad) of the
+    /// detections from it (zeros without a filter); `None` without a correction.
+    pub ee_marker_spread: Option<[f64; 2]>,
     /// The controller's output, when it ran this tick.
     pub controller: Option<TickOutput>,
     /// How the tick's inputs were judged (diagnostics `input_status`).
@@ -397,6 +400,7 @@ impl NodeCore {
                 goal: None,
                 end_effector: None,
                 ee_marker_stamp: None,
+                ee_marker_spread: None,
                 controller: None,
                 input_status: InputStatus::NotUsed,
                 input_reason: String::new(),
@@ -607,6 +611,7 @@ impl NodeCore {
         r.end_effector = None;
         r.controller = None;
         r.ee_marker_stamp = None;
+        r.ee_marker_spread = None;
         r.input_status = InputStatus::NotUsed;
         r.input_reason.clear();
         r.end_effector_from_marker = false;
@@ -1060,6 +1065,10 @@ impl NodeCore {
                     .map(to_isometry)
             });
             self.report.ee_marker_stamp = self.ee_marker.last_detection();
+            self.report.ee_marker_spread = self
+                .ee_marker
+                .last_detection()
+                .map(|_| self.ee_marker.spread());
             self.ee_marker.end_effector(&fk_now)
         } else {
             None

@@ -25,6 +25,7 @@
 //! | `goal_spread` | the goal filter's spread per axis of its anchor frame (m): x,y,z; zeros with `goal_filter: latest` |
 //! | `end_effector` | end effector used, same layout |
 //! | `ee_marker_stamp` | end-effector marker detection in use |
+//! | `ee_marker_spread` | the filtered marker correction's spread: RMS distance (m), angle (rad) |
 //! | `solver_status` | the controller's `TickStatus` (`solved`, …) |
 //! | `position_error` / `orientation_error` | m / rad |
 //! | `pose_error` | 6 values `[m; rad]`, base frame |
@@ -200,6 +201,13 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
                 .unwrap_or_default(),
         ),
         kv("ee_marker_stamp", stamp_text(report.ee_marker_stamp)),
+        kv(
+            "ee_marker_spread",
+            report
+                .ee_marker_spread
+                .map(|s| list(&s))
+                .unwrap_or_default(),
+        ),
         kv("joint_velocities", list(&report.joint_velocities)),
         kv("base_velocity", list(&report.base_velocity)),
         kv("input_status", report.input_status.as_str().into()),
