@@ -152,6 +152,15 @@ impl RecordedTick {
             .into_iter()
             .map(|[text, at]| parse_stamp(&at).map(|s| (text, s)))
             .collect::<Result<_, _>>()?;
+        // Absent in bags recorded before the goal filter: no spread.
+        let goal_spread = match get("goal_spread").map(|t| numbers("goal_spread", t)) {
+            Err(_) => [0.0; 3],
+            Ok(v) => match v?.as_slice() {
+                [] => [0.0; 3],
+                &[x, y, z] => [x, y, z],
+                other => return Err(format!("goal_spread: {} values, expected 3", other.len())),
+            },
+        };
         let goal = match pose("goal", get("goal")?)? {
             None => None,
             Some(base_t_goal) => Some(ResolvedGoal {
@@ -163,16 +172,7 @@ impl RecordedTick {
                     "held" => GoalSource::Held,
                     other => return Err(format!("goal_source: unknown '{other}'")),
                 },
-                // Absent in bags recorded before the goal filter: no spread.
-                spread: match get("goal_spread").map(|t| numbers("goal_spread", t)) {
-                    Ok(Ok(v)) if v.len() == 3 => [v[0], v[1], v[2]],
-                    Ok(Ok(v)) if v.is_empty() => [0.0; 3],
-                    Ok(Ok(v)) => {
-                        return Err(format!("goal_spread: {} values, expected 3", v.len()));
-                    }
-                    Ok(Err(e)) => return Err(e),
-                    Err(_) => [0.0; 3],
-                },
+                spread: goal_spread,
             }),
         };
         let end_effector = pose("end_effector", get("end_effector")?)?;

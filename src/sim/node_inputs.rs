@@ -99,33 +99,37 @@ impl NodeInputs {
         }
     }
 
-    fn insert(&mut self, parent: &str, child: &str, t: f64, pose: &Isometry3<f64>) {
-        if self
-            .tf
-            .insert_dynamic(parent, child, stamp_at(t), pose)
-            .is_err()
-        {
-            self.refused += 1;
+    /// Inserts into tf, counting a refusal. A function of the fields, not of `self`, so
+    /// that the base frame's name can be passed without copying it every tick.
+    fn insert(
+        tf: &mut TfBuffer,
+        refused: &mut usize,
+        (parent, child): (&str, &str),
+        t: f64,
+        pose: &Isometry3<f64>,
+    ) {
+        if tf.insert_dynamic(parent, child, stamp_at(t), pose).is_err() {
+            *refused += 1;
         }
     }
 
     /// Odometry at `t`: `odom_T_base`.
     pub fn publish_odometry(&mut self, t: f64, odom_t_base: &Isometry3<f64>) {
-        let base = self.base_frame.clone();
-        self.insert(FIXED_FRAME, &base, t, odom_t_base);
+        let frames = (FIXED_FRAME, self.base_frame.as_str());
+        Self::insert(&mut self.tf, &mut self.refused, frames, t, odom_t_base);
     }
 
     /// The head camera at `t` (robot_state_publisher on the head joints):
     /// `base_T_camera` as the robot believes it.
     pub fn publish_camera(&mut self, t: f64, base_t_camera: &Isometry3<f64>) {
-        let base = self.base_frame.clone();
-        self.insert(&base, CAMERA_FRAME, t, base_t_camera);
+        let frames = (self.base_frame.as_str(), CAMERA_FRAME);
+        Self::insert(&mut self.tf, &mut self.refused, frames, t, base_t_camera);
     }
 
     /// The exact goal at `t` (no perception): `base_T_goal`.
     pub fn publish_exact_goal(&mut self, t: f64, base_t_goal: &Isometry3<f64>) {
-        let base = self.base_frame.clone();
-        self.insert(&base, GOAL_FRAME, t, base_t_goal);
+        let frames = (self.base_frame.as_str(), GOAL_FRAME);
+        Self::insert(&mut self.tf, &mut self.refused, frames, t, base_t_goal);
     }
 
     /// A detection of `marker_frame` in an image taken at `stamp` (s):
@@ -136,7 +140,13 @@ impl NodeInputs {
         stamp: f64,
         camera_t_marker: &Isometry3<f64>,
     ) {
-        self.insert(CAMERA_FRAME, marker_frame, stamp, camera_t_marker);
+        Self::insert(
+            &mut self.tf,
+            &mut self.refused,
+            (CAMERA_FRAME, marker_frame),
+            stamp,
+            camera_t_marker,
+        );
     }
 }
 
