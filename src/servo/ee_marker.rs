@@ -17,13 +17,15 @@
 //! first-order low-pass on the detections, so one noisy detection moves the arm by
 //! only `α` of its error (at 15 Hz and τ = 0.5 s: 12 %). The first detection is taken
 //! as it is. The RMS of the measurements' distance from the estimate (m and rad, same
-//! low-pass) is its spread, for diagnostics.
+//! low-pass) is its spread, for diagnostics. The filter is the goal's
+//! ([`super::goal_filter`], `average` without an outlier gate).
 
 use std::collections::VecDeque;
 
-use nalgebra::{Isometry3, Translation3};
+use nalgebra::Isometry3;
 
 use crate::servo::Stamp;
+use crate::servo::goal_filter::{GoalFilter, GoalFilterKind, GoalFilterSettings};
 use crate::servo::tf::TfBuffer;
 
 /// How many past joint samples are kept for `q(s)` (at 100 Hz: 2 s).
@@ -36,11 +38,9 @@ pub struct EeMarkerCorrection {
     marker_frame: String,
     marker_t_ee: Isometry3<f64>,
     history: VecDeque<(Stamp, Vec<f64>)>,
-    /// Low-pass time constant of the correction (s); 0: the latest measurement.
-    filter_time: f64,
-    correction: Option<Isometry3<f64>>,
-    /// Low-passed squared distances of the measurements from the estimate (m², rad²).
-    spread_sq: [f64; 2],
+    /// The correction `C` over the detections: the goal filter's low-pass (`average`,
+    /// no outlier gate); with time constant 0 the latest measurement.
+    correction: GoalFilter,
     last_detection: Option<Stamp>,
 }
 
@@ -54,9 +54,7 @@ impl EeMarkerCorrection {
             marker_frame: marker_frame.to_owned(),
             marker_t_ee,
             history: VecDeque::with_capacity(HISTORY),
-            filter_time: 0.0,
-            correction: None,
-            spread_sq: [0.0; 2],
+            correction: Self::filter(0.0),
             last_detection: None,
         }
     }
@@ -65,16 +63,23 @@ impl EeMarkerCorrection {
     /// see the module docs.
     #[must_use]
     pub fn with_filter_time(mut self, secs: f64) -> Self {
-        self.filter_time = secs.max(0.0);
+        self.correction = Self::filter(secs.max(0.0));
         self
+    }
+
+    fn filter(time: f64) -> GoalFilter {
+        GoalFilter::new(GoalFilterSettings {
+            kind: GoalFilterKind::Average,
+            time,
+            outlier_distance: 0.0,
+        })
     }
 
     /// Forgets the joint history, the correction and the last detection (time went
     /// backwards: their stamps no longer order with the new ones).
     pub fn reset(&mut self) {
         self.history.clear();
-        self.correction = None;
-        self.spread_sq = [0.0; 2];
+        self.correction.reset();
         self.last_detection = None;
     }
 
@@ -142,48 +147,21 @@ impl EeMarkerCorrection {
             return false;
         };
         let measured = found.target_t_source * self.marker_t_ee * fk_then.inverse();
-        let previous = self.last_detection;
         self.last_detection = Some(stamp);
-        let (Some(estimate), Some(previous), true) =
-            (self.correction, previous, self.filter_time > 0.0)
-        else {
-            self.correction = Some(measured);
-            self.spread_sq = [0.0; 2];
-            return true;
-        };
-        let dt = stamp
-            .checked_since(previous)
-            .unwrap_or_default()
-            .as_secs_f64();
-        let alpha = 1.0 - (-dt / self.filter_time).exp();
-        let offset = measured.translation.vector - estimate.translation.vector;
-        let angle = estimate.rotation.angle_to(&measured.rotation);
-        for (s, d) in self.spread_sq.iter_mut().zip([offset.norm(), angle]) {
-            *s += alpha * (d * d - *s);
-        }
-        let rotation = estimate
-            .rotation
-            .try_slerp(&measured.rotation, alpha, 1e-9)
-            // Half a turn apart (no unique path): keep the estimate's rotation.
-            .unwrap_or(estimate.rotation);
-        self.correction = Some(Isometry3::from_parts(
-            Translation3::from(estimate.translation.vector + alpha * offset),
-            rotation,
-        ));
-        true
+        self.correction.update(&measured, stamp)
     }
 
     /// The spread of the measurements about the filtered correction: RMS distance (m)
     /// and angle (rad), low-passed like the estimate; zeros without a filter.
     #[must_use]
     pub fn spread(&self) -> [f64; 2] {
-        self.spread_sq.map(f64::sqrt)
+        self.correction.distance_and_angle_spread()
     }
 
     /// `C · fk_now`, once a detection has been seen.
     #[must_use]
     pub fn end_effector(&self, fk_now: &Isometry3<f64>) -> Option<Isometry3<f64>> {
-        self.correction.map(|c| c * fk_now)
+        self.correction.estimate().map(|c| c * fk_now)
     }
 
     /// The stamp of the detection the correction comes from.

@@ -17,6 +17,9 @@
 //! spread (per-axis RMS of the residuals, low-passed like the estimate; m) is its
 //! uncertainty, in diagnostics.
 //!
+//! The end-effector marker's correction ([`super::ee_marker`]) is the same low-pass:
+//! an `average` filter without an outlier gate.
+//!
 //! Poses in metres and radians; times are tf stamps.
 
 use nalgebra::{Isometry3, Translation3, Vector3};
@@ -84,6 +87,8 @@ struct State {
     stamp: Stamp,
     /// Low-passed squared residuals per axis (m²).
     residual_sq: Vector3<f64>,
+    /// Low-passed squared angle between the detections and the estimate (rad²).
+    angle_sq: f64,
 }
 
 /// The goal estimator; one per goal tracker.
@@ -134,6 +139,7 @@ impl GoalFilter {
             velocity: Vector3::zeros(),
             stamp,
             residual_sq: Vector3::zeros(),
+            angle_sq: 0.0,
         };
         let Some(state) = self.state.as_mut() else {
             self.state = Some(restart);
@@ -162,6 +168,8 @@ impl GoalFilter {
         }
         self.rejected_in_a_row = 0;
         let alpha = 1.0 - (-dt / self.settings.time).exp();
+        let angle = state.pose.rotation.angle_to(&measured.rotation);
+        state.angle_sq += alpha * (angle * angle - state.angle_sq);
         if self.settings.kind == GoalFilterKind::ConstantVelocity {
             let beta = alpha * alpha / (2.0 - alpha);
             state.velocity += residual * (beta / dt);
@@ -177,6 +185,12 @@ impl GoalFilter {
         state.stamp = stamp;
         state.residual_sq += (residual.component_mul(&residual) - state.residual_sq) * alpha;
         true
+    }
+
+    /// The estimate at the stamp of the last detection it took; `None` before the first.
+    #[must_use]
+    pub fn estimate(&self) -> Option<Isometry3<f64>> {
+        self.state.map(|s| s.pose)
     }
 
     /// The estimate at `now`: with `constant_velocity` predicted from its stamp at its
@@ -205,6 +219,15 @@ impl GoalFilter {
                 s.residual_sq.y.sqrt(),
                 s.residual_sq.z.sqrt(),
             ]
+        })
+    }
+
+    /// The spread as a distance and an angle: RMS distance (m) and RMS angle (rad) of
+    /// the detections from the estimate, low-passed like it; zeros for `latest`.
+    #[must_use]
+    pub fn distance_and_angle_spread(&self) -> [f64; 2] {
+        self.state.map_or([0.0; 2], |s| {
+            [s.residual_sq.sum().sqrt(), s.angle_sq.sqrt()]
         })
     }
 
