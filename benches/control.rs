@@ -4,14 +4,26 @@
 //! disabled pairs) and a table whose top is 10 cm below the gripper. `tick_dense/*` are
 //! the same ticks with `solver: dense` (`src/control/dense_solver/`).
 //!
+//! These ticks repeat one frozen state: the program is the same every tick, so the dense
+//! solver's warm start is at its best, and the posture planner searches (the error never
+//! falls). `tick_loop/*` and `tick_loop_dense/*` time the ticks of a closed loop instead
+//! (MBot on the ideal kinematic robot, arm + base, a new seeded goal in front of it every
+//! 10 s, as `examples/tick_latency.rs`): each tick's program differs from the last, as in
+//! the node. Only the tick is timed, not the simulator's step.
+//!
 //! `cargo bench --bench control`
+
+use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::IsometryMatrix3;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use whole_body_servo::control::{ControlParams, Controller, Mode, SolverKind};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
 use whole_body_servo::model::{CollisionModel, CollisionShape, Obstacle, RobotConfig};
+use whole_body_servo::sim::robot_state::SimRobot;
 
 fn setup(
     mode: Mode,
@@ -61,6 +73,58 @@ fn setup_collision(solver: SolverKind) -> (Controller, Vec<f64>, Isometry3<f64>)
     (ctl, q, goal)
 }
 
+/// A closed loop of `ctl` on the ideal kinematic robot from pregrasp, toward a new goal
+/// in front of the robot (base frame) every 10 s.
+struct ClosedLoop {
+    ctl: Controller,
+    robot: SimRobot,
+    q: Vec<f64>,
+    goal: Isometry3<f64>,
+    rng: ChaCha8Rng,
+    tick: usize,
+}
+
+impl ClosedLoop {
+    fn new(ctl: Controller, q0: Vec<f64>) -> Self {
+        let params = ctl.params();
+        let robot = SimRobot::new(ctl.chain().position_limits(), params.base_kind, &q0, 0.0)
+            .expect("simulated robot");
+        Self {
+            ctl,
+            robot,
+            q: q0,
+            goal: Isometry3::identity(),
+            rng: ChaCha8Rng::seed_from_u64(1),
+            tick: 0,
+        }
+    }
+
+    /// One tick of the loop; returns the controller tick's wall time.
+    fn step(&mut self) -> Duration {
+        let dt = self.ctl.params().dt();
+        if self.tick % (10.0 / dt) as usize == 0 {
+            self.goal = Isometry3::from_parts(
+                Translation3::new(
+                    self.rng.random_range(0.45..0.75),
+                    self.rng.random_range(-0.3..0.3),
+                    self.rng.random_range(0.75..1.0),
+                ),
+                UnitQuaternion::from_euler_angles(0.0, 1.4, 0.0),
+            );
+        }
+        self.tick += 1;
+        self.q.copy_from_slice(self.robot.joint_positions());
+        let start = Instant::now();
+        let out = self
+            .ctl
+            .tick(std::hint::black_box(&self.q), &self.goal, None);
+        let time = start.elapsed();
+        self.robot
+            .apply(&out.joint_velocities, out.base_velocity, dt);
+        time
+    }
+}
+
 fn bench_tick(c: &mut Criterion) {
     use SolverKind::{Clarabel, Dense};
     for (id, mode, reuse, fixed, solver) in [
@@ -102,5 +166,25 @@ fn bench_tick(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_tick);
+fn bench_closed_loop(c: &mut Criterion) {
+    use SolverKind::{Clarabel, Dense};
+    for (id, collision, solver) in [
+        ("tick_loop/arm_base", false, Clarabel),
+        ("tick_loop_dense/arm_base", false, Dense),
+        ("tick_loop/arm_base_collision", true, Clarabel),
+        ("tick_loop_dense/arm_base_collision", true, Dense),
+    ] {
+        let (ctl, q, _) = if collision {
+            setup_collision(solver)
+        } else {
+            setup(Mode::ArmBase, true, false, solver)
+        };
+        let mut closed_loop = ClosedLoop::new(ctl, q);
+        c.bench_function(id, |b| {
+            b.iter_custom(|iters| (0..iters).map(|_| closed_loop.step()).sum())
+        });
+    }
+}
+
+criterion_group!(benches, bench_tick, bench_closed_loop);
 criterion_main!(benches);

@@ -66,13 +66,15 @@ pub(crate) fn solve(l: &[f64], n: usize, x: &mut [f64]) {
         }
         x[i] = s / l[i * n + i];
     }
-    // Lᵀ x = y.
+    // Lᵀ x = y, by rows of L (contiguous): once x[i] is known, it leaves the rows above.
     for i in (0..n).rev() {
-        let mut s = x[i];
-        for j in i + 1..n {
-            s -= l[j * n + i] * x[j];
+        let xi = x[i] / l[i * n + i];
+        x[i] = xi;
+        if xi != 0.0 {
+            for (xj, lij) in x[..i].iter_mut().zip(&l[i * n..i * n + i]) {
+                *xj -= lij * xi;
+            }
         }
-        x[i] = s / l[i * n + i];
     }
 }
 

@@ -16,8 +16,10 @@
 //! system factored once per iteration by [`super::cholesky`] and solved for the
 //! predictor and the corrector (`σ = (μ_aff/μ)³`), each refined once against the
 //! unreduced system. The step keeps `s` and `z` positive (fraction to the boundary
-//! 0.99). Everything lives in a [`Workspace`] allocated with the program: no allocation
-//! per solve.
+//! 0.99). Each solve starts from the last one's solution when that one succeeded (the
+//! next tick's program differs little: 5 iterations a tick instead of 9–13 in a closed
+//! loop), and over again from a cold start if that does not converge. Everything lives
+//! in a [`Workspace`] allocated with the program: no allocation per solve.
 
 use super::cholesky;
 use super::program::DenseProgram;
@@ -51,6 +53,14 @@ const MU_FLOOR_FRACTION: f64 = 1e-2;
 const ALMOST_FACTOR: f64 = 100.0;
 /// See [`ALMOST_FACTOR`].
 const STALL_ITERATIONS: u32 = 3;
+/// Smallest slack and dual of a warm start: the last solution's active rows (slack 0)
+/// and inactive ones (dual 0) are moved this far inside, so the first step can change
+/// which rows bind (1e-2 and 1e-4 took 2–4 % more iterations over the agreement test's
+/// programs).
+const WARM_MARGIN: f64 = 1e-3;
+/// Iterations a warm start may take before the solve starts over from [`start_point`]
+/// (a cold solve of the tick program takes 8–15, rarely up to 50).
+const WARM_ITERATIONS: u32 = 25;
 
 /// How a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -102,11 +112,16 @@ pub(crate) struct Workspace {
     ddy: Vec<f64>,
     dds: Vec<f64>,
     ddz: Vec<f64>,
+    /// `zᵢ/sᵢ` and `1/sᵢ` at the point the Newton matrix was built at.
+    z_over_s: Vec<f64>,
+    inv_s: Vec<f64>,
     kkt: Vec<f64>,
     nonzero: Vec<usize>,
     diag: Vec<f64>,
     /// Objective at the last point (`+∞` outside a log term's domain).
     pub objective: f64,
+    /// Whether `y`, `z` hold the last solve's solution, to start the next one from.
+    pub warm: bool,
 }
 
 impl Workspace {
@@ -131,10 +146,13 @@ impl Workspace {
             ddy: vec![0.0; ny],
             dds: vec![0.0; m],
             ddz: vec![0.0; m],
+            z_over_s: vec![0.0; m],
+            inv_s: vec![0.0; m],
             kkt: vec![0.0; ny * ny],
             nonzero: vec![0; ny],
             diag: vec![0.0; ny],
             objective: 0.0,
+            warm: false,
         }
     }
 }
@@ -161,17 +179,36 @@ impl Progress {
     }
 }
 
-/// Solves `prog` from the origin to tolerance `tol` (see the constants for how it
-/// applies to each residual) within `max_iter` iterations. Returns the outcome and the
-/// iterations taken; the solution is in `ws`.
+/// Solves `prog` to tolerance `tol` (see the constants for how it applies to each
+/// residual) within `max_iter` iterations: from the last solution when the last solve
+/// succeeded (a warm start, [`warm_start_point`]; at most [`WARM_ITERATIONS`] of them),
+/// else — or when the warm start does not converge — from [`start_point`]. Returns the
+/// outcome and the iterations taken (both attempts); the solution is in `ws`.
 pub(crate) fn solve(
     prog: &DenseProgram,
     ws: &mut Workspace,
     tol: f64,
     max_iter: u32,
 ) -> (Outcome, u32) {
+    let mut taken = 0;
+    let mut outcome = Outcome::Failed;
+    if ws.warm {
+        warm_start_point(prog, ws);
+        (outcome, taken) = iterate(prog, ws, tol, max_iter.min(WARM_ITERATIONS));
+    }
+    if outcome == Outcome::Failed {
+        start_point(prog, ws);
+        let (cold, iterations) = iterate(prog, ws, tol, max_iter);
+        (outcome, taken) = (cold, taken + iterations);
+    }
+    ws.warm = matches!(outcome, Outcome::Solved | Outcome::AlmostSolved);
+    ws.objective = objective(prog, &ws.y);
+    (outcome, taken)
+}
+
+/// The interior-point iterations from the point in `ws`.
+fn iterate(prog: &DenseProgram, ws: &mut Workspace, tol: f64, max_iter: u32) -> (Outcome, u32) {
     let (ny, m, m_lin) = (prog.ny, prog.m, prog.m_lin);
-    start_point(prog, ws);
     let q_norm = inf_norm(&prog.q);
     let per_row = 1.0 / m_lin.max(1) as f64;
     let mut best_rd = f64::INFINITY;
@@ -313,68 +350,82 @@ fn start_point(prog: &DenseProgram, ws: &mut Workspace) {
     }
 }
 
-/// Objective, `r_d = P y + q + Gᵀz`, `r_p = G y + s − h` at the current point.
+/// Warm start from the last solution (`y`, `z` in `ws`): the same `y`, slacks its rows'
+/// room this tick and duals the last ones, both kept at least [`WARM_MARGIN`] from 0.
+fn warm_start_point(prog: &DenseProgram, ws: &mut Workspace) {
+    for i in 0..prog.m {
+        ws.s[i] = (prog.h[i] - prog.row_dot(i, &ws.y)).max(WARM_MARGIN);
+        ws.z[i] = if i < prog.m_lin {
+            ws.z[i].max(WARM_MARGIN)
+        } else {
+            prog.lambda[i - prog.m_lin] / ws.s[i]
+        };
+    }
+}
+
+/// `r_d = P y + q + Gᵀz`, `r_p = G y + s − h` at the current point (and `∇f = P y + q`).
 fn residuals(prog: &DenseProgram, ws: &mut Workspace) {
     let y = &ws.y;
-    let mut f = 0.0;
     ws.grad.copy_from_slice(&prog.q);
-    for (qj, yj) in prog.q.iter().zip(y) {
-        f += qj * yj;
-    }
     for (&(i, j), &p) in prog.p_at.iter().zip(&prog.p) {
-        if i == j {
-            ws.grad[i] += p * y[i];
-            f += 0.5 * p * y[i] * y[i];
-        } else {
-            ws.grad[i] += p * y[j];
+        ws.grad[i] += p * y[j];
+        if i != j {
             ws.grad[j] += p * y[i];
-            f += p * y[i] * y[j];
         }
     }
     ws.rd.copy_from_slice(&ws.grad);
     for i in 0..prog.m {
-        let (a, b) = (prog.row_ptr[i], prog.row_ptr[i + 1]);
+        let (cols, vals) = prog.row(i);
+        let zi = ws.z[i];
         let mut gy = 0.0;
-        for e in a..b {
-            gy += prog.g[e] * y[prog.col[e]];
-            ws.rd[prog.col[e]] += prog.g[e] * ws.z[i];
+        for (&c, g) in cols.iter().zip(vals) {
+            gy += g * y[c];
+            ws.rd[c] += g * zi;
         }
         ws.rp[i] = gy + ws.s[i] - prog.h[i];
-        if i >= prog.m_lin {
-            let arg = prog.h[i] - gy;
-            f -= prog.lambda[i - prog.m_lin]
-                * if arg > 0.0 {
-                    arg.ln()
-                } else {
-                    f64::NEG_INFINITY
-                };
-        }
     }
-    ws.objective = f;
 }
 
-/// Factors `P + Gᵀ S⁻¹Z G` (lower triangle) into `ws.kkt`.
+/// The objective `½yᵀPy + qᵀy − Σ λₖ ln(cₖ − aₖᵀy)` at the current point (`+∞` outside
+/// a log term's domain).
+fn objective(prog: &DenseProgram, y: &[f64]) -> f64 {
+    let mut f: f64 = prog.q.iter().zip(y).map(|(q, y)| q * y).sum();
+    for (&(i, j), &p) in prog.p_at.iter().zip(&prog.p) {
+        f += if i == j { 0.5 } else { 1.0 } * p * y[i] * y[j];
+    }
+    for (k, lambda) in prog.lambda.iter().enumerate() {
+        let arg = prog.h[prog.m_lin + k] - prog.row_dot(prog.m_lin + k, y);
+        f -= lambda
+            * if arg > 0.0 {
+                arg.ln()
+            } else {
+                f64::NEG_INFINITY
+            };
+    }
+    f
+}
+
+/// Factors `P + Gᵀ S⁻¹Z G` (lower triangle) into `ws.kkt`, and keeps `S⁻¹Z` and `S⁻¹`
+/// for the solves with it.
 fn newton_matrix(prog: &DenseProgram, ws: &mut Workspace) {
     let n = prog.ny;
     let k = &mut ws.kkt;
     k.fill(0.0);
-    let mut add = |i: usize, j: usize, v: f64| {
-        let (r, c) = if i >= j { (i, j) } else { (j, i) };
-        k[r * n + c] += v;
-    };
     for (&(i, j), &p) in prog.p_at.iter().zip(&prog.p) {
-        add(i, j, p);
+        k[i * n + j] += p;
     }
     for i in 0..prog.m {
-        let d = ws.z[i] / ws.s[i];
-        let (a, b) = (prog.row_ptr[i], prog.row_ptr[i + 1]);
-        for e1 in a..b {
-            let g1 = d * prog.g[e1];
-            if g1 == 0.0 {
-                continue;
-            }
-            for e2 in a..=e1 {
-                add(prog.col[e1], prog.col[e2], g1 * prog.g[e2]);
+        let inv_s = 1.0 / ws.s[i];
+        let d = ws.z[i] * inv_s;
+        ws.inv_s[i] = inv_s;
+        ws.z_over_s[i] = d;
+        let (cols, vals) = prog.row(i);
+        // Columns ascend within a row, so (c1, c2) with c2 ≤ c1 is in the lower triangle.
+        for (e1, (&c1, &g1)) in cols.iter().zip(vals).enumerate() {
+            let dg1 = d * g1;
+            let k_row = &mut k[c1 * n..c1 * n + c1 + 1];
+            for (&c2, &g2) in cols[..=e1].iter().zip(&vals[..=e1]) {
+                k_row[c2] += dg1 * g2;
             }
         }
     }
@@ -411,11 +462,12 @@ fn direction(prog: &DenseProgram, ws: &mut Workspace, refine: bool) {
             ws.e1[j] = -ws.rd[j] - ws.e1[j];
         }
         for i in 0..m {
-            let (a, b) = (prog.row_ptr[i], prog.row_ptr[i + 1]);
+            let (cols, vals) = prog.row(i);
+            let dzi = ws.dz[i];
             let mut gdy = 0.0;
-            for e in a..b {
-                gdy += prog.g[e] * ws.dy[prog.col[e]];
-                ws.e1[prog.col[e]] -= prog.g[e] * ws.dz[i];
+            for (&c, g) in cols.iter().zip(vals) {
+                gdy += g * ws.dy[c];
+                ws.e1[c] -= g * dzi;
             }
             ws.e2[i] = -ws.rp[i] - gdy - ws.ds[i];
             ws.e3[i] = -ws.rc[i] - ws.z[i] * ws.ds[i] - ws.s[i] * ws.dz[i];
@@ -436,20 +488,20 @@ fn direction(prog: &DenseProgram, ws: &mut Workspace, refine: bool) {
 /// `(P + GᵀS⁻¹ZG) ddy = e1 − Gᵀw`, `dds = e2 − G ddy`.
 fn reduced_solve(prog: &DenseProgram, ws: &mut Workspace) {
     let m = prog.m;
-    for i in 0..m {
-        ws.w[i] = (ws.e3[i] - ws.z[i] * ws.e2[i]) / ws.s[i];
-    }
     ws.ddy.copy_from_slice(&ws.e1);
     for i in 0..m {
-        for e in prog.row_ptr[i]..prog.row_ptr[i + 1] {
-            ws.ddy[prog.col[e]] -= prog.g[e] * ws.w[i];
+        let w = (ws.e3[i] - ws.z[i] * ws.e2[i]) * ws.inv_s[i];
+        ws.w[i] = w;
+        let (cols, vals) = prog.row(i);
+        for (&c, g) in cols.iter().zip(vals) {
+            ws.ddy[c] -= g * w;
         }
     }
     cholesky::solve(&ws.kkt, prog.ny, &mut ws.ddy);
     for i in 0..m {
         let gdy = prog.row_dot(i, &ws.ddy);
         ws.dds[i] = ws.e2[i] - gdy;
-        ws.ddz[i] = ws.w[i] + ws.z[i] / ws.s[i] * gdy;
+        ws.ddz[i] = ws.w[i] + ws.z_over_s[i] * gdy;
     }
 }
 

@@ -125,8 +125,11 @@ impl DenseProgram {
         }
         let mut row_ptr = vec![0];
         let (mut col, mut g_nz) = (Vec::new(), Vec::new());
-        for row in &rows {
-            for &(yc, k) in row {
+        for row in &mut rows {
+            // Columns ascending within a row: a row's outer product then fills the
+            // Newton matrix's lower triangle without a test per entry.
+            row.sort_unstable_by_key(|&(yc, _)| yc);
+            for &(yc, k) in row.iter() {
                 col.push(yc);
                 g_nz.push(k);
             }
@@ -215,10 +218,15 @@ impl DenseProgram {
         if k < self.nl1 { k } else { k + self.nv }
     }
 
+    /// Row `i` of `G` this tick: its columns (ascending) and values.
+    pub fn row(&self, i: usize) -> (&[usize], &[f64]) {
+        let (a, b) = (self.row_ptr[i], self.row_ptr[i + 1]);
+        (&self.col[a..b], &self.g[a..b])
+    }
+
     /// `(G y)_i`.
     pub fn row_dot(&self, i: usize, y: &[f64]) -> f64 {
-        (self.row_ptr[i]..self.row_ptr[i + 1])
-            .map(|e| self.g[e] * y[self.col[e]])
-            .sum()
+        let (cols, vals) = self.row(i);
+        cols.iter().zip(vals).map(|(&c, g)| g * y[c]).sum()
     }
 }
