@@ -630,8 +630,10 @@ impl Controller {
                 for (qa, (qi, vi)) in c.q_ahead.iter_mut().zip(q.iter().zip(&self.v_prev)) {
                     *qa = qi + LOOKAHEAD_TIME * vi;
                 }
+                // Only pairs within `near` there are used: measuring no farther lets
+                // the bounding-sphere test and GJK's early exit skip the rest.
                 if c.ahead_ws
-                    .compute_proximities(&c.model, &c.q_ahead, &c.obstacles, detect)
+                    .compute_proximities(&c.model, &c.q_ahead, &c.obstacles, near)
                     .is_ok()
                 {
                     for (p, row) in c.ahead_ws.damper_rows() {

@@ -58,6 +58,8 @@ const STALL_ITERATIONS: u32 = 3;
 /// which rows bind (1e-2 and 1e-4 took 2–4 % more iterations over the agreement test's
 /// programs).
 const WARM_MARGIN: f64 = 1e-3;
+/// The smallest margin of a warm start (a program whose data did not change).
+const WARM_MARGIN_MIN: f64 = 1e-8;
 /// Iterations a warm start may take before the solve starts over from [`start_point`]
 /// (a cold solve of the tick program takes 8–15, rarely up to 50).
 const WARM_ITERATIONS: u32 = 25;
@@ -350,13 +352,24 @@ fn start_point(prog: &DenseProgram, ws: &mut Workspace) {
     }
 }
 
-/// Warm start from the last solution (`y`, `z` in `ws`): the same `y`, slacks its rows'
-/// room this tick and duals the last ones, both kept at least [`WARM_MARGIN`] from 0.
+/// Warm start from the last solution (`y`, `s`, `z` in `ws`): the same `y`, slacks its
+/// rows' room this tick and duals the last ones, both kept at least a margin from 0 so
+/// that the first step can change which rows bind. The margin is how far this tick's
+/// data moved the slacks (the largest change, between [`WARM_MARGIN_MIN`] and
+/// [`WARM_MARGIN`]): an unchanged program restarts next to its solution, a changed one
+/// far enough inside to find its new active rows.
 fn warm_start_point(prog: &DenseProgram, ws: &mut Workspace) {
+    let mut moved = 0.0_f64;
     for i in 0..prog.m {
-        ws.s[i] = (prog.h[i] - prog.row_dot(i, &ws.y)).max(WARM_MARGIN);
+        let room = prog.h[i] - prog.row_dot(i, &ws.y);
+        moved = moved.max((room - ws.s[i]).abs());
+        ws.s[i] = room;
+    }
+    let margin = moved.clamp(WARM_MARGIN_MIN, WARM_MARGIN);
+    for i in 0..prog.m {
+        ws.s[i] = ws.s[i].max(margin);
         ws.z[i] = if i < prog.m_lin {
-            ws.z[i].max(WARM_MARGIN)
+            ws.z[i].max(margin)
         } else {
             prog.lambda[i - prog.m_lin] / ws.s[i]
         };
