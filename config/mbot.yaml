@@ -88,3 +88,9 @@ solver_equilibrate: true              # equilibration at set-up, reused by data 
 solver_reuse: true                    # update one solver's data each tick (false: rebuild each tick)
 solver_fixed_structure: false         # true: all joint-barrier cones always present; false: only
                                       # those of joints in a repulsion zone (rebuilt when that set changes)
+
+# --- active gaze (node layer; off: the head is left to the operator, as on the paper's robot) ---
+gaze_enabled: false                   # point the head camera at the goal (and the gripper with ee_source: marker)
+head_joints: [head_pan_joint]         # MBot's head: one pan joint (URDF: ±π/2, 1 rad/s)
+head_command_topics: []               # empty: <joint>_position_controller/command (std_msgs/Float64)
+gaze_camera_frame: head_camera_optical_frame

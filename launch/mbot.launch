@@ -23,6 +23,9 @@
   <arg name="goal_filter" default="latest"/>
   <!-- e_success once the error has stayed within the tolerances this long (s) -->
   <arg name="success_hold_time" default="0.3"/>
+  <!-- active gaze: point the head camera at the goal (and the gripper with ee_source
+       marker) by position commands on /head_pan_joint_position_controller/command -->
+  <arg name="gaze" default="false"/>
   <!-- scene obstacles for the node's lifetime (a YAML file with `static_obstacles`, e.g.
        config/scenes/table.yaml); more arrive on /whole_body_servo/obstacles
        (visualization_msgs/MarkerArray: CUBE, SPHERE, CYLINDER in any tf frame) -->
@@ -57,5 +60,6 @@
     <param name="ee_marker_filter_time" value="$(arg ee_marker_filter_time)"/>
     <param name="goal_filter" value="$(arg goal_filter)"/>
     <param name="success_hold_time" value="$(arg success_hold_time)"/>
+    <param name="gaze_enabled" value="$(arg gaze)"/>
   </node>
 </launch>

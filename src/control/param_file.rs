@@ -52,6 +52,10 @@ pub const OTHER_LAYER_KEYS: &[&str] = &[
     "jog_timeout",
     "jog_max_linear_speed",
     "jog_max_angular_speed",
+    "gaze_enabled",
+    "head_joints",
+    "head_command_topics",
+    "gaze_camera_frame",
 ];
 
 /// The controller keys, as in [`ControlParams`]'s fields.

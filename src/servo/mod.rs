@@ -10,6 +10,7 @@
 //! * [`goal`]: the goal frame, its offset and the hold through occlusion;
 //!   [`goal_filter`]: the goal estimated from its detections (average, constant velocity);
 //! * [`ee_marker`]: the end-effector marker correction of FK;
+//! * [`gaze`]: active gaze, the head camera pointed at the goal (and the gripper);
 //! * [`jog`]: MoveIt Servo's teleoperation input, whole-body;
 //! * [`obstacles`]: scene obstacles (static and from markers) in the base frame;
 //! * [`settings`]: the node's parameters ([`NodeSettings`]);
@@ -17,6 +18,7 @@
 //!   merged per joint from several publishers; [`Stamp`]: ROS time as nanoseconds.
 
 pub mod ee_marker;
+pub mod gaze;
 pub mod goal;
 pub mod goal_filter;
 pub mod jog;

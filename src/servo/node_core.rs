@@ -92,6 +92,10 @@ pub struct TickReport {
     /// followed (`jog_limited_by`: `acceleration`, `joint_limit <joint>`,
     /// `collision <a>|<b>`, `other`).
     pub jog_limited_by: String,
+    /// The head joints' position commands this tick (`~head_joints` order, rad or m),
+    /// published on `~head_command_topics`; empty when the gaze is off, the run is not
+    /// running or no head position is known yet (see [`super::gaze`]).
+    pub head_command: Vec<f64>,
 }
 
 /// Counts of rejected input messages, with the last reason (each names what was wrong).
@@ -231,6 +235,8 @@ pub struct NodeCore {
     placement_error: Option<String>,
     /// The latest `~delta_twist_cmds` command.
     jog: JogInput,
+    /// The head controller (`~gaze_enabled`).
+    gaze: Option<super::gaze::Gaze>,
     report: TickReport,
 }
 
@@ -320,7 +326,22 @@ impl NodeCore {
                 })?;
             (!collision.bodies().is_empty()).then_some(collision)
         };
-        Self::build(chain, params, settings, now, collision)
+        let gaze = if settings.gaze.enabled {
+            let gaze =
+                super::gaze::Gaze::new(model, &params.base_frame, &settings.gaze).map_err(|e| {
+                    let key = match e {
+                        super::gaze::GazeError::NotOnChain { .. } => "head_joints",
+                        _ => "gaze_camera_frame",
+                    };
+                    crate::control::ControlError::invalid(key, e.to_string())
+                })?;
+            Some(gaze)
+        } else {
+            None
+        };
+        let mut core = Self::build(chain, params, settings, now, collision)?;
+        core.gaze = gaze;
+        Ok(core)
     }
 
     fn build(
@@ -387,6 +408,7 @@ impl NodeCore {
             placed_generation: 0,
             placement_error: None,
             jog: JogInput::default(),
+            gaze: None,
             report: TickReport {
                 now,
                 phase: Phase::Idle,
@@ -417,6 +439,7 @@ impl NodeCore {
                 jog_scaled: false,
                 jog_rejected: 0,
                 jog_limited_by: String::new(),
+                head_command: Vec::new(),
             },
             settings,
         };
@@ -620,6 +643,7 @@ impl NodeCore {
         r.jog_twist = None;
         r.jog_scaled = false;
         r.jog_limited_by.clear();
+        r.head_command.clear();
         r.joint_velocities.iter_mut().for_each(|v| *v = 0.0);
         r.base_velocity = [0.0; 3];
         self.q_fresh = false;
@@ -660,7 +684,46 @@ impl NodeCore {
             }
             None => self.decide(now, tf, joint_result.map_err(|e| e.to_string())),
         };
+        self.aim_head(joints);
         self.finish_tick(decision)
+    }
+
+    /// The head controller, if any (`~gaze_enabled`).
+    #[must_use]
+    pub fn gaze(&self) -> Option<&super::gaze::Gaze> {
+        self.gaze.as_ref()
+    }
+
+    /// Installs the head controller (what [`Self::with_robot_model`] does with
+    /// `~gaze_enabled`; the simulator passes its own head chain). `None` removes it.
+    pub fn set_gaze(&mut self, gaze: Option<super::gaze::Gaze>) {
+        self.gaze = gaze;
+    }
+
+    /// The gaze's head command for this tick (see [`super::gaze`]): while a run is
+    /// running, at the goal in use (held through occlusion), or at the midpoint of the
+    /// goal and the end effector when its marker corrects FK.
+    fn aim_head(&mut self, joints: &JointStateCache) {
+        let Some(gaze) = self.gaze.as_mut() else {
+            return;
+        };
+        if self.supervisor.phase() != Phase::Running {
+            gaze.reset();
+            return;
+        }
+        let r = &mut self.report;
+        let goal = r.goal.as_ref().map(|g| g.base_t_goal.translation.vector);
+        let target = match (goal, &r.end_effector) {
+            (Some(goal), Some(ee)) if self.settings.ee_source == EeSourceSetting::Marker => {
+                Some(0.5 * (goal + ee.translation.vector))
+            }
+            (goal, _) => goal,
+        };
+        let measured = |name: &str| joints.get(name).map(|s| s.position);
+        let dt = self.controller.params().dt();
+        if let Some(command) = gaze.update(target.as_ref(), measured, dt) {
+            r.head_command.extend_from_slice(command);
+        }
     }
 
     /// One tick at `now` on inputs recorded by a live node (its `~diagnostics`),

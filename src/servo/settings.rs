@@ -127,6 +127,9 @@ pub struct NodeSettings {
     /// `~jog_enabled`, `~jog_timeout` (s), `~jog_max_linear_speed` (m/s),
     /// `~jog_max_angular_speed` (rad/s): the `~delta_twist_cmds` input.
     pub jog: super::jog::JogSettings,
+    /// `~gaze_enabled`, `~head_joints`, `~head_command_topics`, `~gaze_camera_frame`:
+    /// the head controller (see [`super::gaze`]); off by default.
+    pub gaze: super::gaze::GazeSettings,
 }
 
 impl Default for NodeSettings {
@@ -155,6 +158,7 @@ impl Default for NodeSettings {
             static_obstacles: Vec::new(),
             obstacle_tf_timeout: 0.5,
             jog: super::jog::JogSettings::default(),
+            gaze: super::gaze::GazeSettings::default(),
         }
     }
 }
@@ -189,6 +193,10 @@ pub const NODE_KEYS: &[&str] = &[
     "jog_timeout",
     "jog_max_linear_speed",
     "jog_max_angular_speed",
+    "gaze_enabled",
+    "head_joints",
+    "head_command_topics",
+    "gaze_camera_frame",
 ];
 
 #[derive(Debug, Default, Deserialize)]
@@ -222,6 +230,10 @@ struct RawNodeSettings {
     jog_timeout: Option<f64>,
     jog_max_linear_speed: Option<f64>,
     jog_max_angular_speed: Option<f64>,
+    gaze_enabled: Option<bool>,
+    head_joints: Option<Vec<String>>,
+    head_command_topics: Option<Vec<String>>,
+    gaze_camera_frame: Option<String>,
 }
 
 /// A bad node parameter, or a bad controller parameter found while splitting.
@@ -346,6 +358,18 @@ impl NodeSettings {
         if let Some(v) = raw.jog_max_angular_speed {
             self.jog.max_angular_speed = v;
         }
+        if let Some(v) = raw.gaze_enabled {
+            self.gaze.enabled = v;
+        }
+        if let Some(v) = raw.head_joints {
+            self.gaze.head_joints = v;
+        }
+        if let Some(v) = raw.head_command_topics {
+            self.gaze.head_command_topics = v;
+        }
+        if let Some(v) = raw.gaze_camera_frame {
+            self.gaze.camera_frame = v;
+        }
         if let Some(v) = raw.urdf_file {
             self.urdf_file = (!v.is_empty()).then_some(v);
         }
@@ -392,6 +416,9 @@ impl NodeSettings {
                     ),
                 );
             }
+        }
+        if let Err((key, reason)) = self.gaze.validate() {
+            return invalid(key, reason);
         }
         let gate = self.goal_filter.outlier_distance;
         if !(gate.is_finite() && gate >= 0.0) {

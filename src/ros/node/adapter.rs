@@ -120,6 +120,8 @@ struct Commands {
     cmd_vel: Option<rosrust::Publisher<geometry_msgs::Twist>>,
     per_joint: Vec<rosrust::Publisher<std_msgs::Float64>>,
     group: Option<rosrust::Publisher<std_msgs::Float64MultiArray>>,
+    /// `~head_command_topics` (`~gaze_enabled`), `~head_joints` order.
+    head: Vec<rosrust::Publisher<std_msgs::Float64>>,
 }
 
 impl Commands {
@@ -160,6 +162,9 @@ impl Outputs {
                 self.commands
                     .send(&report.joint_velocities, report.base_velocity);
             }
+        }
+        for (p, q) in self.commands.head.iter().zip(&report.head_command) {
+            let _ = p.send(std_msgs::Float64 { data: *q });
         }
         if let Some(event) = report.event {
             self.event(event);
@@ -294,6 +299,16 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
                     .map_err(|e| ros_err(&settings.joint_group_command_topic, e))?,
             ),
             JointCommand::PerJoint => None,
+        },
+        head: if settings.gaze.enabled {
+            settings
+                .gaze
+                .command_topics()
+                .iter()
+                .map(|topic| rosrust::publish(topic, 1).map_err(|e| ros_err(topic, e)))
+                .collect::<Result<_, _>>()?
+        } else {
+            Vec::new()
         },
     };
     let out = Arc::new(Outputs {

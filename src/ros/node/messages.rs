@@ -243,6 +243,7 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
         kv("jog_scaled", report.jog_scaled.to_string()),
         kv("jog_rejected", report.jog_rejected.to_string()),
         kv("jog_limited_by", report.jog_limited_by.clone()),
+        kv("head_command", list(&report.head_command)),
     ];
     if let Some(out) = &report.controller {
         values.extend([
