@@ -12,7 +12,8 @@ use whole_body_servo::sim::experiment::{
 };
 use whole_body_servo::sim::jog::{JogResult, JogScenario, jog_scenarios, run_jog};
 use whole_body_servo::sim::plots::{write_jog_plot, write_plots};
-use whole_body_servo::sim::scenario::all_scenarios;
+use whole_body_servo::sim::real_like::RealLikeConfig;
+use whole_body_servo::sim::scenario::all_scenarios_with;
 
 use super::UsageError;
 use super::setup_args::SetupArgs;
@@ -23,7 +24,9 @@ pub(crate) struct Args {
     /// Scenario name, repeatable, or `all` (default). `--list` shows them.
     #[arg(long = "scenario", value_name = "NAME")]
     scenarios: Vec<String>,
-    /// Trials per scenario (default: each scenario's, as in the paper: 100/50/50/50, 20 real-robot-like).
+    /// Trials per scenario (default: each scenario's: the paper's 100/50/50/50 in
+    /// simulation, 100 for the three real-robot-like rows calibrated against the paper,
+    /// 20 for the other real-robot-like rows).
     #[arg(long)]
     trials: Option<usize>,
     /// Master random seed (goal draws and noise).
@@ -35,6 +38,10 @@ pub(crate) struct Args {
     /// Write the summary as JSON to this file.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// The real-robot-like model of the `real-*` rows (default: the repository's
+    /// `config/real_like.yaml`, built in).
+    #[arg(long, value_name = "FILE")]
+    real_like_config: Option<PathBuf>,
     #[command(flatten)]
     setup: SetupArgs,
     /// List the scenarios and exit.
@@ -50,6 +57,11 @@ fn usage(e: ExperimentError) -> anyhow::Error {
 }
 
 pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let real_like = match &args.real_like_config {
+        Some(path) => RealLikeConfig::from_file(path).map_err(|e| UsageError(e.to_string()))?,
+        None => RealLikeConfig::repo_default(),
+    };
+    let all_scenarios = || all_scenarios_with(&real_like);
     if args.list {
         for s in all_scenarios() {
             println!("{:28} {:4} trials  {}", s.name, s.trials, s.description);
@@ -208,7 +220,17 @@ fn print_table(outcomes: &[ScenarioOutcome]) {
         } else {
             s.failures
                 .iter()
-                .map(|(k, v)| format!("{k} {v}"))
+                .map(|(k, v)| match k.as_str() {
+                    "lost_goal" if !s.lost_goal_reasons.is_empty() => {
+                        let why: Vec<String> = s
+                            .lost_goal_reasons
+                            .iter()
+                            .map(|(r, n)| format!("{r} {n}"))
+                            .collect();
+                        format!("{k} {v} ({})", why.join(", "))
+                    }
+                    _ => format!("{k} {v}"),
+                })
                 .collect::<Vec<_>>()
                 .join(", ")
         };

@@ -11,12 +11,14 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::camera::{Camera, in_field_of_view, line_of_sight_blocked};
+use super::detector::{Detector, Miss, OccluderSet, Scene};
 use super::error::SimError;
 use super::faults::{Occlusion, PerceptionFaults};
 use super::goal_sampling::{OrientationRule, sample_goal};
 use super::scenario::{OrientationSpec, Scenario};
-use super::trial::{FailureCause, TrialResult, TrialSpec, run_trial_with_collision};
+use super::trial::{
+    FailureCause, Faults, TrialResult, TrialSpec, detector_config, run_trial_with_collision,
+};
 use crate::control::{ControlConfig, ControlError, ControlParams, Mode};
 use crate::kinematics::{
     ChainWorkspace, CollisionWorkspace, IkSettings, IkSolver, PairKind, compute_forward_kinematics,
@@ -40,6 +42,16 @@ pub enum ExperimentError {
     /// A scenario name that does not exist.
     #[error("unknown scenario '{0}' (known: {1})")]
     UnknownScenario(String, String),
+    /// A real-robot-like model names occluding links the robot has no collision body for.
+    #[error(
+        "scenario {scenario}: occluding links without collision geometry: {links} (occlusion.links of the real-like config)"
+    )]
+    UnknownOccluder {
+        /// The scenario.
+        scenario: String,
+        /// The unknown names, comma-separated.
+        links: String,
+    },
     /// No reachable goal could be drawn.
     #[error("scenario {scenario}: no reachable goal found in {attempts} draws")]
     NoReachableGoal {
@@ -141,6 +153,10 @@ pub struct ScenarioSummary {
     pub p95_time_s: Option<f64>,
     /// Failure cause → count.
     pub failures: BTreeMap<String, usize>,
+    /// The `lost_goal` failures by why the last image missed the goal marker
+    /// (`gripper`, `arm`, `body`: hidden behind that part; `out_of_view`,
+    /// `out_of_range`, `dropout`) → count.
+    pub lost_goal_reasons: BTreeMap<String, usize>,
     /// The largest `|Δv| / (a·Δt)` over every command of every trial, joints and base
     /// (≤ 1: within the acceleration limits).
     pub max_acceleration_ratio: f64,
@@ -197,7 +213,11 @@ pub fn trial_seed(master: u64, name: &str, index: usize) -> u64 {
     z ^ (z >> 31)
 }
 
-const MAX_GOAL_DRAWS: usize = 2000;
+/// Goals drawn before a trial gives up. The real-arm-front box is the tightest: of
+/// its goals the head camera sees from `pregrasp`, about one in five has an IK
+/// solution and few of those keep the arm 3 cm clear of the base's cylinder (top at
+/// 0.5 m), so a trial can need over 2000 draws (trial 91 of seed 1 did).
+const MAX_GOAL_DRAWS: usize = 6000;
 /// The clearance (m) a goal's IK solution keeps from the scene and the robot's body:
 /// `collision_safety_distance` (2 cm) plus 1 cm, so the dampers can let it be reached.
 const GOAL_CLEARANCE: f64 = 0.03;
@@ -231,6 +251,9 @@ impl GoalClearance<'_> {
     }
 }
 
+/// A trial's noise seed is its goal seed with these bits flipped.
+const NOISE_SEED_SALT: u64 = 0x5eed;
+
 /// Draws trial `index`'s goal (in the start base frame).
 pub fn draw_goal(
     setup: &ExperimentSetup,
@@ -240,6 +263,7 @@ pub fn draw_goal(
 ) -> Result<Isometry3<f64>, ExperimentError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let rule = setup.orientation_rule(scenario.orientation);
+    let start_view = StartView::new(setup, start, &scenario.faults, seed ^ NOISE_SEED_SALT);
     let mut ik = scenario
         .require_reachable
         .then(|| IkSolver::new(&setup.chain, IkSettings::default()));
@@ -258,10 +282,8 @@ pub fn draw_goal(
         let goal = sample_goal(&scenario.boxes, &rule, &mut rng);
         // With a camera in the loop a trial starts from a detection, as on the real
         // robot: the marker must be in view and not behind the arm at the start.
-        if let (Some(p), Some(camera)) = (scenario.faults.perception, setup.camera.as_ref()) {
-            if !marker_visible_at_start(&setup.chain, camera, start, &goal, &p) {
-                continue;
-            }
+        if start_view.as_ref().is_some_and(|v| !v.sees(&goal)) {
+            continue;
         }
         match ik.as_mut() {
             None => return Ok(goal),
@@ -279,6 +301,7 @@ pub fn draw_goal(
                 if check.clears(&q) {
                     return Ok(goal);
                 }
+
                 let clear = (0..GOAL_CLEARANCE_STARTS).any(|_| {
                     ik.solve_once(&goal, &[], &mut rng)
                         .is_some_and(|q| check.clears(&q))
@@ -295,41 +318,90 @@ pub fn draw_goal(
     })
 }
 
-/// Whether the head camera, aimed at `goal`, sees it with the arm at `start`.
-fn marker_visible_at_start(
-    chain: &Chain,
-    camera: &Chain,
-    start: &[f64],
-    goal: &Isometry3<f64>,
-    faults: &PerceptionFaults,
-) -> bool {
-    let mut cam = Camera::new(camera.clone());
-    cam.aim_at(&goal.translation.vector);
-    let base_t_cam = cam.base_t_camera();
-    let cam_p = (base_t_cam.inverse() * goal).translation.vector;
-    if !in_field_of_view(&cam_p, faults.field_of_view) {
-        return false;
+/// What the head camera sees at a trial's start: the trials' detector ([`Detector`])
+/// at its first image, without noise or drop-outs, with the scenario's field of view,
+/// range, pan limits and occluders, on the *true* robot of the trial (its calibration
+/// error drawn as the trial draws it): the operator puts the object where the real
+/// camera sees it.
+struct StartView {
+    camera: Chain,
+    mount_error: Isometry3<f64>,
+    config: super::detector::DetectorConfig,
+    arm: Vec<Vector3<f64>>,
+    occluders: Vec<super::detector::Occluder>,
+}
+
+impl StartView {
+    /// `None` without perception faults or a camera (every goal counts as seen).
+    fn new(
+        setup: &ExperimentSetup,
+        start: &[f64],
+        faults: &Faults,
+        trial_seed: u64,
+    ) -> Option<Self> {
+        let p = faults.perception?;
+        let camera = setup.camera.clone()?;
+        let chain = &setup.chain;
+        let mut rng = ChaCha8Rng::seed_from_u64(trial_seed);
+        let calib = faults.calibration.draw(chain.dof(), &mut rng);
+        let exact = PerceptionFaults {
+            field_of_view: p.field_of_view,
+            occlusion: match p.occlusion {
+                Occlusion::ArmBetween { link_radius } => Occlusion::ArmBetween { link_radius },
+                _ => Occlusion::None,
+            },
+            ..PerceptionFaults::default()
+        };
+        let true_chain = chain
+            .with_joint_offsets(&calib.joint_offsets)
+            .unwrap_or_else(|| chain.clone());
+        let mut ws = ChainWorkspace::new(&true_chain);
+        let mut arm = Vec::new();
+        if let Ok((tip, frames)) = compute_joint_frames(&true_chain, &mut ws, start) {
+            arm.extend(frames.iter().skip(1).map(|f| f.translation.vector));
+            arm.push(tip.translation.vector);
+        }
+        let mut occluders = Vec::new();
+        if let Some(model) = setup.collision.as_ref() {
+            // The model's chain at q + offsets is the true robot at q.
+            let q_true: Vec<f64> = start
+                .iter()
+                .zip(&calib.joint_offsets)
+                .map(|(q, o)| q + o)
+                .collect();
+            let mut cws = CollisionWorkspace::new(model, BaseKind::None, 0);
+            if cws.compute_proximities(model, &q_true, &[], 0.0).is_ok() {
+                let view = &faults.view;
+                OccluderSet::new(model, &view.occluding_links, view.occluder_margin).place(
+                    model,
+                    cws.body_poses(),
+                    &mut occluders,
+                );
+            }
+        }
+        Some(Self {
+            camera,
+            mount_error: calib.camera_offset,
+            config: detector_config(exact, &faults.view),
+            arm,
+            occluders,
+        })
     }
-    let Occlusion::ArmBetween { link_radius } = faults.occlusion else {
-        return true;
-    };
-    let mut ws = ChainWorkspace::new(chain);
-    let Ok((tip, frames)) = compute_joint_frames(chain, &mut ws, start) else {
-        return false;
-    };
-    let mut arm: Vec<Vector3<f64>> = frames
-        .iter()
-        .skip(1)
-        .map(|f| f.translation.vector)
-        .collect();
-    arm.push(tip.translation.vector);
-    !line_of_sight_blocked(
-        &base_t_cam.translation.vector,
-        &goal.translation.vector,
-        &arm,
-        link_radius,
-        0.0,
-    )
+
+    /// Whether the camera, aimed at `goal`, sees it.
+    fn sees(&self, goal: &Isometry3<f64>) -> bool {
+        let mut detector = Detector::new(self.camera.clone(), self.mount_error, self.config);
+        let odom_t_base = Isometry3::identity();
+        let scene = Scene {
+            odom_t_base: &odom_t_base,
+            base_t_goal: goal,
+            base_t_ee_marker: None,
+            arm: &self.arm,
+            occluders: &self.occluders,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        detector.perceive(0.0, &scene, &mut rng).goal.is_some()
+    }
 }
 
 /// The trial specification of trial `index`.
@@ -359,12 +431,12 @@ pub fn trial_spec(
         goal,
         goal_velocity: Vector3::zeros(),
         params,
-        faults: scenario.faults,
+        faults: scenario.faults.clone(),
         ee_source: scenario.ee_source,
         goal_hold_timeout: scenario.goal_hold_timeout,
         success_hold_time: scenario.success_hold_time,
         goal_filter: scenario.goal_filter,
-        seed: seed ^ 0x5eed,
+        seed: seed ^ NOISE_SEED_SALT,
         record_trace: index < options.traced_trials,
         obstacles: scenario.obstacles.clone(),
     })
@@ -377,6 +449,17 @@ pub fn run_experiment(
     options: &RunOptions,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<ScenarioOutcome>, ExperimentError> {
+    if let Some(model) = setup.collision.as_ref() {
+        for sc in scenarios {
+            let unknown = OccluderSet::unknown_links(model, &sc.faults.view.occluding_links);
+            if !unknown.is_empty() {
+                return Err(ExperimentError::UnknownOccluder {
+                    scenario: sc.name.to_owned(),
+                    links: unknown.join(", "),
+                });
+            }
+        }
+    }
     let jobs: Vec<(usize, usize)> = scenarios
         .iter()
         .enumerate()
@@ -435,6 +518,14 @@ pub fn summarise(scenario: &Scenario, results: &[TrialResult]) -> ScenarioSummar
             .entry(FailureCause::as_str(cause).to_owned())
             .or_insert(0) += 1;
     }
+    let mut lost_goal_reasons = BTreeMap::new();
+    for r in results
+        .iter()
+        .filter(|r| r.failure == Some(FailureCause::LostGoal))
+    {
+        let why = r.lost_goal_reason.map_or("unknown", Miss::as_str);
+        *lost_goal_reasons.entry(why.to_owned()).or_insert(0) += 1;
+    }
     let successes = times.len();
     ScenarioSummary {
         name: scenario.name.to_owned(),
@@ -449,6 +540,7 @@ pub fn summarise(scenario: &Scenario, results: &[TrialResult]) -> ScenarioSummar
         median_time_s: quantile(&times, 0.5),
         p95_time_s: quantile(&times, 0.95),
         failures,
+        lost_goal_reasons,
         max_acceleration_ratio: results
             .iter()
             .map(|r| r.max_acceleration_ratio)

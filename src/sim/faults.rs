@@ -61,8 +61,45 @@ impl Default for PerceptionFaults {
     }
 }
 
+/// What limits the head camera's view beyond [`PerceptionFaults`]: range, pan limits
+/// and the robot's own parts hiding the goal marker (the real-robot-like model, see
+/// [`super::real_like`]). The default limits nothing.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CameraView {
+    /// Largest camera-to-marker distance at which the marker is detected (m);
+    /// `f64::INFINITY`: unlimited.
+    pub max_range: f64,
+    /// Pan joint limits `[lower, upper]` (rad) narrower than the URDF's; `None`: the URDF's.
+    pub pan_limits: Option<[f64; 2]>,
+    /// URDF links whose collision primitives (on the true robot) hide a marker behind
+    /// them; empty: none (or the capsule model of [`Occlusion::ArmBetween`]).
+    pub occluding_links: Vec<String>,
+    /// Taken off every side of those primitives (m): collision geometry is an envelope
+    /// around the part the camera sees.
+    pub occluder_margin: f64,
+    /// The last metres of the line of sight before a marker that are not tested (the
+    /// surface it lies on), m.
+    pub marker_clearance: f64,
+    /// Whether the arm (not the hand carrying it) can hide the end-effector marker.
+    pub occlude_ee_marker: bool,
+}
+
+impl Default for CameraView {
+    fn default() -> Self {
+        Self {
+            max_range: f64::INFINITY,
+            pan_limits: None,
+            occluding_links: Vec::new(),
+            occluder_margin: 0.0,
+            marker_clearance: 0.0,
+            occlude_ee_marker: false,
+        }
+    }
+}
+
 /// Actuation and sensing faults of the arm joints.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct JointFaults {
     /// σ of the encoder noise (rad).
     pub encoder_noise: f64,
@@ -71,7 +108,8 @@ pub struct JointFaults {
 }
 
 /// Magnitudes of the calibration error between the controller's model and the true robot.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CalibrationFaults {
     /// σ of each joint's zero offset (rad).
     pub joint_offset: f64,

@@ -19,6 +19,7 @@ pub mod jog;
 pub mod marker_tracker;
 pub mod node_inputs;
 pub mod plots;
+pub mod real_like;
 pub mod robot_state;
 pub mod scenario;
 pub mod soak;

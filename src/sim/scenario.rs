@@ -3,8 +3,8 @@
 
 use serde::Serialize;
 
-use super::faults::{CalibrationFaults, JointFaults, Occlusion, PerceptionFaults};
 use super::goal_sampling::GoalBox;
+use super::real_like::RealLikeConfig;
 use super::trial::{EeSource, Faults};
 use crate::control::Mode;
 use crate::model::{CollisionShape, Obstacle};
@@ -95,44 +95,15 @@ const BASE_SIDE: GoalBox = GoalBox {
     z: [0.35, 0.70],
 };
 
-/// The marker detector of the real robot as we model it: an ar_track_alvar-like
-/// detector on the head camera (Asus Xtion-like field of view 58°×45°),
-/// 15 Hz ± 30 %, 0.1 s latency, 5 mm / 0.02 rad noise, hidden when the arm is in
-/// the line of sight.
-pub const REAL_PERCEPTION: PerceptionFaults = PerceptionFaults {
-    position_noise: 0.005,
-    orientation_noise: 0.02,
-    detection_rate: 15.0,
-    rate_jitter: 0.3,
-    latency: 0.1,
-    occlusion: Occlusion::ArmBetween { link_radius: 0.04 },
-    field_of_view: Some([1.012, 0.785]),
-};
-
-/// Encoder noise (0.003 rad) and backlash (0.01 rad) of the Dynamixel joints.
-pub const REAL_JOINTS: JointFaults = JointFaults {
-    encoder_noise: 0.003,
-    backlash: 0.01,
-};
-
-/// Calibration error: joint zeros σ 0.01 rad, camera mount σ 1 cm / 0.01 rad.
-pub const REAL_CALIBRATION: CalibrationFaults = CalibrationFaults {
-    joint_offset: 0.01,
-    camera_position: 0.01,
-    camera_orientation: 0.01,
-};
-
-const REAL_FAULTS: Faults = Faults {
-    perception: Some(REAL_PERCEPTION),
-    joints: REAL_JOINTS,
-    calibration: REAL_CALIBRATION,
-};
-
 /// The original node dropped the goal as soon as the marker was not seen; we
 /// model that as a hold of a few detection periods.
 pub const ORIGINAL_HOLD: f64 = 0.3;
 /// Our default: keep the last goal for up to 5 s of occlusion.
 pub const HOLD: f64 = 5.0;
+
+/// Default trials of the three rows calibrated against the paper's real robot
+/// (`real-arm-front`, `real-base-front`, `real-base-side`; the paper ran 20 each).
+pub const CALIBRATION_TRIALS: usize = 100;
 
 #[allow(clippy::too_many_arguments)]
 fn scenario(
@@ -221,10 +192,10 @@ const TABLE_BASE_ON: GoalBox = GoalBox {
 /// [`ORIGINAL_HOLD`]) also said `e_success` on the first tick within the tolerances
 /// and used the latest detection; our fixes keep the node's default success hold and
 /// average the detections of the (still) object.
-fn real(mut s: Scenario, hold: f64, ee_source: EeSource) -> Scenario {
+fn real(mut s: Scenario, faults: &Faults, hold: f64, ee_source: EeSource) -> Scenario {
     s.position_tolerance = 0.05;
     s.orientation_tolerance = 0.1;
-    s.faults = REAL_FAULTS;
+    s.faults = faults.clone();
     s.goal_hold_timeout = hold;
     s.ee_source = ee_source;
     if hold == ORIGINAL_HOLD {
@@ -235,12 +206,20 @@ fn real(mut s: Scenario, hold: f64, ee_source: EeSource) -> Scenario {
     s
 }
 
-/// All scenarios, in the order of the table: the paper's four simulation
-/// experiments, then the real-robot-like ones (original behaviour, then with our fixes).
+/// All scenarios, in the order of the table, with the repository's real-robot-like
+/// model (`config/real_like.yaml`): see [`all_scenarios_with`].
 pub fn all_scenarios() -> Vec<Scenario> {
+    all_scenarios_with(&RealLikeConfig::repo_default())
+}
+
+/// All scenarios, in the order of the table: the paper's four simulation
+/// experiments, then the real-robot-like ones through the model `real_like` (original
+/// behaviour, then with our fixes), then the table scenarios.
+pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
     use Mode::{Arm, ArmBase};
     use OrientationSpec::{Fixed, Random, Realistic};
-    let real_arm = |name, description, hold, ee, paper| {
+    let faults = real_like.faults();
+    let real_arm = |name, description, trials, hold, ee, paper| {
         real(
             scenario(
                 name,
@@ -249,16 +228,27 @@ pub fn all_scenarios() -> Vec<Scenario> {
                 &[FRONT_REDUCED],
                 Fixed,
                 "pregrasp",
-                20,
+                trials,
                 paper,
             ),
+            &faults,
             hold,
             ee,
         )
     };
-    let real_base = |name, description, boxes: &[GoalBox], start, hold, ee, paper| {
+    let real_base = |name, description, boxes: &[GoalBox], start, trials, hold, ee, paper| {
         real(
-            scenario(name, description, ArmBase, boxes, Fixed, start, 20, paper),
+            scenario(
+                name,
+                description,
+                ArmBase,
+                boxes,
+                Fixed,
+                start,
+                trials,
+                paper,
+            ),
+            &faults,
             hold,
             ee,
         )
@@ -307,6 +297,7 @@ pub fn all_scenarios() -> Vec<Scenario> {
         real_arm(
             "real-arm-front",
             "as on the real robot: noise, latency, occlusion, calibration error; goal dropped when unseen",
+            CALIBRATION_TRIALS,
             ORIGINAL_HOLD,
             EeSource::Fk,
             Some(0.80),
@@ -314,6 +305,7 @@ pub fn all_scenarios() -> Vec<Scenario> {
         real_arm(
             "real-arm-front-hold",
             "real-arm-front, keeping the last goal through occlusions",
+            20,
             HOLD,
             EeSource::Fk,
             None,
@@ -321,6 +313,7 @@ pub fn all_scenarios() -> Vec<Scenario> {
         real_arm(
             "real-arm-front-hold-marker",
             "real-arm-front, keeping the goal and measuring the end effector by its marker",
+            20,
             HOLD,
             EeSource::Marker,
             None,
@@ -330,6 +323,7 @@ pub fn all_scenarios() -> Vec<Scenario> {
             "arm + base as on the real robot, goal in front; goal dropped when unseen",
             &[BASE_FRONT],
             "pregrasp",
+            CALIBRATION_TRIALS,
             ORIGINAL_HOLD,
             EeSource::Fk,
             Some(0.90),
@@ -339,6 +333,7 @@ pub fn all_scenarios() -> Vec<Scenario> {
             "real-base-front, keeping the goal and measuring the end effector by its marker",
             &[BASE_FRONT],
             "pregrasp",
+            20,
             HOLD,
             EeSource::Marker,
             None,
@@ -348,6 +343,7 @@ pub fn all_scenarios() -> Vec<Scenario> {
             "arm + base as on the real robot, goal to the left; goal dropped when unseen",
             &[BASE_SIDE],
             "candle",
+            CALIBRATION_TRIALS,
             ORIGINAL_HOLD,
             EeSource::Fk,
             Some(0.75),
@@ -357,6 +353,7 @@ pub fn all_scenarios() -> Vec<Scenario> {
             "real-base-side, keeping the goal and measuring the end effector by its marker",
             &[BASE_SIDE],
             "candle",
+            20,
             HOLD,
             EeSource::Marker,
             None,

@@ -10,9 +10,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use super::detector::{Detector, DetectorConfig, Scene};
+use super::detector::{Detector, DetectorConfig, Miss, Occluder, OccluderSet, Scene};
 use super::error::SimError;
-use super::faults::{CalibrationFaults, JointFaults, PerceptionFaults, gaussian};
+use super::faults::{CalibrationFaults, CameraView, JointFaults, PerceptionFaults, gaussian};
 use super::node_inputs::{EE_MARKER_FRAME, FIXED_FRAME, GOAL_FRAME, NodeInputs, stamp_at};
 use super::robot_state::{BasePose, SimRobot};
 use crate::control::{ControlParams, Controller};
@@ -37,10 +37,12 @@ pub enum EeSource {
 }
 
 /// Everything that differs between the simulated world and an ideal one.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Faults {
     /// Marker detector faults; `None` means the goal is known exactly at every tick.
     pub perception: Option<PerceptionFaults>,
+    /// Range, pan limits and occluding parts of the camera (with `perception` only).
+    pub view: CameraView,
     /// Encoder noise and backlash.
     pub joints: JointFaults,
     /// Calibration error magnitudes.
@@ -166,6 +168,9 @@ pub struct TrialResult {
     pub max_acceleration_ratio: f64,
     /// Ticks whose command needed more than the acceleration limits (a safety row won).
     pub acceleration_conflicts: usize,
+    /// With [`FailureCause::LostGoal`]: why the last image did not show the goal
+    /// marker (behind the gripper, out of view…).
+    pub lost_goal_reason: Option<Miss>,
     /// Per-tick trace, if asked for.
     pub trace: Vec<TraceSample>,
 }
@@ -258,10 +263,17 @@ pub fn run_trial_observed(
         (Some(p), Some(c)) => Some(Detector::new(
             c.clone(),
             calib.camera_offset,
-            DetectorConfig::from_faults(p),
+            detector_config(p, &spec.faults.view),
         )),
         _ => None,
     };
+    // The robot's parts that hide the marker, placed on the true robot each step (with
+    // the collision model only).
+    let occluder_set = collision.map(|m| {
+        let view = &spec.faults.view;
+        OccluderSet::new(m, &view.occluding_links, view.occluder_margin)
+    });
+    let mut occluders: Vec<Occluder> = Vec::new();
     let truth_base = if spec.params.mode == crate::control::Mode::Arm {
         crate::model::BaseKind::None
     } else {
@@ -290,6 +302,7 @@ pub fn run_trial_observed(
                 ticks: 0,
                 max_acceleration_ratio: 0.0,
                 acceleration_conflicts: 0,
+                lost_goal_reason: None,
                 trace: Vec::new(),
             });
         }
@@ -333,6 +346,7 @@ pub fn run_trial_observed(
     let mut base_obstacles = spec.obstacles.clone();
     let mut min_clearance = f64::INFINITY;
     let mut collided = false;
+    let mut lost_goal_reason = None;
 
     let (failure, p_err, r_err, success) = loop {
         // Truth.
@@ -376,6 +390,9 @@ pub fn run_trial_observed(
                 *t = q + off;
             }
             if let Ok(c) = ws.compute_clearance(model, &q_true, &base_obstacles) {
+                if let Some(set) = &occluder_set {
+                    set.place(model, ws.body_poses(), &mut occluders);
+                }
                 clearance = c.min_distance;
                 min_clearance = min_clearance.min(clearance);
                 collided |= c.is_colliding();
@@ -443,6 +460,7 @@ pub fn run_trial_observed(
                     base_t_goal: &base_t_goal,
                     base_t_ee_marker: base_t_marker.as_ref(),
                     arm: &arm_points,
+                    occluders: &occluders,
                 };
                 let seen = det.perceive(t, &scene, &mut rng);
                 inputs.publish_camera(t, &det.base_t_camera_model());
@@ -482,7 +500,10 @@ pub fn run_trial_observed(
                             FailureCause::Timeout
                         }
                     }
-                    Some(RunFailure::GoalLost) => FailureCause::LostGoal,
+                    Some(RunFailure::GoalLost) => {
+                        lost_goal_reason = detector.as_ref().and_then(Detector::goal_miss);
+                        FailureCause::LostGoal
+                    }
                     Some(RunFailure::Errors) | None => FailureCause::ControllerError,
                 };
                 break (Some(cause), p_err, r_err, false);
@@ -511,8 +532,20 @@ pub fn run_trial_observed(
         ticks,
         max_acceleration_ratio: accel.max_ratio,
         acceleration_conflicts: accel.conflicts,
+        lost_goal_reason,
         trace,
     })
+}
+
+/// The detector of a trial with `perception` faults seen through `view`.
+pub(crate) fn detector_config(perception: PerceptionFaults, view: &CameraView) -> DetectorConfig {
+    DetectorConfig {
+        max_range: view.max_range,
+        occlusion_clearance: view.marker_clearance,
+        occlude_ee_marker: view.occlude_ee_marker,
+        pan_limits: view.pan_limits,
+        ..DetectorConfig::from_faults(perception)
+    }
 }
 
 /// The node settings of a trial: the simulated robot's frames ([`super::node_inputs`]),

@@ -150,6 +150,7 @@ impl SimWorld {
             occlusion_radius: config.view.occlusion_radius,
             occlusion_clearance: config.occlusion_clearance,
             occlude_ee_marker: true,
+            pan_limits: None,
         };
         let camera_joint_names = camera_chain.joint_names().map(str::to_owned).collect();
         Ok(Self {
@@ -270,6 +271,7 @@ impl SimWorld {
             base_t_goal: &base_t_object,
             base_t_ee_marker: base_t_marker.as_ref(),
             arm: &self.arm_points,
+            occluders: &[],
         };
         let seen = self.detector.perceive(t, &scene, &mut self.rng);
         Sightings {
