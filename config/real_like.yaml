@@ -21,8 +21,9 @@
 # network delay ... an unstable (shaky) target pose".
 detector:
   # σ of the marker position per axis in the camera frame (m). A ~5 cm marker at
-  # 0.5–1.5 m: about a pixel of corner noise, mostly along the optical axis.
-  position_noise: 0.005
+  # 0.5–1.5 m: about a pixel of corner noise, 2–5 mm (mostly along the optical axis;
+  # one σ for all axes here).
+  position_noise: 0.003
   # σ of the marker orientation per axis (rad) (~1°: "shaky").
   orientation_noise: 0.02
   # Detections per second (Hz): alvar on 640×480 at the camera's 30 fps drops to
@@ -34,10 +35,12 @@ detector:
   # one running the controller).
   latency: 0.1
   # Random drop-outs of the goal marker (motion blur, glare on the printed marker):
-  # visible and hidden spells with exponential durations (s); null: none.
+  # visible and hidden spells with exponential durations (s); null: none. A frame or
+  # two lost every 20 s on average: the paper blames no failure on them, so they are
+  # short enough that the 0.3 s hold of the original node rides through almost all.
   dropout:
-    mean_visible: 10.0
-    mean_hidden: 0.05
+    mean_visible: 20.0
+    mean_hidden: 0.03
 
 # The head camera (DESIGN §4: on the head pan joint at (0.05, 0, 0.765) m, ±π/2;
 # robots/mbot.urdf: 0.15 m above it, pitched 35° down).
@@ -90,10 +93,12 @@ occlusion:
 # The Cyton Gamma 1500's Dynamixel joints. Paper §VIII-B: "Real robot manipulator
 # joints suffer from backlash, and noisy encoder angle feedback".
 joints:
-  # σ of the encoder reading (rad): ~2 counts of a 4096-count (0.088°) encoder.
+  # σ of the encoder reading (rad): 2 counts of the Dynamixel MX series' 4096-count
+  # (0.088°) encoder.
   encoder_noise: 0.003
-  # Backlash dead band (rad): 0.57°, a spur-gear servo's.
-  backlash: 0.01
+  # Backlash dead band (rad): the Dynamixel MX series' gearbox, 20 arcmin (0.33°,
+  # its e-Manual's figure); the output lags the motor by up to half of it.
+  backlash: 0.0058
 
 # Calibration error between the controller's model and the true robot, drawn per
 # trial. Paper §IX-A: "Failures resulted by inaccurate calibration were revealed by
