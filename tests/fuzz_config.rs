@@ -1,7 +1,8 @@
 //! Fuzz target: the YAML loaders — the robot config (`RobotConfig`, robots/mbot.yaml),
 //! the controller parameters (`ControlConfig` → `ControlParams`, config/mbot.yaml),
-//! the node's private parameters (`NodeSettings::from_private_params`) and the
-//! Dynamixel joint table (`DriverConfig`). Inputs are those files parsed to YAML
+//! the node's private parameters (`NodeSettings::from_private_params`), the
+//! Dynamixel joint table (`DriverConfig`) and the experiment's real-robot-like model
+//! (`RealLikeConfig`, config/real_like.yaml). Inputs are those files parsed to YAML
 //! trees and mutated — entries dropped, added (unknown and misspelt keys) and
 //! duplicated, values replaced by nasty numbers (`.nan`, `.inf`, `1e309`, …) and by
 //! values of other types, lists lengthened and shortened — and, in some cases, the
@@ -22,6 +23,7 @@ use whole_body_servo::dynamixel::DriverConfig;
 use whole_body_servo::model::{Chain, RobotConfig};
 use whole_body_servo::servo::NodeSettings;
 use whole_body_servo::servo::settings::MAX_TIMEOUT;
+use whole_body_servo::sim::real_like::RealLikeConfig;
 
 fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
@@ -211,6 +213,7 @@ enum Loader {
     Control,
     Node,
     Dynamixel,
+    RealLike,
 }
 
 #[derive(Debug)]
@@ -288,6 +291,30 @@ fn check(case: &Case, chain: &Chain, dir: &std::path::Path) -> Result<Outcome, S
                 (!finite).then(|| format!("accepted non-finite values: {c:?}"))
             })
             .map_err(|e| e.to_string()),
+        Loader::RealLike => RealLikeConfig::from_yaml_str(&case.text, "<string>")
+            .map(|c| {
+                let f = c.faults();
+                let p = f.perception.unwrap_or_default();
+                let numbers = [
+                    p.position_noise,
+                    p.orientation_noise,
+                    p.detection_rate,
+                    p.latency,
+                    f.view.max_range,
+                    f.view.occluder_margin,
+                    f.view.marker_clearance,
+                    f.joints.encoder_noise,
+                    f.joints.backlash,
+                    f.calibration.joint_offset,
+                    f.calibration.camera_position,
+                    f.calibration.camera_orientation,
+                ];
+                let ok = numbers.iter().all(|v| v.is_finite() && *v >= 0.0)
+                    && p.detection_rate > 0.0
+                    && (0.0..1.0).contains(&p.rate_jitter);
+                (!ok).then(|| format!("accepted {c:?}"))
+            })
+            .map_err(|e| e.to_string()),
     };
     match error {
         Ok(None) => Ok(Outcome::Accepted),
@@ -319,11 +346,13 @@ fn fuzz_yaml_loaders() {
         node[k] = serde_norway::from_str(v).unwrap();
     }
     let dynamixel = load("config/cyton_gamma_1500_dynamixel.yaml");
+    let real_like = load("config/real_like.yaml");
     let seeds = [
         (Loader::Robot, robot),
         (Loader::Control, control),
         (Loader::Node, node),
         (Loader::Dynamixel, dynamixel),
+        (Loader::RealLike, real_like),
     ];
     let chain = RobotConfig::from_file(repo("robots/mbot.yaml"))
         .unwrap()

@@ -146,8 +146,16 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     if let Some(path) = &args.json {
         let summaries: Vec<_> = outcomes.iter().map(|o| &o.summary).collect();
-        let json =
-            serde_json::json!({ "seed": args.seed, "scenarios": summaries, "jog": jog_results });
+        let real_like_config = args
+            .real_like_config
+            .as_ref()
+            .map_or_else(|| "built-in".to_owned(), |p| p.display().to_string());
+        let json = serde_json::json!({
+            "seed": args.seed,
+            "real_like_config": real_like_config,
+            "scenarios": summaries,
+            "jog": jog_results,
+        });
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
