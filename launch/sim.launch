@@ -25,6 +25,8 @@
   <arg name="ee_marker_filter_time" default="0.5"/>
   <arg name="goal_filter" default="latest"/>
   <arg name="success_hold_time" default="0.3"/>
+  <!-- the controller aims the head camera (the simulated head follows its commands) -->
+  <arg name="gaze" default="false"/>
   <!-- the head camera and its perception faults; the defaults are ideal perception -->
   <arg name="camera_frame" default="head_camera_optical_frame"/>
   <arg name="camera_fov" default="[]"/>             <!-- [h, v] full angles (rad), e.g. [1.012, 0.785] -->
@@ -58,6 +60,7 @@
     <arg name="ee_marker_filter_time" value="$(arg ee_marker_filter_time)"/>
     <arg name="goal_filter" value="$(arg goal_filter)"/>
     <arg name="success_hold_time" value="$(arg success_hold_time)"/>
+    <arg name="gaze" value="$(arg gaze)"/>
   </include>
 
   <node pkg="whole_body_servo" type="whole_body_servo_sim" name="sim" output="screen">

@@ -689,3 +689,76 @@ fn sim_launch_reaches_over_a_table_from_the_obstacles_topic_without_contact() {
         .unwrap();
     assert!(last_error.contains("probe/7"), "{last_error}");
 }
+
+#[test]
+fn with_gaze_the_controller_aims_the_simulated_head() {
+    // `gaze:=true`: the node commands the head's pan joint on
+    // /head_pan_joint_position_controller/command and the simulated head follows. With
+    // the end-effector marker the aim is the midpoint of goal and gripper; the simulated
+    // operator would aim at the goal's report instead (a milliradian apart at the end).
+    let core = Roscore::start();
+    let rec = recorder(&core);
+    let sim = launch(
+        &core,
+        &[
+            "gaze:=true",
+            "ee_source:=marker",
+            "object_pose:=[0.45, 0.3, 0.75, 0.0, -1.5708, 0.0]",
+            "start_configuration:=pregrasp",
+        ],
+    );
+    let all = run_to_success(&core, &rec, &sim, 1);
+    let ticks: Vec<&Value> = all
+        .iter()
+        .filter(|r| r["topic"] == "diagnostics" && !diag(r, "head_command").is_empty())
+        .collect();
+    assert!(ticks.len() > 5, "{} ticks with a head command", ticks.len());
+    let pans: Vec<f64> = ticks
+        .iter()
+        .map(|r| numbers(diag(r, "head_command"))[0])
+        .collect();
+    // At most the URDF's 1 rad/s at the node's 20 Hz.
+    for w in pans.windows(2) {
+        assert!((w[1] - w[0]).abs() <= 0.05 + 1e-9, "{} → {}", w[0], w[1]);
+    }
+    // Aimed between goal and end effector (base frame) about the pan axis at (0.05, 0).
+    let last = ticks[ticks.len() - 1];
+    let (goal, ee) = (
+        numbers(diag(last, "goal")),
+        numbers(diag(last, "end_effector")),
+    );
+    let bearing = |x: f64, y: f64| y.atan2(x - 0.05);
+    let aim = bearing(0.5 * (goal[0] + ee[0]), 0.5 * (goal[1] + ee[1]));
+    let pan = pans[pans.len() - 1];
+    assert!(
+        (pan - aim).abs() < 0.03,
+        "head command {pan} rad, the aim's bearing {aim} rad"
+    );
+    // The simulated head holds the last command (the run is over: no more commands).
+    let mut echo = core.command("rostopic");
+    echo.args(["echo", "-n", "1", "/joint_states"]);
+    let echoed = core.run(echo, TIMEOUT);
+    echoed.assert_success("rostopic echo /joint_states");
+    let text = &echoed.stdout;
+    let names: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("name:"))
+        .skip(1)
+        .take_while(|l| l.trim_start().starts_with("- "))
+        .map(|l| l.trim_start().trim_start_matches("- ").trim_matches('"'))
+        .collect();
+    let positions = text
+        .lines()
+        .find_map(|l| l.strip_prefix("position: "))
+        .map(|l| numbers(&l.replace(['[', ']', ' '], "")))
+        .unwrap_or_default();
+    let head = names
+        .iter()
+        .position(|n| *n == "head_pan_joint")
+        .unwrap_or_else(|| panic!("no head_pan_joint in /joint_states:\n{text}"));
+    let measured = positions[head];
+    assert!(
+        (measured - pan).abs() < 1e-6,
+        "the simulated head at {measured} rad, commanded {pan} rad"
+    );
+}

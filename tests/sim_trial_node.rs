@@ -67,6 +67,7 @@ fn trial(s: &Setup, latency: Option<f64>, hold: f64) -> TrialResult {
         goal_hold_timeout: hold,
         success_hold_time: 0.3,
         goal_filter: GoalFilterKind::Latest,
+        gaze: false,
         seed: 7,
         record_trace: false,
         obstacles: Vec::new(),

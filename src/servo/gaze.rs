@@ -144,6 +144,9 @@ pub enum GazeError {
         /// The model's error.
         reason: String,
     },
+    /// Not 1 to [`MAX_HEAD_JOINTS`] head joints.
+    #[error("gaze: head_joints names {0} joints, 1 to {MAX_HEAD_JOINTS} are aimed")]
+    HeadJointCount(usize),
     /// A head joint is not a movable joint of that chain.
     #[error(
         "gaze: head joint '{joint}' is not a movable joint between '{base}' and '{camera}' \
@@ -197,13 +200,26 @@ impl Gaze {
                 camera: settings.camera_frame.clone(),
                 reason: e.to_string(),
             })?;
-        let mut head = Vec::with_capacity(settings.head_joints.len());
-        for joint in &settings.head_joints {
+        Self::from_chain(chain, &settings.head_joints)
+    }
+
+    /// The head controller of `chain` (base frame → camera optical frame) aiming the
+    /// movable joints named `head_joints`.
+    ///
+    /// # Errors
+    /// [`GazeError::NotOnChain`] when a head joint is not a movable joint of `chain`,
+    /// [`GazeError::HeadJointCount`] for none or more than [`MAX_HEAD_JOINTS`].
+    pub fn from_chain(chain: Chain, head_joints: &[String]) -> Result<Self, GazeError> {
+        if head_joints.is_empty() || head_joints.len() > MAX_HEAD_JOINTS {
+            return Err(GazeError::HeadJointCount(head_joints.len()));
+        }
+        let mut head = Vec::with_capacity(head_joints.len());
+        for joint in head_joints {
             let Some(i) = chain.joint_index(joint) else {
                 return Err(GazeError::NotOnChain {
                     joint: joint.clone(),
-                    base: base_frame.into(),
-                    camera: settings.camera_frame.clone(),
+                    base: chain.root().into(),
+                    camera: chain.tip().into(),
                     found: chain.joint_names().collect::<Vec<_>>().join(", "),
                 });
             };
@@ -232,7 +248,7 @@ impl Gaze {
         Ok(Self {
             ws: ChainWorkspace::new(&chain),
             q: vec![0.0; chain.dof()],
-            names: settings.head_joints.clone(),
+            names: head_joints.to_vec(),
             head,
             limits,
             speeds,

@@ -330,7 +330,8 @@ impl NodeCore {
             let gaze =
                 super::gaze::Gaze::new(model, &params.base_frame, &settings.gaze).map_err(|e| {
                     let key = match e {
-                        super::gaze::GazeError::NotOnChain { .. } => "head_joints",
+                        super::gaze::GazeError::NotOnChain { .. }
+                        | super::gaze::GazeError::HeadJointCount(_) => "head_joints",
                         _ => "gaze_camera_frame",
                     };
                     crate::control::ControlError::invalid(key, e.to_string())

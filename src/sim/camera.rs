@@ -63,6 +63,14 @@ impl Camera {
         }
     }
 
+    /// Sets the pan joint (if any) to `pan` (rad), within its limits: a head position
+    /// controller following a command. A non-finite `pan` is ignored.
+    pub fn set_pan(&mut self, pan: f64) {
+        if let (Some(l), true) = (self.pan_limits, pan.is_finite()) {
+            self.q[0] = l.clamp(pan);
+        }
+    }
+
     /// The pan angle (rad), 0 without a pan joint.
     pub fn pan(&self) -> f64 {
         self.q.first().copied().unwrap_or(0.0)

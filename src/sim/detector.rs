@@ -3,7 +3,9 @@
 //!
 //! Each step the pan joint is aimed at where the goal marker was last reported (as the
 //! robot believes it: through the model's camera frame), or at the true goal before the
-//! first report (the operator points the head at the object). When the detector is due
+//! first report (the operator points the head at the object) — unless the node's gaze
+//! commands it ([`Detector::command_head`]): then it follows those commands, within its
+//! limits, as a head position controller would. When the detector is due
 //! (rate and jitter, [`MarkerTracker::due`]) and no drop-out hides the goal marker, a
 //! marker is seen when its origin is in the field of view and range of the *true*
 //! camera and nothing solid crosses the line of sight before the last
@@ -254,6 +256,8 @@ pub struct Detector {
     goal_returned: Option<f64>,
     ee_returned: Option<f64>,
     goal_miss: Option<Miss>,
+    /// The pan joint's position command (the node's gaze), `None`: the operator aims.
+    head_command: Option<f64>,
 }
 
 impl Detector {
@@ -279,7 +283,15 @@ impl Detector {
             goal_returned: None,
             ee_returned: None,
             goal_miss: None,
+            head_command: None,
         }
+    }
+
+    /// The pan joint follows `pan` (rad; the node's `head_command`, as a position
+    /// controller would) from the next step instead of being aimed by the operator;
+    /// `None` hands it back to the operator.
+    pub fn command_head(&mut self, pan: Option<f64>) {
+        self.head_command = pan;
     }
 
     /// Why the latest image that did not show the goal marker missed it; `None` before
@@ -313,7 +325,10 @@ impl Detector {
                     .coords
             })
             .unwrap_or(scene.base_t_goal.translation.vector);
-        self.camera.aim_at(&aim);
+        match self.head_command {
+            Some(pan) => self.camera.set_pan(pan),
+            None => self.camera.aim_at(&aim),
+        }
         let base_t_model = self.camera.base_t_camera();
         let base_t_true = base_t_model * self.mount_error;
         let p = self.config.faults;

@@ -436,6 +436,7 @@ pub fn trial_spec(
         goal_hold_timeout: scenario.goal_hold_timeout,
         success_hold_time: scenario.success_hold_time,
         goal_filter: scenario.goal_filter,
+        gaze: scenario.gaze,
         seed: seed ^ NOISE_SEED_SALT,
         record_trace: index < options.traced_trials,
         obstacles: scenario.obstacles.clone(),

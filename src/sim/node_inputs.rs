@@ -99,6 +99,14 @@ impl NodeInputs {
         }
     }
 
+    /// `/joint_states` at `t` of joints outside the chain (the head's): `names` at `q`
+    /// (rad), as a second publisher would send them.
+    pub fn publish_other_joints(&mut self, t: f64, names: &[String], q: &[f64]) {
+        if self.joints.update(names, q, &[], stamp_at(t)).is_err() {
+            self.refused += 1;
+        }
+    }
+
     /// Inserts into tf, counting a refusal. A function of the fields, not of `self`, so
     /// that the base frame's name can be passed without copying it every tick.
     fn insert(

@@ -62,6 +62,10 @@ pub struct Scenario {
     pub success_hold_time: f64,
     /// The node's `goal_filter`: how the goal is estimated from its detections.
     pub goal_filter: GoalFilterKind,
+    /// The node's `gaze_enabled`: its head controller points the head camera (the pan
+    /// joint follows its commands) instead of the operator, who aims the head at where
+    /// the goal was last reported.
+    pub gaze: bool,
     /// Scene obstacles, fixed in the world (odometry frame = the start base frame).
     #[serde(skip)]
     pub obstacles: Vec<Obstacle>,
@@ -134,8 +138,17 @@ fn scenario(
         goal_hold_timeout: HOLD,
         success_hold_time: DEFAULT_SUCCESS_HOLD_TIME,
         goal_filter: GoalFilterKind::Latest,
+        gaze: false,
         obstacles: Vec::new(),
     }
+}
+
+/// `s` with the node's active gaze on, named `name`.
+fn with_gaze(mut s: Scenario, name: &'static str, description: &'static str) -> Scenario {
+    s.name = name;
+    s.description = description;
+    s.gaze = true;
+    s
 }
 
 /// Height (m) of the top of the table of the table scenarios (a small table, as the
@@ -318,6 +331,11 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             EeSource::Marker,
             None,
         ),
+        with_gaze(
+            real_arm("", "", 20, HOLD, EeSource::Marker, None),
+            "real-arm-front-robust",
+            "real-arm-front with every fix: goal held and averaged, end effector by its marker, success held, the head aimed by the node (gaze)",
+        ),
         real_base(
             "real-base-front",
             "arm + base as on the real robot, goal in front; goal dropped when unseen",
@@ -338,6 +356,20 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             EeSource::Marker,
             None,
         ),
+        with_gaze(
+            real_base(
+                "",
+                "",
+                &[BASE_FRONT],
+                "pregrasp",
+                20,
+                HOLD,
+                EeSource::Marker,
+                None,
+            ),
+            "real-base-front-robust",
+            "real-base-front with every fix: goal held and averaged, end effector by its marker, success held, the head aimed by the node (gaze)",
+        ),
         real_base(
             "real-base-side",
             "arm + base as on the real robot, goal to the left; goal dropped when unseen",
@@ -357,6 +389,20 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             HOLD,
             EeSource::Marker,
             None,
+        ),
+        with_gaze(
+            real_base(
+                "",
+                "",
+                &[BASE_SIDE],
+                "candle",
+                20,
+                HOLD,
+                EeSource::Marker,
+                None,
+            ),
+            "real-base-side-robust",
+            "real-base-side with every fix: goal held and averaged, end effector by its marker, success held, the head aimed by the node (gaze)",
         ),
         with_obstacles(
             scenario(

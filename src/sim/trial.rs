@@ -109,6 +109,9 @@ pub struct TrialSpec {
     /// The node's `goal_filter` (its time constant and outlier gate: the node's
     /// defaults).
     pub goal_filter: GoalFilterKind,
+    /// The node's `gaze_enabled`: the node's head controller aims the head camera (its
+    /// pan joint follows the node's commands) instead of the operator.
+    pub gaze: bool,
     /// Seed of this trial's noise.
     pub seed: u64,
     /// Keep a per-tick trace (for plots).
@@ -307,6 +310,16 @@ pub fn run_trial_observed(
             });
         }
     };
+    // The node's head controller (`gaze_enabled`), on the detector's camera chain: the
+    // detector's pan joint then follows its commands.
+    let head_names: Vec<String> = match (spec.gaze, camera, &detector) {
+        (true, Some(c), Some(_)) if c.dof() == 1 => {
+            let names = vec![c.joints()[0].name().to_owned()];
+            core.set_gaze(crate::servo::gaze::Gaze::from_chain(c.clone(), &names).ok());
+            names
+        }
+        _ => Vec::new(),
+    };
     let mut inputs = NodeInputs::new(
         &spec.params.base_frame,
         chain.joint_names().map(str::to_owned).collect(),
@@ -463,6 +476,9 @@ pub fn run_trial_observed(
                     occluders: &occluders,
                 };
                 let seen = det.perceive(t, &scene, &mut rng);
+                if !head_names.is_empty() {
+                    inputs.publish_other_joints(t, &head_names, &[det.pan()]);
+                }
                 inputs.publish_camera(t, &det.base_t_camera_model());
                 if let Some((stamp, camera_t_marker)) = seen.goal {
                     inputs.publish_detection(GOAL_FRAME, stamp, &camera_t_marker);
@@ -476,6 +492,9 @@ pub fn run_trial_observed(
 
         // The node's tick.
         let report = core.tick(stamp_at(t), inputs.joints(), inputs.tf());
+        if let (Some(det), false) = (detector.as_mut(), head_names.is_empty()) {
+            det.command_head(report.head_command.first().copied());
+        }
         let controller_ran = report.input_status == InputStatus::Used;
         let moved = report.command == CommandKind::Move;
         let (ok, conflict) = report.controller.as_ref().map_or((false, false), |o| {

@@ -62,7 +62,7 @@ const WARM_MARGIN: f64 = 1e-3;
 const WARM_MARGIN_MIN: f64 = 1e-8;
 /// Iterations a warm start may take before the solve starts over from [`start_point`]
 /// (a cold solve of the tick program takes 8–15, rarely up to 50).
-const WARM_ITERATIONS: u32 = 25;
+const WARM_ITERATIONS: u32 = 12;
 
 /// How a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,6 +1,8 @@
 //! The rosrust adapter of `whole_body_servo sim`: the kinematic simulator on ROS in
 //! place of MBot's Gazebo set-up. Subscribes `cmd_vel` (geometry_msgs/Twist) and
-//! `<joint>_velocity_controller/command` (std_msgs/Float64) for each chain joint;
+//! `<joint>_velocity_controller/command` (std_msgs/Float64) for each chain joint, and
+//! `<pan joint>_position_controller/command` for the head (the controller's gaze; the
+//! head holds the last command, without one the operator aims it at the object);
 //! publishes `joint_states` (the arm and the head camera's pan joint), tf `odom →
 //! base_link`, `odom` (nav_msgs/Odometry), and what the head camera sees: the object
 //! marker (tf `head_camera_optical_frame → ar_marker_0`) and optionally the
@@ -438,6 +440,22 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             .map_err(|e| ros_err(&topic, e))
         })
         .collect::<Result<Vec<_>, _>>()?;
+    // The head's position controller: the controller node's gaze (`gaze_enabled`)
+    // commands the pan joint here; without commands the operator aims the head.
+    let pan_joint = lock(&world).pan_joint().map(str::to_owned);
+    let _head_command = match pan_joint {
+        Some(joint) => {
+            let world = Arc::clone(&world);
+            let topic = format!("{joint}_position_controller/command");
+            Some(
+                rosrust::subscribe(&topic, 10, move |m: std_msgs::Float64| {
+                    lock(&world).command_head(m.data);
+                })
+                .map_err(|e| ros_err(&topic, e))?,
+            )
+        }
+        None => None,
+    };
     let _object = {
         let world = Arc::clone(&world);
         let (odom, base) = (s.odom_frame.clone(), s.base_frame.clone());

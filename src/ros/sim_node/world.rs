@@ -212,6 +212,22 @@ impl SimWorld {
         self.robot.joint_positions()
     }
 
+    /// A position command for the head's pan joint (rad; the controller's gaze, on
+    /// `<pan joint>_position_controller/command`): from the next camera step the head
+    /// holds it, within its limits, as a position controller would, instead of being
+    /// aimed by the operator. A non-finite command is ignored.
+    pub fn command_head(&mut self, pan: f64) {
+        if pan.is_finite() {
+            self.detector.command_head(Some(pan));
+        }
+    }
+
+    /// The head's pan joint, if the camera chain has one (the joint `command_head` moves).
+    #[must_use]
+    pub fn pan_joint(&self) -> Option<&str> {
+        self.camera_joint_names.first().map(String::as_str)
+    }
+
     /// The camera chain's movable joints and positions (rad), to publish with the arm's.
     pub fn camera_joint_states(&self) -> impl Iterator<Item = (&str, f64)> {
         let pan = self.detector.pan();
