@@ -266,7 +266,7 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             ee,
         )
     };
-    vec![
+    let mut all = vec![
         scenario(
             "arm-random",
             "arm only, random orientations in the front and side volumes, from candle",
@@ -331,11 +331,6 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             EeSource::Marker,
             None,
         ),
-        with_gaze(
-            real_arm("", "", 20, HOLD, EeSource::Marker, None),
-            "real-arm-front-robust",
-            "real-arm-front with every fix: goal held and averaged, end effector by its marker, success held, the head aimed by the node (gaze)",
-        ),
         real_base(
             "real-base-front",
             "arm + base as on the real robot, goal in front; goal dropped when unseen",
@@ -356,20 +351,6 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             EeSource::Marker,
             None,
         ),
-        with_gaze(
-            real_base(
-                "",
-                "",
-                &[BASE_FRONT],
-                "pregrasp",
-                20,
-                HOLD,
-                EeSource::Marker,
-                None,
-            ),
-            "real-base-front-robust",
-            "real-base-front with every fix: goal held and averaged, end effector by its marker, success held, the head aimed by the node (gaze)",
-        ),
         real_base(
             "real-base-side",
             "arm + base as on the real robot, goal to the left; goal dropped when unseen",
@@ -389,20 +370,6 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             HOLD,
             EeSource::Marker,
             None,
-        ),
-        with_gaze(
-            real_base(
-                "",
-                "",
-                &[BASE_SIDE],
-                "candle",
-                20,
-                HOLD,
-                EeSource::Marker,
-                None,
-            ),
-            "real-base-side-robust",
-            "real-base-side with every fix: goal held and averaged, end effector by its marker, success held, the head aimed by the node (gaze)",
         ),
         with_obstacles(
             scenario(
@@ -456,5 +423,21 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             ),
             vec![table(1.0), floor()],
         ),
-    ]
+    ];
+    // Every fix at once, the head aimed by the node: each after its -hold-marker row.
+    for (after, name) in [
+        ("real-arm-front-hold-marker", "real-arm-front-robust"),
+        ("real-base-front-hold-marker", "real-base-front-robust"),
+        ("real-base-side-hold-marker", "real-base-side-robust"),
+    ] {
+        if let Some(i) = all.iter().position(|s| s.name == after) {
+            let robust = with_gaze(all[i].clone(), name, ROBUST_DESCRIPTION);
+            all.insert(i + 1, robust);
+        }
+    }
+    all
 }
+
+/// What the `-robust` rows add to their `-hold-marker` row.
+const ROBUST_DESCRIPTION: &str = "the -hold-marker row with the head aimed by the node (gaze): \
+     every fix on (goal held and averaged, end effector by its marker, success held)";
