@@ -32,6 +32,16 @@ const JOINTS: [&str; 7] = [
     "left_arm_joint6",
 ];
 
+/// The tests of this file run one at a time: each drives a whole `sim.launch` (the
+/// controller, the simulator, robot_state_publisher, a recorder) in real time, and two
+/// at once on a 2-core machine delay each other's loops enough to move the timing-
+/// sensitive figures (the following error of a moving object).
+fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 fn repo(path: &str) -> String {
     format!("{}/{path}", env!("CARGO_MANIFEST_DIR"))
 }
@@ -228,6 +238,7 @@ fn reaches(
 
 #[test]
 fn sim_launch_reaches_a_front_goal_set_on_the_object_topic() {
+    let _one_at_a_time = one_at_a_time();
     // Launched with the object far away; ~object_pose moves it in front of the robot.
     // The node's default tolerance, 1 cm / 0.05 rad. (The 2 cm this test once used
     // dated from the controller's earlier tuning — damping 1e-4, no posture term, base
@@ -256,6 +267,7 @@ fn sim_launch_reaches_a_front_goal_set_on_the_object_topic() {
 
 #[test]
 fn sim_launch_reaches_a_side_goal_with_the_base() {
+    let _one_at_a_time = one_at_a_time();
     // The object on the robot's left, approached along +y, from the candle pose (as
     // the paper's base-side scenario): the base has to move.
     let (_core, _rec, _sim, all) =
@@ -275,6 +287,7 @@ fn sim_launch_reaches_a_side_goal_with_the_base() {
 
 #[test]
 fn a_moving_object_is_followed() {
+    let _one_at_a_time = one_at_a_time();
     let core = Roscore::start();
     let rec = recorder(&core);
     // Running from start-up (autostart) toward an object some 60 cm from the end
@@ -503,6 +516,7 @@ fn front_goal_with_calibration_error(ee_source: &str) -> ((f64, f64), Value) {
 
 #[test]
 fn the_end_effector_marker_bypasses_a_calibration_error_fk_cannot() {
+    let _one_at_a_time = one_at_a_time();
     // FK on the miscalibrated model: the controller reports success where the model
     // believes the goal is; the true end effector is centimetres off.
     let (fk_truth, fk_report) = front_goal_with_calibration_error("fk");
@@ -533,6 +547,7 @@ fn the_end_effector_marker_bypasses_a_calibration_error_fk_cannot() {
 
 #[test]
 fn an_object_outside_the_field_of_view_is_not_seen() {
+    let _one_at_a_time = one_at_a_time();
     let core = Roscore::start();
     let rec = recorder(&core);
     // Behind the robot: the head pans to its limit (90°) and still does not see it.
@@ -609,6 +624,7 @@ fn an_object_outside_the_field_of_view_is_not_seen() {
 /// same topic is rejected and counted, never an obstacle.
 #[test]
 fn sim_launch_reaches_over_a_table_from_the_obstacles_topic_without_contact() {
+    let _one_at_a_time = one_at_a_time();
     use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
     use whole_body_servo::model::RobotConfig;
     let cfg = RobotConfig::from_file(repo("robots/mbot.yaml")).unwrap();
@@ -692,6 +708,7 @@ fn sim_launch_reaches_over_a_table_from_the_obstacles_topic_without_contact() {
 
 #[test]
 fn with_gaze_the_controller_aims_the_simulated_head() {
+    let _one_at_a_time = one_at_a_time();
     // `gaze:=true`: the node commands the head's pan joint on
     // /head_pan_joint_position_controller/command and the simulated head follows. With
     // the end-effector marker the aim is the midpoint of goal and gripper; the simulated
