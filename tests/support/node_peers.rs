@@ -64,7 +64,16 @@ pub fn publish_goal(core: &Roscore, goal: &Isometry3<f64>) -> Peer {
     let mut command = core.python(repo("tests/scripts/node_goal_tf.py"));
     command.args(["base_link", "ar_marker_0"]);
     command.args([t.x, t.y, t.z, r.x, r.y, r.z, r.w].map(|v| v.to_string()));
-    core.spawn("goal tf", command)
+    let peer = core.spawn("goal tf", command);
+    // Publishing before it returns: a node started next with `autostart` gives the goal
+    // only its `goal_hold_timeout` (1 s) to appear, less than rospy's start-up takes on
+    // a loaded machine.
+    assert!(
+        core.wait_for_publisher("/tf", "/wbs_goal_tf", TIMEOUT),
+        "the goal tf peer does not publish /tf:\n{}",
+        peer.output()
+    );
+    peer
 }
 
 pub fn recorder(core: &Roscore, node: &str, cmd_vel: &str, chain: &Chain) -> Peer {
