@@ -40,6 +40,14 @@ const DEFAULT_HEAD_SPEED: f64 = 1.0;
 /// redundant, more than four is not a head).
 pub const MAX_HEAD_JOINTS: usize = 4;
 
+/// The default position command topic of a head joint,
+/// `<joint>_position_controller/command` (a ros_control `JointPositionController`): where
+/// the node publishes and the `sim` node listens.
+#[must_use]
+pub fn position_command_topic(joint: &str) -> String {
+    format!("{joint}_position_controller/command")
+}
+
 /// The gaze parameters (`~gaze_enabled`, `~head_joints`, `~head_command_topics`,
 /// `~gaze_camera_frame`).
 #[derive(Debug, Clone, PartialEq)]
@@ -70,13 +78,13 @@ impl Default for GazeSettings {
 
 impl GazeSettings {
     /// The command topic of each head joint (`~head_command_topics`, or
-    /// `<joint>_position_controller/command`).
+    /// [`position_command_topic`] of each).
     #[must_use]
     pub fn command_topics(&self) -> Vec<String> {
         if self.head_command_topics.is_empty() {
             self.head_joints
                 .iter()
-                .map(|j| format!("{j}_position_controller/command"))
+                .map(|j| position_command_topic(j))
                 .collect()
         } else {
             self.head_command_topics.clone()
@@ -178,8 +186,10 @@ pub struct Gaze {
     q: Vec<f64>,
     /// The aim (head joints, `~head_joints` order), warm start of the next.
     aim: Vec<f64>,
-    /// The last command (head joints), `None` before the first.
-    command: Option<Vec<f64>>,
+    /// The last command (head joints), valid when `commanded`.
+    command: Vec<f64>,
+    /// Whether a command was given since the start or the last [`Self::reset`].
+    commanded: bool,
     jac: [[f64; MAX_HEAD_JOINTS]; 2],
 }
 
@@ -253,7 +263,8 @@ impl Gaze {
             limits,
             speeds,
             aim: vec![0.0; n],
-            command: None,
+            command: vec![0.0; n],
+            commanded: false,
             jac: [[0.0; MAX_HEAD_JOINTS]; 2],
             chain,
         })
@@ -274,12 +285,12 @@ impl Gaze {
     /// The last command (head joints, rad or m), `None` before the first aim.
     #[must_use]
     pub fn command(&self) -> Option<&[f64]> {
-        self.command.as_deref()
+        self.commanded.then_some(self.command.as_slice())
     }
 
     /// Forgets the last command (the next aim starts from the measured head).
     pub fn reset(&mut self) {
-        self.command = None;
+        self.commanded = false;
     }
 
     /// One tick: aims at `base_p_target` (base frame, m) and returns the head command
@@ -301,32 +312,34 @@ impl Gaze {
                     .unwrap_or(0.0);
             }
         }
-        if self.command.is_none() {
-            let start: Option<Vec<f64>> = self
-                .names
-                .iter()
-                .map(|n| measured(n).filter(|v| v.is_finite()))
-                .collect();
-            let Some(start) = start else {
+        if !self.commanded {
+            let mut known = true;
+            for (c, name) in self.command.iter_mut().zip(&self.names) {
+                match measured(name).filter(|v| v.is_finite()) {
+                    Some(v) => *c = v,
+                    None => known = false,
+                }
+            }
+            if known {
+                self.aim.copy_from_slice(&self.command);
+            } else {
                 // No head position known: aim at once (the first command is the aim).
                 let target = base_p_target?;
                 self.aim_at(target);
-                self.command = Some(self.aim.clone());
-                return self.command.as_deref();
-            };
-            self.aim.copy_from_slice(&start);
-            self.command = Some(start);
+                self.command.copy_from_slice(&self.aim);
+                self.commanded = true;
+                return Some(&self.command);
+            }
+            self.commanded = true;
         }
         if let Some(target) = base_p_target.filter(|p| p.iter().all(|v| v.is_finite())) {
             self.aim_at(target);
-            if let Some(command) = self.command.as_mut() {
-                for (k, c) in command.iter_mut().enumerate() {
-                    let step = self.speeds[k] * dt.max(0.0);
-                    *c += (self.aim[k] - *c).clamp(-step, step);
-                }
+            for (k, c) in self.command.iter_mut().enumerate() {
+                let step = self.speeds[k] * dt.max(0.0);
+                *c += (self.aim[k] - *c).clamp(-step, step);
             }
         }
-        self.command.as_deref()
+        Some(&self.command)
     }
 
     /// Sets `self.aim` to the head joints minimising the pointing error at `target`,

@@ -446,7 +446,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     let _head_command = match pan_joint {
         Some(joint) => {
             let world = Arc::clone(&world);
-            let topic = format!("{joint}_position_controller/command");
+            let topic = crate::servo::gaze::position_command_topic(&joint);
             Some(
                 rosrust::subscribe(&topic, 10, move |m: std_msgs::Float64| {
                     lock(&world).command_head(m.data);
