@@ -123,7 +123,7 @@ pub(crate) struct Workspace {
     /// Objective at the last point (`+∞` outside a log term's domain).
     pub objective: f64,
     /// Whether `y`, `z` hold the last solve's solution, to start the next one from.
-    pub warm: bool,
+    warm: bool,
 }
 
 impl Workspace {
