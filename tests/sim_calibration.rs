@@ -42,7 +42,9 @@ fn every_real_row_reads_the_repository_file() {
         .into_iter()
         .filter(|s| s.name.starts_with("real-"))
         .collect();
-    assert_eq!(real.len(), 10);
+    // The calibrated rows, their -hold, -hold-marker and -robust variants, the
+    // moving-object rows.
+    assert_eq!(real.len(), 14);
     for s in &real {
         assert_eq!(s.faults, faults, "{}", s.name);
     }

@@ -270,6 +270,7 @@ fn a_start_configuration_that_does_not_fit_the_chain_is_an_error() {
         success_hold_time: 0.3,
         goal_filter: GoalFilterKind::Latest,
         gaze: false,
+        follow_time: None,
         seed: 1,
         record_trace: false,
         obstacles: Vec::new(),

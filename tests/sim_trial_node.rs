@@ -68,6 +68,7 @@ fn trial(s: &Setup, latency: Option<f64>, hold: f64) -> TrialResult {
         success_hold_time: 0.3,
         goal_filter: GoalFilterKind::Latest,
         gaze: false,
+        follow_time: None,
         seed: 7,
         record_trace: false,
         obstacles: Vec::new(),

@@ -128,6 +128,7 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     bar.finish_and_clear();
     if !outcomes.is_empty() {
         print_table(&outcomes);
+        print_follow_table(&outcomes);
     }
     let jog_results = jogs
         .par_iter()
@@ -201,6 +202,36 @@ fn print_jog_table(results: &[JogResult]) {
             100.0 * r.min_clearance_m,
             r.max_acceleration_ratio,
             if r.collided { "  CONTACT" } else { "" }
+        );
+    }
+}
+
+/// The moving-object rows: how closely the end effector followed (true error).
+fn print_follow_table(outcomes: &[ScenarioOutcome]) {
+    let follow: Vec<_> = outcomes
+        .iter()
+        .filter(|o| o.scenario.follow_time.is_some())
+        .collect();
+    if follow.is_empty() {
+        return;
+    }
+    println!(
+        "\n{:28} {:>8} {:>8} {:>9} {:>9} {:>9} {:>9}",
+        "following", "speed", "trials", "followed", "rms", "p95", "max"
+    );
+    let cm = |v: Option<f64>| v.map_or("-".to_owned(), |m| format!("{:.1} cm", m * 100.0));
+    for o in follow {
+        let s = &o.summary;
+        let e = s.following_error_m;
+        println!(
+            "{:28} {:>3.0} cm/s {:>8} {:>9} {:>9} {:>9} {:>9}",
+            s.name,
+            s.object_speed_m_s * 100.0,
+            s.trials,
+            s.successes,
+            cm(e.map(|e| e.rms)),
+            cm(e.map(|e| e.p95)),
+            cm(e.map(|e| e.max)),
         );
     }
 }

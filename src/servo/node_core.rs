@@ -474,6 +474,13 @@ impl NodeCore {
         self.supervisor.phase()
     }
 
+    /// Whether the current (or last) run has reached its goal (with `follow`, the run
+    /// goes on after that).
+    #[must_use]
+    pub fn reached(&self) -> bool {
+        self.supervisor.reached()
+    }
+
     /// The last tick's report.
     #[must_use]
     pub fn report(&self) -> &TickReport {

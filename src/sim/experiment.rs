@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -167,6 +167,25 @@ pub struct ScenarioSummary {
     /// The smallest exact distance (m) over all trials, steps and checked pairs
     /// (self-collision and robot–obstacle); `null` without collision geometry.
     pub min_clearance_m: Option<f64>,
+    /// The moving object's speed (m/s; 0: a still object).
+    pub object_speed_m_s: f64,
+    /// Follow mode: the true end-effector position error while following, over every
+    /// tick after each trial first reached its goal (m): RMS, 95th percentile and
+    /// largest; `null` without follow mode or when no trial reached its goal.
+    pub following_error_m: Option<FollowingError>,
+}
+
+/// The true position error of the end effector while following a moving object (m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FollowingError {
+    /// Root mean square.
+    pub rms: f64,
+    /// 95th percentile.
+    pub p95: f64,
+    /// Largest.
+    pub max: f64,
+    /// Ticks it is taken over.
+    pub ticks: usize,
 }
 
 /// A scenario's results: its summary and the traces kept.
@@ -253,6 +272,8 @@ impl GoalClearance<'_> {
 
 /// A trial's noise seed is its goal seed with these bits flipped.
 const NOISE_SEED_SALT: u64 = 0x5eed;
+/// And the seed of its object's direction of motion with these.
+const OBJECT_SEED_SALT: u64 = 0x0b7ec7;
 
 /// Draws trial `index`'s goal (in the start base frame).
 pub fn draw_goal(
@@ -426,10 +447,23 @@ pub fn trial_spec(
     // machine's load, so it is set far beyond any solve (an hour).
     params.solver_time_limit = 3600.0;
     params.validate(&setup.chain)?;
+    // A moving object, slid across in front of the robot: to its left or right, its
+    // heading drawn from the trial's seed within ±30° of the base's ±y axis (toward the
+    // robot it would soon leave the head camera's cone, below it).
+    let goal_velocity = if scenario.object_speed > 0.0 {
+        use std::f64::consts::{FRAC_PI_2, FRAC_PI_6, PI};
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ OBJECT_SEED_SALT);
+        let side = if rng.random_bool(0.5) { 0.0 } else { PI };
+        let heading = FRAC_PI_2 + side + rng.random_range(-FRAC_PI_6..FRAC_PI_6);
+        scenario.object_speed * Vector3::new(heading.cos(), heading.sin(), 0.0)
+    } else {
+        Vector3::zeros()
+    };
     Ok(TrialSpec {
         start,
         goal,
-        goal_velocity: Vector3::zeros(),
+        goal_velocity,
+        follow_time: scenario.follow_time,
         params,
         faults: scenario.faults.clone(),
         ee_source: scenario.ee_source,
@@ -555,5 +589,26 @@ pub fn summarise(scenario: &Scenario, results: &[TrialResult]) -> ScenarioSummar
                 .fold(f64::INFINITY, f64::min),
         )
         .filter(|c| c.is_finite()),
+        object_speed_m_s: scenario.object_speed,
+        following_error_m: following_error(results),
     }
+}
+
+/// [`FollowingError`] over the following ticks of `results`.
+fn following_error(results: &[TrialResult]) -> Option<FollowingError> {
+    let mut errors: Vec<f64> = results
+        .iter()
+        .flat_map(|r| r.following_errors.iter().copied())
+        .collect();
+    if errors.is_empty() {
+        return None;
+    }
+    errors.sort_by(f64::total_cmp);
+    let n = errors.len();
+    Some(FollowingError {
+        rms: (errors.iter().map(|e| e * e).sum::<f64>() / n as f64).sqrt(),
+        p95: quantile(&errors, 0.95)?,
+        max: errors[n - 1],
+        ticks: n,
+    })
 }

@@ -69,6 +69,12 @@ pub struct Scenario {
     /// Scene obstacles, fixed in the world (odometry frame = the start base frame).
     #[serde(skip)]
     pub obstacles: Vec<Obstacle>,
+    /// Speed of the object carrying the goal marker (m/s; 0: still), along a horizontal
+    /// direction drawn per trial.
+    pub object_speed: f64,
+    /// The node's follow mode: after the goal is reached the trial goes on this long
+    /// (s), measuring the true following error; `None`: it ends at the goal.
+    pub follow_time: Option<f64>,
 }
 
 const FRONT: GoalBox = GoalBox {
@@ -140,6 +146,8 @@ fn scenario(
         goal_filter: GoalFilterKind::Latest,
         gaze: false,
         obstacles: Vec::new(),
+        object_speed: 0.0,
+        follow_time: None,
     }
 }
 
@@ -435,7 +443,86 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             all.insert(i + 1, robust);
         }
     }
+    // A moving object under the real-robot-like detector, then without the
+    // constant-velocity filter (ablation).
+    let cv = GoalFilterKind::ConstantVelocity;
+    all.extend([
+        real_follow(
+            "real-follow-2",
+            "an object moving at 2 cm/s, reached and followed for 10 s (real-like, every fix, constant-velocity goal filter)",
+            &faults,
+            0.02,
+            cv,
+        ),
+        real_follow(
+            "real-follow-5",
+            "real-follow-2 at 5 cm/s",
+            &faults,
+            0.05,
+            cv,
+        ),
+        real_follow(
+            "real-follow-10",
+            "real-follow-2 at 10 cm/s",
+            &faults,
+            0.10,
+            cv,
+        ),
+        real_follow(
+            "real-follow-10-latest",
+            "real-follow-10 with the latest detection as the goal (no goal filter)",
+            &faults,
+            0.10,
+            GoalFilterKind::Latest,
+        ),
+    ]);
     all
+}
+
+/// Goal volume of the moving-object rows at the start (base frame): in front, within
+/// the arm's reach from `pregrasp`, at table height.
+const FOLLOW_START: GoalBox = GoalBox {
+    x: [0.60, 0.85],
+    y: [-0.3, 0.3],
+    z: [0.50, 0.70],
+};
+
+/// How long the moving-object rows follow their object once reached (s).
+pub const FOLLOW_TIME: f64 = 10.0;
+
+/// The moving-object rows: the real-robot-like model, arm + base, every fix on (goal
+/// held and filtered, end effector by its marker, success held, head aimed by the
+/// node), the object moving at `speed` (m/s) along a horizontal direction drawn per
+/// trial; the node reaches it and follows it for [`FOLLOW_TIME`] (its `~follow`).
+/// With `filter` [`GoalFilterKind::Latest`] instead of the constant-velocity filter:
+/// that filter's contribution.
+fn real_follow(
+    name: &'static str,
+    description: &'static str,
+    faults: &Faults,
+    speed: f64,
+    filter: GoalFilterKind,
+) -> Scenario {
+    let mut s = real(
+        scenario(
+            name,
+            description,
+            Mode::ArmBase,
+            &[FOLLOW_START],
+            OrientationSpec::Fixed,
+            "pregrasp",
+            20,
+            None,
+        ),
+        faults,
+        HOLD,
+        EeSource::Marker,
+    );
+    s.goal_filter = filter;
+    s.gaze = true;
+    s.object_speed = speed;
+    s.follow_time = Some(FOLLOW_TIME);
+    s
 }
 
 /// What the `-robust` rows add to their `-hold-marker` row.

@@ -112,6 +112,10 @@ pub struct TrialSpec {
     /// The node's `gaze_enabled`: the node's head controller aims the head camera (its
     /// pan joint follows the node's commands) instead of the operator.
     pub gaze: bool,
+    /// Follow mode (the node's `~follow`): once the goal is reached the node keeps
+    /// servoing it, and the trial goes on for this long (s), measuring the true
+    /// following error; `None`: the trial ends when the goal is reached.
+    pub follow_time: Option<f64>,
     /// Seed of this trial's noise.
     pub seed: u64,
     /// Keep a per-tick trace (for plots).
@@ -174,6 +178,9 @@ pub struct TrialResult {
     /// With [`FailureCause::LostGoal`]: why the last image did not show the goal
     /// marker (behind the gripper, out of view…).
     pub lost_goal_reason: Option<Miss>,
+    /// With [`TrialSpec::follow_time`]: the true position errors (m) of the ticks after
+    /// the goal was first reached (every one while following), empty otherwise.
+    pub following_errors: Vec<f64>,
     /// Per-tick trace, if asked for.
     pub trace: Vec<TraceSample>,
 }
@@ -306,6 +313,7 @@ pub fn run_trial_observed(
                 max_acceleration_ratio: 0.0,
                 acceleration_conflicts: 0,
                 lost_goal_reason: None,
+                following_errors: Vec::new(),
                 trace: Vec::new(),
             });
         }
@@ -360,6 +368,9 @@ pub fn run_trial_observed(
     let mut min_clearance = f64::INFINITY;
     let mut collided = false;
     let mut lost_goal_reason = None;
+    // Follow mode: when the goal was first reached (s), and the true errors since.
+    let mut reached_at: Option<f64> = None;
+    let mut following_errors = Vec::new();
 
     let (failure, p_err, r_err, success) = loop {
         // Truth.
@@ -440,6 +451,12 @@ pub fn run_trial_observed(
         if collided {
             break (Some(FailureCause::Collision), p_err, r_err, false);
         }
+        if let (Some(at), Some(follow)) = (reached_at, spec.follow_time) {
+            following_errors.push(p_err);
+            if t - at >= follow {
+                break (None, p_err, r_err, true);
+            }
+        }
         // Progress bookkeeping (on the truth: the simulator's privilege). The run
         // timeout is the node's.
         if p_err < best_p - PROGRESS_POSITION || r_err < best_r - PROGRESS_ORIENTATION {
@@ -447,7 +464,8 @@ pub fn run_trial_observed(
         }
         best_p = best_p.min(p_err);
         best_r = best_r.min(r_err);
-        if t - best_at > STALL_WINDOW {
+        // (A followed object moves on: its error need not shrink once reached.)
+        if reached_at.is_none() && t - best_at > STALL_WINDOW {
             let cause = if robot.joint_at_limit(AT_LIMIT).is_some() {
                 FailureCause::JointLimit
             } else {
@@ -527,7 +545,18 @@ pub fn run_trial_observed(
                 };
                 break (Some(cause), p_err, r_err, false);
             }
-            Phase::Running => {}
+            Phase::Running => {
+                if reached_at.is_none() && core.reached() {
+                    // Follow mode: reached (the supervisor said e_success once). As for
+                    // a run that ends there, the truth must agree.
+                    if p_err > spec.params.position_tolerance
+                        || r_err > spec.params.orientation_tolerance
+                    {
+                        break (Some(FailureCause::Calibration), p_err, r_err, false);
+                    }
+                    reached_at = Some(t);
+                }
+            }
         }
         let report = core.report();
         accel.record(
@@ -552,6 +581,7 @@ pub fn run_trial_observed(
         max_acceleration_ratio: accel.max_ratio,
         acceleration_conflicts: accel.conflicts,
         lost_goal_reason,
+        following_errors,
         trace,
     })
 }
@@ -581,6 +611,7 @@ fn node_settings(spec: &TrialSpec) -> NodeSettings {
         ee_marker_frame: EE_MARKER_FRAME.to_owned(),
         goal_hold_timeout: spec.goal_hold_timeout,
         success_hold_time: spec.success_hold_time,
+        follow: spec.follow_time.is_some(),
         goal_filter: GoalFilterSettings {
             kind: spec.goal_filter,
             ..GoalFilterSettings::default()

@@ -73,6 +73,11 @@ pub(crate) struct PosturePlanner {
     /// Best pose error seen since the last progress, and ticks since then.
     best: f64,
     stalled_ticks: u32,
+    /// The goal (base frame, moved with the base like `planned_for`) when the current
+    /// spell without progress began: a goal that moves on by `ik_replan_distance` or
+    /// `ik_replan_angle` during the spell is being tracked (a moving object followed
+    /// with a steady lag), not stalled on, and the spell starts again.
+    stall_anchor: Option<Isometry3<f64>>,
     /// While a plan is held: the smallest remaining distance to it so far, and ticks
     /// since it last shrank by [`PLAN_PROGRESS`].
     plan_best: f64,
@@ -113,6 +118,7 @@ impl PosturePlanner {
             planned_for: None,
             best: f64::INFINITY,
             stalled_ticks: 0,
+            stall_anchor: None,
             plan_best: f64::INFINITY,
             plan_stalled_ticks: 0,
             blocked: BlockedPlans::new(chain.dof()),
@@ -169,15 +175,17 @@ impl PosturePlanner {
             return (&params.posture, params.posture_weight);
         }
         // Where the goal the plan was made for is now seen from the moved base.
-        if let Some(g) = self.planned_for.as_mut() {
+        for g in [self.planned_for.as_mut(), self.stall_anchor.as_mut()]
+            .into_iter()
+            .flatten()
+        {
             *g = planar_pose(base_step).inverse() * *g;
         }
         // A goal that moved (in the world) invalidates the plan, the search and the
         // progress record.
-        let moved = self.planned_for.is_some_and(|g| {
-            (g.translation.vector - goal.translation.vector).norm() > params.ik_replan_distance
-                || g.rotation.angle_to(&goal.rotation) > params.ik_replan_angle
-        });
+        let moved = self
+            .planned_for
+            .is_some_and(|g| moved_beyond(&g, goal, params));
         if moved {
             self.drop_plan();
             self.search.cancel();
@@ -215,8 +223,20 @@ impl PosturePlanner {
         if progressed {
             self.best = error;
             self.stalled_ticks = 0;
+            self.stall_anchor = Some(*goal);
         } else {
             self.stalled_ticks = self.stalled_ticks.saturating_add(1);
+        }
+        // A goal that moved on during the spell is followed, not stalled on.
+        let tracking = self
+            .stall_anchor
+            .is_some_and(|a| moved_beyond(&a, goal, params));
+        if tracking {
+            self.best = error;
+            self.stalled_ticks = 0;
+        }
+        if tracking || self.stall_anchor.is_none() {
+            self.stall_anchor = Some(*goal);
         }
         if progressed && !self.stall_confirmed {
             // Tracking moves on: a search begun ahead of a stall is not needed.
@@ -260,6 +280,7 @@ impl PosturePlanner {
             self.stall_confirmed = false;
             self.stalled_ticks = 0;
             self.best = error;
+            self.stall_anchor = Some(*goal);
         }
         if self.holds {
             (&self.target, params.ik_posture_weight)
@@ -277,6 +298,13 @@ impl PosturePlanner {
         self.plan_best = f64::INFINITY;
         self.plan_stalled_ticks = 0;
     }
+}
+
+/// Whether `goal` is more than `ik_replan_distance` (m) or `ik_replan_angle` (rad) from
+/// `from` (both in the same frame).
+fn moved_beyond(from: &Isometry3<f64>, goal: &Isometry3<f64>, params: &ControlParams) -> bool {
+    (from.translation.vector - goal.translation.vector).norm() > params.ik_replan_distance
+        || from.rotation.angle_to(&goal.rotation) > params.ik_replan_angle
 }
 
 /// The planar part `[x, y, yaw]` of a pose (m, m, rad).
