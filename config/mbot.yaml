@@ -64,7 +64,7 @@ max_angular_acceleration: 1.5         # the same for the orientation (rad/s²)
 # --- safety: singularities ---
 singularity_threshold: 0.04           # ε: below this σ_min of the arm Jacobian the damping grows
 singularity_damping: 0.05             # ρ₁: extra damping at σ_min = 0 (ρ = damping + ρ₁(1 − (σ/ε)²))
-joint_braking_margin: 0.005           # rad: a joint braking toward a limit stops this far inside it (encoder noise + backlash)
+joint_braking_margin: 0.008           # rad: a joint braking toward a limit stops this far inside it (encoder noise + backlash peak: ~2σ of 3 mrad + half of 5.8 mrad, Dynamixel MX)
 
 # --- safety: collision avoidance (velocity dampers) ---
 self_collision: true                  # keep the arm out of the robot's own body (URDF <collision>)

@@ -420,16 +420,26 @@ fn a_moving_object_is_followed() {
         let g = numbers(diag(r, "goal"));
         base * nalgebra::Point3::new(g[0], g[1], g[2])
     };
-    let success = all
-        .iter()
-        .find(|r| r["topic"] == "diagnostics" && diag(r, "event") == "e_success")
-        .unwrap();
     // The true end effector is at the moving object (the simulator's ground truth).
     let event = all
         .iter()
         .find(|r| r["topic"] == "event" && r["data"] == "e_success")
         .unwrap();
-    let truth = true_error_before(&all, event["t"].as_f64().unwrap());
+    // The tick that said e_success; its diagnostics can be dropped by the node's
+    // 10-message publisher queue while the recorder lags on a loaded machine (seen in
+    // CI): then the last running tick received before the event, one tick earlier.
+    let event_t = event["t"].as_f64().unwrap();
+    let success = all
+        .iter()
+        .find(|r| r["topic"] == "diagnostics" && diag(r, "event") == "e_success")
+        .or_else(|| {
+            running
+                .iter()
+                .copied()
+                .rfind(|r| r["t"].as_f64().unwrap() <= event_t)
+        })
+        .expect("no running diagnostics before e_success");
+    let truth = true_error_before(&all, event_t);
     eprintln!(
         "e_success: measured {} m, true {truth:?} (m, rad)",
         diag(success, "position_error")

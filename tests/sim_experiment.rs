@@ -267,47 +267,49 @@ fn assert_safe(o: &whole_body_servo::sim::experiment::ScenarioOutcome) {
 #[test]
 fn joints_braking_to_their_limits_under_encoder_noise_keep_the_acceleration_limits() {
     // The real-robot-like model measures the joints with encoder noise (3 mrad) through
-    // backlash (a 10 mrad dead band): the measured position can come nearer a limit than
-    // the braking curve left the joint, and the hard position bound then asked for more
-    // than aΔt (ratios 1.18 and 1.34 in these rows of the README's table, seed 1).
-    // `joint_braking_margin` (5 mrad by default) leaves the room; without it the same
-    // trials break the limits again, so the test sees what it is for.
-    let names: Vec<String> = ["real-arm-front-hold-marker", "real-base-front-hold-marker"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    // With the goal's latest detection, as when the ratios above were measured: the
-    // averaged goal of these rows moves their paths, and in these 20 trials no joint
-    // then brakes onto a limit hard enough to show the margin.
+    // backlash (a 5.8 mrad dead band): the measured position can come nearer a limit
+    // than the braking curve left the joint, and the hard position bound then asks for
+    // more than aΔt. `joint_braking_margin` (8 mrad by default: about 2σ of the noise
+    // plus half the backlash) leaves the room. With the goal's latest detection (its
+    // jitter keeps these arms braking onto limits; the rows' averaged goal moves their
+    // paths away from them), seeds 2 and 3 broke the limits with no margin (up to 1.73)
+    // and with the former 5 mrad default (up to 1.33); without a margin they still do,
+    // so the test sees what the margin is for.
+    let names: Vec<String> = [
+        "real-arm-front-hold",
+        "real-arm-front-hold-marker",
+        "real-base-front-hold-marker",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     let mut scenarios = select_scenarios(all_scenarios(), &names).unwrap();
     for s in &mut scenarios {
         s.goal_filter = whole_body_servo::servo::goal_filter::GoalFilterKind::Latest;
     }
-    let options = RunOptions {
-        trials: Some(20),
-        // Seed 5: with seed 1 (this test's seed until the posture planner stopped
-        // taking a followed goal for a stall) these trials' paths no longer brake a
-        // joint onto a limit hard enough to show the margin. Seeds 2 and 3 break the
-        // limits even with the margin (ratios 1.33 and 1.09 in real-arm-front-hold-marker
-        // with the latest detection): open, see the README's safety section.
-        seed: 5,
-        traced_trials: 0,
-    };
     let setup = ExperimentSetup::load(ROBOT, CONFIG).unwrap();
-    assert!(setup.params.joint_braking_margin >= 0.003);
-    run_experiment(&setup, &scenarios, &options, &|| {})
-        .unwrap()
-        .iter()
-        .for_each(assert_safe);
+    assert!(setup.params.joint_braking_margin >= 0.008);
     let mut no_margin = setup.clone();
     no_margin.params.joint_braking_margin = 0.0;
-    let worst = run_experiment(&no_margin, &scenarios, &options, &|| {})
-        .unwrap()
-        .iter()
-        .map(|o| o.summary.max_acceleration_ratio)
-        .fold(0.0, f64::max);
+    let mut worst_without: f64 = 0.0;
+    for seed in [2, 3] {
+        let options = RunOptions {
+            trials: Some(20),
+            seed,
+            traced_trials: 0,
+        };
+        run_experiment(&setup, &scenarios, &options, &|| {})
+            .unwrap()
+            .iter()
+            .for_each(assert_safe);
+        worst_without = run_experiment(&no_margin, &scenarios, &options, &|| {})
+            .unwrap()
+            .iter()
+            .map(|o| o.summary.max_acceleration_ratio)
+            .fold(worst_without, f64::max);
+    }
     assert!(
-        worst > 1.0 + 1e-6,
-        "without the margin the noise no longer breaks the limits (ratio {worst}): the test would not see the margin work"
+        worst_without > 1.0 + 1e-6,
+        "without the margin the noise no longer breaks the limits (ratio {worst_without}): the test would not see the margin work"
     );
 }
