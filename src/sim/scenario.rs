@@ -108,8 +108,15 @@ const BASE_SIDE: GoalBox = GoalBox {
 /// The original node dropped the goal as soon as the marker was not seen; we
 /// model that as a hold of a few detection periods.
 pub const ORIGINAL_HOLD: f64 = 0.3;
-/// Our default: keep the last goal for up to 5 s of occlusion.
-pub const HOLD: f64 = 5.0;
+/// Our fixes keep the last goal (a still object's averaged estimate) for up to 10 s of
+/// occlusion: long enough for the IK posture planner to take an arm stalled in front of
+/// the camera (the marker hidden behind it) out of its local minimum. Measured on
+/// `real-arm-front-robust`, 100 trials, seeds 1–3: 5 s gave 89 / 90 / 92 %, 10 s
+/// 97 / 94 / 94 %, 15 s the same as 10 s.
+pub const HOLD: f64 = 10.0;
+
+/// Default trials of the `-robust` rows (every fix on), judged against #12's 95 %.
+pub const ROBUST_TRIALS: usize = 100;
 
 /// Default trials of the three rows calibrated against the paper's real robot
 /// (`real-arm-front`, `real-base-front`, `real-base-side`; the paper ran 20 each).
@@ -439,7 +446,8 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
         ("real-base-side-hold-marker", "real-base-side-robust"),
     ] {
         if let Some(i) = all.iter().position(|s| s.name == after) {
-            let robust = with_gaze(all[i].clone(), name, ROBUST_DESCRIPTION);
+            let mut robust = with_gaze(all[i].clone(), name, ROBUST_DESCRIPTION);
+            robust.trials = ROBUST_TRIALS;
             all.insert(i + 1, robust);
         }
     }
