@@ -4,17 +4,18 @@
 
 use whole_body_servo::sim::EeSource;
 use whole_body_servo::sim::Faults;
-use whole_body_servo::sim::experiment::{ExperimentSetup, RunOptions, run_experiment, trial_spec};
+use whole_body_servo::sim::experiment::{
+    ExperimentSetup, RunOptions, run_experiment, select_scenarios, trial_spec,
+};
 use whole_body_servo::sim::scenario::{FOLLOW_TIME, Scenario, all_scenarios};
 
 const ROBOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml");
 const CONFIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml");
 
 fn scenario(name: &str) -> Scenario {
-    all_scenarios()
-        .into_iter()
-        .find(|s| s.name == name)
-        .unwrap_or_else(|| panic!("no scenario {name}"))
+    select_scenarios(all_scenarios(), &[name.to_owned()])
+        .unwrap()
+        .remove(0)
 }
 
 /// `name` on the ideal simulator: the goal exact on tf at every tick, no joint or

@@ -371,6 +371,11 @@ pub fn run_trial_observed(
     // Follow mode: when the goal was first reached (s), and the true errors since.
     let mut reached_at: Option<f64> = None;
     let mut following_errors = Vec::new();
+    // Whether the true errors (m, rad) are within the run's tolerances: the judge of a
+    // goal the node says it reached.
+    let within_tolerance = |p: f64, r: f64| {
+        p <= spec.params.position_tolerance && r <= spec.params.orientation_tolerance
+    };
 
     let (failure, p_err, r_err, success) = loop {
         // Truth.
@@ -523,8 +528,7 @@ pub fn run_trial_observed(
         }
         match core.phase() {
             Phase::Succeeded => {
-                let tol_ok = p_err <= spec.params.position_tolerance
-                    && r_err <= spec.params.orientation_tolerance;
+                let tol_ok = within_tolerance(p_err, r_err);
                 let failure = (!tol_ok).then_some(FailureCause::Calibration);
                 break (failure, p_err, r_err, tol_ok);
             }
@@ -549,9 +553,7 @@ pub fn run_trial_observed(
                 if reached_at.is_none() && core.reached() {
                     // Follow mode: reached (the supervisor said e_success once). As for
                     // a run that ends there, the truth must agree.
-                    if p_err > spec.params.position_tolerance
-                        || r_err > spec.params.orientation_tolerance
-                    {
+                    if !within_tolerance(p_err, r_err) {
                         break (Some(FailureCause::Calibration), p_err, r_err, false);
                     }
                     reached_at = Some(t);
