@@ -159,6 +159,13 @@ pub struct ControlParams {
     /// base stands, plan a whole-body one (arm + base displacement) and pull the base
     /// toward it too ([`PostureMode::Ik`] only). Default true.
     pub ik_move_base: bool,
+    /// In `arm` mode, search the IK of each new goal at once (over ticks, as a stall's
+    /// search): when the configuration Cartesian tracking would lead to — the goal, or
+    /// pinned short of it at joint limits — collides and another arm configuration
+    /// reaches the goal, pull toward that one from the start instead of after tracking
+    /// has crept along the collision dampers into a stall ([`PostureMode::Ik`] only).
+    /// Default true.
+    pub ik_look_ahead: bool,
     /// Slope `λ` of the joint-limit barrier (eq. 2). Default 1e-4.
     pub joint_limit_lambda: f64,
     /// Shift `β` of the joint-limit barrier (eq. 2); a constant, it does not change the
@@ -338,6 +345,7 @@ impl ControlParams {
             ik_stall_time: 1.0,
             ik_limit_margin: 0.01,
             ik_move_base: true,
+            ik_look_ahead: true,
             posture: limits.iter().map(PositionLimits::middle_or_zero).collect(),
             joint_limit_lambda: 1e-4,
             joint_limit_beta: 0.0,

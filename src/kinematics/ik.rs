@@ -3,7 +3,7 @@
 //! paper did, to reject goal poses the arm cannot reach; the controller uses it
 //! to plan its posture target (see `control::posture`).
 
-use nalgebra::{Isometry3, Matrix6, UnitQuaternion, Vector6};
+use nalgebra::{Isometry3, Matrix6, Matrix6xX, UnitQuaternion, Vector6};
 use rand::RngExt;
 
 use super::{ChainWorkspace, compute_jacobian};
@@ -119,6 +119,11 @@ pub struct IkSolver {
     dq: Vec<f64>,
     /// The start in progress.
     record: StartRecord,
+    /// With [`Self::begin_tracking`]: the most the pose error may count in one
+    /// iteration's step (m; orientation at 0.2 m per rad).
+    task_step: Option<f64>,
+    /// Scratch of a tracking start: the Jacobian without the joints held at a limit.
+    jac_free: Matrix6xX<f64>,
 }
 
 /// The damped-least-squares step `out = Jᵀ (J Jᵀ + δ² I)⁻¹ e` of a 6 × `out.len()`
@@ -238,6 +243,8 @@ impl IkSolver {
             q: vec![0.0; chain.dof()],
             dq: vec![0.0; chain.dof()],
             record: StartRecord::new(),
+            task_step: None,
+            jac_free: Matrix6xX::zeros(chain.dof()),
         }
     }
 
@@ -287,6 +294,18 @@ impl IkSolver {
     pub fn begin(&mut self, seed: &[f64], rng: &mut impl RngExt) {
         start_configuration(&mut self.q, seed, &self.limits, rng);
         self.record = StartRecord::new();
+        self.task_step = None;
+    }
+
+    /// Begins a start from `seed` that follows the pose error the way resolved-rate
+    /// tracking does: each iteration steps toward at most `task_step` of it (m, the
+    /// orientation counted at 0.2 m per rad) instead of all of it, so the joints move
+    /// along the path a Cartesian controller would take from `seed` rather than jumping
+    /// to wherever a full Gauss–Newton step lands. Its solution is (nearly) the one
+    /// tracking heads for.
+    pub fn begin_tracking(&mut self, seed: &[f64], task_step: f64, rng: &mut impl RngExt) {
+        self.begin(seed, rng);
+        self.task_step = Some(task_step);
     }
 
     /// Runs at most `budget` more iterations of the start begun last, toward `goal`
@@ -326,7 +345,33 @@ impl IkSolver {
             if let Some(end) = self.record.judge(&e, &s) {
                 return end;
             }
-            if !damped_step(jac, &e, s.damping, &mut self.dq) {
+            if let Some(step) = self.task_step {
+                // Resolved-rate tracking: a bounded share of the error, and a joint held
+                // at its limit leaves the others to make up its share (as the
+                // controller's barrier does), rather than pinning the start there.
+                let size = e.fixed_rows::<3>(0).norm() + 0.2 * e.fixed_rows::<3>(3).norm();
+                let e = if size > step { e * (step / size) } else { e };
+                self.jac_free.copy_from(jac);
+                let mut ok = damped_step(&self.jac_free, &e, s.damping, &mut self.dq);
+                for _ in 0..self.q.len() {
+                    let mut held = false;
+                    for (k, (q, l)) in self.q.iter().zip(&self.limits).enumerate() {
+                        let d = self.dq[k];
+                        let pushing = (*q <= l.lower && d < 0.0) || (*q >= l.upper && d > 0.0);
+                        if pushing && self.jac_free.column(k).iter().any(|x| *x != 0.0) {
+                            self.jac_free.column_mut(k).fill(0.0);
+                            held = true;
+                        }
+                    }
+                    if !ok || !held {
+                        break;
+                    }
+                    ok = damped_step(&self.jac_free, &e, s.damping, &mut self.dq);
+                }
+                if !ok {
+                    return IkProgress::Failed;
+                }
+            } else if !damped_step(jac, &e, s.damping, &mut self.dq) {
                 return IkProgress::Failed;
             }
             let scale = (s.max_step / max_abs(&self.dq)).min(1.0);

@@ -17,6 +17,17 @@
 //! toward its planned pose with the same weight. That pose is kept relative to the
 //! goal, so the base target stays put in the world while the base moves.
 //!
+//! In `arm` mode with `ik_look_ahead`, each new goal (the first, or one that jumped) is
+//! searched at once as well. The search's first start then follows the pose error the
+//! way Cartesian tracking does (bounded steps, joints at a limit left out): where it
+//! ends — at the goal, or pinned short of it — is where tracking would take the arm.
+//! When that configuration collides (an arm folding into its own body, a gripper
+//! reaching through the table) and the search found another arm configuration, the
+//! planner pulls toward that one from the first ticks, rather than after tracking has
+//! crept along the collision dampers into a stall (MBot's low goals on its arm's side:
+//! 8.5 s → 5 s). A look-ahead that finds the way open changes nothing: even the random
+//! starts it drew are given back.
+//!
 //! The IK search runs off the tick's critical path: a bounded share of it per tick,
 //! continued over the following ticks ([`search`]), so a planning tick costs at most a
 //! few plain ticks and allocates nothing.
@@ -88,6 +99,10 @@ pub(crate) struct PosturePlanner {
     outcome: Option<Option<usize>>,
     /// A stall (or a blocked plan) calls for a plan: the next search result is used.
     stall_confirmed: bool,
+    /// A new goal (arm mode): a look-ahead search is due (see [`Self::update`]).
+    look_ahead_due: bool,
+    /// The running (or just finished) search is a look-ahead one.
+    looking_ahead: bool,
 }
 
 impl PosturePlanner {
@@ -124,6 +139,8 @@ impl PosturePlanner {
             blocked: BlockedPlans::new(chain.dof()),
             outcome: None,
             stall_confirmed: false,
+            look_ahead_due: false,
+            looking_ahead: false,
         }
     }
 
@@ -191,6 +208,8 @@ impl PosturePlanner {
             self.search.cancel();
             self.outcome = None;
             self.stall_confirmed = false;
+            self.looking_ahead = false;
+            self.look_ahead_due = look_ahead(params);
             self.planned_for = None;
             self.blocked.clear();
         }
@@ -219,6 +238,7 @@ impl PosturePlanner {
             }
         }
         let error = position_error + 0.2 * orientation_error;
+        let first_goal = self.stall_anchor.is_none();
         let progressed = error < self.best - PROGRESS;
         if progressed {
             self.best = error;
@@ -235,10 +255,14 @@ impl PosturePlanner {
             self.best = error;
             self.stalled_ticks = 0;
         }
+        if tracking || first_goal {
+            // A goal new to the planner (the first, or one that jumped or moved on).
+            self.look_ahead_due = look_ahead(params);
+        }
         if tracking || self.stall_anchor.is_none() {
             self.stall_anchor = Some(*goal);
         }
-        if progressed && !self.stall_confirmed {
+        if progressed && !self.stall_confirmed && !self.looking_ahead {
             // Tracking moves on: a search begun ahead of a stall is not needed.
             self.search.cancel();
             self.outcome = None;
@@ -254,16 +278,47 @@ impl PosturePlanner {
             self.search.cancel();
             self.outcome = None;
             self.stall_confirmed = false;
-        } else if !self.holds
-            && !self.search.running()
-            && self.outcome.is_none()
-            && (self.stall_confirmed || early)
-        {
-            self.search.begin(goal, q);
-            self.planned_for = Some(*goal);
+            self.looking_ahead = false;
+            self.look_ahead_due = false;
+        } else {
+            let stall_search = self.stall_confirmed || early;
+            if stall_search && self.looking_ahead && self.search.running() {
+                // A stall came first: its own search takes over, on the tick it would
+                // have begun without the look-ahead.
+                self.search.cancel();
+                self.looking_ahead = false;
+            }
+            if !self.holds
+                && !self.search.running()
+                && self.outcome.is_none()
+                && (stall_search || self.look_ahead_due)
+            {
+                self.looking_ahead = !stall_search;
+                self.look_ahead_due = false;
+                self.search.begin(goal, q, self.looking_ahead);
+                if stall_search {
+                    self.planned_for = Some(*goal);
+                }
+            }
         }
         if let Progress::Finished(chosen) = self.search.advance(&self.blocked, accept) {
             self.outcome = Some(chosen);
+            if std::mem::take(&mut self.looking_ahead) {
+                // Look-ahead: where the configuration tracking would lead to is refused
+                // (the arm's own body or an obstacle in the way) and another arm
+                // configuration reaches the goal (the nearest with a clear path, else
+                // the nearest), go there now rather than after tracking has crept along
+                // the dampers into a stall.
+                let detour = chosen.is_some_and(|k| self.search.candidate(k).1.is_none())
+                    && self.search.tracking_blocked();
+                if detour {
+                    self.stall_confirmed = true;
+                    self.planned_for = Some(*goal);
+                } else {
+                    self.outcome = None;
+                    self.search.forget();
+                }
+            }
         }
         if let (true, Some(chosen)) = (self.stall_confirmed, self.outcome) {
             if let Some(k) = chosen {
@@ -298,6 +353,12 @@ impl PosturePlanner {
         self.plan_best = f64::INFINITY;
         self.plan_stalled_ticks = 0;
     }
+}
+
+/// Whether new goals get a look-ahead search (`ik_look_ahead`, arm mode: in `arm_base`
+/// mode the base's motion opens other ways, and whole-body plans stay a stall's remedy).
+fn look_ahead(params: &ControlParams) -> bool {
+    params.ik_look_ahead && params.mode == super::Mode::Arm
 }
 
 /// Whether `goal` is more than `ik_replan_distance` (m) or `ik_replan_angle` (rad) from

@@ -31,6 +31,10 @@ pub(super) const TICK_BUDGET: usize = 60;
 /// budget, in IK iterations (both measured at a few µs on MBot: a pass with a table in
 /// reach costs about ten iterations).
 pub(super) const CHECK_COST: usize = 10;
+/// A look-ahead search's first start steps toward at most this much of the pose error
+/// per iteration (m, orientation at 0.2 m per rad): small enough that it follows the
+/// path tracking takes, large enough to end within a start's iterations.
+const TRACKING_STEP: f64 = 0.02;
 /// Spacing (max-norm, rad or m) of the configurations at which a candidate's straight
 /// joint-space path is checked for clearance, and the most checked per candidate.
 const PATH_STEP: f64 = 0.1;
@@ -93,6 +97,14 @@ pub(super) struct Search {
     found: usize,
     /// Scratch: a configuration on a candidate's path.
     point: Vec<f64>,
+    /// A look-ahead search: whether the configuration its tracking start ended in (where
+    /// Cartesian tracking would take the arm: the goal, or pinned short of it at joint
+    /// limits) was refused by `accept`.
+    tracking_blocked: bool,
+    /// Whether the search is a look-ahead one (see [`Self::begin`]).
+    look_ahead: bool,
+    /// The generator as a look-ahead search found it (restored by [`Self::forget`]).
+    rng_before: ChaCha8Rng,
 }
 
 impl Search {
@@ -108,6 +120,7 @@ impl Search {
         Self {
             ik,
             whole_body,
+            rng_before: rng.clone(),
             rng,
             stage: Stage::Idle,
             goal: Isometry3::identity(),
@@ -115,6 +128,8 @@ impl Search {
             candidates: vec![candidate; IK_STARTS],
             found: 0,
             point: vec![0.0; dof],
+            tracking_blocked: false,
+            look_ahead: false,
         }
     }
 
@@ -123,11 +138,19 @@ impl Search {
         self.stage != Stage::Idle
     }
 
-    /// Begins a search for `goal` (base frame) from positions `q`, dropping any running one.
-    pub(super) fn begin(&mut self, goal: &Isometry3<f64>, q: &[f64]) {
+    /// Begins a search for `goal` (base frame) from positions `q`, dropping any running
+    /// one. A `look_ahead` search runs its first arm start the way tracking moves
+    /// ([`IkSolver::begin_tracking`]) and vets where it ends
+    /// ([`Self::tracking_blocked`]).
+    pub(super) fn begin(&mut self, goal: &Isometry3<f64>, q: &[f64], look_ahead: bool) {
+        self.look_ahead = look_ahead;
+        if look_ahead {
+            self.rng_before.clone_from(&self.rng);
+        }
         self.goal = *goal;
         self.q.copy_from_slice(q);
         self.found = 0;
+        self.tracking_blocked = false;
         self.stage = Stage::Starts {
             whole_body: false,
             index: 0,
@@ -135,9 +158,21 @@ impl Search {
         };
     }
 
-    /// Stops a running search.
+    /// Stops a running search (a look-ahead one as if it had not begun).
     pub(super) fn cancel(&mut self) {
+        if self.stage != Stage::Idle && self.look_ahead {
+            self.forget();
+        }
         self.stage = Stage::Idle;
+    }
+
+    /// Leaves the random generator as the last look-ahead search found it: a look-ahead
+    /// whose result is not used changes nothing the later searches draw.
+    pub(super) fn forget(&mut self) {
+        if self.look_ahead {
+            self.rng.clone_from(&self.rng_before);
+            self.look_ahead = false;
+        }
     }
 
     /// The goal of the current (or last) search.
@@ -150,6 +185,13 @@ impl Search {
     pub(super) fn candidate(&self, k: usize) -> (&[f64], Option<[f64; 3]>) {
         let c = &self.candidates[k];
         (&c.arm, c.base)
+    }
+
+    /// Whether the last (look-ahead) search found where Cartesian tracking would take the
+    /// arm from where it began — the goal, or pinned short of it at joint limits —
+    /// refused (in collision): tracking would creep along a damper into a stall.
+    pub(super) fn tracking_blocked(&self) -> bool {
+        self.tracking_blocked
     }
 
     /// Does this tick's share of the search. Solutions near a `blocked` plan are
@@ -265,6 +307,19 @@ impl Search {
                 let (progress, cost) = wb.resume(&self.goal, budget);
                 let (arm, base) = wb.solution();
                 (progress, cost, (arm, Some(base)))
+            }
+            _ if index == 0 && self.look_ahead => {
+                if !begun {
+                    self.ik.begin_tracking(seed, TRACKING_STEP, &mut self.rng);
+                }
+                let (progress, mut cost) = self.ik.resume(&self.goal, budget);
+                if progress != IkProgress::Running {
+                    // Where tracking would end up: at the goal, or pinned short of it
+                    // at joint limits. Refused there, it would creep along a damper.
+                    cost += CHECK_COST;
+                    self.tracking_blocked = !accept(self.ik.solution(), None);
+                }
+                (progress, cost, (self.ik.solution(), None))
             }
             _ => {
                 if !begun {
