@@ -101,8 +101,6 @@ pub(crate) struct PosturePlanner {
     stall_confirmed: bool,
     /// A new goal (arm mode): a look-ahead search is due (see [`Self::update`]).
     look_ahead_due: bool,
-    /// The running (or just finished) search is a look-ahead one.
-    looking_ahead: bool,
 }
 
 impl PosturePlanner {
@@ -140,7 +138,6 @@ impl PosturePlanner {
             outcome: None,
             stall_confirmed: false,
             look_ahead_due: false,
-            looking_ahead: false,
         }
     }
 
@@ -208,7 +205,6 @@ impl PosturePlanner {
             self.search.cancel();
             self.outcome = None;
             self.stall_confirmed = false;
-            self.looking_ahead = false;
             self.look_ahead_due = look_ahead(params);
             self.planned_for = None;
             self.blocked.clear();
@@ -262,7 +258,8 @@ impl PosturePlanner {
         if tracking || self.stall_anchor.is_none() {
             self.stall_anchor = Some(*goal);
         }
-        if progressed && !self.stall_confirmed && !self.looking_ahead {
+        let looking_ahead = self.search.running() && self.search.is_look_ahead();
+        if progressed && !self.stall_confirmed && !looking_ahead {
             // Tracking moves on: a search begun ahead of a stall is not needed.
             self.search.cancel();
             self.outcome = None;
@@ -278,24 +275,21 @@ impl PosturePlanner {
             self.search.cancel();
             self.outcome = None;
             self.stall_confirmed = false;
-            self.looking_ahead = false;
             self.look_ahead_due = false;
         } else {
             let stall_search = self.stall_confirmed || early;
-            if stall_search && self.looking_ahead && self.search.running() {
+            if stall_search && self.search.running() && self.search.is_look_ahead() {
                 // A stall came first: its own search takes over, on the tick it would
                 // have begun without the look-ahead.
                 self.search.cancel();
-                self.looking_ahead = false;
             }
             if !self.holds
                 && !self.search.running()
                 && self.outcome.is_none()
                 && (stall_search || self.look_ahead_due)
             {
-                self.looking_ahead = !stall_search;
                 self.look_ahead_due = false;
-                self.search.begin(goal, q, self.looking_ahead);
+                self.search.begin(goal, q, !stall_search);
                 if stall_search {
                     self.planned_for = Some(*goal);
                 }
@@ -303,7 +297,7 @@ impl PosturePlanner {
         }
         if let Progress::Finished(chosen) = self.search.advance(&self.blocked, accept) {
             self.outcome = Some(chosen);
-            if std::mem::take(&mut self.looking_ahead) {
+            if self.search.is_look_ahead() {
                 // Look-ahead: where the configuration tracking would lead to is refused
                 // (the arm's own body or an obstacle in the way) and another arm
                 // configuration reaches the goal (the nearest with a clear path, else

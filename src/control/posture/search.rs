@@ -160,7 +160,7 @@ impl Search {
 
     /// Stops a running search (a look-ahead one as if it had not begun).
     pub(super) fn cancel(&mut self) {
-        if self.stage != Stage::Idle && self.look_ahead {
+        if self.stage != Stage::Idle {
             self.forget();
         }
         self.stage = Stage::Idle;
@@ -173,6 +173,12 @@ impl Search {
             self.rng.clone_from(&self.rng_before);
             self.look_ahead = false;
         }
+    }
+
+    /// Whether the current (or just finished) search is a look-ahead one, until
+    /// [`Self::forget`] or the next [`Self::begin`].
+    pub(super) fn is_look_ahead(&self) -> bool {
+        self.look_ahead
     }
 
     /// The goal of the current (or last) search.
