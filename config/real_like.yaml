@@ -112,3 +112,21 @@ calibration:
   camera_position: 0.01
   # σ of the camera-mount orientation error per axis (rad).
   camera_orientation: 0.01
+
+# How a reported success is judged in the three rows compared with the paper
+# (real-arm-front, real-base-front, real-base-side; every other row judges the true
+# error against the tolerances to the millimetre). The paper's test script counted a
+# trial as reached when the robot's own measured error was within 0.05 m / 0.1 rad
+# (§VIII: "if the goal pose was reached [before] the timeout, success counter is
+# increased"), and its experimenters marked a calibration failure by eye: "running
+# Rviz real-world representation, along with the real arm execution ... robot reached
+# the goal pose, while in the real world end effector was slightly shifted with
+# respect to the marker" (§IX-A). A reported success is a calibration failure when the
+# true error exceeds a tolerance by more than what they could see; within that, an
+# observer cannot tell it from one just inside the tolerance.
+observer:
+  # Position (m): about a centimetre — a 6 cm marker next to the gripper in the head
+  # camera's image (~12 px per cm at 0.5 m) and in RViz.
+  position_resolution: 0.01
+  # Orientation (rad): about 3° of the gripper against the marker's edges.
+  orientation_resolution: 0.05

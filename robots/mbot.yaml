@@ -27,6 +27,23 @@ configurations:
     left_arm_joint4: 1.2844
     left_arm_joint5: 0.8519
     left_arm_joint6: -1.2076
+  # The arm folded low at the robot's left, gripper forward in the nominal grasp
+  # orientation: end effector at about (0.42, 0.35, 0.45) m, every self-collision
+  # pair ≥ 2.5 cm apart. Out of the head camera's view of the front workspace: from
+  # `pregrasp` the hand sits 27 cm in front of the camera, in the middle of its image,
+  # on the line of sight to every front goal, and hides the marker within the first
+  # second of every real-like trial; from here it comes up to the goal from below and
+  # covers the marker only on the final approach, as the paper describes (§VIII-C).
+  # The start of the real-robot-like front rows (src/sim/scenario.rs); an IK solution
+  # of that pose within 0.1 rad of every joint limit.
+  pregrasp_low:
+    left_arm_joint0: -2.0066
+    left_arm_joint1: -0.6252
+    left_arm_joint2: -1.0431
+    left_arm_joint3: -1.5072
+    left_arm_joint4: -1.5536
+    left_arm_joint5: 0.9528
+    left_arm_joint6: 0.5586
   # Gripper low in front of the robot, below a 0.40 m table top: end effector at about
   # (0.40, 0.23, 0.35) m, every self-collision pair ≥ 5 cm apart (the start of the
   # table-base-on experiment, where the arm must lift over the table edge).

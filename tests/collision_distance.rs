@@ -531,7 +531,7 @@ fn clearance_of(collision: &CollisionModel, q: &[f64]) -> (f64, String) {
 #[test]
 fn mbot_candle_pregrasp_and_zero_keep_two_centimetres_on_every_pair() {
     let (config, _, chain, collision) = mbot();
-    for name in ["candle", "pregrasp", "low"] {
+    for name in ["candle", "pregrasp", "pregrasp_low", "low"] {
         let q = config.configuration(name, &chain).unwrap();
         let (d, pair) = clearance_of(&collision, &q);
         assert!(d >= 0.02, "{name}: {pair} at {d} m");

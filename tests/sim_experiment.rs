@@ -217,8 +217,9 @@ fn small_seeded_runs_reach_the_paper_scenarios_goals() {
             );
         }
     }
-    // The original node's behaviour (goal dropped when unseen) loses to holding it.
-    let real = run(&["real-base-front", "real-base-front-hold-marker"], 10, 1);
+    // The original node's behaviour (goal dropped when unseen) loses to holding it where
+    // the arm hides the marker on its way (the side goals, from candle).
+    let real = run(&["real-base-side", "real-base-side-hold-marker"], 10, 1);
     assert!(
         real[1].summary.successes > real[0].summary.successes,
         "hold + marker {} vs original {}",

@@ -62,7 +62,13 @@ fn a_goal_low_on_the_arms_side_is_planned_for_at_once_instead_of_after_a_stall()
     // A goal low on the arm's side, in the camera's view from pregrasp (gripper at
     // about (0.52, 0.34, 0.44) m): tracking folds the wrist into the elbow, whose
     // damper holds it ~20 cm short until a stall calls for the other IK branch.
-    let mut with = ideal_spec(&setup, "real-arm-front-robust", 2);
+    // The first such goal of real-arm-front-robust (seed 1), from the project's
+    // pregrasp (the real-like rows start lower, out of the camera's view).
+    let mut with = (0..20)
+        .map(|i| ideal_spec(&setup, "real-arm-front-robust", i))
+        .find(|s| s.goal.translation.z < 0.5 && s.goal.translation.y > 0.3)
+        .expect("a low goal on the arm's side");
+    with.start = setup.robot.configuration("pregrasp", &setup.chain).unwrap();
     let g = with.goal.translation.vector;
     assert!(g.z < 0.5 && g.y > 0.3, "the low left goal: {g}");
     with.params.ik_look_ahead = true;

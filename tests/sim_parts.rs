@@ -15,7 +15,8 @@ use whole_body_servo::sim::faults::{Occlusion, PerceptionFaults};
 use whole_body_servo::sim::goal_sampling::{GoalBox, OrientationRule, uniform_rotation};
 use whole_body_servo::sim::marker_tracker::MarkerTracker;
 use whole_body_servo::sim::{
-    BasePose, EeSource, Faults, SimError, SimRobot, TrialSpec, pose_distance, run_trial, wrap_angle,
+    BasePose, EeSource, Faults, SimError, SimRobot, SuccessJudge, TrialSpec, pose_distance,
+    run_trial, wrap_angle,
 };
 
 fn mbot() -> (RobotConfig, whole_body_servo::model::Chain) {
@@ -274,6 +275,7 @@ fn a_start_configuration_that_does_not_fit_the_chain_is_an_error() {
         seed: 1,
         record_trace: false,
         obstacles: Vec::new(),
+        judge: SuccessJudge::Truth,
     };
     let short = start[..2].to_vec();
     let e = run_trial(&chain, None, &spec(short)).unwrap_err();

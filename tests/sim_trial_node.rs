@@ -11,7 +11,7 @@ use whole_body_servo::model::{BaseKind, Chain, RobotConfig};
 use whole_body_servo::servo::goal_filter::GoalFilterKind;
 use whole_body_servo::sim::faults::PerceptionFaults;
 use whole_body_servo::sim::{
-    EeSource, FailureCause, Faults, TrialResult, TrialSpec, pose_distance, run_trial,
+    EeSource, FailureCause, Faults, SuccessJudge, TrialResult, TrialSpec, pose_distance, run_trial,
 };
 
 struct Setup {
@@ -72,6 +72,7 @@ fn trial(s: &Setup, latency: Option<f64>, hold: f64) -> TrialResult {
         seed: 7,
         record_trace: false,
         obstacles: Vec::new(),
+        judge: SuccessJudge::Truth,
     };
     run_trial(&s.chain, Some(&s.camera), &spec).unwrap()
 }

@@ -15,7 +15,7 @@ use super::detector::{Detector, Miss, OccluderSet, Scene};
 use super::error::SimError;
 use super::faults::{Occlusion, PerceptionFaults};
 use super::goal_sampling::{OrientationRule, sample_goal};
-use super::scenario::{OrientationSpec, Scenario};
+use super::scenario::{OrientationSpec, Scenario, paper_side_from_front};
 use super::trial::{
     FailureCause, Faults, TrialResult, TrialSpec, detector_config, run_trial_with_collision,
 };
@@ -119,6 +119,9 @@ impl ExperimentSetup {
                 OrientationRule::paper_realistic(self.nominal_orientation)
             }
             OrientationSpec::Fixed => OrientationRule::Fixed(self.nominal_orientation),
+            OrientationSpec::FixedSide => {
+                OrientationRule::Fixed(paper_side_from_front() * self.nominal_orientation)
+            }
         }
     }
 }
@@ -474,6 +477,7 @@ pub fn trial_spec(
         seed: seed ^ NOISE_SEED_SALT,
         record_trace: index < options.traced_trials,
         obstacles: scenario.obstacles.clone(),
+        judge: scenario.judge,
     })
 }
 

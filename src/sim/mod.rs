@@ -28,6 +28,6 @@ mod trial;
 pub use error::SimError;
 pub use robot_state::{BasePose, SimRobot, wrap_angle};
 pub use trial::{
-    AccelerationMeter, EeSource, FailureCause, Faults, TraceSample, TrialResult, TrialSpec,
-    pose_distance, run_trial, run_trial_observed, run_trial_with_collision,
+    AccelerationMeter, EeSource, FailureCause, Faults, SuccessJudge, TraceSample, TrialResult,
+    TrialSpec, pose_distance, run_trial, run_trial_observed, run_trial_with_collision,
 };

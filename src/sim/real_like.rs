@@ -2,7 +2,8 @@
 //! parameter of the real-robot-like model the experiment's `real-*` rows run through —
 //! the marker detector (noise, rate, jitter, latency, drop-outs), the head camera
 //! (field of view, range, pan limits), which parts of the robot hide the marker, the
-//! joints (encoder noise, backlash) and the calibration error. The file documents
+//! joints (encoder noise, backlash), the calibration error, and how the rows compared
+//! with the paper judge a reported success (the experimenters' eye). The file documents
 //! each value with its unit (REP 103: m, rad, s) and the paper's evidence for it.
 //!
 //! Every key is required and unknown keys are refused, so a file says all of the
@@ -13,7 +14,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::faults::{CalibrationFaults, CameraView, JointFaults, Occlusion, PerceptionFaults};
-use super::trial::Faults;
+use super::trial::{Faults, SuccessJudge};
 
 /// The repository's file, built in: what `experiment` uses without `--real-like-config`.
 pub const DEFAULT_REAL_LIKE_YAML: &str = include_str!("../../config/real_like.yaml");
@@ -107,6 +108,18 @@ pub struct OcclusionSection {
     pub ee_marker_occluded: bool,
 }
 
+/// How the experimenters judged a reported success in the rows compared with the paper:
+/// a calibration failure only when the true error exceeds a tolerance by more than they
+/// could see ([`SuccessJudge::Observer`]).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObserverSection {
+    /// The smallest position shift an observer sees (m, ≥ 0).
+    pub position_resolution: f64,
+    /// The smallest orientation shift an observer sees (rad, ≥ 0).
+    pub orientation_resolution: f64,
+}
+
 /// The whole real-robot-like model (see the module documentation).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -121,6 +134,8 @@ pub struct RealLikeConfig {
     pub joints: JointFaults,
     /// Calibration error magnitudes, drawn per trial.
     pub calibration: CalibrationFaults,
+    /// How the rows compared with the paper judge a reported success.
+    pub observer: ObserverSection,
 }
 
 impl RealLikeConfig {
@@ -192,6 +207,14 @@ impl RealLikeConfig {
                 "calibration.camera_orientation",
                 self.calibration.camera_orientation,
             ),
+            (
+                "observer.position_resolution",
+                self.observer.position_resolution,
+            ),
+            (
+                "observer.orientation_resolution",
+                self.observer.orientation_resolution,
+            ),
         ];
         for (key, v) in nonneg {
             if !(v.is_finite() && v >= 0.0) {
@@ -246,6 +269,16 @@ impl RealLikeConfig {
             return Err(("occlusion.links", format!("'{l}' is not a link name")));
         }
         Ok(())
+    }
+
+    /// The judge of the rows compared with the paper (the observer of
+    /// [`ObserverSection`]).
+    #[must_use]
+    pub fn observer_judge(&self) -> SuccessJudge {
+        SuccessJudge::Observer {
+            position_resolution: self.observer.position_resolution,
+            orientation_resolution: self.observer.orientation_resolution,
+        }
     }
 
     /// The simulator's faults of this model.
@@ -318,6 +351,12 @@ mod tests {
             v["camera"]["field_of_view"] = serde_norway::from_str("[4.0, 1.0]").unwrap()
         });
         assert!(err.contains("camera.field_of_view"), "{err}");
+        let err = rejected(|v| v["observer"]["position_resolution"] = Value::from(f64::NAN));
+        assert!(err.contains("observer.position_resolution"), "{err}");
+        let err = rejected(|v| {
+            v["observer"]["orientation_resolution"] = Value::from(-0.01);
+        });
+        assert!(err.contains("observer.orientation_resolution"), "{err}");
         let err = rejected(|v| v["detector"]["rate_jitter"] = Value::from(1.0));
         assert!(err.contains("detector.rate_jitter"), "{err}");
         let err = rejected(|v| {

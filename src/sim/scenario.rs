@@ -5,12 +5,12 @@ use serde::Serialize;
 
 use super::goal_sampling::GoalBox;
 use super::real_like::RealLikeConfig;
-use super::trial::{EeSource, Faults};
+use super::trial::{EeSource, Faults, SuccessJudge};
 use crate::control::Mode;
 use crate::model::{CollisionShape, Obstacle};
 use crate::servo::goal_filter::GoalFilterKind;
 use crate::servo::settings::DEFAULT_SUCCESS_HOLD_TIME;
-use nalgebra::IsometryMatrix3;
+use nalgebra::{IsometryMatrix3, UnitQuaternion};
 
 /// How goal orientations are drawn, relative to the robot's nominal grasp orientation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -20,8 +20,26 @@ pub enum OrientationSpec {
     Random,
     /// Roll 0°, pitch ±3°, yaw ±90° about the nominal grasp orientation.
     Realistic,
-    /// The nominal grasp orientation itself (the paper's fixed real-robot orientation).
+    /// The nominal grasp orientation itself (the paper's fixed real-robot orientation
+    /// of its front grasps).
     Fixed,
+    /// The paper's fixed side-grasp orientation: the nominal one turned as the paper's
+    /// side orientation is turned from its front one ([`paper_side_from_front`]).
+    FixedSide,
+}
+
+/// The rotation (base frame) from the paper's fixed front-grasp orientation, roll −79°,
+/// pitch 0°, yaw −79°, to its side-grasp one, roll −90°, pitch 0°, yaw 0° (§VIII-B,
+/// §VIII-E: "we fixed the goal pose orientation with a new orientation suitable for
+/// this type of grasping"): about 80° to the left about a nearly vertical axis, so the
+/// hand approaches a goal on the robot's left pointing left instead of forward. Both
+/// triples are the paper's roll–pitch–yaw about the base frame's axes.
+#[must_use]
+pub fn paper_side_from_front() -> UnitQuaternion<f64> {
+    let deg = std::f64::consts::PI / 180.0;
+    let front = UnitQuaternion::from_euler_angles(-79.0 * deg, 0.0, -79.0 * deg);
+    let side = UnitQuaternion::from_euler_angles(-90.0 * deg, 0.0, 0.0);
+    side * front.inverse()
 }
 
 /// One experiment: how its goals are drawn and how its trials run.
@@ -75,6 +93,9 @@ pub struct Scenario {
     /// The node's follow mode: after the goal is reached the trial goes on this long
     /// (s), measuring the true following error; `None`: it ends at the goal.
     pub follow_time: Option<f64>,
+    /// How a goal the node says it reached is judged against the true end effector:
+    /// the truth, or (the rows compared with the paper) the paper's experimenters' eye.
+    pub judge: SuccessJudge,
 }
 
 const FRONT: GoalBox = GoalBox {
@@ -114,6 +135,16 @@ pub const ORIGINAL_HOLD: f64 = 0.3;
 /// `real-arm-front-robust`, 100 trials, seeds 1–3: 5 s gave 89 / 90 / 92 %, 10 s
 /// 97 / 94 / 94 %, 15 s the same as 10 s.
 pub const HOLD: f64 = 10.0;
+
+/// Start configuration (robot config) of the real-robot-like front rows, arm and arm +
+/// base: the arm folded low at the robot's left, the hand out of the head camera's
+/// view of the front goals. The project's `pregrasp` (the simulation rows' start)
+/// holds the hand 27 cm in front of the camera, on the line of sight to every front
+/// goal: from there the marker went behind the gripper within the first second of
+/// every trial (real-arm-front 0 % with the original behaviour), which the paper's
+/// real runs — 80 % and 90 %, the marker covered on the final approach (§VIII-C,
+/// §VIII-F) — cannot have had. The side rows start from `candle`, as the paper's did.
+pub const REAL_FRONT_START: &str = "pregrasp_low";
 
 /// Default trials of the `-robust` rows (every fix on), judged against #12's 95 %.
 pub const ROBUST_TRIALS: usize = 100;
@@ -155,6 +186,7 @@ fn scenario(
         obstacles: Vec::new(),
         object_speed: 0.0,
         follow_time: None,
+        judge: SuccessJudge::Truth,
     }
 }
 
@@ -220,14 +252,17 @@ const TABLE_BASE_ON: GoalBox = GoalBox {
 /// [`ORIGINAL_HOLD`]) also said `e_success` on the first tick within the tolerances
 /// and used the latest detection; our fixes keep the node's default success hold and
 /// average the detections of the (still) object.
-fn real(mut s: Scenario, faults: &Faults, hold: f64, ee_source: EeSource) -> Scenario {
+fn real(mut s: Scenario, real_like: &RealLikeConfig, hold: f64, ee_source: EeSource) -> Scenario {
     s.position_tolerance = 0.05;
     s.orientation_tolerance = 0.1;
-    s.faults = faults.clone();
+    s.faults = real_like.faults();
     s.goal_hold_timeout = hold;
     s.ee_source = ee_source;
     if hold == ORIGINAL_HOLD {
         s.success_hold_time = 0.0;
+        if s.paper_success_rate.is_some() {
+            s.judge = real_like.observer_judge();
+        }
     } else {
         s.goal_filter = GoalFilterKind::Average;
     }
@@ -246,7 +281,6 @@ pub fn all_scenarios() -> Vec<Scenario> {
 pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
     use Mode::{Arm, ArmBase};
     use OrientationSpec::{Fixed, Random, Realistic};
-    let faults = real_like.faults();
     let real_arm = |name, description, trials, hold, ee, paper| {
         real(
             scenario(
@@ -255,28 +289,34 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
                 Arm,
                 &[FRONT_REDUCED],
                 Fixed,
-                "pregrasp",
+                REAL_FRONT_START,
                 trials,
                 paper,
             ),
-            &faults,
+            real_like,
             hold,
             ee,
         )
     };
     let real_base = |name, description, boxes: &[GoalBox], start, trials, hold, ee, paper| {
+        // The side goals (from candle, as the paper's) in the paper's side orientation.
+        let orientation = if start == "candle" {
+            OrientationSpec::FixedSide
+        } else {
+            Fixed
+        };
         real(
             scenario(
                 name,
                 description,
                 ArmBase,
                 boxes,
-                Fixed,
+                orientation,
                 start,
                 trials,
                 paper,
             ),
-            &faults,
+            real_like,
             hold,
             ee,
         )
@@ -350,7 +390,7 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             "real-base-front",
             "arm + base as on the real robot, goal in front; goal dropped when unseen",
             &[BASE_FRONT],
-            "pregrasp",
+            REAL_FRONT_START,
             CALIBRATION_TRIALS,
             ORIGINAL_HOLD,
             EeSource::Fk,
@@ -360,7 +400,7 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             "real-base-front-hold-marker",
             "real-base-front, keeping the goal and measuring the end effector by its marker",
             &[BASE_FRONT],
-            "pregrasp",
+            REAL_FRONT_START,
             20,
             HOLD,
             EeSource::Marker,
@@ -458,28 +498,28 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
         real_follow(
             "real-follow-2",
             "an object moving at 2 cm/s, reached and followed for 10 s (real-like, every fix, constant-velocity goal filter)",
-            &faults,
+            real_like,
             0.02,
             cv,
         ),
         real_follow(
             "real-follow-5",
             "real-follow-2 at 5 cm/s",
-            &faults,
+            real_like,
             0.05,
             cv,
         ),
         real_follow(
             "real-follow-10",
             "real-follow-2 at 10 cm/s",
-            &faults,
+            real_like,
             0.10,
             cv,
         ),
         real_follow(
             "real-follow-10-latest",
             "real-follow-10 with the latest detection as the goal (no goal filter)",
-            &faults,
+            real_like,
             0.10,
             GoalFilterKind::Latest,
         ),
@@ -507,7 +547,7 @@ pub const FOLLOW_TIME: f64 = 10.0;
 fn real_follow(
     name: &'static str,
     description: &'static str,
-    faults: &Faults,
+    real_like: &RealLikeConfig,
     speed: f64,
     filter: GoalFilterKind,
 ) -> Scenario {
@@ -522,7 +562,7 @@ fn real_follow(
             20,
             None,
         ),
-        faults,
+        real_like,
         HOLD,
         EeSource::Marker,
     );

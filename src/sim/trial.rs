@@ -61,7 +61,9 @@ pub enum FailureCause {
     JointLimit,
     /// The goal was not seen for longer than the hold timeout.
     LostGoal,
-    /// The controller reported the goal reached, but the true end effector was not within tolerance.
+    /// The controller reported the goal reached, but the true end effector did not pass
+    /// the trial's [`SuccessJudge`] (not within tolerance; for the rows compared with the
+    /// paper, beyond it by more than an observer sees).
     Calibration,
     /// The controller returned errors (zero commands) for longer than a second.
     ControllerError,
@@ -82,6 +84,46 @@ impl FailureCause {
             Self::ControllerError => "controller_error",
             Self::Collision => "collision",
         }
+    }
+}
+
+/// How a trial judges the goal the node says it reached against the true end effector.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SuccessJudge {
+    /// The true errors within the run's tolerances (m, rad), to the millimetre.
+    #[default]
+    Truth,
+    /// As the paper's experimenters judged by eye: the true errors within the
+    /// tolerances plus what an observer can see (a shift smaller than that cannot be
+    /// told from one just inside the tolerance).
+    Observer {
+        /// The smallest position shift seen (m).
+        position_resolution: f64,
+        /// The smallest orientation shift seen (rad).
+        orientation_resolution: f64,
+    },
+}
+
+impl SuccessJudge {
+    /// Whether true errors `position` (m) and `orientation` (rad) pass against the
+    /// tolerances `position_tolerance` (m) and `orientation_tolerance` (rad).
+    #[must_use]
+    pub fn accepts(
+        self,
+        position: f64,
+        orientation: f64,
+        position_tolerance: f64,
+        orientation_tolerance: f64,
+    ) -> bool {
+        let (dp, dr) = match self {
+            Self::Truth => (0.0, 0.0),
+            Self::Observer {
+                position_resolution,
+                orientation_resolution,
+            } => (position_resolution, orientation_resolution),
+        };
+        position <= position_tolerance + dp && orientation <= orientation_tolerance + dr
     }
 }
 
@@ -124,6 +166,8 @@ pub struct TrialSpec {
     /// sees them in its base frame each tick; the simulator checks true collisions
     /// against them (with a collision model, see [`run_trial_with_collision`]).
     pub obstacles: Vec<Obstacle>,
+    /// How a goal the node says it reached is judged against the true end effector.
+    pub judge: SuccessJudge,
 }
 
 /// One tick of a trace: true errors and planar positions in odom.
@@ -371,10 +415,15 @@ pub fn run_trial_observed(
     // Follow mode: when the goal was first reached (s), and the true errors since.
     let mut reached_at: Option<f64> = None;
     let mut following_errors = Vec::new();
-    // Whether the true errors (m, rad) are within the run's tolerances: the judge of a
-    // goal the node says it reached.
+    // Whether the true errors (m, rad) pass the trial's judge against the run's
+    // tolerances: the judge of a goal the node says it reached.
     let within_tolerance = |p: f64, r: f64| {
-        p <= spec.params.position_tolerance && r <= spec.params.orientation_tolerance
+        spec.judge.accepts(
+            p,
+            r,
+            spec.params.position_tolerance,
+            spec.params.orientation_tolerance,
+        )
     };
 
     let (failure, p_err, r_err, success) = loop {
