@@ -29,6 +29,7 @@ ik_replan_angle: 0.1                  # rad the goal may turn before the IK targ
 ik_limit_margin: 0.01                 # IK targets stay this far inside the joint limits (rad)
 ik_move_base: true                    # arm_base: if the arm alone cannot reach from here, plan arm + base (base pulled to its planned pose)
 ik_look_ahead: true                   # arm: plan each new goal at once; where tracking would end in a collision, go by a clear IK solution from the start
+ik_partial_gain: 0.5                  # arm: no IK solution clear of collisions → plan for a start that ended short if its error ≤ this × the error now (0: never)
 # posture: [...]                      # posture configuration (rad), default mid-range of each joint
 # W(v) = Σ wᵢ|vᵢ| (eq. 8): 7 arm joints (per rad/s), then base x, y (per m/s), yaw (per rad/s)
 velocity_weights: [0, 0, 0, 0, 0, 0, 0, 3.0e-4, 3.0e-4, 1.0e-3]

@@ -64,6 +64,9 @@ fn invalid_values_are_named_errors() {
         ("mode: arm_base\nbase_kind: none", "base_kind"),
         ("position_tolerance: 0", "position_tolerance"),
         ("solver_max_iter: 0", "solver_max_iter"),
+        ("ik_partial_gain: 1.0", "ik_partial_gain"),
+        ("ik_partial_gain: -0.1", "ik_partial_gain"),
+        ("ik_partial_gain: .nan", "ik_partial_gain"),
     ] {
         let e = err(text);
         let msg = e.to_string();

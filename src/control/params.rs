@@ -166,6 +166,12 @@ pub struct ControlParams {
     /// has crept along the collision dampers into a stall ([`PostureMode::Ik`] only).
     /// Default true.
     pub ik_look_ahead: bool,
+    /// In `arm` mode, a stall search that finds no IK solution of the goal (none reaches
+    /// it clear of collisions: beyond reach, or at its edge as perceived) may plan for an
+    /// IK start that ended short of it, clear of collisions, when that start's error
+    /// (m + 0.2 × rad) is at most this share of the arm's error now; tracking finishes
+    /// from there ([`PostureMode::Ik`] only). In `[0, 1)`; 0: never. Default 0.5.
+    pub ik_partial_gain: f64,
     /// Slope `λ` of the joint-limit barrier (eq. 2). Default 1e-4.
     pub joint_limit_lambda: f64,
     /// Shift `β` of the joint-limit barrier (eq. 2); a constant, it does not change the
@@ -346,6 +352,7 @@ impl ControlParams {
             ik_limit_margin: 0.01,
             ik_move_base: true,
             ik_look_ahead: true,
+            ik_partial_gain: 0.5,
             posture: limits.iter().map(PositionLimits::middle_or_zero).collect(),
             joint_limit_lambda: 1e-4,
             joint_limit_beta: 0.0,
@@ -479,6 +486,12 @@ impl ControlParams {
         positive("ik_replan_angle", self.ik_replan_angle)?;
         positive("ik_stall_time", self.ik_stall_time)?;
         non_negative("ik_limit_margin", self.ik_limit_margin)?;
+        if !(0.0..1.0).contains(&self.ik_partial_gain) {
+            return Err(ControlError::invalid(
+                "ik_partial_gain",
+                format!("{} must be in [0, 1)", self.ik_partial_gain),
+            ));
+        }
         length("posture", self.posture.len(), n, "one per arm joint")?;
         for (i, &q) in self.posture.iter().enumerate() {
             finite(&format!("posture[{i}]"), q)?;

@@ -76,6 +76,8 @@ pub(super) struct StartRecord {
     /// Smallest error so far (m + 0.2 × rad), and the iteration it was reached at.
     best: f64,
     best_at: usize,
+    /// The error (m + 0.2 × rad) at the last judged configuration.
+    last: f64,
 }
 
 impl StartRecord {
@@ -84,6 +86,7 @@ impl StartRecord {
             iterations: 0,
             best: f64::INFINITY,
             best_at: 0,
+            last: f64::INFINITY,
         }
     }
 
@@ -93,10 +96,11 @@ impl StartRecord {
     pub(super) fn judge(&mut self, e: &Vector6<f64>, s: &IkSettings) -> Option<IkProgress> {
         let (pos, rot) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
         self.iterations += 1;
+        let error = pos + 0.2 * rot;
+        self.last = error;
         if pos < s.position_tolerance && rot < s.orientation_tolerance {
             return Some(IkProgress::Converged);
         }
-        let error = pos + 0.2 * rot;
         if error < 0.99 * self.best {
             self.best = error;
             self.best_at = self.iterations;
@@ -328,6 +332,14 @@ impl IkSolver {
     #[must_use]
     pub fn solution(&self) -> &[f64] {
         &self.q
+    }
+
+    /// The pose error (m + 0.2 × rad) of [`Self::solution`] as the last iteration judged
+    /// it: how far short of the goal a start that failed ended (`+∞` before the first
+    /// iteration).
+    #[must_use]
+    pub fn last_error(&self) -> f64 {
+        self.record.last
     }
 
     fn descend(&mut self, goal: &Isometry3<f64>, budget: usize) -> IkProgress {

@@ -28,6 +28,14 @@
 //! 8.5 s → 5 s). A look-ahead that finds the way open changes nothing: even the random
 //! starts it drew are given back.
 //!
+//! In `arm` mode with `ik_partial_gain` > 0, a stall search that finds no IK solution
+//! clear of collisions — a goal beyond reach, or at its edge as perceived (shifted by a
+//! calibration error), with none 2 cm clear of the body — plans for the nearest start
+//! that ended short of the goal, clear of collisions, if its error is at most that
+//! share of the arm's error: tracking finishes from nearer than the local minimum it
+//! stalled in. Searches that find a solution, and `arm_base` mode (whose fallback is the
+//! whole-body IK), are unchanged by it.
+//!
 //! The IK search runs off the tick's critical path: a bounded share of it per tick,
 //! continued over the following ticks ([`search`]), so a planning tick costs at most a
 //! few plain ticks and allocates nothing.
@@ -289,7 +297,14 @@ impl PosturePlanner {
                 && (stall_search || self.look_ahead_due)
             {
                 self.look_ahead_due = false;
-                self.search.begin(goal, q, !stall_search);
+                // Partial plans in arm mode only (arm + base mode falls back on the
+                // whole-body IK).
+                let partial_error = if params.mode == super::Mode::Arm {
+                    params.ik_partial_gain * error
+                } else {
+                    0.0
+                };
+                self.search.begin(goal, q, !stall_search, partial_error);
                 if stall_search {
                     self.planned_for = Some(*goal);
                 }

@@ -4,10 +4,13 @@
 //! the search began at, the others random) and, when none gives an accepted solution and
 //! a whole-body IK exists, as many starts of that; then it checks the straight paths to
 //! the accepted solutions, nearest first, and picks the first whose path is clear (the
-//! nearest accepted one when none is). Each tick it does at most [`TICK_BUDGET`] units of
-//! that work — one unit per IK iteration (FK, Jacobian and a 6 × 6 Cholesky solve), and
-//! [`CHECK_COST`] per clearance check — and carries on at the next tick, so the tick time
-//! stays within a small multiple of a plain tick, planning or not.
+//! nearest accepted one when none is). An arm-only stall search that accepts no
+//! solution vets the starts that ended short of the goal within `ik_partial_gain` of the
+//! arm's error, nearest first, and plans for the first clear one. Each tick it does at
+//! most [`TICK_BUDGET`] units of that work — one unit per IK iteration (FK, Jacobian and
+//! a 6 × 6 Cholesky solve), and [`CHECK_COST`] per clearance check — and carries on at
+//! the next tick, so the tick time stays within a small multiple of a plain tick,
+//! planning or not.
 //!
 //! The budget is counted in work, not in time, so the same inputs give the same plan on
 //! the same tick (bag replay and the experiments rely on it), and the starts draw from
@@ -52,6 +55,9 @@ enum Stage {
         index: usize,
         begun: bool,
     },
+    /// Vetting the `index`-th nearest of the starts that ended short of the goal (no
+    /// start reached it): the first accepted becomes the only candidate.
+    Partials { index: usize },
     /// Checking the path to candidate `candidate` (in order of distance) at its `point`-th
     /// configuration.
     Paths { candidate: usize, point: usize },
@@ -95,6 +101,18 @@ pub(super) struct Search {
     /// Candidates found (the first `found` entries of `candidates`).
     candidates: Vec<Candidate>,
     found: usize,
+    /// Starts of an arm-only stall search that ended short of the goal with at most
+    /// `partial_error` (the first `short` entries; their `distance` is their pose
+    /// error), not yet vetted. An arm-only stall search that finds no IK solution of the
+    /// goal takes the nearest of them clear of collisions (`ik_partial_gain`): a goal the
+    /// arm cannot reach 2 cm clear of its body — or can, but not as perceived, shifted
+    /// by a calibration error at the edge of reach — still gets the arm nearer than the
+    /// local minimum tracking stalled in, and tracking finishes from there.
+    partials: Vec<Candidate>,
+    short: usize,
+    /// The largest error (m + 0.2 × rad) of a start kept in `partials`: the share
+    /// `ik_partial_gain` of the arm's error when the search began (0: none kept).
+    partial_error: f64,
     /// Scratch: a configuration on a candidate's path.
     point: Vec<f64>,
     /// A look-ahead search: whether the configuration its tracking start ended in (where
@@ -125,8 +143,11 @@ impl Search {
             stage: Stage::Idle,
             goal: Isometry3::identity(),
             q: vec![0.0; dof],
+            partials: vec![candidate.clone(); IK_STARTS],
             candidates: vec![candidate; IK_STARTS],
             found: 0,
+            short: 0,
+            partial_error: 0.0,
             point: vec![0.0; dof],
             tracking_blocked: false,
             look_ahead: false,
@@ -141,8 +162,16 @@ impl Search {
     /// Begins a search for `goal` (base frame) from positions `q`, dropping any running
     /// one. A `look_ahead` search runs its first arm start the way tracking moves
     /// ([`IkSolver::begin_tracking`]) and vets where it ends
-    /// ([`Self::tracking_blocked`]).
-    pub(super) fn begin(&mut self, goal: &Isometry3<f64>, q: &[f64], look_ahead: bool) {
+    /// ([`Self::tracking_blocked`]). An arm-only stall search that finds no solution may
+    /// take a start that ended with an error (m + 0.2 × rad) of at most `partial_error`
+    /// (see `partials`; 0: none).
+    pub(super) fn begin(
+        &mut self,
+        goal: &Isometry3<f64>,
+        q: &[f64],
+        look_ahead: bool,
+        partial_error: f64,
+    ) {
         self.look_ahead = look_ahead;
         if look_ahead {
             self.rng_before.clone_from(&self.rng);
@@ -150,6 +179,8 @@ impl Search {
         self.goal = *goal;
         self.q.copy_from_slice(q);
         self.found = 0;
+        self.short = 0;
+        self.partial_error = partial_error;
         self.tracking_blocked = false;
         self.stage = Stage::Starts {
             whole_body: false,
@@ -230,8 +261,33 @@ impl Search {
                             index: 0,
                             begun: false,
                         };
+                    } else if self.short > 0 {
+                        self.partials[..self.short].sort_unstable_by(|a, b| {
+                            a.distance
+                                .total_cmp(&b.distance)
+                                .then(a.start.cmp(&b.start))
+                        });
+                        self.stage = Stage::Partials { index: 0 };
                     } else {
                         return self.finish(None);
+                    }
+                }
+                Stage::Partials { index } if index == self.short => return self.finish(None),
+                Stage::Partials { index } => {
+                    spent += CHECK_COST;
+                    if accept(&self.partials[index].arm, None) {
+                        let (c, p) = (&mut self.candidates[0], &self.partials[index]);
+                        c.distance = max_abs_diff(&p.arm, &self.q);
+                        c.start = p.start;
+                        c.arm.copy_from_slice(&p.arm);
+                        c.base = None;
+                        self.found = 1;
+                        self.stage = Stage::Paths {
+                            candidate: 0,
+                            point: 1,
+                        };
+                    } else {
+                        self.stage = Stage::Partials { index: index + 1 };
                     }
                 }
                 Stage::Starts {
@@ -337,7 +393,23 @@ impl Search {
         };
         match progress {
             IkProgress::Running => return (false, cost),
-            IkProgress::Failed => return (true, cost),
+            IkProgress::Failed => {
+                // Arm-only stall searches keep the starts that ended well short of the
+                // goal but nearer than the arm is, vetted only if no start reaches it.
+                let error = self.ik.last_error();
+                let partial = !whole_body
+                    && !self.look_ahead
+                    && error <= self.partial_error
+                    && !blocked.contains(arm);
+                if partial {
+                    let p = &mut self.partials[self.short];
+                    p.distance = error;
+                    p.start = index;
+                    p.arm.copy_from_slice(arm);
+                    self.short += 1;
+                }
+                return (true, cost);
+            }
             IkProgress::Converged if blocked.contains(arm) => return (true, cost),
             IkProgress::Converged => {}
         }
