@@ -160,12 +160,13 @@ fn only_the_rows_compared_with_the_paper_are_judged_by_eye() {
         };
         assert_eq!(s.judge, expected, "{}", s.name);
     }
-    // The real-like front rows, original and fixed, start with the hand out of the
-    // camera's view; the side rows from candle, as the paper's; the simulation rows
-    // keep the project's pregrasp.
+    // The real-like front rows, original and fixed, and the moving-object rows start
+    // with the hand out of the camera's view; the side rows from candle, as the
+    // paper's; the simulation rows keep the project's pregrasp.
     for s in all_scenarios() {
-        let real_front =
-            s.name.starts_with("real-arm-front") || s.name.starts_with("real-base-front");
+        let real_front = ["real-arm-front", "real-base-front", "real-follow"]
+            .iter()
+            .any(|p| s.name.starts_with(p));
         if real_front {
             assert_eq!(s.start, REAL_FRONT_START, "{}", s.name);
             assert_eq!(s.orientation, OrientationSpec::Fixed, "{}", s.name);

@@ -137,7 +137,7 @@ pub const ORIGINAL_HOLD: f64 = 0.3;
 pub const HOLD: f64 = 10.0;
 
 /// Start configuration (robot config) of the real-robot-like front rows, arm and arm +
-/// base: the arm folded low at the robot's left, the hand out of the head camera's
+/// base, and of the moving-object rows: the arm folded low at the robot's left, the hand out of the head camera's
 /// view of the front goals. The project's `pregrasp` (the simulation rows' start)
 /// holds the hand 27 cm in front of the camera, on the line of sight to every front
 /// goal: from there the marker went behind the gripper within the first second of
@@ -527,8 +527,8 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
     all
 }
 
-/// Goal volume of the moving-object rows at the start (base frame): in front, within
-/// the arm's reach from `pregrasp`, at table height.
+/// Goal volume of the moving-object rows at the start (base frame): in front, 0.6–0.85 m
+/// out (the base closes in), at table height.
 const FOLLOW_START: GoalBox = GoalBox {
     x: [0.60, 0.85],
     y: [-0.3, 0.3],
@@ -558,7 +558,7 @@ fn real_follow(
             Mode::ArmBase,
             &[FOLLOW_START],
             OrientationSpec::Fixed,
-            "pregrasp",
+            REAL_FRONT_START,
             20,
             None,
         ),
