@@ -2,29 +2,16 @@
 //! mode in a trial (reach, then keep servoing for the follow time) and the following
 //! error in the summary.
 
-use whole_body_servo::sim::EeSource;
-use whole_body_servo::sim::Faults;
-use whole_body_servo::sim::experiment::{
-    ExperimentSetup, RunOptions, run_experiment, select_scenarios, trial_spec,
-};
-use whole_body_servo::sim::scenario::{FOLLOW_TIME, Scenario, all_scenarios};
+mod sim_support;
 
-const ROBOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml");
-const CONFIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml");
+use sim_support::{CONFIG, ROBOT, idealise, scenario};
+use whole_body_servo::sim::experiment::{ExperimentSetup, RunOptions, run_experiment, trial_spec};
+use whole_body_servo::sim::scenario::{FOLLOW_TIME, Scenario};
 
-fn scenario(name: &str) -> Scenario {
-    select_scenarios(all_scenarios(), &[name.to_owned()])
-        .unwrap()
-        .remove(0)
-}
-
-/// `name` on the ideal simulator: the goal exact on tf at every tick, no joint or
-/// calibration faults, the end effector from FK.
+/// `name` on the ideal simulator ([`idealise`]).
 fn ideal(name: &str) -> Scenario {
     let mut s = scenario(name);
-    s.faults = Faults::default();
-    s.ee_source = EeSource::Fk;
-    s.gaze = false;
+    idealise(&mut s.faults, &mut s.ee_source, &mut s.gaze);
     s
 }
 

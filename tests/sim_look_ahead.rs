@@ -7,29 +7,16 @@
 //! The trials are the experiments' own (MBot, self-collision avoidance on, from
 //! `pregrasp`) on the ideal simulator: the goal exact on tf, no joint faults.
 
-use whole_body_servo::sim::experiment::{
-    ExperimentSetup, RunOptions, select_scenarios, trial_spec,
-};
-use whole_body_servo::sim::scenario::all_scenarios;
-use whole_body_servo::sim::{EeSource, Faults, TrialResult, TrialSpec, run_trial_observed};
+mod sim_support;
 
-const ROBOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml");
-const CONFIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml");
+use sim_support::{CONFIG, ROBOT, idealise};
+use whole_body_servo::sim::experiment::ExperimentSetup;
+use whole_body_servo::sim::{TrialResult, TrialSpec, run_trial_observed};
 
-/// Trial `index` of scenario `name` (seed 1) on the ideal simulator.
+/// Trial `index` of scenario `name` (seed 1) on the ideal simulator ([`idealise`]).
 fn ideal_spec(setup: &ExperimentSetup, name: &str, index: usize) -> TrialSpec {
-    let scenario = select_scenarios(all_scenarios(), &[name.to_owned()])
-        .unwrap()
-        .remove(0);
-    let options = RunOptions {
-        trials: None,
-        seed: 1,
-        traced_trials: 0,
-    };
-    let mut spec = trial_spec(setup, &scenario, index, &options).unwrap();
-    spec.faults = Faults::default();
-    spec.ee_source = EeSource::Fk;
-    spec.gaze = false;
+    let mut spec = sim_support::spec(setup, name, 1, index);
+    idealise(&mut spec.faults, &mut spec.ee_source, &mut spec.gaze);
     spec
 }
 

@@ -2,27 +2,12 @@
 //! that finds no IK solution of the goal clear of collisions plans for the nearest start
 //! that ended short of it, and tracking finishes from there.
 
+mod sim_support;
+
+use sim_support::{CONFIG, ROBOT, spec};
 use whole_body_servo::control::Mode;
-use whole_body_servo::sim::experiment::{
-    ExperimentSetup, RunOptions, select_scenarios, trial_spec,
-};
-use whole_body_servo::sim::scenario::all_scenarios;
+use whole_body_servo::sim::experiment::ExperimentSetup;
 use whole_body_servo::sim::{FailureCause, TrialResult, TrialSpec, run_trial_with_collision};
-
-const ROBOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml");
-const CONFIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml");
-
-fn spec(setup: &ExperimentSetup, name: &str, seed: u64, index: usize) -> TrialSpec {
-    let scenario = select_scenarios(all_scenarios(), &[name.to_owned()])
-        .unwrap()
-        .remove(0);
-    let options = RunOptions {
-        trials: None,
-        seed,
-        traced_trials: 0,
-    };
-    trial_spec(setup, &scenario, index, &options).unwrap()
-}
 
 fn run(setup: &ExperimentSetup, spec: &TrialSpec) -> TrialResult {
     run_trial_with_collision(
