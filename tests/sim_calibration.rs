@@ -5,37 +5,24 @@
 //! as its experimenters judged. (The side row does not yet come near the paper's 75 %:
 //! see the README, "Calibration against the paper".)
 
+mod sim_support;
+
 use std::process::Command;
 
+use sim_support::run_rows;
 use whole_body_servo::sim::SuccessJudge;
-use whole_body_servo::sim::experiment::{
-    ExperimentSetup, RunOptions, ScenarioOutcome, run_experiment, select_scenarios,
-};
+use whole_body_servo::sim::experiment::ScenarioOutcome;
 use whole_body_servo::sim::real_like::{DEFAULT_REAL_LIKE_YAML, RealLikeConfig};
 use whole_body_servo::sim::scenario::{
     OrientationSpec, REAL_FRONT_START, all_scenarios, all_scenarios_with, paper_side_from_front,
 };
 
-const ROBOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml");
-const CONFIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml");
 const REPO_FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/real_like.yaml");
 const BIN: &str = env!("CARGO_BIN_EXE_whole_body_servo");
 const CALIBRATED: [&str; 3] = ["real-arm-front", "real-base-front", "real-base-side"];
 
 fn run(trials: usize, seed: u64) -> Vec<ScenarioOutcome> {
-    run_rows(&CALIBRATED, trials, seed)
-}
-
-fn run_rows(rows: &[&str], trials: usize, seed: u64) -> Vec<ScenarioOutcome> {
-    let setup = ExperimentSetup::load(ROBOT, CONFIG).unwrap();
-    let names: Vec<String> = rows.iter().map(|s| s.to_string()).collect();
-    let scenarios = select_scenarios(all_scenarios(), &names).unwrap();
-    let options = RunOptions {
-        trials: Some(trials),
-        seed,
-        traced_trials: 0,
-    };
-    run_experiment(&setup, &scenarios, &options, &|| {}).unwrap()
+    run_rows(&CALIBRATED, Some(trials), seed)
 }
 
 #[test]
@@ -116,7 +103,7 @@ fn the_front_rows_come_within_ten_points_of_the_paper() {
     // paper's 80 % (arm) and 90 % (arm + base) ± 10 points, failing only for the
     // paper's reasons (calibration, the marker lost, the arm caught) and never by a
     // collision or a controller error.
-    for o in run_rows(&["real-arm-front", "real-base-front"], 100, 1) {
+    for o in run_rows(&["real-arm-front", "real-base-front"], Some(100), 1) {
         let s = &o.summary;
         let paper = s.paper_success_rate.unwrap();
         assert_eq!(s.trials, 100);

@@ -3,13 +3,10 @@
 //! simulation row's (same start, same mode, ideal simulator) by more than 50 %.
 //! Seeded, so the counts are exact for this code.
 
-use whole_body_servo::sim::experiment::{
-    ExperimentSetup, RunOptions, ScenarioOutcome, run_experiment, select_scenarios,
-};
-use whole_body_servo::sim::scenario::all_scenarios;
+mod sim_support;
 
-const ROBOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml");
-const CONFIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml");
+use sim_support::run_rows;
+use whole_body_servo::sim::experiment::ScenarioOutcome;
 
 /// Each robust row and the simulation row it is timed against.
 const ROWS: [(&str, &str); 3] = [
@@ -19,18 +16,8 @@ const ROWS: [(&str, &str); 3] = [
 ];
 
 fn run(seed: u64) -> Vec<ScenarioOutcome> {
-    let setup = ExperimentSetup::load(ROBOT, CONFIG).unwrap();
-    let names: Vec<String> = ROWS
-        .iter()
-        .flat_map(|(r, s)| [r.to_string(), s.to_string()])
-        .collect();
-    let scenarios = select_scenarios(all_scenarios(), &names).unwrap();
-    let options = RunOptions {
-        trials: None,
-        seed,
-        traced_trials: 0,
-    };
-    run_experiment(&setup, &scenarios, &options, &|| {}).unwrap()
+    let names: Vec<&str> = ROWS.iter().flat_map(|&(r, s)| [r, s]).collect();
+    run_rows(&names, None, seed)
 }
 
 fn check(seed: u64) {

@@ -361,7 +361,8 @@ impl IkSolver {
                 // Resolved-rate tracking: a bounded share of the error, and a joint held
                 // at its limit leaves the others to make up its share (as the
                 // controller's barrier does), rather than pinning the start there.
-                let size = e.fixed_rows::<3>(0).norm() + 0.2 * e.fixed_rows::<3>(3).norm();
+                // The error's size as the judge just measured it.
+                let size = self.record.last;
                 let e = if size > step { e * (step / size) } else { e };
                 self.jac_free.copy_from(jac);
                 let mut ok = damped_step(&self.jac_free, &e, s.damping, &mut self.dq);

@@ -298,12 +298,18 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
             ee,
         )
     };
-    let real_base = |name, description, boxes: &[GoalBox], start, trials, hold, ee, paper| {
-        // The side goals (from candle, as the paper's) in the paper's side orientation.
-        let orientation = if start == "candle" {
-            OrientationSpec::FixedSide
-        } else {
-            Fixed
+    // Arm + base grasps as on the real robot: goals in front from the real front start
+    // in the front orientation, or to the left from candle (as the paper's) in the
+    // paper's side orientation.
+    #[derive(Clone, Copy)]
+    enum Grasp {
+        Front,
+        Side,
+    }
+    let real_base = |name, description, grasp, trials, hold, ee, paper| {
+        let (boxes, start, orientation): (&[GoalBox], _, _) = match grasp {
+            Grasp::Front => (&[BASE_FRONT], REAL_FRONT_START, Fixed),
+            Grasp::Side => (&[BASE_SIDE], "candle", OrientationSpec::FixedSide),
         };
         real(
             scenario(
@@ -389,8 +395,7 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
         real_base(
             "real-base-front",
             "arm + base as on the real robot, goal in front; goal dropped when unseen",
-            &[BASE_FRONT],
-            REAL_FRONT_START,
+            Grasp::Front,
             CALIBRATION_TRIALS,
             ORIGINAL_HOLD,
             EeSource::Fk,
@@ -399,8 +404,7 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
         real_base(
             "real-base-front-hold-marker",
             "real-base-front, keeping the goal and measuring the end effector by its marker",
-            &[BASE_FRONT],
-            REAL_FRONT_START,
+            Grasp::Front,
             20,
             HOLD,
             EeSource::Marker,
@@ -409,8 +413,7 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
         real_base(
             "real-base-side",
             "arm + base as on the real robot, goal to the left; goal dropped when unseen",
-            &[BASE_SIDE],
-            "candle",
+            Grasp::Side,
             CALIBRATION_TRIALS,
             ORIGINAL_HOLD,
             EeSource::Fk,
@@ -419,8 +422,7 @@ pub fn all_scenarios_with(real_like: &RealLikeConfig) -> Vec<Scenario> {
         real_base(
             "real-base-side-hold-marker",
             "real-base-side, keeping the goal and measuring the end effector by its marker",
-            &[BASE_SIDE],
-            "candle",
+            Grasp::Side,
             20,
             HOLD,
             EeSource::Marker,

@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use whole_body_servo::sim::experiment::{
-    ExperimentSetup, RunOptions, select_scenarios, trial_spec,
+    ExperimentSetup, RunOptions, ScenarioOutcome, run_experiment, select_scenarios, trial_spec,
 };
 use whole_body_servo::sim::scenario::{Scenario, all_scenarios};
 use whole_body_servo::sim::{EeSource, Faults, TrialSpec};
@@ -32,6 +32,19 @@ pub fn spec(setup: &ExperimentSetup, name: &str, seed: u64, index: usize) -> Tri
         traced_trials: 0,
     };
     trial_spec(setup, &scenario(name), index, &options).unwrap()
+}
+
+/// The default table's scenarios `names` run as `experiment --seed seed` does, with
+/// `trials` trials each (`None`: each scenario's own count), untraced.
+pub fn run_rows(names: &[&str], trials: Option<usize>, seed: u64) -> Vec<ScenarioOutcome> {
+    let names: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+    let scenarios = select_scenarios(all_scenarios(), &names).unwrap();
+    let options = RunOptions {
+        trials,
+        seed,
+        traced_trials: 0,
+    };
+    run_experiment(&setup(), &scenarios, &options, &|| {}).unwrap()
 }
 
 /// The ideal simulator, for a scenario's or a trial's three settings: the goal exact on

@@ -286,7 +286,7 @@ impl PosturePlanner {
             self.look_ahead_due = false;
         } else {
             let stall_search = self.stall_confirmed || early;
-            if stall_search && self.search.running() && self.search.is_look_ahead() {
+            if stall_search && looking_ahead {
                 // A stall came first: its own search takes over, on the tick it would
                 // have begun without the look-ahead.
                 self.search.cancel();
@@ -297,9 +297,9 @@ impl PosturePlanner {
                 && (stall_search || self.look_ahead_due)
             {
                 self.look_ahead_due = false;
-                // Partial plans in arm mode only (arm + base mode falls back on the
-                // whole-body IK).
-                let partial_error = if params.mode == super::Mode::Arm {
+                // Partial plans for a stall's search in arm mode only (arm + base mode
+                // falls back on the whole-body IK).
+                let partial_error = if stall_search && params.mode == super::Mode::Arm {
                     params.ik_partial_gain * error
                 } else {
                     0.0

@@ -162,9 +162,9 @@ impl Search {
     /// Begins a search for `goal` (base frame) from positions `q`, dropping any running
     /// one. A `look_ahead` search runs its first arm start the way tracking moves
     /// ([`IkSolver::begin_tracking`]) and vets where it ends
-    /// ([`Self::tracking_blocked`]). An arm-only stall search that finds no solution may
-    /// take a start that ended with an error (m + 0.2 × rad) of at most `partial_error`
-    /// (see `partials`; 0: none).
+    /// ([`Self::tracking_blocked`]). A search that finds no solution may take a start
+    /// that ended with an error (m + 0.2 × rad) of at most `partial_error` (see
+    /// `partials`; 0: none, as for look-ahead and whole-body searches).
     pub(super) fn begin(
         &mut self,
         goal: &Isometry3<f64>,
@@ -394,14 +394,10 @@ impl Search {
         match progress {
             IkProgress::Running => return (false, cost),
             IkProgress::Failed => {
-                // Arm-only stall searches keep the starts that ended well short of the
-                // goal but nearer than the arm is, vetted only if no start reaches it.
+                // Keep the starts that ended short of the goal within `partial_error`
+                // (0 but for arm-only stall searches), vetted only if no start reaches it.
                 let error = self.ik.last_error();
-                let partial = !whole_body
-                    && !self.look_ahead
-                    && error <= self.partial_error
-                    && !blocked.contains(arm);
-                if partial {
+                if error <= self.partial_error && !blocked.contains(arm) {
                     let p = &mut self.partials[self.short];
                     p.distance = error;
                     p.start = index;
