@@ -18,7 +18,10 @@
 //! unreduced system. The step keeps `s` and `z` positive (fraction to the boundary
 //! 0.99). Each solve starts from the last one's solution when that one succeeded (the
 //! next tick's program differs little: 5 iterations a tick instead of 9–13 in a closed
-//! loop), and over again from a cold start if that does not converge. Everything lives
+//! loop), and over again from a cold start if that does not converge — or gives up on
+//! the warm start early, when its dual residual does not halve in its first iterations
+//! or its steps keep hitting the boundary (the acceleration conflicts of the worst ticks:
+//! a warm start that would fail anyway stops after 3–4 iterations instead of 12). Everything lives
 //! in a [`Workspace`] allocated with the program: no allocation per solve.
 
 use super::cholesky;
@@ -61,8 +64,24 @@ const WARM_MARGIN: f64 = 1e-3;
 /// The smallest margin of a warm start (a program whose data did not change).
 const WARM_MARGIN_MIN: f64 = 1e-8;
 /// Iterations a warm start may take before the solve starts over from [`start_point`]
-/// (a cold solve of the tick program takes 8–15, rarely up to 50).
-const WARM_ITERATIONS: u32 = 12;
+/// (a cold solve of the tick program takes 8–15, rarely up to 50). A warm start that
+/// makes progress mostly ends in 4–11 (a few need 13–15: a limit of 12 threw those
+/// away just before they ended, and paid a cold solve of 10–20 on top).
+const WARM_ITERATIONS: u32 = 20;
+/// A warm start whose dual residual has not fallen to [`WARM_PROGRESS`] of its first
+/// value within this many iterations is abandoned for a cold start: a start that lands
+/// far from the new optimum's duals (a row that began or stopped binding, an
+/// acceleration conflict's relaxation) takes steps of ~1e-3 of the Newton direction at
+/// first, and such a start rarely recovers within [`WARM_ITERATIONS`].
+const WARM_PROBE_ITERATIONS: u32 = 4;
+/// See [`WARM_PROBE_ITERATIONS`].
+const WARM_PROGRESS: f64 = 0.5;
+/// A warm start that takes this many steps in a row shorter than [`WARM_SHORT_STEP`]
+/// (of the Newton direction) is abandoned for a cold start: it has run into the
+/// boundary of a row it cannot yet leave, and its gap grows instead of closing.
+const WARM_SHORT_STEPS: u32 = 3;
+/// See [`WARM_SHORT_STEPS`].
+const WARM_SHORT_STEP: f64 = 0.1;
 
 /// How a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -196,11 +215,11 @@ pub(crate) fn solve(
     let mut outcome = Outcome::Failed;
     if ws.warm {
         warm_start_point(prog, ws);
-        (outcome, taken) = iterate(prog, ws, tol, max_iter.min(WARM_ITERATIONS));
+        (outcome, taken) = iterate(prog, ws, tol, max_iter.min(WARM_ITERATIONS), true);
     }
     if outcome == Outcome::Failed {
         start_point(prog, ws);
-        let (cold, iterations) = iterate(prog, ws, tol, max_iter);
+        let (cold, iterations) = iterate(prog, ws, tol, max_iter, false);
         (outcome, taken) = (cold, taken + iterations);
     }
     ws.warm = matches!(outcome, Outcome::Solved | Outcome::AlmostSolved);
@@ -208,12 +227,21 @@ pub(crate) fn solve(
     (outcome, taken)
 }
 
-/// The interior-point iterations from the point in `ws`.
-fn iterate(prog: &DenseProgram, ws: &mut Workspace, tol: f64, max_iter: u32) -> (Outcome, u32) {
+/// The interior-point iterations from the point in `ws`; a `warm` start that makes too
+/// little progress early ([`WARM_PROBE_ITERATIONS`], [`WARM_SHORT_STEPS`]) ends as failed.
+fn iterate(
+    prog: &DenseProgram,
+    ws: &mut Workspace,
+    tol: f64,
+    max_iter: u32,
+    warm: bool,
+) -> (Outcome, u32) {
     let (ny, m, m_lin) = (prog.ny, prog.m, prog.m_lin);
     let q_norm = inf_norm(&prog.q);
     let per_row = 1.0 / m_lin.max(1) as f64;
     let mut best_rd = f64::INFINITY;
+    let mut first_rd = f64::INFINITY;
+    let mut short_steps = 0;
     let mut since_best = 0;
     for iteration in 0..max_iter {
         residuals(prog, ws);
@@ -234,6 +262,15 @@ fn iterate(prog: &DenseProgram, ws: &mut Workspace, tol: f64, max_iter: u32) -> 
         };
         if progress.within(1.0, tol, q_norm) {
             return (Outcome::Solved, iteration);
+        }
+        if iteration == 0 {
+            first_rd = progress.rd;
+        } else if warm
+            && iteration == WARM_PROBE_ITERATIONS
+            && !(progress.rd <= WARM_PROGRESS * first_rd)
+            && progress.rd > DUAL_TOLERANCE_FACTOR * tol * (1.0 + q_norm)
+        {
+            return (Outcome::Failed, iteration);
         }
         if progress.rd < 0.5 * best_rd {
             best_rd = progress.rd;
@@ -284,6 +321,14 @@ fn iterate(prog: &DenseProgram, ws: &mut Workspace, tol: f64, max_iter: u32) -> 
         direction(prog, ws, mu < REFINE_BELOW_MU);
         let alpha = (TO_BOUNDARY * max_step(prog, ws)).min(1.0);
         if !(alpha > 1e-12) {
+            return (Outcome::Failed, iteration + 1);
+        }
+        short_steps = if alpha < WARM_SHORT_STEP {
+            short_steps + 1
+        } else {
+            0
+        };
+        if warm && short_steps == WARM_SHORT_STEPS {
             return (Outcome::Failed, iteration + 1);
         }
         for j in 0..ny {
