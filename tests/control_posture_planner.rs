@@ -25,6 +25,11 @@ struct Observed {
     planned_ticks: usize,
     /// Whether the base moved on a tick that followed an IK plan.
     base_moved_while_planned: bool,
+    /// On the ticks that followed an IK plan: the farthest an arm joint moving toward its
+    /// planned position would travel past it (rad) braking from its command at half its
+    /// acceleration limit — 0 when every joint can stop at the plan — unless it already
+    /// brakes as hard as the limit allows.
+    plan_overrun: f64,
     failures: usize,
 }
 
@@ -44,18 +49,41 @@ fn run(
     let mut ctl = Controller::new(chain, p).unwrap();
     let ticks = (40.0 * ctl.params().rate) as usize;
     let (mut planned_ticks, mut base_moved_while_planned) = (0, false);
+    let (dt, accel) = (
+        ctl.params().dt(),
+        ctl.params().joint_acceleration_limits.clone(),
+    );
+    let mut v_prev = vec![0.0_f64; q0.len()];
+    let mut plan_overrun: f64 = 0.0;
     // The ideal loop of `run_closed_loop`, reading the posture weight of each tick.
-    let r = run_closed_loop_observed(&mut ctl, &q0, goal, ticks, |ctl, _, out| {
-        if ctl.posture_target().1 == ik_weight {
+    let r = run_closed_loop_observed(&mut ctl, &q0, goal, ticks, |ctl, q, out| {
+        let (target, weight) = ctl.posture_target();
+        if weight == ik_weight {
             planned_ticks += 1;
             base_moved_while_planned |= out.base_velocity.iter().any(|v| v.abs() > 1e-4);
+            for (i, &v) in out.joint_velocities.iter().enumerate() {
+                let left = target[i] - q[i];
+                let braking_at_limit = v.abs() <= v_prev[i].abs() - accel[i] * dt + 1e-9;
+                if v * left <= 0.0 || braking_at_limit {
+                    continue;
+                }
+                // The discrete travel from |v|, slowing by (a/2)·Δt each tick.
+                let (mut speed, mut travelled): (f64, f64) = (v.abs(), 0.0);
+                while speed > 0.0 {
+                    travelled += speed * dt;
+                    speed -= 0.5 * accel[i] * dt;
+                }
+                plan_overrun = plan_overrun.max(travelled - left.abs());
+            }
         }
+        v_prev.copy_from_slice(&out.joint_velocities);
     });
     Observed {
         reached: r.reached,
         seconds: r.ticks as f64 * ctl.params().dt(),
         planned_ticks,
         base_moved_while_planned,
+        plan_overrun,
         failures: r.failures,
     }
 }
@@ -75,6 +103,14 @@ fn a_whole_body_plan_leaves_the_local_minimum_an_arm_plan_cannot() {
     );
     assert!(whole.planned_ticks > 0 && whole.base_moved_while_planned);
     assert_eq!(whole.failures, 0);
+    // Each joint arrives at the plan slow enough to stop there: when the plan is dropped
+    // near it, the arm does not coast past it (at a fixed 0.75 rad/s it would need
+    // 0.14 rad to stop at 2 rad/s²).
+    assert!(
+        whole.plan_overrun <= 1e-6,
+        "a joint would overrun its plan by {:.4} rad",
+        whole.plan_overrun
+    );
     println!(
         "reached in {:.1} s, {} ticks on the plan",
         whole.seconds, whole.planned_ticks

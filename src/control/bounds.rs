@@ -88,8 +88,11 @@ pub(crate) fn braking_speed(distance: f64, a: f64, dt: f64) -> f64 {
 ///
 /// * `q`: joint positions; `v_prev`: the last command in decision order;
 /// * `base_locked`: the base is to come to rest (an arm-only IK plan is followed);
-/// * `joint_speed_cap`: a further bound (rad/s or m/s) on every arm joint's speed (an IK
-///   plan is followed), yielding to `v_prev ∓ aΔt` as the braking curve does.
+/// * `joint_speed_cap`: an IK plan is followed: a further bound (rad/s or m/s) on every
+///   arm joint's speed, and the plan's target positions — each joint's bound also
+///   brakes into its target (at `BRAKING_FRACTION·a`), so that the arm arrives slow
+///   enough to stop there when the plan is dropped instead of coasting past it; both
+///   yield to `v_prev ∓ aΔt` as the braking curve does.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn compute_bounds(
     layout: &Layout,
@@ -98,16 +101,21 @@ pub(crate) fn compute_bounds(
     q: &[f64],
     v_prev: &[f64],
     base_locked: bool,
-    joint_speed_cap: Option<f64>,
+    joint_speed_cap: Option<(f64, &[f64])>,
     out: &mut [VariableBounds],
 ) {
     let dt = params.dt();
     for (i, b) in out.iter_mut().enumerate().take(layout.nv) {
         let a = acceleration_limit(layout, params, i);
         let (mut lo, mut hi) = nominal_bounds(layout, params, i);
-        if let (Some(cap), true) = (joint_speed_cap, i < layout.n) {
+        if let (Some((cap, target)), true) = (joint_speed_cap, i < layout.n) {
             // A joint faster than the cap slows to it within the acceleration limit.
             let c = a * dt;
+            let cap = cap.min(braking_speed(
+                (target[i] - q[i]).abs(),
+                BRAKING_FRACTION * a,
+                dt,
+            ));
             hi = hi.min(cap.max(v_prev[i] - c)).max(0.0);
             lo = lo.max((-cap).min(v_prev[i] + c)).min(0.0);
         }

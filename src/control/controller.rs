@@ -593,7 +593,11 @@ impl Controller {
         // An IK plan's pull (weight ik_posture_weight) would drive every joint at its
         // velocity bound, bringing links at the body or the scene faster than the
         // dampers brake within the acceleration limits.
-        let plan_speed = (posing && self.planner.holds_plan()).then_some(PLAN_JOINT_SPEED);
+        let plan_speed = self
+            .planner
+            .plan_target()
+            .filter(|_| posing)
+            .map(|t| (PLAN_JOINT_SPEED, t));
         let base_target = if posing {
             self.planner.base_target()
         } else {

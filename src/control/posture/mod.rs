@@ -160,6 +160,11 @@ impl PosturePlanner {
         self.holds
     }
 
+    /// The arm's IK target (joint positions, chain order) while a plan is held.
+    pub(crate) fn plan_target(&self) -> Option<&[f64]> {
+        self.holds.then_some(self.target.as_slice())
+    }
+
     /// Whether an IK search is running (its result becomes the target on a later tick).
     pub(crate) fn searching(&self) -> bool {
         self.search.running()
