@@ -81,8 +81,8 @@ orientation_tolerance: 0.05           # and below this rotation angle (rad)
 timeout: 120.0                        # seconds before a goal counts as failed
 
 # --- solver ---
-solver: clarabel                      # clarabel (the reference) | dense (src/control/dense_solver/:
-                                      # the same program, faster; falls back to Clarabel, see README)
+solver: dense                         # dense (src/control/dense_solver/: the same program, 4-5x faster;
+                                      # falls back to Clarabel, see README) | clarabel (the reference)
 solver_max_iter: 50                   # interior-point iterations per tick
 solver_time_limit: 0.02               # seconds per tick
 solver_tolerance: 1.0e-7              # tol_gap_abs = tol_gap_rel = tol_feas

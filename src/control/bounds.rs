@@ -110,14 +110,18 @@ pub(crate) fn compute_bounds(
         let (mut lo, mut hi) = nominal_bounds(layout, params, i);
         if let (Some((cap, target)), true) = (joint_speed_cap, i < layout.n) {
             // A joint faster than the cap slows to it within the acceleration limit.
+            // Toward its planned position it also brakes into it; away from it (a
+            // damper making way for another link) it keeps the plain cap.
             let c = a * dt;
-            let cap = cap.min(braking_speed(
-                (target[i] - q[i]).abs(),
-                BRAKING_FRACTION * a,
-                dt,
-            ));
-            hi = hi.min(cap.max(v_prev[i] - c)).max(0.0);
-            lo = lo.max((-cap).min(v_prev[i] + c)).min(0.0);
+            let left = target[i] - q[i];
+            let into = cap.min(braking_speed(left.abs(), BRAKING_FRACTION * a, dt));
+            let (up, down) = if left >= 0.0 {
+                (into, cap)
+            } else {
+                (cap, into)
+            };
+            hi = hi.min(up.max(v_prev[i] - c)).max(0.0);
+            lo = lo.max((-down).min(v_prev[i] + c)).min(0.0);
         }
         if i < layout.n {
             let l = limits[i];

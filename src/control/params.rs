@@ -66,9 +66,9 @@ pub enum PostureMode {
 pub enum SolverKind {
     /// The dense interior-point method written for the tick program
     /// (`src/control/dense_solver/`), falling back to Clarabel on a failure.
+    #[default]
     Dense,
     /// Clarabel, the general conic solver (the reference).
-    #[default]
     Clarabel,
 }
 
@@ -266,7 +266,7 @@ pub struct ControlParams {
     pub orientation_tolerance: f64,
     /// Time (s) a goal may take before the servo layer reports failure. Default 120.
     pub timeout: f64,
-    /// The solver of the tick program. Default [`SolverKind::Clarabel`].
+    /// The solver of the tick program. Default [`SolverKind::Dense`].
     pub solver: SolverKind,
     /// Iteration limit per solve (either solver). Default 50.
     pub solver_max_iter: u32,

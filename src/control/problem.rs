@@ -648,9 +648,11 @@ impl ConicProblem {
         self.by_dense = false;
         if self.kind == SolverKind::Dense {
             let (tol, max_iter) = (self.settings.tol_gap_abs, self.settings.max_iter);
-            if let Some((outcome, iterations, time)) = self.solve_dense(tol, max_iter) {
+            let time_limit = self.settings.time_limit;
+            if let Some((outcome, iterations, time)) = self.solve_dense(tol, max_iter, time_limit) {
                 if outcome != Outcome::Failed {
-                    self.by_dense = outcome != Outcome::Infeasible;
+                    // A time limit ends the tick's solve as Clarabel's does: no fallback.
+                    self.by_dense = matches!(outcome, Outcome::Solved | Outcome::AlmostSolved);
                     return (outcome.tick_status(), iterations, time);
                 }
                 self.fell_back = true;
@@ -663,11 +665,13 @@ impl ConicProblem {
     }
 
     /// Runs the dense solver on the current data to tolerance `tol` within `max_iter`
-    /// iterations, building it on first use (`None` if the pattern does not fit it).
+    /// iterations and `time_limit` seconds (`∞`: none), building it on first use (`None`
+    /// if the pattern does not fit it).
     pub fn solve_dense(
         &mut self,
         tol: f64,
         max_iter: u32,
+        time_limit: f64,
     ) -> Option<(Outcome, u32, std::time::Duration)> {
         if !self.dense_tried {
             self.dense_tried = true;
@@ -675,7 +679,9 @@ impl ConicProblem {
         }
         let dense = self.dense.as_mut()?;
         let start = std::time::Instant::now();
-        let (outcome, iterations) = dense.solve(&self.p, &self.q, &self.a, &self.b, tol, max_iter);
+        let (outcome, iterations) = dense.solve(
+            &self.p, &self.q, &self.a, &self.b, tol, max_iter, time_limit,
+        );
         Some((outcome, iterations, start.elapsed()))
     }
 
@@ -746,16 +752,19 @@ impl ConicProblem {
         let (c_status, c_v, c_obj, c_it) = clarabel_at(self, tol);
         let (_, c_v_loose, _, _) = clarabel_at(self, 10.0 * tol);
         let saved = self.by_dense.then(|| self.dense.clone()).flatten();
-        let dense_at =
-            |this: &mut Self, tol: f64, max_iter: u32| match this.solve_dense(tol, max_iter) {
-                Some((outcome, it, _)) => {
-                    let (v, obj) = this.dense.as_ref().map_or((vec![], f64::NAN), |d| {
-                        (d.solution().0[..nv].to_vec(), d.objective())
-                    });
-                    (outcome.tick_status(), v, obj, it)
-                }
-                None => (TickStatus::SolverSetupFailed, vec![], f64::NAN, 0),
-            };
+        let dense_at = |this: &mut Self, tol: f64, max_iter: u32| match this.solve_dense(
+            tol,
+            max_iter,
+            f64::INFINITY,
+        ) {
+            Some((outcome, it, _)) => {
+                let (v, obj) = this.dense.as_ref().map_or((vec![], f64::NAN), |d| {
+                    (d.solution().0[..nv].to_vec(), d.objective())
+                });
+                (outcome.tick_status(), v, obj, it)
+            }
+            None => (TickStatus::SolverSetupFailed, vec![], f64::NAN, 0),
+        };
         let own_max_iter = self.settings.max_iter;
         let (d_status, d_v, d_obj, d_it) = dense_at(self, dense_tol, own_max_iter);
         let (r_status, r_v, _, _) = dense_at(self, dense_tol * 1e-2, own_max_iter.max(100));

@@ -24,6 +24,8 @@
 //! a warm start that would fail anyway stops after 3–4 iterations instead of 12). Everything lives
 //! in a [`Workspace`] allocated with the program: no allocation per solve.
 
+use std::time::Instant;
+
 use super::cholesky;
 use super::program::DenseProgram;
 
@@ -94,6 +96,8 @@ pub(crate) enum Outcome {
     Infeasible,
     /// No convergence within the iteration limit, or steps stalled.
     Failed,
+    /// The solve's time limit (`solver_time_limit`) passed before it converged.
+    TimeLimit,
 }
 
 impl Outcome {
@@ -106,6 +110,7 @@ impl Outcome {
             Self::AlmostSolved => TickStatus::AlmostSolved,
             Self::Infeasible => TickStatus::Infeasible,
             Self::Failed => TickStatus::NumericalError,
+            Self::TimeLimit => TickStatus::TimeLimit,
         }
     }
 }
@@ -201,7 +206,7 @@ impl Progress {
 }
 
 /// Solves `prog` to tolerance `tol` (see the constants for how it applies to each
-/// residual) within `max_iter` iterations: from the last solution when the last solve
+/// residual) within `max_iter` iterations and before `deadline`: from the last solution when the last solve
 /// succeeded (a warm start, [`warm_start_point`]; at most [`WARM_ITERATIONS`] of them),
 /// else — or when the warm start does not converge — from [`start_point`]. Returns the
 /// outcome and the iterations taken (both attempts); the solution is in `ws`.
@@ -210,16 +215,17 @@ pub(crate) fn solve(
     ws: &mut Workspace,
     tol: f64,
     max_iter: u32,
+    deadline: Option<Instant>,
 ) -> (Outcome, u32) {
     let mut taken = 0;
     let mut outcome = Outcome::Failed;
     if ws.warm {
         warm_start_point(prog, ws);
-        (outcome, taken) = iterate(prog, ws, tol, max_iter.min(WARM_ITERATIONS), true);
+        (outcome, taken) = iterate(prog, ws, tol, max_iter.min(WARM_ITERATIONS), true, deadline);
     }
     if outcome == Outcome::Failed {
         start_point(prog, ws);
-        let (cold, iterations) = iterate(prog, ws, tol, max_iter, false);
+        let (cold, iterations) = iterate(prog, ws, tol, max_iter, false, deadline);
         (outcome, taken) = (cold, taken + iterations);
     }
     ws.warm = matches!(outcome, Outcome::Solved | Outcome::AlmostSolved);
@@ -235,6 +241,7 @@ fn iterate(
     tol: f64,
     max_iter: u32,
     warm: bool,
+    deadline: Option<Instant>,
 ) -> (Outcome, u32) {
     let (ny, m, m_lin) = (prog.ny, prog.m, prog.m_lin);
     let q_norm = inf_norm(&prog.q);
@@ -244,6 +251,9 @@ fn iterate(
     let mut short_steps = 0;
     let mut since_best = 0;
     for iteration in 0..max_iter {
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            return (Outcome::TimeLimit, iteration);
+        }
         residuals(prog, ws);
         let gap: f64 = (0..m_lin).map(|i| ws.s[i] * ws.z[i]).sum();
         let log_gap = (m_lin..m).fold(0.0_f64, |a, i| {

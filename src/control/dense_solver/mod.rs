@@ -52,7 +52,9 @@ impl DenseSolver {
     }
 
     /// Solves `min ½xᵀPx + qᵀx s.t. Ax + s = b, s ∈ K` (the tick program's data) to
-    /// tolerance `tol` within `max_iter` iterations.
+    /// tolerance `tol` within `max_iter` iterations and `time_limit` seconds (`∞`: none;
+    /// checked before each iteration, as Clarabel's `time_limit`).
+    #[allow(clippy::too_many_arguments)]
     pub fn solve(
         &mut self,
         p: &CscMatrix<f64>,
@@ -61,11 +63,15 @@ impl DenseSolver {
         b: &[f64],
         tol: f64,
         max_iter: u32,
+        time_limit: f64,
     ) -> (Outcome, u32) {
+        let deadline = (time_limit.is_finite() && time_limit >= 0.0)
+            .then(|| std::time::Instant::now() + std::time::Duration::from_secs_f64(time_limit));
         if !self.prog.load(p, q, a, b) {
             return (Outcome::Failed, 0);
         }
-        let (outcome, iterations) = interior_point::solve(&self.prog, &mut self.ws, tol, max_iter);
+        let (outcome, iterations) =
+            interior_point::solve(&self.prog, &mut self.ws, tol, max_iter, deadline);
         if matches!(outcome, Outcome::Solved | Outcome::AlmostSolved) && !self.write_solution() {
             return (Outcome::Failed, iterations);
         }
