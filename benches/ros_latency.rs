@@ -11,7 +11,8 @@
 //! 1. `whole_body_servo node` (bench profile, `~trigger: joint_states`, autostart), no
 //!    `~diagnostics` subscriber (the deployed case).
 //! 2. The same node with `~diagnostics` subscribed (as when recording for replay), which
-//!    also gives the node's own tick time (kinematics + Clarabel).
+//!    also gives the node's own tick time (kinematics + the solver: `solver: dense`, the
+//!    default; `_solver:=clarabel` on the node for the reference).
 //!
 //! Prints p50 / p90 / p99 / max of each run.
 //!
@@ -151,7 +152,7 @@ fn main() {
     let mut tick = tick_times.lock().unwrap().clone();
     tick.sort_by(f64::total_cmp);
     println!(
-        "  its controller tick (kinematics + Clarabel): p50 {:.3} ms, p99 {:.3} ms",
+        "  its controller tick (kinematics + solver): p50 {:.3} ms, p99 {:.3} ms",
         percentile(&tick, 0.5),
         percentile(&tick, 0.99)
     );
