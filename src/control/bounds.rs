@@ -89,10 +89,11 @@ pub(crate) fn braking_speed(distance: f64, a: f64, dt: f64) -> f64 {
 /// * `q`: joint positions; `v_prev`: the last command in decision order;
 /// * `base_locked`: the base is to come to rest (an arm-only IK plan is followed);
 /// * `joint_speed_cap`: an IK plan is followed: a further bound (rad/s or m/s) on every
-///   arm joint's speed, and the plan's target positions — each joint's bound also
-///   brakes into its target (at `BRAKING_FRACTION·a`), so that the arm arrives slow
-///   enough to stop there when the plan is dropped instead of coasting past it; both
-///   yield to `v_prev ∓ aΔt` as the braking curve does.
+///   arm joint's speed, and the plan's target positions — each joint's bound toward its
+///   target also brakes into it (at `BRAKING_FRACTION·a`), so that the arm arrives slow
+///   enough to stop there when the plan is dropped instead of coasting past it (away
+///   from it the plain bound holds); both yield to `v_prev ∓ aΔt` as the braking curve
+///   does.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn compute_bounds(
     layout: &Layout,

@@ -137,8 +137,8 @@ pub const ORIGINAL_HOLD: f64 = 0.3;
 pub const HOLD: f64 = 10.0;
 
 /// Start configuration (robot config) of the real-robot-like front rows, arm and arm +
-/// base, and of the moving-object rows: the arm folded low at the robot's left, the hand out of the head camera's
-/// view of the front goals. The project's `pregrasp` (the simulation rows' start)
+/// base, and of the moving-object rows: the arm folded low at the robot's left, the
+/// hand out of the head camera's view of the front goals. The project's `pregrasp` (the simulation rows' start)
 /// holds the hand 27 cm in front of the camera, on the line of sight to every front
 /// goal: from there the marker went behind the gripper within the first second of
 /// every trial (real-arm-front 0 % with the original behaviour), which the paper's

@@ -20,9 +20,10 @@
 //! next tick's program differs little: 5 iterations a tick instead of 9–13 in a closed
 //! loop), and over again from a cold start if that does not converge — or gives up on
 //! the warm start early, when its dual residual does not halve in its first iterations
-//! or its steps keep hitting the boundary (the acceleration conflicts of the worst ticks:
-//! a warm start that would fail anyway stops after 3–4 iterations instead of 12). Everything lives
-//! in a [`Workspace`] allocated with the program: no allocation per solve.
+//! or its steps keep hitting the boundary (the acceleration conflicts of the worst
+//! ticks: a warm start that would fail anyway stops after 3–4 iterations instead of
+//! 12). Everything lives in a [`Workspace`] allocated with the program: no allocation
+//! per solve.
 
 use std::time::Instant;
 
@@ -199,17 +200,24 @@ impl Progress {
     fn within(&self, factor: f64, tol: f64, q_norm: f64) -> bool {
         let gap_limit = factor * GAP_TOLERANCE_FACTOR * tol;
         self.rp <= factor * tol
-            && self.rd <= factor * DUAL_TOLERANCE_FACTOR * tol * (1.0 + q_norm)
+            && self.rd <= dual_limit(factor, tol, q_norm)
             && self.gap <= gap_limit
             && self.log_gap <= gap_limit
     }
 }
 
+/// The dual residual a solve to `factor` times the tolerance `tol` must reach
+/// ([`DUAL_TOLERANCE_FACTOR`]), for a cost vector of ∞-norm `q_norm`.
+fn dual_limit(factor: f64, tol: f64, q_norm: f64) -> f64 {
+    factor * DUAL_TOLERANCE_FACTOR * tol * (1.0 + q_norm)
+}
+
 /// Solves `prog` to tolerance `tol` (see the constants for how it applies to each
-/// residual) within `max_iter` iterations and before `deadline`: from the last solution when the last solve
-/// succeeded (a warm start, [`warm_start_point`]; at most [`WARM_ITERATIONS`] of them),
-/// else — or when the warm start does not converge — from [`start_point`]. Returns the
-/// outcome and the iterations taken (both attempts); the solution is in `ws`.
+/// residual) within `max_iter` iterations and before `deadline`: from the last solution
+/// when the last solve succeeded (a warm start, [`warm_start_point`]; at most
+/// [`WARM_ITERATIONS`] of them), else — or when the warm start does not converge — from
+/// [`start_point`]. Returns the outcome and the iterations taken (both attempts); the
+/// solution is in `ws`.
 pub(crate) fn solve(
     prog: &DenseProgram,
     ws: &mut Workspace,
@@ -278,7 +286,7 @@ fn iterate(
         } else if warm
             && iteration == WARM_PROBE_ITERATIONS
             && !(progress.rd <= WARM_PROGRESS * first_rd)
-            && progress.rd > DUAL_TOLERANCE_FACTOR * tol * (1.0 + q_norm)
+            && progress.rd > dual_limit(1.0, tol, q_norm)
         {
             return (Outcome::Failed, iteration);
         }
