@@ -24,9 +24,8 @@ fn bag(name: &str) -> PathBuf {
     repo(&format!("tests/fixtures/bags/{name}.bag"))
 }
 
-/// The parameters of the live run: config/mbot.yaml plus sim.launch's arguments, and
-/// Clarabel, which the fixtures were recorded with (before `solver: dense` became the
-/// default; the bags' own `~parameters` say so).
+/// The parameters of the live run: config/mbot.yaml (the default `solver: dense`) plus
+/// sim.launch's arguments.
 fn options(position_tolerance: f64, timing: Timing) -> ReplayOptions {
     ReplayOptions {
         config: Some(repo("config/mbot.yaml")),
@@ -35,7 +34,6 @@ fn options(position_tolerance: f64, timing: Timing) -> ReplayOptions {
         set: vec![
             ("position_tolerance".into(), position_tolerance.to_string()),
             ("solver_time_limit".into(), "0.5".into()),
-            ("solver".into(), "clarabel".into()),
         ],
         timing,
         ..ReplayOptions::default()

@@ -283,3 +283,92 @@ fn acceleration_parameters_are_validated() {
     .unwrap();
     assert_eq!(p.joint_acceleration_limits[0], f64::INFINITY);
 }
+
+/// The end effector's pose at `q` (arm-only chain: base frame).
+fn ee_pose(chain: &whole_body_servo::model::Chain, q: &[f64]) -> Isometry3<f64> {
+    let mut ws = whole_body_servo::kinematics::ChainWorkspace::new(chain);
+    let p = whole_body_servo::kinematics::compute_forward_kinematics(chain, &mut ws, q).unwrap();
+    Isometry3::from_parts(
+        p.translation,
+        UnitQuaternion::from_rotation_matrix(&p.rotation),
+    )
+}
+
+#[test]
+fn tick_stop_brakes_every_variable_together_so_a_null_space_motion_keeps_the_gripper_still() {
+    let (chain, cfg) = mbot();
+    let p = mbot_params(&chain, Mode::Arm);
+    let (dt, a) = (p.dt(), p.joint_acceleration_limits.clone());
+    let q0 = cfg.configuration("pregrasp", &chain).unwrap();
+    // The Cyton arm's null-space direction at q0 (7 joints, 6-D task): the eigenvector
+    // of JᵀJ with the smallest eigenvalue, at 0.5 rad/s on its fastest joint.
+    let mut ws = whole_body_servo::kinematics::ChainWorkspace::new(&chain);
+    let (_, j) = whole_body_servo::kinematics::compute_jacobian(&chain, &mut ws, &q0).unwrap();
+    let eig = (j.transpose() * j).symmetric_eigen();
+    let k = eig.eigenvalues.imin();
+    let dir = eig.eigenvectors.column(k).into_owned();
+    assert!(eig.eigenvalues[k] < 1e-12, "{}", eig.eigenvalues[k]);
+    let v0: Vec<f64> = (&dir * (0.5 / dir.amax())).iter().copied().collect();
+
+    // The controller's braking.
+    let mut ctl = Controller::new(chain.clone(), p).unwrap();
+    assert!(ctl.set_previous_command(&v0));
+    let mut q = q0.clone();
+    let mut prev = v0.clone();
+    let mut ticks = 0;
+    loop {
+        let out = ctl.tick_stop(&q).clone();
+        assert!(out.status.is_ok(), "{:?}", out.status);
+        let v = &out.joint_velocities;
+        // Every joint at the same share of where it started: s·v₀, s falling.
+        let s = v.iter().zip(&v0).map(|(x, y)| x * y).sum::<f64>()
+            / v0.iter().map(|y| y * y).sum::<f64>();
+        let off = v
+            .iter()
+            .zip(&v0)
+            .map(|(x, y)| (x - s * y).abs())
+            .fold(0.0, f64::max);
+        assert!(off <= 2e-3, "tick {ticks}: {v:?} is not {s} × {v0:?}");
+        for (i, (x, pv)) in v.iter().zip(&prev).enumerate() {
+            assert!(
+                (x - pv).abs() <= a[i] * dt * (1.0 + 1e-9),
+                "tick {ticks} joint {i}"
+            );
+        }
+        for (qi, x) in q.iter_mut().zip(v) {
+            *qi += x * dt;
+        }
+        prev.clone_from(v);
+        ticks += 1;
+        if out.at_rest {
+            break;
+        }
+        assert!(ticks < 50, "not at rest after 50 ticks");
+    }
+    // 0.5 rad/s at 2 rad/s²: 0.25 s, 5 ticks (+1 at zero).
+    assert!((5..=7).contains(&ticks), "{ticks} ticks to rest");
+    let (start, rest) = (ee_pose(&chain, &q0), ee_pose(&chain, &q));
+    let drift = (rest.translation.vector - start.translation.vector).norm();
+    let turn = rest.rotation.angle_to(&start.rotation);
+
+    // Each joint braking on its own at its limit (what a braking tick did before):
+    // the slow joints stop first and stop cancelling the fast ones' motion.
+    let mut qi = q0.clone();
+    let mut v = v0.clone();
+    while v.iter().any(|x| *x != 0.0) {
+        for (i, x) in v.iter_mut().enumerate() {
+            *x = x.signum() * (x.abs() - a[i] * dt).max(0.0);
+            qi[i] += *x * dt;
+        }
+    }
+    let alone = ee_pose(&chain, &qi);
+    let drift_alone = (alone.translation.vector - start.translation.vector).norm();
+    assert!(
+        drift_alone > 3e-3,
+        "the case is too easy: {drift_alone} m apart"
+    );
+    assert!(
+        drift < 0.2 * drift_alone && drift < 1e-3 && turn < 5e-3,
+        "gripper moved {drift} m, {turn} rad braking together ({drift_alone} m braking apart)"
+    );
+}

@@ -133,7 +133,23 @@ fn controller_drives_the_emulated_arm_through_the_driver_to_e_success() {
         driver.output()
     );
 
-    // The arm really is at the goal: FK of the emulated servos' angles.
+    // After e_success the node brakes to rest within its acceleration limits, then
+    // sends zero: wait until every servo stands still.
+    let still_by = std::time::Instant::now() + Duration::from_secs(5);
+    loop {
+        if (1..=7).all(|id| emulator.state(id).velocity == 0.0) {
+            break;
+        }
+        assert!(
+            std::time::Instant::now() < still_by,
+            "servos still moving 5 s after e_success: {:?}",
+            (1..=7)
+                .map(|id| emulator.state(id).velocity)
+                .collect::<Vec<_>>()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // The arm really is at the goal, at rest: FK of the emulated servos' angles.
     let q: Vec<f64> = (1..=7).map(|id| emulator.state(id).angle).collect();
     let (p, r) = end_effector(&q);
     assert!(

@@ -47,6 +47,8 @@ struct Log {
     /// Whether that tick's command followed a fault (stale joints).
     events: Vec<(usize, EventOut)>,
     phases: Vec<Phase>,
+    /// The true end effector's position (m) and rotation (rad) errors at the end.
+    final_error: (f64, f64),
 }
 
 fn run(script: Script) -> (Log, ControlParams) {
@@ -82,6 +84,7 @@ fn run(script: Script) -> (Log, ControlParams) {
         commands: Vec::new(),
         events: Vec::new(),
         phases: Vec::new(),
+        final_error: (f64::NAN, f64::NAN),
     };
     for k in 0..1500 {
         let stale = matches!(script, Script::StaleFrom(s) if k >= s);
@@ -122,6 +125,12 @@ fn run(script: Script) -> (Log, ControlParams) {
             break;
         }
     }
+    let base_t_goal = robot.base().odom_t_base().inverse() * world_goal;
+    let ee = fk(&chain, robot.joint_positions());
+    log.final_error = (
+        (ee.translation.vector - base_t_goal.translation.vector).norm(),
+        ee.rotation.angle_to(&base_t_goal.rotation),
+    );
     (log, params)
 }
 
@@ -167,6 +176,12 @@ fn success_ramps_down_within_the_limits() {
     let worst = worst_ratio(&log.commands, &allowed(&params));
     assert!(worst <= 1.0 + 1e-9, "|Δv|/(aΔt) = {worst}");
     assert!(log.commands.last().unwrap().iter().all(|v| *v == 0.0));
+    // e_success said where the robot, braking, comes to rest within the tolerances.
+    let (p, r) = log.final_error;
+    assert!(
+        p <= params.position_tolerance && r <= params.orientation_tolerance,
+        "at rest {p} m, {r} rad from the goal"
+    );
 }
 
 #[test]
@@ -183,6 +198,22 @@ fn e_stop_mid_motion_brakes_within_the_limits() {
     assert!(worst <= 1.0 + 1e-9, "|Δv|/(aΔt) = {worst}");
     assert!(log.commands.last().unwrap().iter().all(|v| *v == 0.0));
     assert!(log.phases.iter().skip(26).all(|p| *p == Phase::Stopped));
+    // Braked together: every command after the stop is a share of the last one before
+    // it, and every variable reaches rest on the same tick.
+    let v0 = &log.commands[24];
+    let norm2: f64 = v0.iter().map(|x| x * x).sum();
+    let mut last_share = 1.0;
+    for c in &after {
+        let s = c.iter().zip(v0).map(|(x, y)| x * y).sum::<f64>() / norm2;
+        let off = c
+            .iter()
+            .zip(v0)
+            .map(|(x, y)| (x - s * y).abs())
+            .fold(0.0, f64::max);
+        assert!(off <= 2e-3, "{c:?} is not {s} × {v0:?}");
+        assert!(s <= last_share + 1e-9, "share rose {last_share} → {s}");
+        last_share = s;
+    }
 }
 
 #[test]

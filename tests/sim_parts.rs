@@ -269,6 +269,7 @@ fn a_start_configuration_that_does_not_fit_the_chain_is_an_error() {
         ee_source: EeSource::Fk,
         goal_hold_timeout: 1.0,
         success_hold_time: 0.3,
+        success_at_rest: true,
         goal_filter: GoalFilterKind::Latest,
         gaze: false,
         follow_time: None,

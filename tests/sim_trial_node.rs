@@ -66,6 +66,7 @@ fn trial(s: &Setup, latency: Option<f64>, hold: f64) -> TrialResult {
         ee_source: EeSource::Fk,
         goal_hold_timeout: hold,
         success_hold_time: 0.3,
+        success_at_rest: true,
         goal_filter: GoalFilterKind::Latest,
         gaze: false,
         follow_time: None,

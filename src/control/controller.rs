@@ -17,7 +17,8 @@ use super::{
     ControlError, ControlParams, CostTerms, Mode, SolverKind, TickInput, TickOutput, TickStatus,
 };
 use crate::kinematics::{
-    ChainWorkspace, CollisionWorkspace, ExtendedJacobian, PairKind, compute_jacobian, planar_pose,
+    ChainWorkspace, CollisionWorkspace, ExtendedJacobian, PairKind, compute_forward_kinematics,
+    compute_jacobian, planar_pose,
 };
 use crate::model::{BaseKind, Chain, CollisionModel, Obstacle, PositionLimits};
 
@@ -52,6 +53,9 @@ pub struct Controller {
     params: ControlParams,
     limits: Vec<PositionLimits>,
     ws: ChainWorkspace,
+    /// Scratch for the pose where braking would end (see [`TickOutput::rest_position_error`]).
+    rest_ws: ChainWorkspace,
+    q_rest: Vec<f64>,
     ext: ExtendedJacobian,
     problem: ConicProblem,
     /// The same program with the other damper-row capacity (full or
@@ -85,6 +89,12 @@ pub struct Controller {
     damping: f64,
     /// Whether the last tick was a braking tick ([`Self::tick_stop`]).
     braking: bool,
+    /// The command braking started from (decision order) and the share `s ∈ [0, 1]` of it
+    /// the last braking tick aimed at (see [`Self::aim_braking`]); `None` between stops.
+    brake_from: Vec<f64>,
+    brake_share: Option<f64>,
+    /// The base displacement `[x, y, θ]` the posture term pulled toward this tick, if any.
+    base_target: Option<[f64; 3]>,
     /// The last tick's tracking weight relative to a pose tick (see
     /// [`super::ControlParams::twist_tracking_weight`]).
     tracking_scale: f64,
@@ -95,9 +105,35 @@ pub struct Controller {
     tracked_speed: [f64; 2],
 }
 
-/// The damping ρ of a braking tick's joint-space objective `ρ‖vΔt‖²` (its only term
-/// besides the L1 weights and the barriers): unit size keeps the program well scaled.
-const BRAKING_DAMPING: f64 = 1.0;
+/// How much of the command `v` (decision order) a braking tick takes off
+/// ([`Controller::aim_braking`]): `minᵢ aᵢΔt/|vᵢ|` over the moving variables (`+∞` when
+/// nothing moves or nothing has an acceleration limit).
+fn braking_share_step(layout: &Layout, params: &ControlParams, v: &[f64]) -> f64 {
+    let dt = params.dt();
+    v.iter()
+        .enumerate()
+        .filter(|(_, x)| x.abs() > 0.0)
+        .map(|(i, x)| acceleration_limit(layout, params, i) * dt / x.abs())
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// `Σₖ sₖ` over the braking ticks from command `v` (`sₖ = max(0, 1 − k·Δs)`, `k ≥ 1`):
+/// braking from `v` moves each variable by `vᵢ·Δt·Σₖ sₖ` before it rests.
+fn braking_share_sum(layout: &Layout, params: &ControlParams, v: &[f64]) -> f64 {
+    let step = braking_share_step(layout, params, v);
+    if !step.is_finite() || step <= 0.0 {
+        return 0.0;
+    }
+    // K = ⌈1/Δs⌉ − 1 ticks with s > 0: Σ (1 − kΔs) for k = 1..K.
+    let k = ((1.0 / step).ceil() - 1.0).max(0.0);
+    k - step * k * (k + 1.0) / 2.0
+}
+
+/// The weight of a braking tick's pull toward its aim `s·v₀` ([`Controller::aim_braking`]),
+/// `μ‖(v − s·v₀)Δt‖²`, the posture term's (its only term besides the damping and the L1
+/// weights): unit size keeps the program well scaled and the aim far above the damping's
+/// and the L1 weights' pull toward 0.
+const BRAKING_WEIGHT: f64 = 100.0;
 /// A joint's barrier cone leaves the program only once the joint is this fraction of its
 /// repulsion zone's width outside the zone (see `zone_with_hysteresis`).
 const ZONE_HYSTERESIS: f64 = 0.1;
@@ -255,6 +291,9 @@ impl Controller {
             ),
             damping: params.damping,
             braking: false,
+            brake_from: vec![0.0; nv],
+            brake_share: None,
+            base_target: None,
             tracking_scale: 1.0,
             collision,
             tracked_speed: [0.0; 2],
@@ -265,6 +304,8 @@ impl Controller {
             posture_weight: params.posture_weight,
             out: TickOutput::new(n),
             q_last: q0.clone(),
+            rest_ws: ws.clone(),
+            q_rest: q0.clone(),
             chain,
             params,
             limits,
@@ -374,6 +415,83 @@ impl Controller {
     pub fn reset_motion(&mut self) {
         self.v_prev.iter_mut().for_each(|v| *v = 0.0);
         self.tracked_speed = [0.0; 2];
+        self.brake_share = None;
+    }
+
+    /// The position (m) and rotation (rad) errors where braking from the last command
+    /// now would bring the end effector to rest: braking moves every variable together
+    /// along its command (see [`Self::aim_braking`]), the joints by `v_prev·Δt·Σₖsₖ` to
+    /// `q_rest`, the base by as much in its own frame; the end effector is FK there (with
+    /// an external measurement `current`, the measured pose moved by as much as FK moves).
+    fn rest_errors(
+        &mut self,
+        q: &[f64],
+        goal: &Isometry3<f64>,
+        current: &Isometry3<f64>,
+        fk: &Isometry3<f64>,
+    ) -> (f64, f64) {
+        let layout = &self.problem.layout;
+        let travel = self.params.dt() * braking_share_sum(layout, &self.params, &self.v_prev);
+        for (r, (qi, v)) in self.q_rest.iter_mut().zip(q.iter().zip(&self.v_prev)) {
+            *r = qi + v * travel;
+        }
+        let Ok(tip) = compute_forward_kinematics(&self.chain, &mut self.rest_ws, &self.q_rest)
+        else {
+            return (f64::INFINITY, f64::INFINITY);
+        };
+        let fk_rest = Isometry3::from_parts(
+            Translation3::from(tip.translation.vector),
+            UnitQuaternion::from_rotation_matrix(&tip.rotation),
+        );
+        let mut d = [0.0; 3];
+        for (k, var) in layout.base_vars.iter().enumerate() {
+            if let Some(var) = var {
+                d[k] = self.v_prev[*var] * travel;
+            }
+        }
+        // The base's displacement (its frame now → at rest), then the arm's.
+        let base_move = planar_pose(d);
+        let rest = base_move * current * fk.inverse() * fk_rest;
+        let (e, angle) = pose_error(goal, &rest, self.params.orientation_error);
+        ((e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt(), angle)
+    }
+
+    /// A braking tick's aim: the command braking started from, `v₀`, scaled by a share
+    /// `s` that falls each tick by as much as the tightest acceleration limit allows
+    /// (`Δs = minᵢ aᵢΔt/|v₀ᵢ|`), so every joint and the base slow down together and reach
+    /// rest on the same tick. The robot then stops along the path it was on — a redundant
+    /// arm whose joints move in the null space keeps its end effector still — where joints
+    /// braking each at its own limit would leave the others' motion uncompensated and swing
+    /// the end effector (1–2 cm, 0.05 rad from a null-space motion at 0.4 rad/s). Writes
+    /// `s·v₀` into the posture target as `q + s·v₀Δt` and returns the base part.
+    fn aim_braking(&mut self, q: &[f64]) -> Option<[f64; 3]> {
+        let dt = self.params.dt();
+        let layout = &self.problem.layout;
+        let share = match self.brake_share {
+            Some(s) => s,
+            None => {
+                self.brake_from.copy_from_slice(&self.v_prev);
+                1.0
+            }
+        };
+        let share = (share - braking_share_step(layout, &self.params, &self.brake_from)).max(0.0);
+        self.brake_share = Some(share);
+        let n = layout.n;
+        for (t, (qi, v)) in self.posture_target[..n]
+            .iter_mut()
+            .zip(q.iter().zip(&self.brake_from))
+        {
+            *t = qi + share * v * dt;
+        }
+        let mut base = [0.0; 3];
+        let mut any = false;
+        for (k, var) in layout.base_vars.iter().enumerate() {
+            if let Some(var) = var {
+                base[k] = share * self.brake_from[*var] * dt;
+                any = true;
+            }
+        }
+        any.then_some(base)
     }
 
     fn run(&mut self, q: &[f64], target: Target<'_>) -> &TickOutput {
@@ -475,6 +593,17 @@ impl Controller {
                 self.out.orientation_error_norm = angle;
                 self.out.within_tolerance = pos_norm <= self.params.position_tolerance
                     && angle <= self.params.orientation_tolerance;
+                (
+                    self.out.rest_position_error,
+                    self.out.rest_orientation_error,
+                ) = if self.out.within_tolerance {
+                    self.rest_errors(q, goal, current, &fk)
+                } else {
+                    (pos_norm, angle)
+                };
+                self.out.rest_within_tolerance = self.out.within_tolerance
+                    && self.out.rest_position_error <= self.params.position_tolerance
+                    && self.out.rest_orientation_error <= self.params.orientation_tolerance;
                 // The error tracked this tick, clamped to what the end effector may do in
                 // Δt: a trapezoid of speed — ramping up from the previous command's
                 // end-effector speed, braking as √(2·a·‖e‖) into the goal.
@@ -541,6 +670,9 @@ impl Controller {
                 self.out.position_error_norm = 0.0;
                 self.out.orientation_error_norm = 0.0;
                 self.out.within_tolerance = false;
+                self.out.rest_within_tolerance = false;
+                self.out.rest_position_error = 0.0;
+                self.out.rest_orientation_error = 0.0;
                 // The heading barrier keeps the end effector (not a goal) in front.
                 self.goal_xy = [p.x, p.y];
                 // No posture pull while jogging or braking: only the commanded motion.
@@ -584,7 +716,9 @@ impl Controller {
             _ => 1.0,
         };
         if self.braking {
-            self.damping = BRAKING_DAMPING;
+            self.posture_weight = BRAKING_WEIGHT;
+        } else {
+            self.brake_share = None;
         }
         self.out.damping = self.damping;
         // An arm-only plan reaches the goal with the arm alone: the base comes to rest
@@ -593,16 +727,19 @@ impl Controller {
         // An IK plan's pull (weight ik_posture_weight) would drive every joint at its
         // velocity bound, bringing links at the body or the scene faster than the
         // dampers brake within the acceleration limits.
+        let base_target = if posing {
+            self.planner.base_target()
+        } else if self.braking {
+            self.aim_braking(q)
+        } else {
+            None
+        };
+        self.base_target = base_target;
         let plan_speed = self
             .planner
             .plan_target()
             .filter(|_| posing)
             .map(|t| (PLAN_JOINT_SPEED, t));
-        let base_target = if posing {
-            self.planner.base_target()
-        } else {
-            None
-        };
         self.dampers.clear_at(&self.v_prev);
         self.out.closest_distance = f64::INFINITY;
         self.out.closest_pair = None;
@@ -1021,7 +1158,7 @@ impl Controller {
                 * (0..layout.n)
                     .map(|i| (self.q_last[i] + v[i] * dt - self.posture_target[i]).powi(2))
                     .sum::<f64>();
-            if let Some(target) = self.planner.base_target() {
+            if let Some(target) = self.base_target {
                 for (var, goal) in layout.base_vars.iter().zip(target) {
                     if let Some(var) = var {
                         t.posture += self.posture_weight * (v[*var] * dt - goal).powi(2);

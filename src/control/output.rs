@@ -180,6 +180,18 @@ pub struct TickOutput {
     pub limiting_pair: Option<PairKind>,
     /// The command is exactly zero (after [`super::Controller::tick_stop`]: braking is over).
     pub at_rest: bool,
+    /// Pose ticks: the end effector's position error (m) and rotation (rad) where it
+    /// would come to rest if the robot braked now from the last command, within the
+    /// acceleration limits and every variable together (as [`super::Controller::tick_stop`]
+    /// does; first order in the joint travel). Equal to the errors now without
+    /// acceleration limits or motion; 0 on twist and braking ticks.
+    pub rest_position_error: f64,
+    /// See [`Self::rest_position_error`].
+    pub rest_orientation_error: f64,
+    /// Both rest errors within the tolerances. A run ends with `e_success` only on a tick
+    /// where this holds too: the robot stops where it was judged, not a braking distance
+    /// beyond.
+    pub rest_within_tolerance: bool,
     /// The IK posture planner is searching (`posture_mode: ik`; a bounded share of the
     /// search runs each tick).
     pub ik_searching: bool,

@@ -45,6 +45,7 @@ pub const OTHER_LAYER_KEYS: &[&str] = &[
     "fixed_frame",
     "error_timeout",
     "success_hold_time",
+    "success_at_rest",
     "trigger",
     "static_obstacles",
     "obstacle_tf_timeout",

@@ -357,7 +357,8 @@ impl NodeCore {
         }
         let supervisor = Supervisor::new(params.timeout, settings.error_timeout)
             .following(settings.follow)
-            .success_hold(settings.success_hold_time);
+            .success_hold(settings.success_hold_time)
+            .success_at_rest(settings.success_at_rest);
         let goal = GoalTracker::new(
             &params.base_frame,
             &settings.goal_frame,
@@ -1171,12 +1172,12 @@ impl NodeCore {
         let out = self
             .controller
             .tick(&self.q, &goal.base_t_goal, ee_override.as_ref());
-        let within = out.within_tolerance;
+        let (within, settled) = (out.within_tolerance, out.rest_within_tolerance);
         let status = out.status;
         self.report.controller = Some(out.clone());
         copy_obstacles(&mut self.report.obstacles, self.controller.obstacles());
         if status.is_ok() {
-            self.supervisor.solved(within, now)
+            self.supervisor.solved(within, settled, now)
         } else {
             self.supervisor
                 .input_error(now, format!("solver: {}", status.as_str()))

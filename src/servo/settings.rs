@@ -106,6 +106,12 @@ pub struct NodeSettings {
     /// every tick with a good solve, before `e_success` (s); in `[0, MAX_TIMEOUT]`; 0:
     /// the first tick within them (the original node).
     pub success_hold_time: f64,
+    /// `~success_at_rest`: `e_success` only on a tick where the pose the robot would
+    /// come to rest at, braking now within the acceleration limits, is within the
+    /// tolerances too (see [`crate::control::TickOutput::rest_within_tolerance`]), so
+    /// the robot stops where it was judged; `false`: the error now alone (the original
+    /// node, which zeroed its command at once). On by default.
+    pub success_at_rest: bool,
     /// `~trigger`.
     pub trigger: Trigger,
     /// `~urdf_file`: the robot model file; `None` (absent or empty) means the URDF
@@ -152,6 +158,7 @@ impl Default for NodeSettings {
             goal_filter: super::goal_filter::GoalFilterSettings::default(),
             error_timeout: 1.0,
             success_hold_time: DEFAULT_SUCCESS_HOLD_TIME,
+            success_at_rest: true,
             trigger: Trigger::Timer,
             urdf_file: None,
             robot_config: None,
@@ -185,6 +192,7 @@ pub const NODE_KEYS: &[&str] = &[
     "goal_outlier_distance",
     "error_timeout",
     "success_hold_time",
+    "success_at_rest",
     "trigger",
     "urdf_file",
     "static_obstacles",
@@ -221,6 +229,7 @@ struct RawNodeSettings {
     goal_outlier_distance: Option<f64>,
     error_timeout: Option<f64>,
     success_hold_time: Option<f64>,
+    success_at_rest: Option<bool>,
     trigger: Option<Trigger>,
     urdf_file: Option<String>,
     robot_config: Option<String>,
@@ -327,6 +336,7 @@ impl NodeSettings {
             goal_hold_timeout,
             error_timeout,
             success_hold_time,
+            success_at_rest,
             trigger,
             static_obstacles,
             obstacle_tf_timeout

@@ -155,6 +155,9 @@ pub struct Supervisor {
     /// How long the error must stay within the tolerances before the goal counts as
     /// reached (s; 0: the first tick within them).
     success_hold: f64,
+    /// A run ends with `e_success` only on a tick whose rest pose is within the
+    /// tolerances too (the node's `~success_at_rest`).
+    at_rest: bool,
     /// Since when the error has been within the tolerances (this run, unbroken).
     within_since: Option<Stamp>,
     /// The current run has reached its goal (and said `e_success`).
@@ -181,6 +184,7 @@ impl Supervisor {
             error_timeout,
             follow: false,
             success_hold: 0.0,
+            at_rest: false,
             within_since: None,
             reached: false,
             phase: Phase::Idle,
@@ -205,6 +209,15 @@ impl Supervisor {
     #[must_use]
     pub fn success_hold(mut self, secs: f64) -> Self {
         self.success_hold = secs;
+        self
+    }
+
+    /// With `at_rest`, a run ends with `e_success` only on a tick that [`Self::solved`]
+    /// is told is `settled` (the node's `~success_at_rest`): the robot, braking from
+    /// there, comes to rest within the tolerances.
+    #[must_use]
+    pub fn success_at_rest(mut self, at_rest: bool) -> Self {
+        self.at_rest = at_rest;
         self
     }
 
@@ -336,10 +349,13 @@ impl Supervisor {
     }
 
     /// The controller produced a command at `now`; `within_tolerance` held for the
-    /// success hold ends the run successfully (zero once, `e_success`). With `follow`
-    /// the run goes on: `e_success` the first time, and the command is published every
-    /// tick.
-    pub fn solved(&mut self, within_tolerance: bool, now: Stamp) -> Decision {
+    /// success hold ends the run successfully (zero once, `e_success`) — with
+    /// [`Self::success_at_rest`], on the first such tick that is also `settled` (braking
+    /// from there ends within the tolerances, see
+    /// [`crate::control::TickOutput::rest_within_tolerance`]); until then the robot keeps
+    /// servoing. With `follow` the run goes on: `e_success` the first time (settled or
+    /// not: the goal moves), and the command is published every tick.
+    pub fn solved(&mut self, within_tolerance: bool, settled: bool, now: Stamp) -> Decision {
         self.error_since = None;
         if !within_tolerance {
             self.within_since = None;
@@ -362,7 +378,7 @@ impl Supervisor {
             }
             return Decision::new(CommandKind::Move, None, "");
         }
-        if within_tolerance {
+        if within_tolerance && (settled || !self.at_rest) {
             self.reached = true;
             self.phase = Phase::Succeeded;
             return Decision::new(CommandKind::Zero, Some(EventOut::Success), "goal reached");
@@ -388,6 +404,30 @@ mod tests {
     }
 
     #[test]
+    fn success_at_rest_waits_for_a_tick_whose_braking_ends_within_the_tolerances() {
+        let mut s = Supervisor::new(120.0, 1.0)
+            .success_hold(0.1)
+            .success_at_rest(true);
+        assert_eq!(s.handle_event("e_start", at(0.0)), Ok(None));
+        // Within the tolerances for longer than the hold, but braking would carry the
+        // robot out of them: it keeps servoing.
+        for t in [0.1, 0.2, 0.3, 0.4] {
+            let d = s.solved(true, false, at(t));
+            assert_eq!((d.command, d.event), (CommandKind::Move, None), "{t}");
+        }
+        let done = s.solved(true, true, at(0.45));
+        assert_eq!(done.event, Some(EventOut::Success));
+        assert_eq!(s.phase(), Phase::Succeeded);
+        // Without it (the original node) the error now alone counts.
+        let mut s = Supervisor::new(120.0, 1.0).success_at_rest(false);
+        assert_eq!(s.handle_event("e_start", at(0.0)), Ok(None));
+        assert_eq!(
+            s.solved(true, false, at(0.1)).event,
+            Some(EventOut::Success)
+        );
+    }
+
+    #[test]
     fn idle_until_started_then_success_goes_quiet() {
         let mut s = Supervisor::new(120.0, 1.0);
         assert_eq!(s.phase(), Phase::Idle);
@@ -397,8 +437,8 @@ mod tests {
         );
         assert_eq!(s.handle_event("e_start", at(2.0)), Ok(None));
         assert!(s.check_running(at(2.1)).is_none());
-        assert_eq!(s.solved(false, at(2.1)).command, CommandKind::Move);
-        let done = s.solved(true, at(2.2));
+        assert_eq!(s.solved(false, true, at(2.1)).command, CommandKind::Move);
+        let done = s.solved(true, true, at(2.2));
         assert_eq!(done.command, CommandKind::Zero);
         assert_eq!(done.event, Some(EventOut::Success));
         assert_eq!(s.phase(), Phase::Succeeded);
@@ -412,8 +452,8 @@ mod tests {
     fn following_says_success_once_keeps_moving_and_outlives_the_timeout() {
         let mut s = Supervisor::new(10.0, 1.0).following(true);
         s.start(at(0.0));
-        assert_eq!(s.solved(false, at(0.1)).event, None);
-        let reached = s.solved(true, at(0.2));
+        assert_eq!(s.solved(false, true, at(0.1)).event, None);
+        let reached = s.solved(true, true, at(0.2));
         assert_eq!(
             (reached.command, reached.event),
             (CommandKind::Move, Some(EventOut::Success))
@@ -422,7 +462,7 @@ mod tests {
         assert!(s.reached());
         // Within or outside the tolerance afterwards: moving, no second e_success.
         for within in [true, false, true] {
-            let d = s.solved(within, at(0.3));
+            let d = s.solved(within, true, at(0.3));
             assert_eq!((d.command, d.event), (CommandKind::Move, None));
         }
         // The run timeout no longer applies; a lost goal and e_stop still end it.
@@ -436,7 +476,7 @@ mod tests {
             Some(EventOut::Failure)
         );
         s.start(at(60.0));
-        s.solved(true, at(60.5));
+        s.solved(true, true, at(60.5));
         assert_eq!(
             s.handle_event("e_stop", at(61.0)),
             Ok(Some(EventOut::Stopped))
@@ -466,7 +506,7 @@ mod tests {
         assert_eq!(s.input_error(at(1.0), "stale").command, CommandKind::Zero);
         assert_eq!(s.input_error(at(1.9), "stale").event, None);
         // A good tick resets the spell.
-        assert_eq!(s.solved(false, at(0.0)).command, CommandKind::Move);
+        assert_eq!(s.solved(false, true, at(0.0)).command, CommandKind::Move);
         assert_eq!(s.input_error(at(2.5), "stale").event, None);
         assert_eq!(s.input_error(at(3.5), "stale").event, None);
         let d = s.input_error(at(3.51), "stale joints");
@@ -504,19 +544,19 @@ mod tests {
         s.start(at(0.0));
         // A dip under the tolerance shorter than the hold: still running, moving.
         for t in [1.0, 1.1, 1.2] {
-            let d = s.solved(true, at(t));
+            let d = s.solved(true, true, at(t));
             assert_eq!((d.command, d.event), (CommandKind::Move, None), "{t}");
         }
-        assert_eq!(s.solved(false, at(1.25)).event, None);
+        assert_eq!(s.solved(false, true, at(1.25)).event, None);
         // The hold starts again at the next tick within the tolerance.
         for t in [1.3, 1.4, 1.5] {
-            assert_eq!(s.solved(true, at(t)).event, None, "{t}");
+            assert_eq!(s.solved(true, true, at(t)).event, None, "{t}");
         }
         // A failed solve also breaks it.
         let _ = s.input_error(at(1.55), "solver: max_iterations");
-        assert_eq!(s.solved(true, at(1.6)).event, None);
-        assert_eq!(s.solved(true, at(1.8)).event, None);
-        let done = s.solved(true, at(1.9));
+        assert_eq!(s.solved(true, true, at(1.6)).event, None);
+        assert_eq!(s.solved(true, true, at(1.8)).event, None);
+        let done = s.solved(true, true, at(1.9));
         assert_eq!(
             (done.command, done.event),
             (CommandKind::Zero, Some(EventOut::Success))
@@ -527,10 +567,13 @@ mod tests {
             .success_hold(0.3)
             .following(true);
         f.start(at(10.0));
-        assert_eq!(f.solved(true, at(10.0)).event, None);
-        assert_eq!(f.solved(true, at(10.3)).event, Some(EventOut::Success));
+        assert_eq!(f.solved(true, true, at(10.0)).event, None);
+        assert_eq!(
+            f.solved(true, true, at(10.3)).event,
+            Some(EventOut::Success)
+        );
         assert!(f.reached());
         f.start(at(20.0));
-        assert_eq!(f.solved(true, at(20.1)).event, None);
+        assert_eq!(f.solved(true, true, at(20.1)).event, None);
     }
 }

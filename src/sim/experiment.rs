@@ -472,6 +472,7 @@ pub fn trial_spec(
         ee_source: scenario.ee_source,
         goal_hold_timeout: scenario.goal_hold_timeout,
         success_hold_time: scenario.success_hold_time,
+        success_at_rest: scenario.success_at_rest,
         goal_filter: scenario.goal_filter,
         gaze: scenario.gaze,
         seed: seed ^ NOISE_SEED_SALT,

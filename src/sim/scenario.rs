@@ -78,6 +78,10 @@ pub struct Scenario {
     /// The node's `success_hold_time` (s): how long the error must stay within the
     /// tolerances before the trial counts as reached (0: the original node).
     pub success_hold_time: f64,
+    /// The node's `success_at_rest`: `e_success` only where braking ends within the
+    /// tolerances, judged once the robot rests (false: the original node, which zeroed
+    /// its command at once and was judged there).
+    pub success_at_rest: bool,
     /// The node's `goal_filter`: how the goal is estimated from its detections.
     pub goal_filter: GoalFilterKind,
     /// The node's `gaze_enabled`: its head controller points the head camera (the pan
@@ -181,6 +185,7 @@ fn scenario(
         ee_source: EeSource::Fk,
         goal_hold_timeout: HOLD,
         success_hold_time: DEFAULT_SUCCESS_HOLD_TIME,
+        success_at_rest: true,
         goal_filter: GoalFilterKind::Latest,
         gaze: false,
         obstacles: Vec::new(),
@@ -260,6 +265,7 @@ fn real(mut s: Scenario, real_like: &RealLikeConfig, hold: f64, ee_source: EeSou
     s.ee_source = ee_source;
     if hold == ORIGINAL_HOLD {
         s.success_hold_time = 0.0;
+        s.success_at_rest = false;
         if s.paper_success_rate.is_some() {
             s.judge = real_like.observer_judge();
         }

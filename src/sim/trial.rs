@@ -148,6 +148,10 @@ pub struct TrialSpec {
     /// The node's `success_hold_time` (s): the error must stay within the tolerances
     /// this long (0: the first tick within them counts).
     pub success_hold_time: f64,
+    /// The node's `success_at_rest`; with it the truth is judged once the robot has
+    /// braked to rest after `e_success`, without it on the `e_success` tick (the original
+    /// node zeroed its command at once).
+    pub success_at_rest: bool,
     /// The node's `goal_filter` (its time constant and outlier gate: the node's
     /// defaults).
     pub goal_filter: GoalFilterKind,
@@ -250,6 +254,10 @@ fn to_isometry(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
 
 /// How long the error may fail to improve before the trial is called stalled (s).
 const STALL_WINDOW: f64 = 15.0;
+/// How long the robot may brake after e_success before the truth is judged anyway (s):
+/// far beyond any stop within the acceleration limits (the slowest, the base turning at
+/// 1 rad/s² from its 1 rad/s cap, takes 1 s).
+const MAX_BRAKING_TIME: f64 = 5.0;
 /// Improvements smaller than these do not count as progress (m, rad).
 const PROGRESS_POSITION: f64 = 1e-3;
 const PROGRESS_ORIENTATION: f64 = 5e-3;
@@ -414,6 +422,8 @@ pub fn run_trial_observed(
     let mut lost_goal_reason = None;
     // Follow mode: when the goal was first reached (s), and the true errors since.
     let mut reached_at: Option<f64> = None;
+    // When the node said e_success (s): the robot then brakes to rest.
+    let mut succeeded_at: Option<f64> = None;
     let mut following_errors = Vec::new();
     // Whether the true errors (m, rad) pass the trial's judge against the run's
     // tolerances: the judge of a goal the node says it reached.
@@ -519,7 +529,7 @@ pub fn run_trial_observed(
         best_p = best_p.min(p_err);
         best_r = best_r.min(r_err);
         // (A followed object moves on: its error need not shrink once reached.)
-        if reached_at.is_none() && t - best_at > STALL_WINDOW {
+        if reached_at.is_none() && succeeded_at.is_none() && t - best_at > STALL_WINDOW {
             let cause = if robot.joint_at_limit(AT_LIMIT).is_some() {
                 FailureCause::JointLimit
             } else {
@@ -576,10 +586,18 @@ pub fn run_trial_observed(
             observe(core.controller_mut());
         }
         match core.phase() {
+            // The node said e_success and brakes to rest within the acceleration limits
+            // (its safety rows active); the truth is judged once the robot stands still,
+            // as the paper's experimenters judged a grasp, and the time to goal is the
+            // e_success tick's.
             Phase::Succeeded => {
-                let tol_ok = within_tolerance(p_err, r_err);
-                let failure = (!tol_ok).then_some(FailureCause::Calibration);
-                break (failure, p_err, r_err, tol_ok);
+                let succeeded = *succeeded_at.get_or_insert(t);
+                if !spec.success_at_rest || !moved || t - succeeded >= MAX_BRAKING_TIME {
+                    let tol_ok = within_tolerance(p_err, r_err);
+                    let failure = (!tol_ok).then_some(FailureCause::Calibration);
+                    t = succeeded;
+                    break (failure, p_err, r_err, tol_ok);
+                }
             }
             Phase::Failed | Phase::Stopped | Phase::Idle => {
                 let cause = match core.run_failure() {
@@ -662,6 +680,7 @@ fn node_settings(spec: &TrialSpec) -> NodeSettings {
         ee_marker_frame: EE_MARKER_FRAME.to_owned(),
         goal_hold_timeout: spec.goal_hold_timeout,
         success_hold_time: spec.success_hold_time,
+        success_at_rest: spec.success_at_rest,
         follow: spec.follow_time.is_some(),
         goal_filter: GoalFilterSettings {
             kind: spec.goal_filter,

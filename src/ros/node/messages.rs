@@ -251,6 +251,11 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
             kv("position_error", out.position_error_norm.to_string()),
             kv("orientation_error", out.orientation_error_norm.to_string()),
             kv("pose_error", list(&out.pose_error)),
+            kv("rest_position_error", out.rest_position_error.to_string()),
+            kv(
+                "rest_orientation_error",
+                out.rest_orientation_error.to_string(),
+            ),
             kv("tick_time", out.tick_time.as_secs_f64().to_string()),
             kv("solve_time", out.solve_time.as_secs_f64().to_string()),
             kv("iterations", out.iterations.to_string()),
