@@ -180,11 +180,13 @@ pub struct TickOutput {
     pub limiting_pair: Option<PairKind>,
     /// The command is exactly zero (after [`super::Controller::tick_stop`]: braking is over).
     pub at_rest: bool,
-    /// Pose ticks: the end effector's position error (m) and rotation (rad) where it
-    /// would come to rest if the robot braked now from the last command, within the
-    /// acceleration limits and every variable together (as [`super::Controller::tick_stop`]
-    /// does; first order in the joint travel). Equal to the errors now without
-    /// acceleration limits or motion; 0 on twist and braking ticks.
+    /// Pose ticks within the tolerances: the end effector's position error (m) and
+    /// rotation (rad) where it would come to rest if the robot braked now from the last
+    /// command, within the acceleration limits and every variable together (as
+    /// [`super::Controller::tick_stop`] does): FK at the joints' braking travel, the base
+    /// moved as far. Equal to the errors now without acceleration limits or motion, and
+    /// on pose ticks outside the tolerances (not computed there); 0 on twist and braking
+    /// ticks.
     pub rest_position_error: f64,
     /// See [`Self::rest_position_error`].
     pub rest_orientation_error: f64,

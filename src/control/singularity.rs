@@ -14,7 +14,7 @@
 //! reach gives commands that settle instead of chattering or swinging the wrist.
 //! Manipulability `√det(J Jᵀ)` (Yoshikawa) is reported beside it.
 
-use nalgebra::{Matrix6, Matrix6xX, SymmetricEigen};
+use nalgebra::{Matrix6, Matrix6xX};
 
 use super::ControlParams;
 
@@ -31,7 +31,8 @@ pub(crate) fn singular_measures(jacobian: &Matrix6xX<f64>, n: usize) -> (f64, f6
             jjt[(c, r)] = s;
         }
     }
-    let mut eig = SymmetricEigen::new(jjt).eigenvalues;
+    // Eigenvalues only: the eigenvectors are not needed (the same sweeps, not accumulated).
+    let mut eig = jjt.symmetric_eigenvalues();
     eig.as_mut_slice().sort_by(|a, b| b.total_cmp(a));
     // J Jᵀ has rank ≤ min(6, n): its smallest non-trivial eigenvalue is σ_min².
     let rank = n.clamp(1, 6);
