@@ -30,9 +30,11 @@ pub(super) const IK_STARTS: usize = 12;
 /// does not end within a tick's share goes on at the next tick. A tick exceeds it by at
 /// most one clearance check.
 pub(super) const TICK_BUDGET: usize = 60;
-/// What one clearance check (`accept`: a collision distance pass) costs against the
-/// budget, in IK iterations (both measured at a few µs on MBot: a pass with a table in
-/// reach costs about ten iterations).
+/// What one clearance check (`accept`: a collision clearance test) costs against the
+/// budget, in IK iterations. Measured on MBot at pregrasp beside a table (2026-12-21):
+/// an IK iteration ~0.3–0.5 µs, a check 4 µs on the scene alone and 10–15 µs with the
+/// self-collision pairs, i.e. 10–40 iterations; kept at 10, the value the experiment
+/// table was tuned with (a higher one spreads a search over more ticks).
 pub(super) const CHECK_COST: usize = 10;
 /// A look-ahead search's first start steps toward at most this much of the pose error
 /// per iteration (m, orientation at 0.2 m per rad): small enough that it follows the

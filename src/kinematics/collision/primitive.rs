@@ -85,16 +85,25 @@ pub(super) fn contact(
     found.ok().flatten()
 }
 
-/// The distance between `a` at `pose_a` and `b` at `pose_b` (m; 0 when they overlap):
-/// parry's `distance` (GJK, no penetration depth: unlike [`contact`] on overlapping
-/// shapes, it allocates nothing). A half-space is passed first, as in [`contact`].
-pub(super) fn distance(pose_a: &Pose, a: &Primitive, pose_b: &Pose, b: &Primitive) -> f64 {
+/// Whether `a` at `pose_a` and `b` at `pose_b` are farther apart than `clearance` (m,
+/// ≥ 0): parry's `closest_points` with `clearance` as its margin, whose GJK stops as
+/// soon as it has shown the gap wider than that — a clearance test costs a fraction
+/// of parry's exact `distance`. A half-space is passed first, as in [`contact`].
+pub(super) fn farther_than(
+    pose_a: &Pose,
+    a: &Primitive,
+    pose_b: &Pose,
+    b: &Primitive,
+    clearance: f64,
+) -> bool {
     let found = match b {
-        Primitive::HalfSpace(_) => query::distance(pose_b, b.as_shape(), pose_a, a.as_shape()),
-        _ => query::distance(pose_a, a.as_shape(), pose_b, b.as_shape()),
+        Primitive::HalfSpace(_) => {
+            query::closest_points(pose_b, b.as_shape(), pose_a, a.as_shape(), clearance)
+        }
+        _ => query::closest_points(pose_a, a.as_shape(), pose_b, b.as_shape(), clearance),
     };
     // Every pair of our primitives is supported; `Err` cannot happen (and would not pass).
-    found.map_or(f64::NEG_INFINITY, |d| d.distance)
+    matches!(found, Ok(query::ClosestPoints::Disjoint))
 }
 
 fn to_pose(t: &Vector3<f64>, r: &Rotation3<f64>) -> Pose {

@@ -5,7 +5,7 @@ use nalgebra::{IsometryMatrix3, Vector3};
 use parry3d_f64::math::Pose;
 use parry3d_f64::query::Contact;
 
-use super::primitive::{Primitive, contact, distance, to_vector3};
+use super::primitive::{Primitive, contact, farther_than, to_vector3};
 use super::proximity::{Clearance, PairKind, Proximity};
 use crate::kinematics::forward::{joint_motion, update_frames};
 use crate::kinematics::{ChainWorkspace, KinematicsError};
@@ -203,7 +203,6 @@ impl CollisionWorkspace {
         self.place_bodies(model, q);
         self.proximities.clear();
         self.rows.clear();
-        let passes = |d: f64| d > 0.0 && d >= clearance;
         if self_pairs {
             for &[a, b] in model.self_collision_pairs() {
                 let (pa, pb) = (self.placed[a], self.placed[b]);
@@ -213,12 +212,13 @@ impl CollisionWorkspace {
                 if gap > clearance {
                     continue;
                 }
-                if !passes(distance(
+                if !farther_than(
                     &pa.pose,
                     &self.primitives[a],
                     &pb.pose,
                     &self.primitives[b],
-                )) {
+                    clearance,
+                ) {
                     return Ok(false);
                 }
             }
@@ -240,12 +240,13 @@ impl CollisionWorkspace {
                 if gap > clearance {
                     continue;
                 }
-                if !passes(distance(
+                if !farther_than(
                     &placed.pose,
                     &self.primitives[body],
                     &pose,
                     &primitive,
-                )) {
+                    clearance,
+                ) {
                     return Ok(false);
                 }
             }
