@@ -23,6 +23,9 @@
   <arg name="goal_filter" default="latest"/>
   <!-- e_success once the error has stayed within the tolerances this long (s) -->
   <arg name="success_hold_time" default="0.3"/>
+  <!-- e_success only where braking from the command would come to rest within the
+       tolerances too (false: the error now alone, the original node) -->
+  <arg name="success_at_rest" default="true"/>
   <!-- active gaze: point the head camera at the goal (and the gripper with ee_source
        marker) by position commands on /head_pan_joint_position_controller/command -->
   <arg name="gaze" default="false"/>
@@ -60,6 +63,7 @@
     <param name="ee_marker_filter_time" value="$(arg ee_marker_filter_time)"/>
     <param name="goal_filter" value="$(arg goal_filter)"/>
     <param name="success_hold_time" value="$(arg success_hold_time)"/>
+    <param name="success_at_rest" value="$(arg success_at_rest)"/>
     <param name="gaze_enabled" value="$(arg gaze)"/>
   </node>
 </launch>

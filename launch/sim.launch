@@ -25,6 +25,7 @@
   <arg name="ee_marker_filter_time" default="0.5"/>
   <arg name="goal_filter" default="latest"/>
   <arg name="success_hold_time" default="0.3"/>
+  <arg name="success_at_rest" default="true"/>
   <!-- the controller aims the head camera (the simulated head follows its commands) -->
   <arg name="gaze" default="false"/>
   <!-- the head camera and its perception faults; the defaults are ideal perception -->
@@ -60,6 +61,7 @@
     <arg name="ee_marker_filter_time" value="$(arg ee_marker_filter_time)"/>
     <arg name="goal_filter" value="$(arg goal_filter)"/>
     <arg name="success_hold_time" value="$(arg success_hold_time)"/>
+    <arg name="success_at_rest" value="$(arg success_at_rest)"/>
     <arg name="gaze" value="$(arg gaze)"/>
   </include>
 
