@@ -384,9 +384,11 @@ impl Controller {
         self.run(q, Target::Twist(*twist))
     }
 
-    /// One tick of braking: the command closest to rest that the acceleration limits
-    /// allow, with the joint-limit and collision rows still active (a ramp-down at
-    /// `e_success` or `e_stop`). [`TickOutput::at_rest`] says when it has reached zero.
+    /// One tick of braking: every variable slows down together, to a falling share of the
+    /// command braking started from, as fast as the tightest acceleration limit allows
+    /// (see `aim_braking`), with the joint-limit and collision rows still active (a
+    /// ramp-down at `e_success` or `e_stop`). [`TickOutput::at_rest`] says when it has
+    /// reached zero.
     pub fn tick_stop(&mut self, q: &[f64]) -> &TickOutput {
         self.run(q, Target::Stop)
     }

@@ -246,8 +246,10 @@ pub(crate) struct TickData<'a> {
     /// The damping `ρ` this tick (`damping`, raised near singularities).
     pub damping: f64,
     /// A braking tick: no tracking term and no barrier slopes, so that the objective is
-    /// `ρ‖vΔt‖²` (+ L1): every variable brakes toward 0, none speeds up to cancel another's
-    /// motion (the bounds, acceleration and collision rows still hold).
+    /// the posture term's pull toward the braking aim `s·v₀` (the controller sets the
+    /// posture target and base target to it) plus `ρ‖vΔt‖²` and L1: every variable slows
+    /// down together, none speeds up to cancel another's motion (the bounds,
+    /// acceleration and collision rows still hold).
     pub braking: bool,
     /// The tracking term's weight relative to a pose tick (1): `twist_tracking_weight`
     /// on a twist tick, 0 when braking.
