@@ -2,7 +2,7 @@
 
 use std::time::Instant;
 
-use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Matrix6xX};
 
 use super::bounds::{VariableBounds, acceleration_limit, compute_bounds};
 use super::collision_rows::{ConflictYield, DamperRows, LOOKAHEAD_RANGE, LOOKAHEAD_TIME};
@@ -18,7 +18,7 @@ use super::{
 };
 use crate::kinematics::{
     ChainWorkspace, CollisionWorkspace, ExtendedJacobian, PairKind, compute_forward_kinematics,
-    compute_jacobian, planar_pose,
+    compute_jacobian, planar_pose, to_isometry,
 };
 use crate::model::{BaseKind, Chain, CollisionModel, Obstacle, PositionLimits};
 
@@ -441,18 +441,10 @@ impl Controller {
         else {
             return (f64::INFINITY, f64::INFINITY);
         };
-        let fk_rest = Isometry3::from_parts(
-            Translation3::from(tip.translation.vector),
-            UnitQuaternion::from_rotation_matrix(&tip.rotation),
-        );
-        let mut d = [0.0; 3];
-        for (k, var) in layout.base_vars.iter().enumerate() {
-            if let Some(var) = var {
-                d[k] = self.v_prev[*var] * travel;
-            }
-        }
+        let fk_rest = to_isometry(tip);
+        let d = layout.base_part(&self.v_prev).unwrap_or_default();
         // The base's displacement (its frame now → at rest), then the arm's.
-        let base_move = planar_pose(d);
+        let base_move = planar_pose(d.map(|v| v * travel));
         let rest = base_move * current * fk.inverse() * fk_rest;
         let (e, angle) = pose_error(goal, &rest, self.params.orientation_error);
         ((e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt(), angle)
@@ -485,15 +477,9 @@ impl Controller {
         {
             *t = qi + share * v * dt;
         }
-        let mut base = [0.0; 3];
-        let mut any = false;
-        for (k, var) in layout.base_vars.iter().enumerate() {
-            if let Some(var) = var {
-                base[k] = share * self.brake_from[*var] * dt;
-                any = true;
-            }
-        }
-        any.then_some(base)
+        layout
+            .base_part(&self.brake_from)
+            .map(|b| b.map(|v| share * v * dt))
     }
 
     fn run(&mut self, q: &[f64], target: Target<'_>) -> &TickOutput {
@@ -570,10 +556,7 @@ impl Controller {
             };
         };
         let p = pose.translation.vector;
-        let fk = Isometry3::from_parts(
-            Translation3::from(p),
-            UnitQuaternion::from_rotation_matrix(&pose.rotation),
-        );
+        let fk = to_isometry(pose);
         let (sigma_min, manipulability) = singular_measures(jac, n);
         self.out.sigma_min = sigma_min;
         self.out.manipulability = manipulability;
@@ -966,9 +949,10 @@ impl Controller {
             }
         }
         if self.braking {
-            // What separates a braking command from the slowest speed its box allows
-            // (0 once in reach) is the solver's tolerance (its gap tolerance on the
-            // `ρ‖vΔt‖²` objective leaves ~1e-4 of velocity): snap to it.
+            // A braking command within BRAKING_SNAP of the slowest speed its box allows
+            // (0 once in reach, where the aim `s·v₀` ends) is the solver's tolerance
+            // (~1e-4 of velocity left on the objective), not motion: snap to it, so that
+            // braking ends on exact zeros.
             for (i, x) in self.out.joint_velocities.iter_mut().enumerate() {
                 let rest = self.bounds[i].clamp(0.0, relax);
                 if (*x - rest).abs() < BRAKING_SNAP {

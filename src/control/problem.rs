@@ -157,6 +157,20 @@ impl Layout {
             .collect()
     }
 
+    /// The base part `[x, y, θ]` of a decision vector `v` (m/s, rad/s; 0 for an axis the
+    /// base lacks), `None` when the program has no base variable.
+    pub fn base_part(&self, v: &[f64]) -> Option<[f64; 3]> {
+        let mut base = [0.0; 3];
+        let mut any = false;
+        for (b, var) in base.iter_mut().zip(&self.base_vars) {
+            if let Some(var) = var {
+                *b = v[*var];
+                any = true;
+            }
+        }
+        any.then_some(base)
+    }
+
     /// The base axis (0 = x, 1 = y, 2 = θ) of decision variable `i`, if it is a base variable.
     pub fn base_axis(&self, i: usize) -> Option<usize> {
         self.base_vars.iter().position(|v| *v == Some(i))

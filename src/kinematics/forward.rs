@@ -1,9 +1,21 @@
 //! Forward kinematics: the tip pose of a chain in its root frame.
 
-use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Unit, Vector3};
+use nalgebra::{
+    Isometry3, IsometryMatrix3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
+};
 
 use super::{ChainWorkspace, KinematicsError};
 use crate::model::{Chain, JointKind};
+
+/// A pose as FK returns it (rotation matrix) as a unit-quaternion isometry, the form the
+/// controller's pose errors and the node's tf use (same frames, same units).
+#[must_use]
+pub fn to_isometry(p: &IsometryMatrix3<f64>) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        p.translation,
+        UnitQuaternion::from_rotation_matrix(&p.rotation),
+    )
+}
 
 /// The transform a joint's own motion adds: a rotation of `q` rad about `axis`
 /// (revolute, continuous) or a translation of `q` m along it (prismatic).

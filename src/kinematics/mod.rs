@@ -32,7 +32,7 @@ mod workspace;
 pub use collision::{Clearance, CollisionWorkspace, PairKind, Proximity};
 pub use error::KinematicsError;
 pub use extended_jacobian::ExtendedJacobian;
-pub use forward::{compute_forward_kinematics, compute_joint_frames, joint_motion};
+pub use forward::{compute_forward_kinematics, compute_joint_frames, joint_motion, to_isometry};
 pub use ik::{IkAttempt, IkProgress, IkSettings, IkSolver};
 pub use jacobian::compute_jacobian;
 pub use whole_body_ik::{BaseMotion, WholeBodyIk, WholeBodySolution, planar_pose};

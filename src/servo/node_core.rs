@@ -3,7 +3,7 @@
 //! the [`Controller`], and the [`Supervisor`]'s verdict — into a [`TickReport`] that
 //! the ROS adapter only has to publish.
 
-use nalgebra::{Isometry3, UnitQuaternion};
+use nalgebra::Isometry3;
 
 use super::ee_marker::EeMarkerCorrection;
 use super::goal::{GoalTracker, GoalUnavailable, PoseGoal, ResolvedGoal};
@@ -12,7 +12,7 @@ use super::obstacles::{ObstacleUpdate, SceneObstacles};
 use super::settings::{EeSourceSetting, NodeSettings};
 use super::supervisor::{CommandKind, EventOut, Phase, Supervisor, UnknownEvent};
 use crate::control::{ControlParams, Controller, TickOutput};
-use crate::kinematics::{ChainWorkspace, compute_forward_kinematics};
+use crate::kinematics::{ChainWorkspace, compute_forward_kinematics, to_isometry};
 use crate::model::{Chain, Obstacle};
 use crate::servo::Stamp;
 use crate::servo::joint_state_cache::JointStateCache;
@@ -238,13 +238,6 @@ pub struct NodeCore {
     /// The head controller (`~gaze_enabled`).
     gaze: Option<super::gaze::Gaze>,
     report: TickReport,
-}
-
-fn to_isometry(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        p.translation,
-        UnitQuaternion::from_rotation_matrix(&p.rotation),
-    )
 }
 
 /// `dst = src`, reusing `dst`'s allocations when the scene kept its size (every tick

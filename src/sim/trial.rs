@@ -5,7 +5,7 @@
 //! the node reports success or failure (timeout, lost goal, error spell) or the truth
 //! shows a stall or a contact.
 
-use nalgebra::{Isometry3, IsometryMatrix3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, IsometryMatrix3, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -16,7 +16,7 @@ use super::faults::{CalibrationFaults, CameraView, JointFaults, PerceptionFaults
 use super::node_inputs::{EE_MARKER_FRAME, FIXED_FRAME, GOAL_FRAME, NodeInputs, stamp_at};
 use super::robot_state::{BasePose, SimRobot};
 use crate::control::{ControlParams, Controller};
-use crate::kinematics::{ChainWorkspace, CollisionWorkspace, compute_joint_frames};
+use crate::kinematics::{ChainWorkspace, CollisionWorkspace, compute_joint_frames, to_isometry};
 use crate::model::{Chain, CollisionModel, Obstacle};
 use crate::servo::goal_filter::{GoalFilterKind, GoalFilterSettings};
 use crate::servo::obstacles::ObstacleUpdate;
@@ -243,13 +243,6 @@ pub fn pose_distance(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
 
 fn to_matrix(p: &Isometry3<f64>) -> IsometryMatrix3<f64> {
     IsometryMatrix3::from_parts(p.translation, p.rotation.to_rotation_matrix())
-}
-
-fn to_isometry(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        p.translation,
-        UnitQuaternion::from_rotation_matrix(&p.rotation),
-    )
 }
 
 /// How long the error may fail to improve before the trial is called stalled (s).

@@ -6,11 +6,11 @@
 //! of view, range, arm occlusion, rate, latency, noise, drop-outs) and calibration
 //! error. Plain Rust on simulated seconds since start.
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::kinematics::{ChainWorkspace, compute_joint_frames};
+use crate::kinematics::{ChainWorkspace, compute_joint_frames, to_isometry};
 use crate::model::{BaseKind, Chain};
 use crate::sim::detector::{Detector, DetectorConfig, Scene};
 use crate::sim::faults::{CalibrationFaults, PerceptionFaults};
@@ -116,13 +116,6 @@ pub struct SimWorld {
     object_velocity: Vector3<f64>,
     ee_marker: Option<Isometry3<f64>>,
     rng: ChaCha8Rng,
-}
-
-fn to_isometry(p: &nalgebra::IsometryMatrix3<f64>) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        p.translation,
-        UnitQuaternion::from_rotation_matrix(&p.rotation),
-    )
 }
 
 impl SimWorld {
