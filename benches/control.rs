@@ -5,8 +5,11 @@
 //! the same ticks with `solver: dense` (`src/control/dense_solver/`).
 //!
 //! These ticks repeat one frozen state: the program is the same every tick, so the dense
-//! solver's warm start is at its best, and the posture planner searches (the error never
-//! falls). `tick_loop/*` and `tick_loop_dense/*` time the ticks of a closed loop instead
+//! solver's warm start is at its best. The error never falls: in `arm` mode the posture
+//! planner runs a stall search every `ik_stall_time` (the goal is out of the arm's reach,
+//! none is found); in `arm_base` mode the goal, fixed in the base frame while the base is
+//! commanded but does not move, drifts in the world at the commanded base speed, and the
+//! planner takes it for a followed object (no search). `tick_loop/*` and `tick_loop_dense/*` time the ticks of a closed loop instead
 //! (MBot on the ideal kinematic robot, arm + base, a new seeded goal in front of it every
 //! 10 s, as `examples/tick_latency.rs`): each tick's program differs from the last, as in
 //! the node. Only the tick is timed, not the simulator's step.

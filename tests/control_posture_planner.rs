@@ -4,8 +4,9 @@
 
 mod common;
 use common::*;
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use whole_body_servo::control::{Controller, Mode, PostureMode};
+use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics, to_isometry};
 use whole_body_servo::model::BaseKind;
 
 /// A low goal 0.9 m ahead (from the base-front experiment, seed 1): from pregrasp the
@@ -136,4 +137,43 @@ fn a_differential_base_plans_straight_ahead_and_reaches_a_far_low_goal() {
     assert!(diff.planned_ticks > 0 && diff.base_moved_while_planned);
     assert!(diff.reached, "differential base did not reach in 40 s");
     assert_eq!(diff.failures, 0);
+}
+
+/// The first tick (1-based) on which the planner searches, within `ticks` ticks of an
+/// arm that does not move (arm mode, no look-ahead) toward a goal 0.3 m from pregrasp
+/// that moves away at `speed` (m/s) along the base's −y axis (so the error never
+/// falls); `None` if it never searches.
+fn first_search_tick(speed: f64, ticks: usize) -> Option<usize> {
+    let (chain, cfg) = mbot();
+    let mut p = mbot_params(&chain, Mode::Arm);
+    p.ik_look_ahead = false;
+    let q = cfg.configuration("pregrasp", &chain).unwrap();
+    let mut ws = ChainWorkspace::new(&chain);
+    let tip = to_isometry(compute_forward_kinematics(&chain, &mut ws, &q).unwrap());
+    let mut ctl = Controller::new(chain, p).unwrap();
+    let dt = ctl.params().dt();
+    (1..=ticks).find(|&k| {
+        let goal = Isometry3::from_parts(
+            Translation3::from(
+                tip.translation.vector + Vector3::new(0.1, -0.25 - speed * k as f64 * dt, -0.13),
+            ),
+            tip.rotation,
+        );
+        let out = ctl.tick(&q, &goal, None);
+        assert!(out.status.is_ok(), "tick {k}: {out:?}");
+        out.ik_searching
+    })
+}
+
+#[test]
+fn an_early_search_waits_while_the_goal_drifts_away_at_a_steady_pace() {
+    // Still: the search begins half an `ik_stall_time` (1 s at 20 Hz) into the stall,
+    // on the 11th tick (the first tick sets the record the stall is counted from).
+    assert_eq!(first_search_tick(0.0, 200), Some(11));
+    // Creeping at 1 cm/s it would still be within `ik_replan_distance` (5 cm) of where
+    // it was when the stall is confirmed: the early search is worth beginning.
+    assert_eq!(first_search_tick(0.01, 200), Some(11));
+    // Followed at 10 cm/s it moves on by 5 cm every 0.5 s, which restarts the stall's
+    // count, before a stall can be confirmed: no search, early or not, ever runs.
+    assert_eq!(first_search_tick(0.1, 200), None);
 }

@@ -56,7 +56,9 @@ use search::{IK_STARTS, Progress, Search};
 
 /// A search begins once the pose error has not improved for this fraction of
 /// `ik_stall_time`, so that its result (spread over ticks) is ready when the stall is
-/// confirmed; progress before then cancels it.
+/// confirmed; progress before then cancels it. It does not begin early while the goal
+/// drifts (see [`drifts_away`]): a search for a goal that will have moved on by the
+/// stall's confirmation would be cancelled by that motion.
 const SEARCH_AHEAD: f64 = 0.5;
 /// Iterations per IK start.
 const IK_ITERATIONS: usize = 100;
@@ -282,7 +284,10 @@ impl PosturePlanner {
         }
         let reached = position_error <= params.position_tolerance
             && orientation_error <= params.orientation_tolerance;
-        let early = f64::from(self.stalled_ticks) >= SEARCH_AHEAD * stall_ticks;
+        let early = f64::from(self.stalled_ticks) >= SEARCH_AHEAD * stall_ticks
+            && !self.stall_anchor.is_some_and(|a| {
+                drifts_away(&a, goal, f64::from(self.stalled_ticks), stall_ticks, params)
+            });
         if reached {
             // Cartesian tracking got there: no plan is needed.
             self.search.cancel();
@@ -380,6 +385,26 @@ fn look_ahead(params: &ControlParams) -> bool {
 fn moved_beyond(from: &Isometry3<f64>, goal: &Isometry3<f64>, params: &ControlParams) -> bool {
     (from.translation.vector - goal.translation.vector).norm() > params.ik_replan_distance
         || from.rotation.angle_to(&goal.rotation) > params.ik_replan_angle
+}
+
+/// Whether a goal that moved from `anchor` to `goal` in `ticks` ticks (one frame: the
+/// base's, moved with the base) goes on, at that pace, beyond `ik_replan_distance` or
+/// `ik_replan_angle` of `anchor` within `horizon` ticks: a moving object followed with a
+/// steady lag (or a goal carried along with a base that is commanded but does not
+/// move), for which an early search's result would be dropped before it is used.
+fn drifts_away(
+    anchor: &Isometry3<f64>,
+    goal: &Isometry3<f64>,
+    ticks: f64,
+    horizon: f64,
+    params: &ControlParams,
+) -> bool {
+    if ticks < 1.0 {
+        return false;
+    }
+    let pace = horizon / ticks;
+    (anchor.translation.vector - goal.translation.vector).norm() * pace > params.ik_replan_distance
+        || anchor.rotation.angle_to(&goal.rotation) * pace > params.ik_replan_angle
 }
 
 /// The planar part `[x, y, yaw]` of a pose (m, m, rad).
