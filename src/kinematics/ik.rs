@@ -3,10 +3,10 @@
 //! paper did, to reject goal poses the arm cannot reach; the controller uses it
 //! to plan its posture target (see `control::posture`).
 
-use nalgebra::{Isometry3, Matrix6, Matrix6xX, UnitQuaternion, Vector6};
+use nalgebra::{Isometry3, Matrix6, Matrix6xX, Vector6};
 use rand::RngExt;
 
-use super::{ChainWorkspace, compute_jacobian};
+use super::{ChainWorkspace, compute_jacobian, to_isometry};
 use crate::model::{Chain, PositionLimits};
 
 /// Settings of [`IkSolver`].
@@ -349,10 +349,7 @@ impl IkSolver {
             let Ok((tip, jac)) = compute_jacobian(&self.chain, &mut self.ws, &self.q) else {
                 return IkProgress::Failed;
             };
-            let current = Isometry3::from_parts(
-                tip.translation,
-                UnitQuaternion::from_rotation_matrix(&tip.rotation),
-            );
+            let current = to_isometry(tip);
             let e = pose_error(goal, &current);
             if let Some(end) = self.record.judge(&e, &s) {
                 return end;

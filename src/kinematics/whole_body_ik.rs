@@ -15,7 +15,7 @@ use super::ik::{
     IkAttempt, IkProgress, StartRecord, damped_step, ik_limits, max_abs, multi_start, pose_error,
     start_configuration,
 };
-use super::{ChainWorkspace, IkSettings, compute_jacobian};
+use super::{ChainWorkspace, IkSettings, compute_jacobian, to_isometry};
 use crate::model::{Chain, PositionLimits};
 
 /// The base motions a [`WholeBodyIk`] solution may use.
@@ -105,10 +105,7 @@ impl WholeBodyIk {
     /// let q = [0.0, 0.5, 0.0, 1.0, 0.0, 0.5, 0.0];
     /// let mut ws = ChainWorkspace::new(&chain);
     /// let tip = compute_forward_kinematics(&chain, &mut ws, &q).unwrap();
-    /// let here = nalgebra::Isometry3::from_parts(
-    ///     tip.translation,
-    ///     nalgebra::UnitQuaternion::from_rotation_matrix(&tip.rotation),
-    /// );
+    /// let here = whole_body_servo::kinematics::to_isometry(tip);
     /// // The same pose 2.5 m ahead: out of the arm's reach, not of the whole body's.
     /// let far = planar_pose([2.5, 0.0, 0.0]) * here;
     /// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
@@ -215,11 +212,7 @@ impl WholeBodyIk {
                 return IkProgress::Failed;
             };
             let base = planar_pose(self.base);
-            let local = Isometry3::from_parts(
-                tip.translation,
-                UnitQuaternion::from_rotation_matrix(&tip.rotation),
-            );
-            let current = base * local;
+            let current = base * to_isometry(tip);
             let e = pose_error(goal, &current);
             if let Some(end) = self.record.judge(&e, &s) {
                 return end;

@@ -4,7 +4,7 @@
 
 use nalgebra::{Isometry3, IsometryMatrix3, Point3, Translation3, UnitQuaternion, Vector3};
 
-use crate::kinematics::{ChainWorkspace, compute_forward_kinematics};
+use crate::kinematics::{ChainWorkspace, compute_forward_kinematics, to_isometry};
 use crate::model::{Chain, CollisionShape, PositionLimits};
 
 /// A camera on a chain from the base: with one movable joint (a pan joint) it is
@@ -79,10 +79,7 @@ impl Camera {
     /// `base_T_camera` at the current pan.
     pub fn base_t_camera(&mut self) -> Isometry3<f64> {
         match compute_forward_kinematics(&self.chain, &mut self.ws, &self.q) {
-            Ok(p) => Isometry3::from_parts(
-                p.translation,
-                UnitQuaternion::from_rotation_matrix(&p.rotation),
-            ),
+            Ok(p) => to_isometry(p),
             Err(_) => Isometry3::identity(),
         }
     }

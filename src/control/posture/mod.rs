@@ -383,8 +383,19 @@ fn look_ahead(params: &ControlParams) -> bool {
 /// Whether `goal` is more than `ik_replan_distance` (m) or `ik_replan_angle` (rad) from
 /// `from` (both in the same frame).
 fn moved_beyond(from: &Isometry3<f64>, goal: &Isometry3<f64>, params: &ControlParams) -> bool {
-    (from.translation.vector - goal.translation.vector).norm() > params.ik_replan_distance
-        || from.rotation.angle_to(&goal.rotation) > params.ik_replan_angle
+    beyond_replan(from, goal, 1.0, params)
+}
+
+/// Whether `scale` times the motion from `from` to `goal` (same frame) exceeds
+/// `ik_replan_distance` (m) or `ik_replan_angle` (rad).
+fn beyond_replan(
+    from: &Isometry3<f64>,
+    goal: &Isometry3<f64>,
+    scale: f64,
+    params: &ControlParams,
+) -> bool {
+    (from.translation.vector - goal.translation.vector).norm() * scale > params.ik_replan_distance
+        || from.rotation.angle_to(&goal.rotation) * scale > params.ik_replan_angle
 }
 
 /// Whether a goal that moved from `anchor` to `goal` in `ticks` ticks (one frame: the
@@ -399,12 +410,7 @@ fn drifts_away(
     horizon: f64,
     params: &ControlParams,
 ) -> bool {
-    if ticks < 1.0 {
-        return false;
-    }
-    let pace = horizon / ticks;
-    (anchor.translation.vector - goal.translation.vector).norm() * pace > params.ik_replan_distance
-        || anchor.rotation.angle_to(&goal.rotation) * pace > params.ik_replan_angle
+    ticks >= 1.0 && beyond_replan(anchor, goal, horizon / ticks, params)
 }
 
 /// The planar part `[x, y, yaw]` of a pose (m, m, rad).
