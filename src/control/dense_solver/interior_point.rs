@@ -28,7 +28,7 @@
 use std::time::Instant;
 
 use super::cholesky;
-use super::program::DenseProgram;
+use super::program::{DenseProgram, for_each_row};
 
 /// Fraction of the distance to the boundary a step may go.
 const TO_BOUNDARY: f64 = 0.99;
@@ -305,13 +305,13 @@ fn iterate(
         let mu = gap * per_row;
         newton_matrix(prog, ws);
         // Predictor: r_c = s∘z − (0 | λ).
-        for i in 0..m {
-            ws.rc[i] = ws.s[i] * ws.z[i]
-                - if i < m_lin {
-                    0.0
-                } else {
-                    prog.lambda[i - m_lin]
-                };
+        let (rc, s, z) = (&mut ws.rc[..m], &ws.s[..m], &ws.z[..m]);
+        for i in 0..m_lin {
+            rc[i] = s[i] * z[i];
+        }
+        for (k, &lambda) in prog.lambda.iter().enumerate() {
+            let i = m_lin + k;
+            rc[i] = s[i] * z[i] - lambda;
         }
         // The predictor only sets σ and the corrector's second-order term: no refinement.
         direction(prog, ws, false);
@@ -327,13 +327,15 @@ fn iterate(
         };
         let target = (sigma * mu).max(MU_FLOOR_FRACTION * GAP_TOLERANCE_FACTOR * tol * per_row);
         // Corrector: r_c = s∘z + ds_aff∘dz_aff − (σμ | λ).
+        let (rc, s, z) = (&mut ws.rc[..m], &ws.s[..m], &ws.z[..m]);
+        let (ds, dz) = (&ws.ds[..m], &ws.dz[..m]);
         for i in 0..m {
             let goal = if i < m_lin {
                 target
             } else {
                 prog.lambda[i - m_lin]
             };
-            ws.rc[i] = ws.s[i] * ws.z[i] + ws.ds[i] * ws.dz[i] - goal;
+            rc[i] = s[i] * z[i] + ds[i] * dz[i] - goal;
         }
         // Refined once the gap is small, where the Newton matrix's `zᵢ/sᵢ` spread wide.
         direction(prog, ws, mu < REFINE_BELOW_MU);
@@ -381,10 +383,10 @@ fn start_point(prog: &DenseProgram, ws: &mut Workspace) {
         for i in 0..m {
             let mut coef = 0.0;
             let mut others = false;
-            for e in prog.row_ptr[i]..prog.row_ptr[i + 1] {
-                if prog.col[e] == j {
-                    coef = prog.g[e];
-                } else if prog.g[e] != 0.0 && !prog.is_velocity(prog.col[e]) {
+            for &(c, g) in prog.row(i) {
+                if c == j {
+                    coef = g;
+                } else if g != 0.0 && !prog.is_velocity(c) {
                     others = true;
                 }
             }
@@ -423,11 +425,13 @@ fn start_point(prog: &DenseProgram, ws: &mut Workspace) {
 /// far enough inside to find its new active rows.
 fn warm_start_point(prog: &DenseProgram, ws: &mut Workspace) {
     let mut moved = 0.0_f64;
-    for i in 0..prog.m {
-        let room = prog.h[i] - prog.row_dot(i, &ws.y);
-        moved = moved.max((room - ws.s[i]).abs());
-        ws.s[i] = room;
-    }
+    let (y, s, h) = (&ws.y, &mut ws.s[..prog.m], &prog.h[..prog.m]);
+    for_each_row!(prog, |i, row| {
+        let gy: f64 = row.iter().map(|&(c, g)| g * y[c]).sum();
+        let room = h[i] - gy;
+        moved = moved.max((room - s[i]).abs());
+        s[i] = room;
+    });
     let margin = moved.clamp(WARM_MARGIN_MIN, WARM_MARGIN);
     for i in 0..prog.m {
         ws.s[i] = ws.s[i].max(margin);
@@ -450,16 +454,18 @@ fn residuals(prog: &DenseProgram, ws: &mut Workspace) {
         }
     }
     ws.rd.copy_from_slice(&ws.grad);
-    for i in 0..prog.m {
-        let (cols, vals) = prog.row(i);
-        let zi = ws.z[i];
+    let m = prog.m;
+    let (z, s, h, rp) = (&ws.z[..m], &ws.s[..m], &prog.h[..m], &mut ws.rp[..m]);
+    let rd = &mut ws.rd;
+    for_each_row!(prog, |i, row| {
+        let zi = z[i];
         let mut gy = 0.0;
-        for (&c, g) in cols.iter().zip(vals) {
+        for &(c, g) in row {
             gy += g * y[c];
-            ws.rd[c] += g * zi;
+            rd[c] += g * zi;
         }
-        ws.rp[i] = gy + ws.s[i] - prog.h[i];
-    }
+        rp[i] = gy + s[i] - h[i];
+    });
 }
 
 /// The objective `½yᵀPy + qᵀy − Σ λₖ ln(cₖ − aₖᵀy)` at the current point (`+∞` outside
@@ -490,21 +496,23 @@ fn newton_matrix(prog: &DenseProgram, ws: &mut Workspace) {
     for (&(i, j), &p) in prog.p_at.iter().zip(&prog.p) {
         k[i * n + j] += p;
     }
-    for i in 0..prog.m {
-        let inv_s = 1.0 / ws.s[i];
-        let d = ws.z[i] * inv_s;
-        ws.inv_s[i] = inv_s;
-        ws.z_over_s[i] = d;
-        let (cols, vals) = prog.row(i);
+    let m = prog.m;
+    let (s, z) = (&ws.s[..m], &ws.z[..m]);
+    let (inv_s_out, z_over_s) = (&mut ws.inv_s[..m], &mut ws.z_over_s[..m]);
+    for_each_row!(prog, |i, row| {
+        let inv_s = 1.0 / s[i];
+        let d = z[i] * inv_s;
+        inv_s_out[i] = inv_s;
+        z_over_s[i] = d;
         // Columns ascend within a row, so (c1, c2) with c2 ≤ c1 is in the lower triangle.
-        for (e1, (&c1, &g1)) in cols.iter().zip(vals).enumerate() {
+        for (e1, &(c1, g1)) in row.iter().enumerate() {
             let dg1 = d * g1;
             let k_row = &mut k[c1 * n..c1 * n + c1 + 1];
-            for (&c2, &g2) in cols[..=e1].iter().zip(&vals[..=e1]) {
+            for &(c2, g2) in &row[..=e1] {
                 k_row[c2] += dg1 * g2;
             }
         }
-    }
+    });
     cholesky::factor(k, n, PIVOT_FLOOR, &mut ws.nonzero, &mut ws.diag);
 }
 
@@ -537,17 +545,19 @@ fn direction(prog: &DenseProgram, ws: &mut Workspace, refine: bool) {
         for j in 0..prog.ny {
             ws.e1[j] = -ws.rd[j] - ws.e1[j];
         }
-        for i in 0..m {
-            let (cols, vals) = prog.row(i);
-            let dzi = ws.dz[i];
+        let (dy, ds, dz) = (&ws.dy, &ws.ds[..m], &ws.dz[..m]);
+        let (rp, rc, s, z) = (&ws.rp[..m], &ws.rc[..m], &ws.s[..m], &ws.z[..m]);
+        let (e1, e2, e3) = (&mut ws.e1, &mut ws.e2[..m], &mut ws.e3[..m]);
+        for_each_row!(prog, |i, row| {
+            let dzi = dz[i];
             let mut gdy = 0.0;
-            for (&c, g) in cols.iter().zip(vals) {
-                gdy += g * ws.dy[c];
-                ws.e1[c] -= g * dzi;
+            for &(c, g) in row {
+                gdy += g * dy[c];
+                e1[c] -= g * dzi;
             }
-            ws.e2[i] = -ws.rp[i] - gdy - ws.ds[i];
-            ws.e3[i] = -ws.rc[i] - ws.z[i] * ws.ds[i] - ws.s[i] * ws.dz[i];
-        }
+            e2[i] = -rp[i] - gdy - ds[i];
+            e3[i] = -rc[i] - z[i] * ds[i] - s[i] * dz[i];
+        });
         reduced_solve(prog, ws);
         for j in 0..prog.ny {
             ws.dy[j] += ws.ddy[j];
@@ -565,31 +575,36 @@ fn direction(prog: &DenseProgram, ws: &mut Workspace, refine: bool) {
 fn reduced_solve(prog: &DenseProgram, ws: &mut Workspace) {
     let m = prog.m;
     ws.ddy.copy_from_slice(&ws.e1);
-    for i in 0..m {
-        let w = (ws.e3[i] - ws.z[i] * ws.e2[i]) * ws.inv_s[i];
-        ws.w[i] = w;
-        let (cols, vals) = prog.row(i);
-        for (&c, g) in cols.iter().zip(vals) {
-            ws.ddy[c] -= g * w;
+    let (e2, e3, z, inv_s) = (&ws.e2[..m], &ws.e3[..m], &ws.z[..m], &ws.inv_s[..m]);
+    let (w, ddy) = (&mut ws.w[..m], &mut ws.ddy);
+    for_each_row!(prog, |i, row| {
+        let wi = (e3[i] - z[i] * e2[i]) * inv_s[i];
+        w[i] = wi;
+        for &(c, g) in row {
+            ddy[c] -= g * wi;
         }
-    }
-    cholesky::solve(&ws.kkt, prog.ny, &mut ws.ddy);
-    for i in 0..m {
-        let gdy = prog.row_dot(i, &ws.ddy);
-        ws.dds[i] = ws.e2[i] - gdy;
-        ws.ddz[i] = ws.w[i] + ws.z_over_s[i] * gdy;
-    }
+    });
+    cholesky::solve(&ws.kkt, prog.ny, ddy);
+    let z_over_s = &ws.z_over_s[..m];
+    let (dds, ddz) = (&mut ws.dds[..m], &mut ws.ddz[..m]);
+    for_each_row!(prog, |i, row| {
+        let gdy: f64 = row.iter().map(|&(c, g)| g * ddy[c]).sum();
+        dds[i] = e2[i] - gdy;
+        ddz[i] = w[i] + z_over_s[i] * gdy;
+    });
 }
 
 /// The largest step along `(dy, ds, dz)` keeping `s` and `z` positive.
 fn max_step(prog: &DenseProgram, ws: &Workspace) -> f64 {
+    let m = prog.m;
     let mut alpha = f64::INFINITY;
-    for i in 0..prog.m {
-        if ws.ds[i] < 0.0 {
-            alpha = alpha.min(-ws.s[i] / ws.ds[i]);
+    let (s, ds, z, dz) = (&ws.s[..m], &ws.ds[..m], &ws.z[..m], &ws.dz[..m]);
+    for i in 0..m {
+        if ds[i] < 0.0 {
+            alpha = alpha.min(-s[i] / ds[i]);
         }
-        if ws.dz[i] < 0.0 {
-            alpha = alpha.min(-ws.z[i] / ws.dz[i]);
+        if dz[i] < 0.0 {
+            alpha = alpha.min(-z[i] / dz[i]);
         }
     }
     alpha

@@ -29,6 +29,58 @@ pub(crate) struct LogTerm {
     pub cone_row: usize,
 }
 
+/// A run of consecutive rows of `G` with the same number of entries this tick: rows
+/// `first_row .. first_row + rows`, each `len` entries, from `first_entry` on.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Run {
+    pub first_row: usize,
+    pub rows: usize,
+    pub first_entry: usize,
+    pub len: usize,
+}
+
+/// `for_each_row!(prog, |i, row| body)` runs `body` for every row `i` of `G` in order,
+/// `row` its entries `(column, value)`: the arithmetic of a loop over
+/// [`DenseProgram::row`]. Most rows hold one or two entries (bounds, log terms, L1 and
+/// acceleration rows), consecutive rows mostly the same number: for a run of rows of
+/// one or two entries each, `body` is expanded with `row` a slice of that constant
+/// length, which the compiler unrolls, instead of a loop set up per row. A macro, not
+/// a function taking a closure: the body must be inlined in each of the three loops,
+/// which the compiler declined for the larger closures.
+macro_rules! for_each_row {
+    ($prog:expr, |$i:ident, $row:ident| $body:block) => {{
+        let (runs, entries) = $prog.runs();
+        for run in runs {
+            let e0 = run.first_entry;
+            match run.len {
+                1 => {
+                    for k in 0..run.rows {
+                        let $i = run.first_row + k;
+                        let $row = &entries[e0 + k..e0 + k + 1];
+                        $body
+                    }
+                }
+                2 => {
+                    for k in 0..run.rows {
+                        let $i = run.first_row + k;
+                        let $row = &entries[e0 + 2 * k..e0 + 2 * k + 2];
+                        $body
+                    }
+                }
+                len => {
+                    for k in 0..run.rows {
+                        let $i = run.first_row + k;
+                        let e = e0 + len * k;
+                        let $row = &entries[e..e + len];
+                        $body
+                    }
+                }
+            }
+        }
+    }};
+}
+pub(crate) use for_each_row;
+
 /// The program's pattern and its values this tick (allocated once per layout).
 #[derive(Debug, Clone)]
 pub(crate) struct DenseProgram {
@@ -50,12 +102,13 @@ pub(crate) struct DenseProgram {
     pub m_total: usize,
     /// CSR of `G` this tick, its zero entries left out (unused damper rows are
     /// `0ᵀv ≤ 1`, a velocity a row does not involve has an explicit zero): row `i` has
-    /// entries `row_ptr[i]..row_ptr[i+1]` of `col`, `g`.
-    pub row_ptr: Vec<usize>,
-    /// Column (`y` index) of each entry of `G` this tick.
-    pub col: Vec<usize>,
-    /// Values of `G` this tick.
-    pub g: Vec<f64>,
+    /// entries `row_ptr[i]..row_ptr[i+1]` of `entries`.
+    row_ptr: Vec<usize>,
+    /// Column (`y` index) and value of each entry of `G` this tick, side by side: the
+    /// interior-point method's loops over rows read both at once, through one slice.
+    entries: Vec<(usize, f64)>,
+    /// The rows this tick as runs of equal length (see [`Self::for_each_row`]).
+    runs: Vec<Run>,
     /// The pattern's CSR (every entry of Clarabel's `A` in these rows).
     pattern_ptr: Vec<usize>,
     /// Column of each pattern entry.
@@ -161,9 +214,9 @@ impl DenseProgram {
             m_lin,
             m,
             m_total,
-            g: vec![0.0; col.len()],
+            entries: vec![(0, 0.0); col.len()],
+            runs: Vec::with_capacity(m),
             row_ptr: row_ptr.clone(),
-            col: col.clone(),
             pattern_ptr: row_ptr,
             pattern_col: col,
             g_nz,
@@ -181,16 +234,28 @@ impl DenseProgram {
     /// fit the pattern (a cone's constant rows are not `(0, 1)`, a log term without cost).
     pub fn load(&mut self, p: &CscMatrix<f64>, q: &[f64], a: &CscMatrix<f64>, b: &[f64]) -> bool {
         let mut n = 0;
+        // Within the capacity of `m` runs: no allocation.
+        self.runs.clear();
         for i in 0..self.m {
+            let first_entry = n;
             for e in self.pattern_ptr[i]..self.pattern_ptr[i + 1] {
                 let v = a.nzval[self.g_nz[e]];
                 if v != 0.0 {
-                    self.col[n] = self.pattern_col[e];
-                    self.g[n] = v;
+                    self.entries[n] = (self.pattern_col[e], v);
                     n += 1;
                 }
             }
             self.row_ptr[i + 1] = n;
+            let len = n - first_entry;
+            match self.runs.last_mut() {
+                Some(run) if run.len == len => run.rows += 1,
+                _ => self.runs.push(Run {
+                    first_row: i,
+                    rows: 1,
+                    first_entry,
+                    len,
+                }),
+            }
         }
         self.h[..self.m_lin].copy_from_slice(&b[..self.m_lin]);
         for (v, &k) in self.p.iter_mut().zip(&self.p_nz) {
@@ -218,15 +283,22 @@ impl DenseProgram {
         if k < self.nl1 { k } else { k + self.nv }
     }
 
-    /// Row `i` of `G` this tick: its columns (ascending) and values.
-    pub fn row(&self, i: usize) -> (&[usize], &[f64]) {
-        let (a, b) = (self.row_ptr[i], self.row_ptr[i + 1]);
-        (&self.col[a..b], &self.g[a..b])
+    /// Row `i` of `G` this tick: its entries `(column, value)`, columns ascending.
+    #[inline]
+    pub fn row(&self, i: usize) -> &[(usize, f64)] {
+        &self.entries[self.row_ptr[i]..self.row_ptr[i + 1]]
+    }
+
+    /// The rows this tick as runs of rows of equal length, and the entries they index
+    /// (for [`for_each_row!`]).
+    #[inline]
+    pub fn runs(&self) -> (&[Run], &[(usize, f64)]) {
+        (&self.runs, &self.entries)
     }
 
     /// `(G y)_i`.
+    #[inline]
     pub fn row_dot(&self, i: usize, y: &[f64]) -> f64 {
-        let (cols, vals) = self.row(i);
-        cols.iter().zip(vals).map(|(&c, g)| g * y[c]).sum()
+        self.row(i).iter().map(|&(c, g)| g * y[c]).sum()
     }
 }
