@@ -38,6 +38,7 @@
 //! assert!(ws.compute_proximities(&collision, &q[..6], &obstacles, 0.1).is_err());
 //! ```
 
+mod bounding_box;
 mod primitive;
 mod proximity;
 mod workspace;

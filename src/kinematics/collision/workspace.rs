@@ -5,6 +5,7 @@ use nalgebra::{IsometryMatrix3, Vector3};
 use parry3d_f64::math::Pose;
 use parry3d_f64::query::Contact;
 
+use super::bounding_box::{OrientedBox, SKIP_MARGIN};
 use super::primitive::{Primitive, contact, farther_than, to_vector3};
 use super::proximity::{Clearance, PairKind, Proximity};
 use crate::kinematics::forward::{joint_motion, update_frames};
@@ -18,6 +19,8 @@ struct PlacedBody {
     pose: Pose,
     /// The shape's centre (the origin of its frame), base frame (m).
     centre: Vector3<f64>,
+    /// The box around the shape, base frame (every body is bounded).
+    bounds: Option<OrientedBox>,
 }
 
 /// Pre-allocated data for distance passes over one [`CollisionModel`]
@@ -65,10 +68,20 @@ pub struct CollisionWorkspace {
     rows: Vec<f64>,
 }
 
+/// Whether two bounded shapes are shown farther apart than `reach` (m) by their boxes
+/// ([`OrientedBox::gap_to`], with [`SKIP_MARGIN`]): such a pair needs no GJK.
+fn boxes_apart(a: &Option<OrientedBox>, b: &Option<OrientedBox>, reach: f64) -> bool {
+    match (a, b) {
+        (Some(a), Some(b)) => a.gap_to(b) > reach + SKIP_MARGIN,
+        _ => false,
+    }
+}
+
 /// How far a pass looks.
 #[derive(Debug, Clone, Copy)]
 enum Reach {
-    /// Pairs whose distance is at most this (m); bounding spheres prune the rest.
+    /// Pairs whose distance is at most this (m); bounding spheres, then bounding
+    /// boxes ([`OrientedBox`]), prune the rest.
     Within(f64),
     /// Every pair, exactly.
     All,
@@ -96,6 +109,7 @@ impl CollisionWorkspace {
                 PlacedBody {
                     pose: Pose::IDENTITY,
                     centre: Vector3::zeros(),
+                    bounds: None,
                 };
                 bodies.len()
             ],
@@ -209,7 +223,7 @@ impl CollisionWorkspace {
                 let gap = (pb.centre - pa.centre).norm()
                     - self.bounding_radii[a]
                     - self.bounding_radii[b];
-                if gap > clearance {
+                if gap > clearance || boxes_apart(&pa.bounds, &pb.bounds, clearance) {
                     continue;
                 }
                 if !farther_than(
@@ -227,6 +241,7 @@ impl CollisionWorkspace {
             let primitive = Primitive::of(obstacle.shape());
             let placed_obstacle = moved_t_base * obstacle.pose();
             let pose = primitive.parry_pose(&placed_obstacle);
+            let bounds = OrientedBox::around(obstacle.shape(), &placed_obstacle);
             let centre = placed_obstacle.translation.vector;
             let plane_normal = placed_obstacle.rotation.matrix().column(2).into_owned();
             let radius = obstacle.shape().bounding_radius();
@@ -237,7 +252,7 @@ impl CollisionWorkspace {
                 } else {
                     plane_normal.dot(&(placed.centre - centre))
                 } - self.bounding_radii[body];
-                if gap > clearance {
+                if gap > clearance || boxes_apart(&placed.bounds, &bounds, clearance) {
                     continue;
                 }
                 if !farther_than(
@@ -310,7 +325,7 @@ impl CollisionWorkspace {
                 let gap = (pb.centre - pa.centre).norm()
                     - self.bounding_radii[a]
                     - self.bounding_radii[b];
-                if gap > d {
+                if gap > d || boxes_apart(&pa.bounds, &pb.bounds, d) {
                     continue;
                 }
             }
@@ -336,6 +351,7 @@ impl CollisionWorkspace {
         for (o, obstacle) in obstacles.iter().enumerate() {
             let primitive = Primitive::of(obstacle.shape());
             let pose = primitive.parry_pose(obstacle.pose());
+            let bounds = OrientedBox::around(obstacle.shape(), obstacle.pose());
             let centre = obstacle.pose().translation.vector;
             let plane_normal = obstacle.pose().rotation.matrix().column(2).into_owned();
             let radius = obstacle.shape().bounding_radius();
@@ -348,7 +364,7 @@ impl CollisionWorkspace {
                         // A plane: the centre's height above it.
                         plane_normal.dot(&(placed.centre - centre))
                     } - self.bounding_radii[body];
-                    if gap > d {
+                    if gap > d || boxes_apart(&placed.bounds, &bounds, d) {
                         continue;
                     }
                 }
@@ -384,6 +400,7 @@ impl CollisionWorkspace {
             self.placed[i] = PlacedBody {
                 pose: self.primitives[i].parry_pose(&pose),
                 centre: pose.translation.vector,
+                bounds: OrientedBox::around(body.shape(), &pose),
             };
         }
     }
