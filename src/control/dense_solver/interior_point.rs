@@ -28,7 +28,7 @@
 use std::time::Instant;
 
 use super::cholesky;
-use super::program::{DenseProgram, for_each_row};
+use super::program::{DenseProgram, dot, for_each_row};
 
 /// Fraction of the distance to the boundary a step may go.
 const TO_BOUNDARY: f64 = 0.99;
@@ -329,13 +329,12 @@ fn iterate(
         // Corrector: r_c = s∘z + ds_aff∘dz_aff − (σμ | λ).
         let (rc, s, z) = (&mut ws.rc[..m], &ws.s[..m], &ws.z[..m]);
         let (ds, dz) = (&ws.ds[..m], &ws.dz[..m]);
-        for i in 0..m {
-            let goal = if i < m_lin {
-                target
-            } else {
-                prog.lambda[i - m_lin]
-            };
-            rc[i] = s[i] * z[i] + ds[i] * dz[i] - goal;
+        for i in 0..m_lin {
+            rc[i] = s[i] * z[i] + ds[i] * dz[i] - target;
+        }
+        for (k, &lambda) in prog.lambda.iter().enumerate() {
+            let i = m_lin + k;
+            rc[i] = s[i] * z[i] + ds[i] * dz[i] - lambda;
         }
         // Refined once the gap is small, where the Newton matrix's `zᵢ/sᵢ` spread wide.
         direction(prog, ws, mu < REFINE_BELOW_MU);
@@ -427,8 +426,7 @@ fn warm_start_point(prog: &DenseProgram, ws: &mut Workspace) {
     let mut moved = 0.0_f64;
     let (y, s, h) = (&ws.y, &mut ws.s[..prog.m], &prog.h[..prog.m]);
     for_each_row!(prog, |i, row| {
-        let gy: f64 = row.iter().map(|&(c, g)| g * y[c]).sum();
-        let room = h[i] - gy;
+        let room = h[i] - dot(row, y);
         moved = moved.max((room - s[i]).abs());
         s[i] = room;
     });
@@ -588,7 +586,7 @@ fn reduced_solve(prog: &DenseProgram, ws: &mut Workspace) {
     let z_over_s = &ws.z_over_s[..m];
     let (dds, ddz) = (&mut ws.dds[..m], &mut ws.ddz[..m]);
     for_each_row!(prog, |i, row| {
-        let gdy: f64 = row.iter().map(|&(c, g)| g * ddy[c]).sum();
+        let gdy = dot(row, ddy);
         dds[i] = e2[i] - gdy;
         ddz[i] = w[i] + z_over_s[i] * gdy;
     });

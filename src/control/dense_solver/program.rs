@@ -107,7 +107,7 @@ pub(crate) struct DenseProgram {
     /// Column (`y` index) and value of each entry of `G` this tick, side by side: the
     /// interior-point method's loops over rows read both at once, through one slice.
     entries: Vec<(usize, f64)>,
-    /// The rows this tick as runs of equal length (see [`Self::for_each_row`]).
+    /// The rows this tick as runs of equal length (see [`for_each_row!`]).
     runs: Vec<Run>,
     /// The pattern's CSR (every entry of Clarabel's `A` in these rows).
     pattern_ptr: Vec<usize>,
@@ -299,6 +299,12 @@ impl DenseProgram {
     /// `(G y)_i`.
     #[inline]
     pub fn row_dot(&self, i: usize, y: &[f64]) -> f64 {
-        self.row(i).iter().map(|&(c, g)| g * y[c]).sum()
+        dot(self.row(i), y)
     }
+}
+
+/// `rowᵀ y` for a row's entries `(column, value)` (see [`DenseProgram::row`]).
+#[inline]
+pub(crate) fn dot(row: &[(usize, f64)], y: &[f64]) -> f64 {
+    row.iter().map(|&(c, g)| g * y[c]).sum()
 }
