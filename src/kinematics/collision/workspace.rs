@@ -77,6 +77,32 @@ fn boxes_apart(a: &Option<OrientedBox>, b: &Option<OrientedBox>, reach: f64) -> 
     }
 }
 
+/// An obstacle placed for one pass: its parry shape and pose, and what the pruning
+/// tests need (its box, centre, bounding radius, and a plane's normal).
+struct PlacedObstacle {
+    primitive: Primitive,
+    pose: Pose,
+    bounds: Option<OrientedBox>,
+    centre: Vector3<f64>,
+    plane_normal: Vector3<f64>,
+    radius: f64,
+}
+
+impl PlacedObstacle {
+    /// `obstacle` at `base_t_obstacle` (base frame).
+    fn new(obstacle: &Obstacle, base_t_obstacle: &IsometryMatrix3<f64>) -> Self {
+        let primitive = Primitive::of(obstacle.shape());
+        Self {
+            pose: primitive.parry_pose(base_t_obstacle),
+            primitive,
+            bounds: OrientedBox::around(obstacle.shape(), base_t_obstacle),
+            centre: base_t_obstacle.translation.vector,
+            plane_normal: base_t_obstacle.rotation.matrix().column(2).into_owned(),
+            radius: obstacle.shape().bounding_radius(),
+        }
+    }
+}
+
 /// How far a pass looks.
 #[derive(Debug, Clone, Copy)]
 enum Reach {
@@ -219,17 +245,13 @@ impl CollisionWorkspace {
         self.rows.clear();
         if self_pairs {
             for &[a, b] in model.self_collision_pairs() {
-                let (pa, pb) = (self.placed[a], self.placed[b]);
-                let gap = (pb.centre - pa.centre).norm()
-                    - self.bounding_radii[a]
-                    - self.bounding_radii[b];
-                if gap > clearance || boxes_apart(&pa.bounds, &pb.bounds, clearance) {
+                if self.pair_beyond(a, b, clearance) {
                     continue;
                 }
                 if !farther_than(
-                    &pa.pose,
+                    &self.placed[a].pose,
                     &self.primitives[a],
-                    &pb.pose,
+                    &self.placed[b].pose,
                     &self.primitives[b],
                     clearance,
                 ) {
@@ -238,28 +260,16 @@ impl CollisionWorkspace {
             }
         }
         for obstacle in obstacles {
-            let primitive = Primitive::of(obstacle.shape());
-            let placed_obstacle = moved_t_base * obstacle.pose();
-            let pose = primitive.parry_pose(&placed_obstacle);
-            let bounds = OrientedBox::around(obstacle.shape(), &placed_obstacle);
-            let centre = placed_obstacle.translation.vector;
-            let plane_normal = placed_obstacle.rotation.matrix().column(2).into_owned();
-            let radius = obstacle.shape().bounding_radius();
+            let placed_obstacle = PlacedObstacle::new(obstacle, &(moved_t_base * obstacle.pose()));
             for body in 0..self.placed.len() {
-                let placed = self.placed[body];
-                let gap = if radius.is_finite() {
-                    (centre - placed.centre).norm() - radius
-                } else {
-                    plane_normal.dot(&(placed.centre - centre))
-                } - self.bounding_radii[body];
-                if gap > clearance || boxes_apart(&placed.bounds, &bounds, clearance) {
+                if self.obstacle_beyond(body, &placed_obstacle, clearance) {
                     continue;
                 }
                 if !farther_than(
-                    &placed.pose,
+                    &self.placed[body].pose,
                     &self.primitives[body],
-                    &pose,
-                    &primitive,
+                    &placed_obstacle.pose,
+                    &placed_obstacle.primitive,
                     clearance,
                 ) {
                     return Ok(false);
@@ -320,19 +330,13 @@ impl CollisionWorkspace {
         };
 
         for &[a, b] in model.self_collision_pairs() {
-            let (pa, pb) = (self.placed[a], self.placed[b]);
-            if let Reach::Within(d) = reach {
-                let gap = (pb.centre - pa.centre).norm()
-                    - self.bounding_radii[a]
-                    - self.bounding_radii[b];
-                if gap > d || boxes_apart(&pa.bounds, &pb.bounds, d) {
-                    continue;
-                }
+            if matches!(reach, Reach::Within(d) if self.pair_beyond(a, b, d)) {
+                continue;
             }
             let found = contact(
-                &pa.pose,
+                &self.placed[a].pose,
                 &self.primitives[a],
-                &pb.pose,
+                &self.placed[b].pose,
                 &self.primitives[b],
                 prediction,
             );
@@ -349,30 +353,17 @@ impl CollisionWorkspace {
         }
 
         for (o, obstacle) in obstacles.iter().enumerate() {
-            let primitive = Primitive::of(obstacle.shape());
-            let pose = primitive.parry_pose(obstacle.pose());
-            let bounds = OrientedBox::around(obstacle.shape(), obstacle.pose());
-            let centre = obstacle.pose().translation.vector;
-            let plane_normal = obstacle.pose().rotation.matrix().column(2).into_owned();
-            let radius = obstacle.shape().bounding_radius();
+            let placed_obstacle = PlacedObstacle::new(obstacle, obstacle.pose());
             for body in 0..self.placed.len() {
-                let placed = self.placed[body];
-                if let Reach::Within(d) = reach {
-                    let gap = if radius.is_finite() {
-                        (centre - placed.centre).norm() - radius
-                    } else {
-                        // A plane: the centre's height above it.
-                        plane_normal.dot(&(placed.centre - centre))
-                    } - self.bounding_radii[body];
-                    if gap > d || boxes_apart(&placed.bounds, &bounds, d) {
-                        continue;
-                    }
+                if matches!(reach, Reach::Within(d) if self.obstacle_beyond(body, &placed_obstacle, d))
+                {
+                    continue;
                 }
                 let found = contact(
-                    &placed.pose,
+                    &self.placed[body].pose,
                     &self.primitives[body],
-                    &pose,
-                    &primitive,
+                    &placed_obstacle.pose,
+                    &placed_obstacle.primitive,
                     prediction,
                 );
                 if let Some(c) = found {
@@ -403,6 +394,29 @@ impl CollisionWorkspace {
                 bounds: OrientedBox::around(body.shape(), &pose),
             };
         }
+    }
+
+    /// Whether bodies `a` and `b` are shown farther apart than `reach` (m) by their
+    /// bounding spheres or boxes: the pair needs no GJK.
+    fn pair_beyond(&self, a: usize, b: usize, reach: f64) -> bool {
+        let (pa, pb) = (&self.placed[a], &self.placed[b]);
+        let gap = (pb.centre - pa.centre).norm() - self.bounding_radii[a] - self.bounding_radii[b];
+        gap > reach || boxes_apart(&pa.bounds, &pb.bounds, reach)
+    }
+
+    /// Whether `body` and `obstacle` are shown farther apart than `reach` (m) by their
+    /// bounding spheres (a plane: the body's centre height above it) or boxes.
+    fn obstacle_beyond(&self, body: usize, obstacle: &PlacedObstacle, reach: f64) -> bool {
+        let placed = &self.placed[body];
+        let gap = if obstacle.radius.is_finite() {
+            (obstacle.centre - placed.centre).norm() - obstacle.radius
+        } else {
+            // A plane: the centre's height above it.
+            obstacle
+                .plane_normal
+                .dot(&(placed.centre - obstacle.centre))
+        } - self.bounding_radii[body];
+        gap > reach || boxes_apart(&placed.bounds, &obstacle.bounds, reach)
     }
 
     /// Records a contact between shape a and shape b, with its damper row.
