@@ -3,7 +3,9 @@
 //! `table-base-on` — scenarios whose tracking stalls in local minima, so the IK posture
 //! planner searches, and whose table and self-collision rows are active — once with each
 //! solver. Prints p50, p99, p99.9 and max of the tick time (`TickOutput::tick_time`),
-//! the ticks on which the planner searched and the slowest of them, and max / p50.
+//! the ticks on which the planner searched and the slowest of them, and max / p50; then
+//! the solves the dense solver handed to Clarabel and the five slowest ticks, with what
+//! they did (solver iterations over all their solves, damper rows yielded, a search).
 //!
 //! The machine is shared and noisy, and one preempted tick would make the max a measure
 //! of the scheduler: the run is repeated (`WORST_TICK_REPEATS`, default 3) and each
@@ -27,6 +29,11 @@ struct Tick {
     searching: bool,
     /// Solver iterations (every solve of the tick).
     iterations: u32,
+    /// Solves the dense solver handed to Clarabel.
+    fallbacks: u32,
+    /// Damper rows that yielded (to the bounds, or at an acceleration conflict: each
+    /// round of a conflict is one more solve).
+    yielded: usize,
     command: u64,
 }
 
@@ -80,6 +87,8 @@ fn run(setup: &ExperimentSetup, ticks: usize) -> Vec<Tick> {
                     micros: o.tick_time.as_secs_f64() * 1e6,
                     searching: o.ik_searching,
                     iterations: o.iterations,
+                    fallbacks: o.solver_fallbacks,
+                    yielded: o.collision_rows_yielded,
                     command: command_hash(ctl),
                 });
             },
@@ -146,9 +155,6 @@ fn main() {
             .map(|(b, _)| *b)
             .collect();
         let search_max = searching.iter().copied().fold(0.0, f64::max);
-        let slowest = (0..best.len())
-            .max_by(|a, b| best[*a].total_cmp(&best[*b]))
-            .unwrap_or(0);
         let mut sorted = best.clone();
         sorted.sort_by(f64::total_cmp);
         let at = |f: f64| sorted[((sorted.len() - 1) as f64 * f).round() as usize];
@@ -167,15 +173,31 @@ fn main() {
         );
         let mean_iterations =
             first.iter().map(|t| f64::from(t.iterations)).sum::<f64>() / first.len() as f64;
+        let fallbacks: u32 = first.iter().map(|t| t.fallbacks).sum();
         println!(
-            "{:<9} slowest: tick {slowest}, {} solver iterations ({mean_iterations:.1} a tick on average){}",
+            "{:<9} {fallbacks} solves handed to Clarabel, {} ticks with damper rows yielding; {mean_iterations:.1} solver iterations a tick on average",
             "",
-            first[slowest].iterations,
-            if first[slowest].searching {
-                ", planner searching"
-            } else {
-                ""
-            },
+            first.iter().filter(|t| t.yielded > 0).count(),
         );
+        let mut order: Vec<usize> = (0..best.len()).collect();
+        order.sort_by(|a, b| best[*b].total_cmp(&best[*a]));
+        let describe = |k: usize| {
+            let t = &first[k];
+            let mut what = vec![format!("{} iterations", t.iterations)];
+            if t.fallbacks > 0 {
+                what.push(format!("{} to Clarabel", t.fallbacks));
+            }
+            if t.yielded > 0 {
+                what.push(format!("{} damper rows yielded", t.yielded));
+            }
+            if t.searching {
+                what.push("planner searching".into());
+            }
+            format!("tick {k} {:.0} µs ({})", best[k], what.join(", "))
+        };
+        println!("{:<9} slowest: {}", "", describe(order[0]));
+        for &k in order.iter().skip(1).take(4) {
+            println!("{:<9}          {}", "", describe(k));
+        }
     }
 }

@@ -19,7 +19,7 @@
 //!   velocity — the dense solution agrees within 1e-6 with the dense solver run to a
 //!   thousandth of its tolerance instead. That such instances are a minority is asserted.
 //! * A program one solver reports infeasible the other does not solve; the dense
-//!   solver fails (the tick then falls back to Clarabel) on under 1 % of them.
+//!   solver fails (the tick then falls back to Clarabel) on under 0.1 % of them.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rand::{RngExt, SeedableRng};
@@ -278,9 +278,11 @@ fn dense_solver_agrees_with_clarabel_on_ten_thousand_tick_programs() {
     assert!(tally.failures.is_empty(), "{:#?}", tally.failures);
     assert!(tally.instances >= 10_000, "{}", tally.instances);
     // Where the dense solver fails the tick falls back to Clarabel (counted in
-    // `TickOutput::solver_fallbacks`); measured 44 of 9822 (0.45 %).
+    // `TickOutput::solver_fallbacks`); measured 3 of 14,915 (0.02 %) since a log row is
+    // centred like a linear one (39 of 15,002 before, 0.26 %: cold starts squeezed
+    // against the heading's log row).
     assert!(
-        tally.dense_failed * 100 <= tally.instances,
+        tally.dense_failed * 1000 <= tally.instances,
         "{}",
         tally.dense_failed
     );

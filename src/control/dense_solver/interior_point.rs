@@ -5,13 +5,20 @@
 //! on the perturbed KKT conditions
 //!
 //! ```text
-//!   P y + q + Gᵀz = 0,   G y + s − h = 0,   sᵢ zᵢ = σμ (linear rows),  sₖ zₖ = λₖ (log rows)
+//!   P y + q + Gᵀz = 0,   G y + s − h = 0,   sᵢ zᵢ = σμ (linear rows),  sₖ zₖ = λₖ + σμ (log rows)
 //! ```
 //!
 //! A log term `−λ ln(c − aᵀy)` is its row `aᵀy ≤ c` with the complementarity held at
 //! `λ` instead of driven to 0 (its stationarity `λ a/(c − aᵀy) = a z`): the primal-dual
 //! form of a barrier, which stays well-behaved where the primal form's Newton step
-//! overshoots near the barrier's edge. Eliminating `ds` and `dz` leaves
+//! overshoots near the barrier's edge. The centring adds `σμ` to a log row's `λ` as to a
+//! linear row's 0, so the iterates follow the central path of the log terms weighted
+//! `λ + σμ`, which ends at the program's own (`σμ → 0`; the predictor aims at `λ`). Held at
+//! `λ` alone, a log row far weaker than the linear rows' centring — the heading's, `λ`
+//! 4e-7, against the rows `h ≥ ±γ/180` centred at `μ` ~ 1e-2 — is squeezed to its
+//! boundary: a cold start then took steps of 1e-2, 1e-4, … of the Newton direction until
+//! it gave up (the 48 solves `benches/worst_tick.rs` saw handed to Clarabel in 10⁵
+//! closed-loop ticks; none since). Eliminating `ds` and `dz` leaves
 //! `(P + Gᵀ S⁻¹Z G) dy = −r_d − Gᵀ S⁻¹(Z r_p − r_c)`, a dense symmetric positive-definite
 //! system factored once per iteration by [`super::cholesky`] and solved for the
 //! predictor and the corrector (`σ = (μ_aff/μ)³`), each refined once against the
@@ -326,7 +333,7 @@ fn iterate(
             0.0
         };
         let target = (sigma * mu).max(MU_FLOOR_FRACTION * GAP_TOLERANCE_FACTOR * tol * per_row);
-        // Corrector: r_c = s∘z + ds_aff∘dz_aff − (σμ | λ).
+        // Corrector: r_c = s∘z + ds_aff∘dz_aff − (σμ | λ + σμ).
         let (rc, s, z) = (&mut ws.rc[..m], &ws.s[..m], &ws.z[..m]);
         let (ds, dz) = (&ws.ds[..m], &ws.dz[..m]);
         for i in 0..m_lin {
@@ -334,7 +341,7 @@ fn iterate(
         }
         for (k, &lambda) in prog.lambda.iter().enumerate() {
             let i = m_lin + k;
-            rc[i] = s[i] * z[i] + ds[i] * dz[i] - lambda;
+            rc[i] = s[i] * z[i] + ds[i] * dz[i] - (lambda + target);
         }
         // Refined once the gap is small, where the Newton matrix's `zᵢ/sᵢ` spread wide.
         direction(prog, ws, mu < REFINE_BELOW_MU);
