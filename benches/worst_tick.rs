@@ -2,7 +2,8 @@
 //! trials (seed 1) cycling through `base-front`, `arm-random`, `table-on` and
 //! `table-base-on` — scenarios whose tracking stalls in local minima, so the IK posture
 //! planner searches, and whose table and self-collision rows are active — once with each
-//! solver. Prints p50, p99, p99.9 and max of the tick time (`TickOutput::tick_time`),
+//! solver; every tick the controller solves, the braking to rest after `e_success`
+//! included. Prints p50, p99, p99.9 and max of the tick time (`TickOutput::tick_time`),
 //! the ticks on which the planner searched and the slowest of them, and max / p50; then
 //! the solves the dense solver handed to Clarabel and the five slowest ticks, with what
 //! they did (solver iterations over all their solves, damper rows yielded, a search).

@@ -1,7 +1,8 @@
 //! The dense solver against Clarabel, its reference, over ≥ 10,000 tick programs: from
 //! closed-loop states of every experiment scenario (joints in their barrier zones,
 //! collision rows active at the table and the robot's own body, acceleration
-//! conflicts, unreachable goals, noisy real-like rows) and from seeded random states
+//! conflicts, unreachable goals, noisy real-like rows; the braking to rest after
+//! `e_success`, a program of its own, included) and from seeded random states
 //! (joints at and beyond their limits, goals all round the robot with the heading
 //! near ±179°, far out of reach).
 //!

@@ -22,7 +22,7 @@ use crate::servo::goal_filter::{GoalFilterKind, GoalFilterSettings};
 use crate::servo::obstacles::ObstacleUpdate;
 use crate::servo::settings::EeSourceSetting;
 use crate::servo::supervisor::{CommandKind, Phase, RunFailure};
-use crate::servo::{InputStatus, NodeCore, NodeSettings};
+use crate::servo::{NodeCore, NodeSettings};
 
 /// Where the controller's end-effector pose comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -287,7 +287,7 @@ pub fn run_trial_with_collision(
 }
 
 /// [`run_trial_with_collision`], calling `observe` with the controller after each of
-/// its ticks (for checks of the controller's state along a closed loop, e.g. the
+/// its ticks, braking ticks included (for checks of the controller's state along a closed loop, e.g. the
 /// solver agreement test; the observer must not change what the controller commands).
 ///
 /// # Errors
@@ -570,12 +570,13 @@ pub fn run_trial_observed(
         if let (Some(det), false) = (detector.as_mut(), head_names.is_empty()) {
             det.command_head(report.head_command.first().copied());
         }
-        let controller_ran = report.input_status == InputStatus::Used;
         let moved = report.command == CommandKind::Move;
         let (ok, conflict) = report.controller.as_ref().map_or((false, false), |o| {
             (o.status.is_ok(), o.acceleration_conflict)
         });
-        if controller_ran {
+        // Every tick the controller solved — tracking, and braking to rest after
+        // e_success or e_stop (`tick_stop`, a program of its own).
+        if report.controller.is_some() {
             observe(core.controller_mut());
         }
         match core.phase() {
