@@ -17,8 +17,9 @@
 //! `λ` alone, a log row far weaker than the linear rows' centring — the heading's, `λ`
 //! 4e-7, against the rows `h ≥ ±γ/180` centred at `μ` ~ 1e-2 — is squeezed to its
 //! boundary: a cold start then took steps of 1e-2, 1e-4, … of the Newton direction until
-//! it gave up (the 48 solves `benches/worst_tick.rs` saw handed to Clarabel in 10⁵
-//! closed-loop ticks; none since). Eliminating `ds` and `dz` leaves
+//! it gave up (braking programs, whose velocities start outside the box around the last
+//! command: 221 solves handed to Clarabel in a run of `benches/worst_tick.rs`; none
+//! since). Eliminating `ds` and `dz` leaves
 //! `(P + Gᵀ S⁻¹Z G) dy = −r_d − Gᵀ S⁻¹(Z r_p − r_c)`, a dense symmetric positive-definite
 //! system factored once per iteration by [`super::cholesky`] and solved for the
 //! predictor and the corrector (`σ = (μ_aff/μ)³`), each refined once against the
