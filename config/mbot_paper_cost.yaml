@@ -85,7 +85,7 @@ orientation_tolerance: 0.05           # and below this rotation angle (rad)
 timeout: 120.0                        # seconds before a goal counts as failed
 
 # --- solver ---
-solver: dense                         # dense (src/control/dense_solver/: the same program, 4-5x faster;
+solver: dense                         # dense (src/control/dense_solver/: the same program, ~10x faster;
                                       # falls back to Clarabel, see README) | clarabel (the reference)
 solver_max_iter: 50                   # interior-point iterations per tick
 solver_time_limit: 0.02               # seconds per tick
