@@ -279,9 +279,9 @@ fn dense_solver_agrees_with_clarabel_on_ten_thousand_tick_programs() {
     assert!(tally.failures.is_empty(), "{:#?}", tally.failures);
     assert!(tally.instances >= 10_000, "{}", tally.instances);
     // Where the dense solver fails the tick falls back to Clarabel (counted in
-    // `TickOutput::solver_fallbacks`); measured 3 of 14,915 (0.02 %) since a log row is
-    // centred like a linear one (39 of 15,002 before, 0.26 %: cold starts squeezed
-    // against the heading's log row).
+    // `TickOutput::solver_fallbacks`); measured 3 of 15,104 (0.02 %, braking ticks
+    // included) since a log row is centred like a linear one (39 of 15,002 before,
+    // tracking ticks only, 0.26 %: cold starts squeezed against the heading's log row).
     assert!(
         tally.dense_failed * 1000 <= tally.instances,
         "{}",

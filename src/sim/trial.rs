@@ -287,8 +287,9 @@ pub fn run_trial_with_collision(
 }
 
 /// [`run_trial_with_collision`], calling `observe` with the controller after each of
-/// its ticks, braking ticks included (for checks of the controller's state along a closed loop, e.g. the
-/// solver agreement test; the observer must not change what the controller commands).
+/// its ticks, braking ticks included (for checks of the controller's state along a
+/// closed loop, e.g. the solver agreement test; the observer must not change what the
+/// controller commands).
 ///
 /// # Errors
 /// As [`run_trial`].
