@@ -7,6 +7,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 bash scripts/install-deps.sh
+# Public robot descriptions with their meshes (PyPI example-robot-data, pinned), for
+# the TIAGo and mobile UR5 examples and tests: package:// URIs resolve through it.
+ROBOT_DATA=$(bash scripts/robot-data.sh)
+export ROS_PACKAGE_PATH="$ROBOT_DATA${ROS_PACKAGE_PATH:+:$ROS_PACKAGE_PATH}"
 
 export CARGO_TERM_COLOR=never
 echo "== cargo fmt --check"
