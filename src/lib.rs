@@ -11,6 +11,8 @@
 //! * [`servo`]: the node's logic without middleware ([`servo::NodeCore`]: supervisor,
 //!   goal hold, end-effector marker correction, jog, obstacles), a tf2-compatible tf
 //!   buffer and joint-state merging — the one copy the ROS node and bag replay run;
+//! * [`setup`]: from a URDF to a robot config and controller parameters (the
+//!   `setup` / `check` commands: sampled self-collision matrix, home configuration);
 //! * [`sim`]: kinematic simulator, real-robot faults and the paper's experiments;
 //! * [`dynamixel`]: servo velocity driver (Dynamixel protocol 1.0/2.0 bus, joint table,
 //!   safety rules) and an emulated servo bus on a pty;
@@ -35,4 +37,5 @@ pub mod msgs;
 #[cfg(feature = "ros")]
 pub mod ros;
 pub mod servo;
+pub mod setup;
 pub mod sim;

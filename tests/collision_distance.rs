@@ -576,7 +576,8 @@ fn mbot_disabled_pairs_never_collide_or_always_touch() {
         .iter()
         .enumerate()
         .filter(|(_, [a, b])| {
-            config.disabled_collision_pairs.iter().any(|[x, y]| {
+            config.disabled_collision_pairs.iter().any(|p| {
+                let [x, y] = &p.links;
                 (bodies[*a].link() == x && bodies[*b].link() == y)
                     || (bodies[*a].link() == y && bodies[*b].link() == x)
             })

@@ -3,6 +3,7 @@
 //! (0 ok, 1 failure or check failed, 2 bad arguments / bad input).
 
 mod chain_args;
+mod check;
 #[cfg(feature = "ros")]
 mod dynamixel;
 mod dynamixel_emulator;
@@ -15,6 +16,7 @@ mod parity;
 mod q_arg;
 #[cfg(feature = "ros")]
 mod replay;
+mod setup;
 mod setup_args;
 #[cfg(feature = "ros")]
 mod sim_node;
@@ -53,6 +55,12 @@ enum Command {
     /// A long seeded closed-loop run on the simulator, counting limit, bound and
     /// acceleration violations, non-finite commands and solver failures (JSON).
     Soak(soak::Args),
+    /// Set a robot up from its URDF: writes DIR/robot.yaml and DIR/controller.yaml
+    /// (chain, base, home, sampled self-collision matrix), with what to review marked.
+    Setup(setup::Args),
+    /// Validate a controller parameter file and a robot config against their URDF,
+    /// listing every problem at once.
+    Check(check::Args),
     /// The controller as a ROS 1 node (ROS arguments `__name:=`, `a:=b`, `_p:=v` accepted).
     #[cfg(feature = "ros")]
     Node(node::Args),
@@ -96,6 +104,8 @@ pub(crate) fn main() -> ExitCode {
         Command::Parity(args) => parity::run(args),
         Command::Step(args) => step::run(args),
         Command::Soak(args) => soak::run(args),
+        Command::Setup(args) => setup::run(args),
+        Command::Check(args) => check::run(args),
         #[cfg(feature = "ros")]
         Command::Node(args) => node::run(args),
         #[cfg(feature = "ros")]

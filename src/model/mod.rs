@@ -19,6 +19,6 @@ pub use collision::{
 };
 pub use error::ModelError;
 pub use joint::{Joint, JointKind, PositionLimits};
-pub use robot_config::RobotConfig;
+pub use robot_config::{DisableReason, DisabledPair, RobotConfig};
 pub use sampling::{LimitRegion, SAMPLE_BOUND, fill_random_configuration};
 pub use urdf::RobotModel;

@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::base::BaseKind;
 use super::chain::Chain;
@@ -26,7 +26,10 @@ use super::urdf::RobotModel;
 ///   some_link: {shape: box, size: [0.1, 0.1, 0.2], origin: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}}
 /// disabled_collision_pairs:            # optional: link pairs never checked
 ///   - [left_arm_shoulder_roll, torso_link]
+///   - {links: [arm_1_link, head_1_link], reason: never, min_distance: 0.214}
 /// srdf: mbot.srdf                      # optional: its <disable_collisions> too
+/// camera_frame: head_camera_optical_frame   # optional: the head camera
+/// head_joints: [head_pan_joint]         # optional: the joints that aim it
 /// ```
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -48,13 +51,21 @@ pub struct RobotConfig {
     /// Primitives replacing links' `<mesh>` collision geometry, by link name.
     #[serde(default)]
     pub collision_replacements: BTreeMap<String, CollisionReplacement>,
-    /// Link pairs never checked for self-collision, `[link_a, link_b]`.
+    /// Link pairs never checked for self-collision: `[link_a, link_b]`, or with the
+    /// reason the sampled self-collision matrix gave (`whole_body_servo setup`).
     #[serde(default)]
-    pub disabled_collision_pairs: Vec<[String; 2]>,
+    pub disabled_collision_pairs: Vec<DisabledPair>,
     /// Optional SRDF whose `<disable_collisions>` are added; relative paths are
     /// resolved against the config file's folder on load.
     #[serde(default)]
     pub srdf: Option<PathBuf>,
+    /// The head camera's optical frame (REP 103: z forward), for the simulator's
+    /// detector and the experiments' real-robot-like rows; `None`: the robot has none.
+    #[serde(default)]
+    pub camera_frame: Option<String>,
+    /// The joints that aim the camera (a pan, a tilt), outside the controlled chain.
+    #[serde(default)]
+    pub head_joints: Vec<String>,
 }
 
 impl RobotConfig {
@@ -107,7 +118,11 @@ impl RobotConfig {
         };
         Ok(CollisionOptions {
             replacements: self.collision_replacements.clone(),
-            disabled_pairs: self.disabled_collision_pairs.clone(),
+            disabled_pairs: self
+                .disabled_collision_pairs
+                .iter()
+                .map(|p| p.links.clone())
+                .collect(),
             srdf,
         })
     }
@@ -164,5 +179,97 @@ impl RobotConfig {
                 Ok(q)
             })
             .collect()
+    }
+}
+
+/// Why a link pair is never checked for self-collision (the sampled self-collision
+/// matrix's verdicts, as MoveIt Setup Assistant's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DisableReason {
+    /// The links are joined by one joint (never checked in any case).
+    Adjacent,
+    /// In collision in almost every sampled configuration: parts that overlap by
+    /// construction.
+    Always,
+    /// In collision at the default configuration (`home`).
+    Default,
+    /// Never closer than the sampling's margin in any sampled configuration.
+    Never,
+    /// Disabled by hand (the reason is in a comment of the file).
+    User,
+}
+
+impl DisableReason {
+    /// The YAML spelling.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Adjacent => "adjacent",
+            Self::Always => "always",
+            Self::Default => "default",
+            Self::Never => "never",
+            Self::User => "user",
+        }
+    }
+}
+
+/// A link pair never checked for self-collision, as the robot config writes it:
+/// `[link_a, link_b]` (disabled by hand), or
+/// `{links: [link_a, link_b], reason: never, min_distance: 0.083, collision_share: 0.0}`
+/// with what the sampling measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DisabledPair {
+    /// The two links.
+    pub links: [String; 2],
+    /// Why.
+    pub reason: DisableReason,
+    /// The smallest distance over the samples (m), when sampled.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_distance: Option<f64>,
+    /// The share of samples in collision, when sampled.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub collision_share: Option<f64>,
+}
+
+impl<'de> Deserialize<'de> for DisabledPair {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Written {
+            links: [String; 2],
+            reason: DisableReason,
+            #[serde(default)]
+            min_distance: Option<f64>,
+            #[serde(default)]
+            collision_share: Option<f64>,
+        }
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Form {
+            Pair([String; 2]),
+            Written(Written),
+        }
+        Ok(
+            match Form::deserialize(deserializer).map_err(|_| {
+                serde::de::Error::custom(
+                    "a disabled pair is [link_a, link_b] or {links: [link_a, link_b], reason: \
+                 adjacent|always|default|never|user, min_distance: m, collision_share: 0-1}",
+                )
+            })? {
+                Form::Pair(links) => Self {
+                    links,
+                    reason: DisableReason::User,
+                    min_distance: None,
+                    collision_share: None,
+                },
+                Form::Written(w) => Self {
+                    links: w.links,
+                    reason: w.reason,
+                    min_distance: w.min_distance,
+                    collision_share: w.collision_share,
+                },
+            },
+        )
     }
 }

@@ -113,6 +113,57 @@ impl RobotModel {
         self.links.iter().any(|l| l == link)
     }
 
+    /// The root link: the one link that is no joint's child.
+    ///
+    /// # Errors
+    /// [`ModelError::Malformed`] when there is no such link or more than one (the
+    /// model is not one tree).
+    pub fn root_link(&self) -> Result<&str, ModelError> {
+        let roots: Vec<&str> = self
+            .links
+            .iter()
+            .filter(|l| !self.parent_joint.contains_key(*l))
+            .map(String::as_str)
+            .collect();
+        match roots.as_slice() {
+            [root] => Ok(root),
+            [] => Err(ModelError::Malformed(
+                "every link has a parent joint: no root link".into(),
+            )),
+            many => Err(ModelError::Malformed(format!(
+                "the links form {} trees (roots: {}); name the chain root",
+                many.len(),
+                many.join(", ")
+            ))),
+        }
+    }
+
+    /// `(name, kind)` of every revolute, continuous and prismatic joint, in document
+    /// order (fixed joints and the types a chain cannot hold are left out).
+    pub fn movable_joints(&self) -> impl Iterator<Item = (&str, JointKind)> + '_ {
+        self.joints.iter().filter_map(|j| {
+            let kind = match j.joint_type {
+                urdf_rs::JointType::Revolute => JointKind::Revolute,
+                urdf_rs::JointType::Continuous => JointKind::Continuous,
+                urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+                _ => return None,
+            };
+            Some((j.name.as_str(), kind))
+        })
+    }
+
+    /// The names of [`Self::movable_joints`].
+    pub fn movable_joint_names(&self) -> impl Iterator<Item = &str> + '_ {
+        self.movable_joints().map(|(name, _)| name)
+    }
+
+    /// `(parent, child)` link names of every joint, in document order.
+    pub fn joint_links(&self) -> impl Iterator<Item = (&str, &str)> + '_ {
+        self.joints
+            .iter()
+            .map(|j| (j.parent.link.as_str(), j.child.link.as_str()))
+    }
+
     /// Position limits of any revolute/prismatic joint by name (rad or m).
     pub fn joint_position_limits(&self, joint: &str) -> Option<PositionLimits> {
         let j = self.joints.iter().find(|j| j.name == joint)?;

@@ -1,0 +1,182 @@
+//! `whole_body_servo check`: validates a controller parameter file and a robot config
+//! against their URDF, lists every problem at once, and prints what `setup` prints.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use whole_body_servo::control::Mode;
+use whole_body_servo::model::{
+    BaseKind, CollisionModel, CollisionOptions, JointKind, RobotConfig, RobotModel,
+};
+use whole_body_servo::servo::NodeSettings;
+use whole_body_servo::setup::inspect::RobotSummary;
+
+/// Arguments of `check`.
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {
+    /// Controller parameter file (the node's private parameters).
+    #[arg(long)]
+    config: PathBuf,
+    /// Robot config (URDF, chain, base, configurations, collision settings).
+    #[arg(long)]
+    robot_config: PathBuf,
+}
+
+/// Exit 0 when nothing is wrong, 1 listing every problem found.
+pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let problems = check(&args);
+    if problems.is_empty() {
+        println!(
+            "ok: {} and {}",
+            args.config.display(),
+            args.robot_config.display()
+        );
+        Ok(ExitCode::SUCCESS)
+    } else {
+        println!("{} problem(s):", problems.len());
+        for p in &problems {
+            println!("  - {p}");
+        }
+        Ok(ExitCode::from(1))
+    }
+}
+
+/// Every problem of the two files, each a sentence naming the file and the key.
+fn check(args: &Args) -> Vec<String> {
+    let mut problems = Vec::new();
+    let robot_file = args.robot_config.display().to_string();
+    let config_file = args.config.display().to_string();
+
+    // The controller file: node settings and controller keys, split as the node does.
+    let node = match std::fs::read_to_string(&args.config)
+        .map_err(|e| e.to_string())
+        .and_then(|t| serde_norway::from_str::<serde_norway::Value>(&t).map_err(|e| e.to_string()))
+    {
+        Ok(value) => match NodeSettings::from_private_params(&value) {
+            Ok(split) => Some(split),
+            Err(e) => {
+                problems.push(format!("{config_file}: {e}"));
+                None
+            }
+        },
+        Err(e) => {
+            problems.push(format!("{config_file}: {e}"));
+            None
+        }
+    };
+
+    let robot = match RobotConfig::from_file(&args.robot_config) {
+        Ok(r) => r,
+        Err(e) => {
+            problems.push(e.to_string());
+            return problems;
+        }
+    };
+    let model = match RobotModel::from_urdf_file(&robot.urdf) {
+        Ok(m) => m,
+        Err(e) => {
+            problems.push(format!("{robot_file}: urdf {}: {e}", robot.urdf.display()));
+            return problems;
+        }
+    };
+    let chain = match model.chain(&robot.base_link, &robot.tip_link) {
+        Ok(c) => Some(c),
+        Err(e) => {
+            problems.push(format!("{robot_file}: base_link/tip_link: {e}"));
+            None
+        }
+    };
+
+    // Names the robot config uses.
+    for (key, link) in [("camera_frame", robot.camera_frame.as_deref())] {
+        if let Some(link) = link.filter(|l| !model.has_link(l)) {
+            problems.push(format!(
+                "{robot_file}: {key}: no link '{link}' in {}",
+                robot.urdf.display()
+            ));
+        }
+    }
+    for joint in &robot.head_joints {
+        match model.movable_joints().find(|(name, _)| name == joint) {
+            None => problems.push(format!(
+                "{robot_file}: head_joints: no movable joint '{joint}' in {}",
+                robot.urdf.display()
+            )),
+            Some((_, JointKind::Prismatic)) => problems.push(format!(
+                "{robot_file}: head_joints: '{joint}' is prismatic; a head joint turns the camera"
+            )),
+            Some(_) => {}
+        }
+    }
+    for (i, p) in robot.disabled_collision_pairs.iter().enumerate() {
+        for link in &p.links {
+            if !model.has_link(link) {
+                problems.push(format!(
+                    "{robot_file}: disabled_collision_pairs[{i}]: no link '{link}'"
+                ));
+            }
+        }
+    }
+    let Some(chain) = chain else {
+        return problems;
+    };
+    for name in robot.configurations.keys() {
+        if let Err(e) = robot.configuration(name, &chain) {
+            problems.push(e.to_string());
+        }
+    }
+    let collision = match robot
+        .collision_options()
+        .and_then(|o| CollisionModel::new(&model, &chain, &o))
+    {
+        Ok(c) => Some(c),
+        Err(e) => {
+            problems.push(format!("{robot_file}: collision geometry: {e}"));
+            CollisionModel::new(&model, &chain, &CollisionOptions::default()).ok()
+        }
+    };
+
+    if let Some((settings, config)) = &node {
+        for (key, given, expected) in [
+            ("base_frame", config.base_frame(), robot.base_link.as_str()),
+            ("ee_frame", config.ee_frame(), robot.tip_link.as_str()),
+        ] {
+            if given != expected {
+                problems.push(format!(
+                    "{config_file}: {key} '{given}' is not the robot config's ('{expected}', {robot_file})"
+                ));
+            }
+        }
+        match config.params(&chain) {
+            Ok(params) => {
+                if params.mode == Mode::ArmBase && robot.base != params.base_kind {
+                    problems.push(format!(
+                        "{config_file}: base_kind {} contradicts the robot config's base {} ({robot_file})",
+                        params.base_kind.as_str(),
+                        robot.base.as_str()
+                    ));
+                }
+                if params.mode == Mode::ArmBase && robot.base == BaseKind::None {
+                    problems.push(format!(
+                        "{config_file}: mode arm_base on a robot whose base is none ({robot_file}): use mode: arm"
+                    ));
+                }
+            }
+            Err(e) => problems.push(format!("{config_file}: {e}")),
+        }
+        if settings.gaze.enabled || !settings.gaze.head_joints.is_empty() {
+            for joint in &settings.gaze.head_joints {
+                if !model.movable_joint_names().any(|n| n == joint) && settings.gaze.enabled {
+                    problems.push(format!(
+                        "{config_file}: head_joints: no movable joint '{joint}' in {}",
+                        robot.urdf.display()
+                    ));
+                }
+            }
+        }
+    }
+
+    let summary = RobotSummary::new(&model, &chain, robot.base, collision.as_ref());
+    print!("{summary}");
+    problems
+}
