@@ -102,6 +102,23 @@ impl Chain {
             .collect()
     }
 
+    /// Moves each continuous joint's entry of `q` (rad) by whole turns to the one within π
+    /// of `reference`'s (`reference + wrap(q − reference)`), so that a target planned in
+    /// `[−π, π]` is reached the short way from a joint measured at, say, 2π + 0.1;
+    /// the other joints' entries are left as they are.
+    pub fn unwrap_toward(&self, q: &mut [f64], reference: &[f64]) {
+        for ((qi, r), joint) in q.iter_mut().zip(reference).zip(&self.joints) {
+            if joint.kind == JointKind::Continuous {
+                *qi = r + super::joint::wrap_angle(*qi - r);
+            }
+        }
+    }
+
+    /// Whether any joint is continuous (no position limits, positions modulo a turn).
+    pub fn has_continuous_joints(&self) -> bool {
+        self.joints.iter().any(|j| j.kind == JointKind::Continuous)
+    }
+
     /// Whether every joint is revolute or continuous (no prismatic joints).
     pub fn is_all_rotational(&self) -> bool {
         self.joints.iter().all(|j| j.kind != JointKind::Prismatic)

@@ -21,20 +21,37 @@ pub enum ModelError {
     #[error("malformed URDF: {0}")]
     Malformed(String),
     /// A link name that the model does not contain.
-    #[error("unknown link '{link}' (the model has: {available})")]
+    #[error("{setting}: unknown link '{link}'{hint}; the model has {count} links:{available}")]
     UnknownLink {
         /// The name that was asked for.
         link: String,
-        /// A comma-separated list of the model's links (shortened when long).
+        /// The parameter or setting that named it (`ee_frame`, `tip_link`, ...; `chain
+        /// root` / `chain tip` when the caller did not say).
+        setting: &'static str,
+        /// " (did you mean '...'?)" with the closest link name, or empty.
+        hint: String,
+        /// How many links the model has.
+        count: usize,
+        /// Every link of the model, comma-separated (wrapped when long, none left out;
+        /// it starts with a space or a new line).
         available: String,
     },
     /// `tip` is not a descendant of `root` in the kinematic tree.
-    #[error("link '{tip}' is not below link '{root}' in the kinematic tree")]
+    #[error(
+        "{tip_setting} '{tip}' is not below {root_setting} '{root}' in the kinematic tree \
+         (the links from '{tip}' up to the tree's root: {path})"
+    )]
     TipNotBelowRoot {
         /// Requested chain root.
         root: String,
         /// Requested chain tip.
         tip: String,
+        /// The setting that named the root (`base_frame`, `base_link`, `chain root`).
+        root_setting: &'static str,
+        /// The setting that named the tip (`ee_frame`, `tip_link`, `chain tip`).
+        tip_setting: &'static str,
+        /// The links above the tip, tip first.
+        path: String,
     },
     /// A link is the child of more than one joint (the URDF is not a tree).
     #[error("link '{link}' is the child of two joints ('{first}' and '{second}')")]

@@ -14,6 +14,18 @@ pub enum JointKind {
 }
 
 impl JointKind {
+    /// Whether the joint rotates (revolute or continuous): its positions are in rad, its
+    /// velocities in rad/s and accelerations in rad/s²; a prismatic joint's are in m,
+    /// m/s and m/s².
+    pub fn is_rotational(self) -> bool {
+        self != Self::Prismatic
+    }
+
+    /// The unit of a position of this joint (`rad` or `m`), for messages.
+    pub fn position_unit(self) -> &'static str {
+        if self.is_rotational() { "rad" } else { "m" }
+    }
+
     /// The URDF spelling of the type.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -22,6 +34,14 @@ impl JointKind {
             Self::Prismatic => "prismatic",
         }
     }
+}
+
+/// `angle` (rad) wrapped into `(−π, π]`: the same orientation (of a continuous joint,
+/// a base heading).
+pub fn wrap_angle(angle: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let w = (angle + PI).rem_euclid(TAU) - PI;
+    if w <= -PI { w + TAU } else { w }
 }
 
 /// Position limits of a joint: radians for revolute, metres for prismatic joints.
@@ -99,6 +119,16 @@ impl Joint {
     /// Velocity limit (rad/s or m/s) from the URDF `<limit velocity>`, if it is positive.
     pub fn velocity_limit(&self) -> Option<f64> {
         self.velocity_limit
+    }
+
+    /// `a − b` (rad or m) as the joint moves between them: for a continuous joint the
+    /// shorter way round, in `(−π, π]`, since positions a whole turn apart are the same.
+    pub fn position_difference(&self, a: f64, b: f64) -> f64 {
+        if self.kind == JointKind::Continuous {
+            wrap_angle(a - b)
+        } else {
+            a - b
+        }
     }
 
     /// Effort limit (N·m or N) from the URDF, if it is positive.

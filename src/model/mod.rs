@@ -4,6 +4,7 @@
 
 mod base;
 mod chain;
+pub mod closest_name;
 mod collision;
 mod error;
 mod joint;
@@ -18,7 +19,7 @@ pub use collision::{
     CollisionShape, Obstacle, ObstacleSpec, PoseSpec, ShapeKind,
 };
 pub use error::ModelError;
-pub use joint::{Joint, JointKind, PositionLimits};
+pub use joint::{Joint, JointKind, PositionLimits, wrap_angle};
 pub use robot_config::RobotConfig;
 pub use sampling::{LimitRegion, SAMPLE_BOUND, fill_random_configuration};
 pub use urdf::RobotModel;

@@ -8,6 +8,7 @@ use serde::Deserialize;
 
 use super::base::BaseKind;
 use super::chain::Chain;
+use super::closest_name;
 use super::collision::{CollisionOptions, CollisionReplacement};
 use super::error::ModelError;
 use super::urdf::RobotModel;
@@ -55,6 +56,10 @@ pub struct RobotConfig {
     /// resolved against the config file's folder on load.
     #[serde(default)]
     pub srdf: Option<PathBuf>,
+    /// The file this config was read from (`None` when parsed from text), named by the
+    /// errors about its contents.
+    #[serde(skip)]
+    path: Option<PathBuf>,
 }
 
 impl RobotConfig {
@@ -76,6 +81,7 @@ impl RobotConfig {
                 reason: "urdf: must name the URDF file, not be empty".into(),
             });
         }
+        cfg.path = Some(path.to_path_buf());
         if let Some(dir) = path.parent() {
             if cfg.urdf.is_relative() {
                 cfg.urdf = dir.join(&cfg.urdf);
@@ -87,11 +93,27 @@ impl RobotConfig {
         Ok(cfg)
     }
 
-    /// Loads the URDF and extracts the `base_link → tip_link` chain.
+    /// The file this config was read from ([`Self::from_file`]), if any.
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
+    }
+
+    /// Loads the URDF and extracts the `base_link → tip_link` chain (an unknown link is
+    /// named as `base_link` or `tip_link`, with the closest link of the URDF).
     pub fn load_chain(&self) -> Result<(RobotModel, Chain), ModelError> {
         let model = RobotModel::from_urdf_file(&self.urdf)?;
-        let chain = model.chain(&self.base_link, &self.tip_link)?;
+        let chain =
+            model.chain_named(&self.base_link, &self.tip_link, ["base_link", "tip_link"])?;
         Ok((model, chain))
+    }
+
+    /// An error about this config's contents, naming its file (or its URDF when it was
+    /// not read from a file).
+    fn error(&self, reason: String) -> ModelError {
+        ModelError::Config {
+            path: self.path.clone().unwrap_or_else(|| self.urdf.clone()),
+            reason,
+        }
     }
 
     /// The collision settings of this config, with the SRDF (if any) read from its file.
@@ -117,25 +139,26 @@ impl RobotConfig {
     /// Every chain joint must be listed, no unknown joint may be, and values must
     /// be finite and inside the joint limits.
     pub fn configuration(&self, name: &str, chain: &Chain) -> Result<Vec<f64>, ModelError> {
-        let err = |reason: String| ModelError::Config {
-            path: self.urdf.clone(),
-            reason,
-        };
+        let err = |reason: String| self.error(reason);
+        let names = || self.configurations.keys().map(String::as_str);
         let values = self.configurations.get(name).ok_or_else(|| {
             err(format!(
-                "no configuration named '{name}' (have: {})",
-                self.configurations
-                    .keys()
-                    .cloned()
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                "no configuration named '{name}'{}; its configurations:{}",
+                closest_name::did_you_mean(name, names()),
+                if self.configurations.is_empty() {
+                    " none".to_owned()
+                } else {
+                    closest_name::name_list(names())
+                }
             ))
         })?;
         if let Some(unknown) = values.keys().find(|k| chain.joint_index(k).is_none()) {
             return Err(err(format!(
-                "configuration '{name}' names joint '{unknown}', which is not in the chain {} → {}",
+                "configuration '{name}' names joint '{unknown}'{}, which is not in the chain {} → {}; its joints:{}",
+                closest_name::did_you_mean(unknown, chain.joint_names()),
                 chain.root(),
-                chain.tip()
+                chain.tip(),
+                closest_name::name_list(chain.joint_names())
             )));
         }
         chain

@@ -136,33 +136,40 @@ impl RobotModel {
         self.collisions.get(index).map_or(&[], Vec::as_slice)
     }
 
-    fn check_link(&self, link: &str) -> Result<(), ModelError> {
+    fn check_link(&self, link: &str, setting: &'static str) -> Result<(), ModelError> {
         if self.has_link(link) {
             return Ok(());
         }
-        const SHOWN: usize = 12;
-        let mut available = self
-            .links
-            .iter()
-            .take(SHOWN)
-            .cloned()
-            .collect::<Vec<_>>()
-            .join(", ");
-        if self.links.len() > SHOWN {
-            available.push_str(&format!(", … ({} links)", self.links.len()));
-        }
+        let names = || self.links.iter().map(String::as_str);
         Err(ModelError::UnknownLink {
             link: link.to_owned(),
-            available,
+            setting,
+            hint: super::closest_name::did_you_mean(link, names()),
+            count: self.links.len(),
+            available: super::closest_name::name_list(names()),
         })
     }
 
     /// The serial chain from `root` down to `tip`.
     ///
-    /// `root` need not be the URDF's root link; `tip` must be below it.
+    /// `root` need not be the URDF's root link; `tip` must be below it. Errors name the
+    /// links as the `chain root` and `chain tip`; [`Self::chain_named`] names the
+    /// settings they came from instead.
     pub fn chain(&self, root: &str, tip: &str) -> Result<Chain, ModelError> {
-        self.check_link(root)?;
-        self.check_link(tip)?;
+        self.chain_named(root, tip, ["chain root", "chain tip"])
+    }
+
+    /// [`Self::chain`], with errors naming the settings `[root, tip]` came from (e.g.
+    /// `["base_frame", "ee_frame"]`): an unknown link is reported with that name, the
+    /// closest link and every link of the model.
+    pub fn chain_named(
+        &self,
+        root: &str,
+        tip: &str,
+        [root_setting, tip_setting]: [&'static str; 2],
+    ) -> Result<Chain, ModelError> {
+        self.check_link(root, root_setting)?;
+        self.check_link(tip, tip_setting)?;
         // Walk up from the tip to the root.
         let mut path = Vec::new();
         let mut link = tip;
@@ -173,9 +180,14 @@ impl RobotModel {
                     link = &self.joints[j].parent.link;
                 }
                 None => {
+                    let mut above = vec![tip];
+                    above.extend(path.iter().map(|&j| self.joints[j].parent.link.as_str()));
                     return Err(ModelError::TipNotBelowRoot {
                         root: root.to_owned(),
                         tip: tip.to_owned(),
+                        root_setting,
+                        tip_setting,
+                        path: above.join(" → "),
                     });
                 }
             }

@@ -157,12 +157,14 @@ pub enum GazeError {
     HeadJointCount(usize),
     /// A head joint is not a movable joint of that chain.
     #[error(
-        "gaze: head joint '{joint}' is not a movable joint between '{base}' and '{camera}' \
-         (movable joints there: {found})"
+        "gaze: head joint '{joint}'{hint} is not a movable joint between '{base}' and \
+         '{camera}'; the movable joints there:{found}"
     )]
     NotOnChain {
         /// The joint.
         joint: String,
+        /// " (did you mean '...'?)" with the closest joint there, or empty.
+        hint: String,
         /// The base frame.
         base: String,
         /// The camera frame.
@@ -204,7 +206,11 @@ impl Gaze {
         settings: &GazeSettings,
     ) -> Result<Self, GazeError> {
         let chain = model
-            .chain(base_frame, &settings.camera_frame)
+            .chain_named(
+                base_frame,
+                &settings.camera_frame,
+                ["base_frame", "gaze_camera_frame"],
+            )
             .map_err(|e| GazeError::NoChain {
                 base: base_frame.into(),
                 camera: settings.camera_frame.clone(),
@@ -228,9 +234,10 @@ impl Gaze {
             let Some(i) = chain.joint_index(joint) else {
                 return Err(GazeError::NotOnChain {
                     joint: joint.clone(),
+                    hint: crate::model::closest_name::did_you_mean(joint, chain.joint_names()),
                     base: chain.root().into(),
                     camera: chain.tip().into(),
-                    found: chain.joint_names().collect::<Vec<_>>().join(", "),
+                    found: crate::model::closest_name::name_list(chain.joint_names()),
                 });
             };
             head.push(i);

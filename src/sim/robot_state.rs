@@ -45,12 +45,7 @@ impl BasePose {
     }
 }
 
-/// `a` wrapped into `(−π, π]`.
-pub fn wrap_angle(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    let w = (a + PI).rem_euclid(TAU) - PI;
-    if w <= -PI { w + TAU } else { w }
-}
+pub use crate::model::wrap_angle;
 
 /// Joint positions and base pose of the simulated robot.
 ///
