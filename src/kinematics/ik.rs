@@ -6,8 +6,8 @@
 use nalgebra::{Isometry3, Matrix6, Matrix6xX, Vector6};
 use rand::RngExt;
 
-use super::{ChainWorkspace, compute_jacobian, to_isometry};
-use crate::model::{Chain, PositionLimits};
+use super::{ChainWorkspace, GoalAxes, compute_jacobian, to_isometry};
+use crate::model::{Chain, JointKind, PositionLimits, wrap_angle};
 
 /// Settings of [`IkSolver`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +30,10 @@ pub struct IkSettings {
     /// below 0.99 × its best for this many iterations gives up (pinned at a joint
     /// limit, or the goal out of reach); 0: every start runs `max_iterations`.
     pub stall_iterations: usize,
+    /// The components of the goal pose solved for (default all six; see [`GoalAxes`]):
+    /// a 5-DoF arm solves `[x, y, z, rx, ry]`. The tolerances apply to the constrained
+    /// components.
+    pub goal_axes: GoalAxes,
 }
 
 impl Default for IkSettings {
@@ -43,6 +47,7 @@ impl Default for IkSettings {
             orientation_tolerance: 5e-3,
             limit_margin: 0.0,
             stall_iterations: 0,
+            goal_axes: GoalAxes::ALL,
         }
     }
 }
@@ -128,6 +133,10 @@ pub struct IkSolver {
     task_step: Option<f64>,
     /// Scratch of a tracking start: the Jacobian without the joints held at a limit.
     jac_free: Matrix6xX<f64>,
+    /// Scratch: the Jacobian in the frame of the constrained error (`goal_axes`).
+    jac_axes: Matrix6xX<f64>,
+    /// Which joints are continuous (wrapped into `[−π, π]`, not clamped).
+    wraps: Vec<bool>,
 }
 
 /// The damped-least-squares step `out = Jᵀ (J Jᵀ + δ² I)⁻¹ e` of a 6 × `out.len()`
@@ -188,23 +197,62 @@ pub(super) fn ik_limits(chain: &Chain, margin: f64) -> Vec<PositionLimits> {
         .collect()
 }
 
-/// Fills `q` from `seed` (clamped into `limits`) when it has one value per joint,
-/// otherwise uniformly at random within `limits`.
+/// Fills `q` from `seed` (clamped into `limits`; a continuous joint's wrapped into
+/// `[−π, π]` instead, `wraps[k]`) when it has one value per joint, otherwise uniformly
+/// at random within `limits`.
 pub(super) fn start_configuration(
     q: &mut [f64],
     seed: &[f64],
     limits: &[PositionLimits],
+    wraps: &[bool],
     rng: &mut impl RngExt,
 ) {
     if seed.len() == q.len() {
-        for (q, (s, l)) in q.iter_mut().zip(seed.iter().zip(limits)) {
-            *q = l.clamp(*s);
+        for ((q, (s, l)), wraps) in q.iter_mut().zip(seed.iter().zip(limits)).zip(wraps) {
+            *q = if *wraps { wrap_angle(*s) } else { l.clamp(*s) };
         }
     } else {
         for (q, l) in q.iter_mut().zip(limits) {
             *q = l.lower + (l.upper - l.lower) * rng.random::<f64>();
         }
     }
+}
+
+/// Which joints of `chain` are continuous: IK wraps them into `[−π, π]` where it clamps
+/// the others into their limits.
+pub(super) fn continuous_joints(chain: &Chain) -> Vec<bool> {
+    chain
+        .joints()
+        .iter()
+        .map(|j| j.kind() == JointKind::Continuous)
+        .collect()
+}
+
+/// `q + step` kept inside `limit`: clamped, or for a continuous joint (`wraps`)
+/// wrapped into `[−π, π]`.
+pub(super) fn step_within(q: f64, step: f64, limit: &PositionLimits, wraps: bool) -> f64 {
+    if wraps {
+        wrap_angle(q + step)
+    } else {
+        limit.clamp(q + step)
+    }
+}
+
+/// The pose error of `current` against `goal` for `axes` and the Jacobian rows that map
+/// onto it: with every axis, `[p_goal − p; log(R_goal·Rᵀ)]` (m, rad, root frame) and
+/// `jac` as it is; otherwise [`GoalAxes::pose_error`]'s constrained error, with `jac`
+/// expressed in its frame and the free rows zeroed.
+pub(super) fn tracked_error(
+    axes: &GoalAxes,
+    goal: &Isometry3<f64>,
+    current: &Isometry3<f64>,
+    jac: &mut Matrix6xX<f64>,
+) -> Vector6<f64> {
+    if axes.is_all() {
+        return pose_error(goal, current);
+    }
+    axes.express_jacobian(goal, jac, true);
+    Vector6::from(axes.pose_error(goal, current).error)
 }
 
 /// The first success of `once` over `starts` starts: the first from `seed`, the
@@ -249,11 +297,26 @@ impl IkSolver {
             record: StartRecord::new(),
             task_step: None,
             jac_free: Matrix6xX::zeros(chain.dof()),
+            jac_axes: Matrix6xX::zeros(chain.dof()),
+            wraps: continuous_joints(chain),
         }
     }
 
-    /// Joint positions inside the limits that put the tip at `goal` (root frame)
-    /// within the tolerances, or `None` if no start converged.
+    /// The chain it solves for.
+    #[must_use]
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// Moves each continuous joint of [`Self::solution`] by whole turns to within π of
+    /// `reference` (see [`Chain::unwrap_toward`]): the same pose, reached the short way
+    /// from there. Solutions are otherwise in `[−π, π]` for continuous joints.
+    pub fn unwrap_solution_toward(&mut self, reference: &[f64]) {
+        self.chain.unwrap_toward(&mut self.q, reference);
+    }
+
+    /// Joint positions inside the limits (continuous joints in `[−π, π]`) that put the
+    /// tip at `goal` (root frame) within the tolerances, or `None` if no start converged.
     pub fn solve(
         &mut self,
         goal: &Isometry3<f64>,
@@ -296,7 +359,7 @@ impl IkSolver {
 
     /// Begins a start (from `seed` as in [`Self::solve_once`]) to be run by [`Self::resume`].
     pub fn begin(&mut self, seed: &[f64], rng: &mut impl RngExt) {
-        start_configuration(&mut self.q, seed, &self.limits, rng);
+        start_configuration(&mut self.q, seed, &self.limits, &self.wraps, rng);
         self.record = StartRecord::new();
         self.task_step = None;
     }
@@ -350,7 +413,14 @@ impl IkSolver {
                 return IkProgress::Failed;
             };
             let current = to_isometry(tip);
-            let e = pose_error(goal, &current);
+            let axes = s.goal_axes;
+            let e = if axes.is_all() {
+                pose_error(goal, &current)
+            } else {
+                self.jac_axes.copy_from(jac);
+                tracked_error(&axes, goal, &current, &mut self.jac_axes)
+            };
+            let jac = if axes.is_all() { jac } else { &self.jac_axes };
             if let Some(end) = self.record.judge(&e, &s) {
                 return end;
             }
@@ -367,7 +437,8 @@ impl IkSolver {
                     let mut held = false;
                     for (k, (q, l)) in self.q.iter().zip(&self.limits).enumerate() {
                         let d = self.dq[k];
-                        let pushing = (*q <= l.lower && d < 0.0) || (*q >= l.upper && d > 0.0);
+                        let pushing = !self.wraps[k]
+                            && ((*q <= l.lower && d < 0.0) || (*q >= l.upper && d > 0.0));
                         if pushing && self.jac_free.column(k).iter().any(|x| *x != 0.0) {
                             self.jac_free.column_mut(k).fill(0.0);
                             held = true;
@@ -385,8 +456,14 @@ impl IkSolver {
                 return IkProgress::Failed;
             }
             let scale = (s.max_step / max_abs(&self.dq)).min(1.0);
-            for ((q, d), l) in self.q.iter_mut().zip(&self.dq).zip(&self.limits) {
-                *q = l.clamp(*q + scale * d);
+            for (((q, d), l), wraps) in self
+                .q
+                .iter_mut()
+                .zip(&self.dq)
+                .zip(&self.limits)
+                .zip(&self.wraps)
+            {
+                *q = step_within(*q, scale * d, l, *wraps);
             }
         }
         IkProgress::Running

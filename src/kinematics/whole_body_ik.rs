@@ -12,8 +12,8 @@ use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion, Vector3};
 use rand::RngExt;
 
 use super::ik::{
-    IkAttempt, IkProgress, StartRecord, damped_step, ik_limits, max_abs, multi_start, pose_error,
-    start_configuration,
+    IkAttempt, IkProgress, StartRecord, continuous_joints, damped_step, ik_limits, max_abs,
+    multi_start, pose_error, start_configuration, step_within,
 };
 use super::{ChainWorkspace, IkSettings, compute_jacobian, to_isometry};
 use crate::model::{Chain, PositionLimits};
@@ -89,6 +89,8 @@ pub struct WholeBodyIk {
     dv: Vec<f64>,
     /// The start in progress.
     record: StartRecord,
+    /// Which joints are continuous (wrapped into `[−π, π]`, not clamped).
+    wraps: Vec<bool>,
 }
 
 impl WholeBodyIk {
@@ -130,7 +132,15 @@ impl WholeBodyIk {
             jac: Matrix6xX::zeros(n + motion.dof()),
             dv: vec![0.0; n + motion.dof()],
             record: StartRecord::new(),
+            wraps: continuous_joints(chain),
         }
+    }
+
+    /// Moves each continuous joint of the arm solution by whole turns to within π of
+    /// `reference` (see [`Chain::unwrap_toward`]); solutions are otherwise in `[−π, π]`
+    /// for continuous joints.
+    pub fn unwrap_solution_toward(&mut self, reference: &[f64]) {
+        self.chain.unwrap_toward(&mut self.q, reference);
     }
 
     /// Arm joint positions and a base pose that put the tip at `goal` (current base
@@ -181,7 +191,7 @@ impl WholeBodyIk {
 
     /// Begins a start (from `seed` as in [`Self::solve_once`]) to be run by [`Self::resume`].
     pub fn begin(&mut self, seed: &[f64], rng: &mut impl RngExt) {
-        start_configuration(&mut self.q, seed, &self.limits, rng);
+        start_configuration(&mut self.q, seed, &self.limits, &self.wraps, rng);
         self.base = [0.0; 3];
         self.turn_drive = [0.0; 2];
         self.record = StartRecord::new();
@@ -213,7 +223,12 @@ impl WholeBodyIk {
             };
             let base = planar_pose(self.base);
             let current = base * to_isometry(tip);
-            let e = pose_error(goal, &current);
+            let axes = s.goal_axes;
+            let e = if axes.is_all() {
+                pose_error(goal, &current)
+            } else {
+                nalgebra::Vector6::from(axes.pose_error(goal, &current).error)
+            };
             if let Some(end) = self.record.judge(&e, &s) {
                 return end;
             }
@@ -266,6 +281,9 @@ impl WholeBodyIk {
                     self.jac[(row, n + k)] = *v;
                 }
             }
+            if !axes.is_all() {
+                axes.express_jacobian(goal, &mut self.jac, true);
+            }
             let dv = &mut self.dv;
             if !damped_step(&self.jac, &e, s.damping, dv) || dv.iter().any(|v| !v.is_finite()) {
                 return IkProgress::Failed;
@@ -273,8 +291,14 @@ impl WholeBodyIk {
             let scale = (s.max_step / max_abs(&dv[..n]))
                 .min(self.max_base_step / max_abs(&dv[n..]))
                 .min(1.0);
-            for ((q, d), l) in self.q.iter_mut().zip(dv.iter()).zip(&self.limits) {
-                *q = l.clamp(*q + scale * d);
+            for (((q, d), l), wraps) in self
+                .q
+                .iter_mut()
+                .zip(dv.iter())
+                .zip(&self.limits)
+                .zip(&self.wraps)
+            {
+                *q = step_within(*q, scale * d, l, *wraps);
             }
             match self.motion {
                 BaseMotion::Planar => {
