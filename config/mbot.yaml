@@ -1,6 +1,10 @@
 # whole_body_servo controller parameters for MBot (flat keys = ROS private parameter
 # names of the node, ~rate etc.). Units SI: m, rad, s; heading angles in degrees.
-# Per-variable lists are [arm joints in chain order..., base x, base y, base yaw].
+# Per-joint values default from the URDF (limits) or a MoveIt-style joint_limits.yaml
+# (joint_limits_file) and may be given as a list in chain order or as a map by joint name,
+# e.g. joint_velocity_max: {left_arm_joint3: 0.8}; units by joint type (rad, rad/s, rad/s²;
+# prismatic m, m/s, m/s²). Only MBot-specific values are listed here: this file copied to
+# another robot (with its urdf_file, frames and base_kind) loads as it is.
 
 # --- robot ---
 urdf_file: ../robots/mbot.urdf        # relative to this file; the ROS node may use /robot_description
@@ -30,16 +34,18 @@ ik_limit_margin: 0.01                 # IK targets stay this far inside the join
 ik_move_base: true                    # arm_base: if the arm alone cannot reach from here, plan arm + base (base pulled to its planned pose)
 ik_look_ahead: true                   # arm: plan each new goal at once; where tracking would end in a collision, go by a clear IK solution from the start
 ik_partial_gain: 0.5                  # arm: no IK solution clear of collisions → plan for a start that ended short if its error ≤ this × the error now (0: never)
-# posture: [...]                      # posture configuration (rad), default mid-range of each joint
-# W(v) = Σ wᵢ|vᵢ| (eq. 8): 7 arm joints (per rad/s), then base x, y (per m/s), yaw (per rad/s)
-velocity_weights: [0, 0, 0, 0, 0, 0, 0, 3.0e-4, 3.0e-4, 1.0e-3]
+# posture: {...}                      # posture configuration (rad or m by joint name), default mid-range of each joint
+# goal_axes: [x, y, z, rx, ry]        # a 5-DoF arm: the rotation about the tool's z is free (default all six)
+# W(v) = Σ wᵢ|vᵢ| (eq. 8): base x, y (per m/s), yaw (per rad/s); the joints' velocity_weights default 0
+base_velocity_weights: [3.0e-4, 3.0e-4, 1.0e-3]
 
 # --- joint-limit barrier P, eq. (2) ---
 joint_limit_lambda: 1.0e-4            # λ: slope of −λ ln(distance to the limit after the step)
 joint_limit_beta: 0.0                 # β: constant shift (does not change the solution)
-joint_limit_margin: 0.2               # repulsion zones start this far inside each limit (rad)
-# joint_repulsion_low: [...]          # optional explicit q_L per joint (rad), overrides the margin
-# joint_repulsion_high: [...]         # optional explicit q_H per joint (rad)
+joint_limit_margin: 0.2               # repulsion zones start this far inside each revolute joint's limits (rad; or a map by joint name)
+# prismatic_joint_limit_margin: 0.02  # the same for prismatic joints (m)
+# joint_repulsion_low: {...}          # optional explicit q_L by joint name (rad or m), overrides the margin
+# joint_repulsion_high: {...}         # optional explicit q_H by joint name
 barrier_inactive_lambda: 1.0e-9       # slope of barrier cones outside the zones (≈ 0; solver_fixed_structure)
 
 # --- heading barrier B(γ), eq. (6–7), arm_base only ---
@@ -48,17 +54,17 @@ heading_beta: 0.0                     # β_b (constant)
 heading_min_distance: 0.1             # goal distance (m) below which γ's linearisation is capped
 
 # --- bounds ---
-joint_velocity_min: [-1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0]  # rad/s (URDF velocity limits)
-joint_velocity_max: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]         # rad/s
+# joint_velocity_min/max: {...}       # default ∓ the URDF velocity limits (Cyton: 1.0 rad/s), tightened by joint_limits_file
+# joint_limits_file: joint_limits.yaml  # MoveIt-style limits (relative to this file): velocity bounds the URDF's, acceleration
 base_velocity_min: [-1.1, -1.1, -2.0]  # ḃx, ḃy (m/s), ḃθ (rad/s): MBot base controller limits
 base_velocity_max: [1.1, 1.1, 2.0]
 
 # --- safety: acceleration limits (|v − v_prev| ≤ a·Δt each tick; .inf switches one off) ---
-# Cyton Gamma 1500 joints: 2.0 rad/s² each — the URDF's 1.0 rad/s velocity limit reached in
+# joint_acceleration_limits: {...}    # default joint_limits_file's, else twice the velocity bound per second:
+# Cyton Gamma 1500 joints 2.0 rad/s² each — the URDF's 1.0 rad/s velocity limit reached in
 # 0.5 s (10 ticks at 20 Hz). The Dynamixel MX servos can accelerate much harder unloaded;
 # this is the value for a smooth arm carrying a gripper and object, chosen with the
 # closed-loop experiments (success and time to goal unchanged against unlimited).
-joint_acceleration_limits: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0]
 base_acceleration_limits: [2.5, 2.5, 1.0]  # ax, ay (m/s²), aθ (rad/s²): MBot base controller limits
 max_linear_acceleration: 1.0          # end effector: tracked speed ramps up by a·Δt per tick and brakes as √(2·a·‖e_p‖) (m/s²)
 max_angular_acceleration: 1.5         # the same for the orientation (rad/s²)
@@ -66,7 +72,7 @@ max_angular_acceleration: 1.5         # the same for the orientation (rad/s²)
 # --- safety: singularities ---
 singularity_threshold: 0.04           # ε: below this σ_min of the arm Jacobian the damping grows
 singularity_damping: 0.05             # ρ₁: extra damping at σ_min = 0 (ρ = damping + ρ₁(1 − (σ/ε)²))
-joint_braking_margin: 0.008           # rad: a joint braking toward a limit stops this far inside it (encoder noise + backlash peak: ~2σ of 3 mrad + half of 5.8 mrad, Dynamixel MX)
+joint_braking_margin: 0.008           # rad (or a map by joint name): a joint braking toward a limit stops this far inside it (encoder noise + backlash peak: ~2σ of 3 mrad + half of 5.8 mrad, Dynamixel MX)
 
 # --- safety: collision avoidance (velocity dampers) ---
 self_collision: true                  # keep the arm out of the robot's own body (URDF <collision>)

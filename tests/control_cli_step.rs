@@ -18,7 +18,7 @@ fn step(args: &[&str]) -> std::process::Output {
 /// `config/mbot.yaml` without acceleration limits or the end effector's Cartesian ramp
 /// (a deadbeat first tick).
 fn deadbeat_config(dir: &tempfile::TempDir) -> String {
-    let text: Vec<String> = std::fs::read_to_string(CONFIG)
+    let mut text: Vec<String> = std::fs::read_to_string(CONFIG)
         .unwrap()
         .lines()
         .map(|line| {
@@ -28,14 +28,13 @@ fn deadbeat_config(dir: &tempfile::TempDir) -> String {
                     format!("urdf_file: {}/robots/mbot.urdf", env!("CARGO_MANIFEST_DIR"))
                 }
                 "max_linear_acceleration" | "max_angular_acceleration" => format!("{key}: .inf"),
-                "joint_acceleration_limits" => {
-                    format!("{key}: [.inf, .inf, .inf, .inf, .inf, .inf, .inf]")
-                }
                 "base_acceleration_limits" => format!("{key}: [.inf, .inf, .inf]"),
                 _ => line.to_owned(),
             }
         })
         .collect();
+    // The joints' limits default from the URDF (config/mbot.yaml does not list them).
+    text.push("joint_acceleration_limits: [.inf, .inf, .inf, .inf, .inf, .inf, .inf]".into());
     assert!(
         text.iter().any(|l| l == "max_linear_acceleration: .inf"),
         "config/mbot.yaml changed"

@@ -12,7 +12,7 @@ fn differential_base_never_moves_sideways() {
     let (chain, cfg) = mbot();
     let mut p = mbot_params(&chain, Mode::ArmBase);
     p.base_kind = BaseKind::Differential;
-    p.velocity_weights[7..].copy_from_slice(&ControlParams::DIFFERENTIAL_BASE_WEIGHTS);
+    p.base_velocity_weights = ControlParams::DIFFERENTIAL_BASE_WEIGHTS;
     let mut ctl = Controller::new(chain.clone(), p).unwrap();
     assert_eq!(ctl.decision_dof(), 9);
     assert_eq!(ctl.extended_jacobian().ncols(), 9);

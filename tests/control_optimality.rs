@@ -67,8 +67,8 @@ fn cost(ctl: &Controller, q: &[f64], goal: &Isometry3<f64>, v: &[f64]) -> Option
     // L1 weights: arm joints, then the base components present.
     let base_w: Vec<f64> = match base {
         BaseKind::None => vec![],
-        BaseKind::Omnidirectional => p.velocity_weights[n..n + 3].to_vec(),
-        BaseKind::Differential => vec![p.velocity_weights[n], p.velocity_weights[n + 2]],
+        BaseKind::Omnidirectional => p.base_velocity_weights.to_vec(),
+        BaseKind::Differential => vec![p.base_velocity_weights[0], p.base_velocity_weights[2]],
     };
     for (i, x) in v.iter().enumerate() {
         let w = if i < n {

@@ -93,18 +93,18 @@ fn typos_are_rejected_other_layer_keys_accepted() {
     let (chain, _) = mbot();
     let p = ControlParams::from_yaml_str(&text, &chain).unwrap();
     assert_eq!(p.rate, 30.0);
-    // Arm mode may give only the arm's weights.
-    let p =
-        ControlParams::from_yaml_str("mode: arm\nvelocity_weights: [1, 2, 3, 4, 5, 6, 7]", &chain)
-            .unwrap();
-    assert_eq!(p.velocity_weights[..7], [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
-    assert!(
-        ControlParams::from_yaml_str(
-            "mode: arm_base\nvelocity_weights: [1, 2, 3, 4, 5, 6, 7]",
-            &chain
+    // velocity_weights holds the joints' weights in either mode; the base's keep theirs.
+    for mode in ["arm", "arm_base"] {
+        let p = ControlParams::from_yaml_str(
+            &format!("mode: {mode}\nvelocity_weights: [1, 2, 3, 4, 5, 6, 7]"),
+            &chain,
         )
-        .is_err()
-    );
+        .unwrap();
+        assert_eq!(p.velocity_weights, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+        assert_eq!(p.base_velocity_weights, ControlParams::DEFAULT_BASE_WEIGHTS);
+    }
+    let e = err("velocity_weights: [1, 2, 3, 4, 5, 6, 7, 8]");
+    assert!(e.to_string().contains("or 10 with the base's"), "{e}");
     // A missing file names the file.
     let e = ControlConfig::from_yaml_file("/nonexistent/x.yaml").unwrap_err();
     assert!(e.to_string().contains("/nonexistent/x.yaml"));

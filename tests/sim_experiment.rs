@@ -289,9 +289,15 @@ fn joints_braking_to_their_limits_under_encoder_noise_keep_the_acceleration_limi
         s.goal_filter = whole_body_servo::servo::goal_filter::GoalFilterKind::Latest;
     }
     let setup = ExperimentSetup::load(ROBOT, CONFIG).unwrap();
-    assert!(setup.params.joint_braking_margin >= 0.008);
+    assert!(
+        setup
+            .params
+            .joint_braking_margin
+            .iter()
+            .all(|m| *m >= 0.008)
+    );
     let mut no_margin = setup.clone();
-    no_margin.params.joint_braking_margin = 0.0;
+    no_margin.params.joint_braking_margin.fill(0.0);
     let mut worst_without: f64 = 0.0;
     for seed in [2, 3] {
         let options = RunOptions {

@@ -257,8 +257,12 @@ fn load_settings(bag: &BagFile, options: &ReplayOptions) -> Result<LoadedSetting
             "the config file is not a mapping of parameter keys".into(),
         ));
     }
-    let (settings, config) = NodeSettings::from_private_params(&value)
+    let (settings, mut config) = NodeSettings::from_private_params(&value)
         .map_err(|e| BagError::Config(format!("{source}: {e}")))?;
+    // The controller's files (`joint_limits_file`), relative to the config file too.
+    if let Some(dir) = &config_dir {
+        config.resolve_paths_from(dir);
+    }
     // The node's `urdf_file`, relative to the config file like the controller's loader.
     let urdf = settings.urdf_file.as_ref().map(|u| {
         let u = PathBuf::from(u);
@@ -355,9 +359,7 @@ pub fn replay_bag(bag: &BagFile, options: &ReplayOptions) -> Result<Replay, BagE
     if let Some(note) = resolve_robot_config(&mut settings, options)? {
         parameters_source = format!("{parameters_source} ({note})");
     }
-    let chain = model
-        .chain(config.base_frame(), config.ee_frame())
-        .map_err(config_error)?;
+    let chain = config.chain_in(&model).map_err(config_error)?;
     let params = config.params(&chain).map_err(config_error)?;
     let diagnostics_topic = options
         .diagnostics_topic

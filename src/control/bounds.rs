@@ -136,7 +136,7 @@ pub(crate) fn compute_bounds(
                 // position term above is hard.
                 let a_brake = BRAKING_FRACTION * a;
                 let c = a * dt;
-                let room = LIMIT_CLEARANCE + params.joint_braking_margin;
+                let room = LIMIT_CLEARANCE + params.joint_braking_margin[i];
                 let up = braking_speed(l.upper - room - q[i], a_brake, dt);
                 let down = braking_speed(q[i] - l.lower - room, a_brake, dt);
                 hi = hi.min(up.max(v_prev[i] - c)).max(0.0);

@@ -103,6 +103,17 @@ pub struct Controller {
     /// Linear (m/s) and angular (rad/s) speed of the error tracked in the last tick: the
     /// Cartesian ramp's state (the tracked speed grows by at most `a·Δt` per tick).
     tracked_speed: [f64; 2],
+    /// The weights of the six tracked components this tick (`position_error_weights`,
+    /// `orientation_error_weights`; 0 for the components `goal_axes` leaves free).
+    tracking_weights: [f64; 6],
+    /// `J_ext` with its angular rows about the goal frame's axes, on pose ticks whose
+    /// `goal_axes` constrain one or two rotation axes (`goal_frame_rows`): the rows the
+    /// tracked error's components are in.
+    goal_frame_jacobian: Matrix6xX<f64>,
+    goal_frame_rows: bool,
+    /// Scratch: a decision vector (one entry per decision variable), sized at set-up so
+    /// that no tick allocates whatever the robot's size.
+    v_scratch: Vec<f64>,
 }
 
 /// How much of the command `v` (decision order) a braking tick takes off
@@ -297,6 +308,10 @@ impl Controller {
             tracking_scale: 1.0,
             collision,
             tracked_speed: [0.0; 2],
+            tracking_weights: params.pose_error_weights(),
+            goal_frame_jacobian: Matrix6xX::zeros(nv),
+            goal_frame_rows: false,
+            v_scratch: vec![0.0; nv],
             fallback,
             used_fallback: false,
             planner,
@@ -334,6 +349,7 @@ impl Controller {
         );
         let data = TickData {
             jacobian: c.ext.matrix(),
+            weights: c.tracking_weights,
             error: &err,
             q: &q0,
             goal_xy: [p.x, p.y],
@@ -446,8 +462,8 @@ impl Controller {
         // The base's displacement (its frame now → at rest), then the arm's.
         let base_move = planar_pose(d.map(|v| v * travel));
         let rest = base_move * current * fk.inverse() * fk_rest;
-        let (e, angle) = pose_error(goal, &rest, self.params.orientation_error);
-        ((e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt(), angle)
+        let (_, position, _, angle) = goal_error(&self.params, goal, &rest);
+        (position, angle)
     }
 
     /// A braking tick's aim: the command braking started from, `v₀`, scaled by a share
@@ -570,10 +586,21 @@ impl Controller {
         match target {
             Target::Pose { goal, ee_override } => {
                 let current = ee_override.unwrap_or(&fk);
-                let (e, angle) = pose_error(goal, current, self.params.orientation_error);
+                let (e, pos_norm, rot_norm, angle) = goal_error(&self.params, goal, current);
                 self.out.pose_error = e;
-                let pos_norm = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
-                let rot_norm = (e[3] * e[3] + e[4] * e[4] + e[5] * e[5]).sqrt();
+                let axes = self.params.goal_axes;
+                self.tracking_weights = if axes.is_all() {
+                    self.params.pose_error_weights()
+                } else {
+                    let mask = axes.mask();
+                    let w = self.params.pose_error_weights();
+                    std::array::from_fn(|k| w[k] * mask[k])
+                };
+                self.goal_frame_rows = axes.angular_in_goal_frame();
+                if self.goal_frame_rows {
+                    self.goal_frame_jacobian.copy_from(self.ext.matrix());
+                    axes.express_jacobian(goal, &mut self.goal_frame_jacobian, false);
+                }
                 self.out.position_error_norm = pos_norm;
                 self.out.orientation_error_norm = angle;
                 self.out.within_tolerance = pos_norm <= self.params.position_tolerance
@@ -635,6 +662,8 @@ impl Controller {
                     &mut accept,
                 );
                 self.posture_target.copy_from_slice(target);
+                // A continuous joint is pulled the short way round toward its target.
+                self.chain.unwrap_toward(&mut self.posture_target, q);
                 self.posture_weight = weight;
             }
             Target::Twist(_) | Target::Stop => {
@@ -651,6 +680,9 @@ impl Controller {
                     self.tracked_error[k] = twist[k] * sp * dt;
                     self.tracked_error[k + 3] = twist[k + 3] * sr * dt;
                 }
+                // A twist is all six components, in the base frame.
+                self.tracking_weights = self.params.pose_error_weights();
+                self.goal_frame_rows = false;
                 self.out.pose_error = [0.0; 6];
                 self.out.position_error_norm = 0.0;
                 self.out.orientation_error_norm = 0.0;
@@ -820,7 +852,7 @@ impl Controller {
             // of `ConflictYield` in turn), and keep that solution if it stays within the
             // acceleration limits.
             let nv = self.problem.layout.nv;
-            let mut v = [0.0; 16];
+            let mut v = std::mem::take(&mut self.v_scratch);
             let relaxed = |p: &ConicProblem| {
                 p.solution()
                     .is_some_and(|(x, _, _)| p.relaxation(x) >= RELAXATION_TOLERANCE)
@@ -838,7 +870,7 @@ impl Controller {
             let conflicting = status.is_ok() && {
                 let p = self.solved_program();
                 match p.solution() {
-                    Some((x, _, _)) if nv <= v.len() => {
+                    Some((x, _, _)) => {
                         v[..nv].copy_from_slice(&x[..nv]);
                         p.relaxation(x) >= RELAXATION_TOLERANCE
                     }
@@ -899,6 +931,7 @@ impl Controller {
                     solve_time += t;
                 }
             }
+            self.v_scratch = v;
         }
         self.out.iterations = iterations;
         self.out.solve_time = solve_time;
@@ -969,19 +1002,18 @@ impl Controller {
                 }
             }
         }
-        let mut v = [0.0; 16];
-        if nv <= v.len() {
-            self.fill_v(&mut v[..nv]);
-            self.out.limiting_pair = self
-                .dampers
-                .active_at(&v[..nv], 1e-6)
-                .and_then(|k| self.dampers.pair(k))
-                .and_then(|(tag, _)| {
-                    let c = self.collision.as_ref()?;
-                    c.ws.proximities().get(tag).map(|p| p.pair)
-                });
-        }
-        self.out.cost_terms = self.cost_of_output();
+        let mut v = std::mem::take(&mut self.v_scratch);
+        self.fill_v(&mut v[..nv]);
+        self.out.limiting_pair = self
+            .dampers
+            .active_at(&v[..nv], 1e-6)
+            .and_then(|k| self.dampers.pair(k))
+            .and_then(|(tag, _)| {
+                let c = self.collision.as_ref()?;
+                c.ws.proximities().get(tag).map(|p| p.pair)
+            });
+        self.out.cost_terms = self.cost_at(&v[..nv]);
+        self.v_scratch = v;
         status
     }
 
@@ -1061,7 +1093,12 @@ impl Controller {
         fallback: bool,
     ) -> (TickStatus, u32, std::time::Duration) {
         let data = TickData {
-            jacobian: self.ext.matrix(),
+            jacobian: if self.goal_frame_rows {
+                &self.goal_frame_jacobian
+            } else {
+                self.ext.matrix()
+            },
+            weights: self.tracking_weights,
             error: &self.tracked_error,
             q,
             goal_xy: self.goal_xy,
@@ -1085,20 +1122,6 @@ impl Controller {
         solved
     }
 
-    /// Eq. (4) at the last tick's data for the command currently in [`Self::output`].
-    fn cost_of_output(&self) -> CostTerms {
-        let mut v = [0.0; 16];
-        let nv = self.problem.layout.nv;
-        if nv <= v.len() {
-            self.fill_v(&mut v[..nv]);
-            self.cost_at(&v[..nv])
-        } else {
-            let mut v = vec![0.0; nv];
-            self.fill_v(&mut v);
-            self.cost_at(&v)
-        }
-    }
-
     fn fill_v(&self, v: &mut [f64]) {
         let n = self.chain.dof();
         v[..n].copy_from_slice(&self.out.joint_velocities);
@@ -1116,13 +1139,13 @@ impl Controller {
         let p = &self.params;
         let layout = &self.problem.layout;
         let dt = p.dt();
-        let j = self.ext.matrix();
+        let j = self.tracking_jacobian();
         let tracking = if self.braking {
             0.0
         } else {
             self.tracking_scale
         };
-        let w6 = p.pose_error_weights().map(|w| w * tracking);
+        let w6 = self.tracking_weights.map(|w| w * tracking);
         let mut t = CostTerms::default();
         for k in 0..6 {
             let mut jv = 0.0;
@@ -1271,7 +1294,27 @@ impl Controller {
         self.ext.matrix()
     }
 
-    /// The pose error tracked in the last tick (after clamping to the speed limits), m and rad.
+    /// The Jacobian of the last tick's tracking term: [`Self::extended_jacobian`], with
+    /// its angular rows about the goal frame's axes on a pose tick whose `goal_axes`
+    /// constrain one or two rotation axes (the frame of [`Self::tracked_error`]).
+    pub fn tracking_jacobian(&self) -> &Matrix6xX<f64> {
+        if self.goal_frame_rows {
+            &self.goal_frame_jacobian
+        } else {
+            self.ext.matrix()
+        }
+    }
+
+    /// The weights of the six components of the last tick's tracking term (0 for the
+    /// components `goal_axes` leaves free on a pose tick).
+    pub fn tracking_weights(&self) -> [f64; 6] {
+        self.tracking_weights
+    }
+
+    /// The pose error tracked in the last tick (after clamping to the speed limits), m and
+    /// rad: `[position (base frame); rotation]`, on the constrained components of
+    /// `goal_axes` (the others 0), the rotation about the goal frame's axes when one or
+    /// two rotation axes are constrained.
     pub fn tracked_error(&self) -> &[f64; 6] {
         &self.tracked_error
     }
@@ -1343,6 +1386,33 @@ impl Controller {
             kappa: 1.0 / (dt * dt),
         })
     }
+}
+
+/// The pose error of `current` against `goal` (base frame) on `params.goal_axes`: the
+/// error `[position; rotation]` (see [`Controller::tracked_error`] for the frames), the
+/// norms of its position and rotation parts (m, rad or the quaternion form's units), and
+/// the constrained rotation angle (rad). With every axis it is [`pose_error`]'s.
+fn goal_error(
+    params: &ControlParams,
+    goal: &Isometry3<f64>,
+    current: &Isometry3<f64>,
+) -> ([f64; 6], f64, f64, f64) {
+    let axes = params.goal_axes;
+    let (e, angle) = if axes.is_all() {
+        pose_error(goal, current, params.orientation_error)
+    } else {
+        let a = axes.pose_error(goal, current);
+        let mut e = a.error;
+        if params.orientation_error == super::OrientationErrorKind::Quaternion && a.angle > 1e-12 {
+            // 2 sin(θ/2)·axis instead of θ·axis, as for a full pose.
+            let scale = 2.0 * (0.5 * a.angle).sin() / a.angle;
+            e[3..].iter_mut().for_each(|w| *w *= scale);
+        }
+        (e, a.angle)
+    };
+    let pos_norm = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+    let rot_norm = (e[3] * e[3] + e[4] * e[4] + e[5] * e[5]).sqrt();
+    (e, pos_norm, rot_norm, angle)
 }
 
 /// Whether every barrier cone stays in the program (`solver_fixed_structure`, and always

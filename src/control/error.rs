@@ -37,8 +37,38 @@ pub enum ControlError {
     UnknownKey {
         /// The key as written.
         key: String,
-        /// ", did you mean '...'?" or empty.
+        /// " (did you mean '...'?)" or empty.
         hint: String,
+    },
+    /// A per-joint parameter names a joint the controlled chain does not have.
+    #[error("parameter '{parameter}' names joint '{joint}'{hint}, which is not in {chain}")]
+    UnknownJoint {
+        /// The parameter's key.
+        parameter: String,
+        /// The joint name as written.
+        joint: String,
+        /// " (did you mean '...'?)" with the closest joint, or empty.
+        hint: String,
+        /// The chain and every joint of it: `the chain root → tip; its joints: …`.
+        chain: String,
+    },
+    /// A MoveIt-style `joint_limits.yaml` (`joint_limits_file`) that cannot be used.
+    #[error("joint_limits_file {}: {reason}", path.display())]
+    JointLimitsFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it (the joint and key, where one is at fault).
+        reason: String,
+    },
+    /// The controller's parameters contradict the robot config loaded with them.
+    #[error("parameter '{name}' contradicts the robot config {}: {reason}", robot_config.display())]
+    RobotConfigConflict {
+        /// The controller parameter's key (`base_kind`, `mode`).
+        name: String,
+        /// The robot config file.
+        robot_config: PathBuf,
+        /// The contradiction and how to resolve it.
+        reason: String,
     },
     /// The parameter file is not valid YAML or a value has the wrong type.
     #[error("parameter file {}: {reason}", path.as_ref().map_or_else(|| "<string>".to_owned(), |p| p.display().to_string()))]
@@ -68,10 +98,55 @@ pub enum ControlError {
 }
 
 impl ControlError {
+    /// The parameter key this error is about, when it is about one (for a report that
+    /// groups problems by parameter).
+    pub fn parameter(&self) -> Option<&str> {
+        match self {
+            Self::InvalidParameter { name, .. }
+            | Self::WrongLength { name, .. }
+            | Self::RobotConfigConflict { name, .. } => Some(name),
+            Self::UnknownKey { key, .. } => Some(key),
+            Self::UnknownJoint { parameter, .. } => Some(parameter),
+            Self::JointLimitsFile { .. } => Some("joint_limits_file"),
+            _ => None,
+        }
+    }
+
     pub(crate) fn invalid(name: &str, reason: impl Into<String>) -> Self {
         Self::InvalidParameter {
             name: name.to_owned(),
             reason: reason.into(),
         }
+    }
+}
+
+/// Something a parameter file asks for that the loader accepted but that is probably
+/// not what was meant (e.g. a limit margin that leaves a joint little room): the
+/// parameters are used, and the caller reports the warning (the node logs it).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("parameter '{parameter}': {message}")]
+pub struct ParamWarning {
+    /// The parameter's key.
+    pub parameter: String,
+    /// What was noticed, naming the joint.
+    pub message: String,
+}
+
+/// One finding of [`super::ControlConfig::check`]: an error (the parameters cannot be
+/// used) or a warning.
+#[derive(Debug, thiserror::Error)]
+pub enum Problem {
+    /// The parameters cannot be used as written.
+    #[error("error: {0}")]
+    Error(ControlError),
+    /// They can, but probably not as meant.
+    #[error("warning: {0}")]
+    Warning(ParamWarning),
+}
+
+impl Problem {
+    /// Whether this is an error (not a warning).
+    pub fn is_error(&self) -> bool {
+        matches!(self, Self::Error(_))
     }
 }

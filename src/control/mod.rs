@@ -42,7 +42,10 @@
 //!
 //! where `e` is the pose error of the goal against the current end effector, both in the
 //! current base frame ([`pose_error`]), clamped per tick to `max_linear_speed·Δt` (m) and
-//! `max_angular_speed·Δt` (rad); `J_ext` is the extended Jacobian of eq. (3)
+//! `max_angular_speed·Δt` (rad) — with `goal_axes` on a subset of the six components, `e`
+//! holds the constrained ones ([`crate::kinematics::GoalAxes`]: the free ones get
+//! `W_k = 0`, and with one or two rotation axes free the rotation part and the angular
+//! rows of `J_ext` are about the goal frame's axes); `J_ext` is the extended Jacobian of eq. (3)
 //! ([`crate::kinematics::ExtendedJacobian`]); `γ₀ = atan2(y_g, x_g)` (degrees) is the
 //! bearing of the goal position from the robot's front and
 //! `g = (180/π)·Δt·[y_g/r², −x_g/r², −1]` its derivative with respect to `[ḃx, ḃy, ḃθ]`
@@ -121,9 +124,11 @@ mod collision_rows;
 mod controller;
 mod dense_solver;
 mod error;
+pub mod joint_limits_file;
 mod output;
 pub mod param_file;
 mod params;
+mod per_joint;
 mod pose_error;
 mod posture;
 mod problem;
@@ -131,9 +136,10 @@ mod singularity;
 
 pub use collision_rows::DamperRows;
 pub use controller::{ConicSnapshot, Controller};
-pub use error::ControlError;
+pub use error::{ControlError, ParamWarning, Problem};
+pub use joint_limits_file::JointLimitsFile;
 pub use output::{CostTerms, TickInput, TickOutput, TickStatus};
-pub use param_file::{ControlConfig, OTHER_LAYER_KEYS};
+pub use param_file::{CONTROL_KEYS, ControlConfig, OTHER_LAYER_KEYS};
 pub use params::{
     ControlParams, DEFAULT_JOINT_VELOCITY_LIMIT, MAX_RATE, MIN_RATE, Mode, OrientationErrorKind,
     PostureMode, SolverKind,

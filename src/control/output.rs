@@ -124,13 +124,19 @@ pub struct TickOutput {
     pub base_velocity: [f64; 3],
     /// How the tick went.
     pub status: TickStatus,
-    /// The pose error `[p_g − p_c; ω]` before clamping (m; rad), base frame.
+    /// The pose error `[p_g − p_c; ω]` before clamping (m; rad), base frame. On the
+    /// components `goal_axes` constrains only (the free ones 0; with one or two
+    /// rotation axes free, `ω` is about the goal frame's axes: see
+    /// [`crate::kinematics::GoalAxes`]).
     pub pose_error: [f64; 6],
-    /// `‖p_g − p_c‖` (m).
+    /// `‖p_g − p_c‖` over the constrained position axes (m).
     pub position_error_norm: f64,
-    /// The rotation angle between goal and current orientation (rad, in [0, π]).
+    /// The rotation angle between goal and current orientation (rad, in [0, π]), on the
+    /// constrained rotation axes (e.g. the tilt of the tool's z axis from the goal's
+    /// with `goal_axes: [x, y, z, rx, ry]`).
     pub orientation_error_norm: f64,
-    /// Both errors within `position_tolerance` and `orientation_tolerance`.
+    /// Both errors within `position_tolerance` and `orientation_tolerance` (on the
+    /// constrained axes: what `e_success` is judged on).
     pub within_tolerance: bool,
     /// Heading angle γ₀ (degrees) of the goal position seen from the base (arm_base mode).
     pub heading_deg: f64,

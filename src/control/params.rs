@@ -6,8 +6,10 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-use super::ControlError;
-use crate::model::{BaseKind, Chain, PositionLimits};
+use super::joint_limits_file::JointLimitsFile;
+use super::{ControlError, ParamWarning};
+use crate::kinematics::GoalAxes;
+use crate::model::{BaseKind, Chain, JointKind, PositionLimits};
 
 /// Which velocities the controller decides.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -94,8 +96,15 @@ pub const DEFAULT_JOINT_VELOCITY_LIMIT: f64 = 1.0;
 /// All parameters of the whole-body controller.
 ///
 /// Units: SI (m, rad, s); angles of the heading barrier in degrees as in the paper.
-/// Per-variable lists are in the order `v = [q̇₁..q̇ₙ (chain order), ḃx, ḃy, ḃθ]`;
-/// the base entries are ignored in [`Mode::Arm`], and `ḃy`'s with a differential base.
+/// Per-joint values (`Vec<f64>`, one per chain joint in chain order) are in the joint's
+/// own units: rad, rad/s, rad/s² for revolute and continuous joints, m, m/s, m/s² for
+/// prismatic ones. Base values are `[ḃx, ḃy, ḃθ]` (m/s, m/s, rad/s); they are ignored
+/// in [`Mode::Arm`], and `ḃy`'s with a differential base.
+///
+/// Every per-joint value defaults from the robot: the URDF's limits, tightened by a
+/// MoveIt-style `joint_limits.yaml` when `joint_limits_file` names one (see
+/// [`super::param_file`] for the precedence: explicit parameter > joint_limits.yaml >
+/// URDF > default).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ControlParams {
     /// Control rate (Hz); the tick period is `Δt = 1/rate`. Default 20; allowed
@@ -105,15 +114,26 @@ pub struct ControlParams {
     pub mode: Mode,
     /// The mobile base's kinematics (used in [`Mode::ArmBase`]). Default omnidirectional.
     pub base_kind: BaseKind,
-    /// L1 weights `wᵢ` of `W(v) = Σ wᵢ|vᵢ|` (eq. 8), n + 3 entries (arm joints per rad/s,
-    /// base ḃx, ḃy per m/s, ḃθ per rad/s). Default 0 for the arm joints and
-    /// [`ControlParams::DEFAULT_BASE_WEIGHTS`] (omnidirectional) or
-    /// [`ControlParams::DIFFERENTIAL_BASE_WEIGHTS`] for the base: the base moves only when
-    /// the residual the arm leaves is larger than about `w/(2Δt)` (see the module docs).
+    /// L1 weights `wᵢ` of `W(v) = Σ wᵢ|vᵢ|` (eq. 8) of the arm joints (per rad/s or m/s,
+    /// chain order). Default 0.
     pub velocity_weights: Vec<f64>,
+    /// L1 weights of the base velocities `[ḃx, ḃy (per m/s), ḃθ (per rad/s)]`. Default
+    /// [`ControlParams::DEFAULT_BASE_WEIGHTS`] (omnidirectional) or
+    /// [`ControlParams::DIFFERENTIAL_BASE_WEIGHTS`]: the base moves only when the residual
+    /// the arm leaves is larger than about `w/(2Δt)` (see the module docs).
+    pub base_velocity_weights: [f64; 3],
+    /// The components of the goal pose tracked: default all six, `[x, y, z, rx, ry,
+    /// rz]`; position axes along the base frame's axes, rotation axes about the goal
+    /// frame's (`[x, y, z, rx, ry]` leaves the rotation about the tool's own z free: a
+    /// 5-DoF arm). The free components get weight 0, and the error clamps, ramps,
+    /// braking, the tolerances (`within_tolerance`, hence `e_success`), the IK posture
+    /// planner and the reported pose error use the constrained ones only (see
+    /// [`crate::kinematics::GoalAxes`]).
+    pub goal_axes: GoalAxes,
     /// Weights of the squared position error components x, y, z (base frame). Default 1.
     pub position_error_weights: [f64; 3],
-    /// Weights of the squared orientation error components about x, y, z (base frame). Default 1.
+    /// Weights of the squared orientation error components about x, y, z (base frame;
+    /// the goal frame's when `goal_axes` frees one or two rotation axes). Default 1.
     pub orientation_error_weights: [f64; 3],
     /// How the orientation error is computed. Default [`OrientationErrorKind::Log`].
     pub orientation_error: OrientationErrorKind,
@@ -131,7 +151,8 @@ pub struct ControlParams {
     /// `posture` and away from the joint limits, against local minima. 0 switches it off.
     /// Default 1e-4 (closed-loop success on random goals rose from ~75 % to ~80-85 %).
     pub posture_weight: f64,
-    /// The posture configuration (rad or m per joint). Default: the middle of each joint's range.
+    /// The posture configuration (rad or m per joint). Default: the middle of each joint's
+    /// range (0 for a continuous joint, which the posture term pulls the short way round).
     pub posture: Vec<f64>,
     /// Where the posture term's target comes from. Default [`PostureMode::Ik`].
     pub posture_mode: PostureMode,
@@ -183,9 +204,16 @@ pub struct ControlParams {
     /// edge (a goal beyond reach) does not chatter in and out of the zone. false: the
     /// paper's eq. (2) as written, whose slope jumps from 0 to `λ/s_L` at the edge.
     pub joint_limit_barrier_smooth: bool,
-    /// Distance of the repulsion start points from the limits (rad or m):
-    /// `q_L = q_min + margin`, `q_H = q_max − margin` unless given explicitly. Default 0.2.
+    /// Distance (rad) of the repulsion start points from the limits of the revolute
+    /// joints: `q_L = q_min + margin`, `q_H = q_max − margin` unless given per joint
+    /// (`joint_limit_margin` as a map) or explicitly (`joint_repulsion_low/high`).
+    /// Default 0.2. A margin of half a joint's range or more puts both start points at
+    /// its middle (the loader warns, naming the joint).
     pub joint_limit_margin: f64,
+    /// The same for the prismatic joints (m). Default
+    /// [`ControlParams::DEFAULT_PRISMATIC_LIMIT_MARGIN`] (0.02 m: a tenth of the
+    /// revolute default over the ranges of prismatic torsos and lifts, 0.3–0.4 m).
+    pub prismatic_joint_limit_margin: f64,
     /// Low repulsion start points `q_L` per joint (rad or m), strictly inside the limits.
     pub joint_repulsion_low: Vec<f64>,
     /// High repulsion start points `q_H` per joint (rad or m), strictly inside the limits.
@@ -242,12 +270,12 @@ pub struct ControlParams {
     /// measured position that much nearer the limit from one tick to the next, do not
     /// make the hard position bound ask for more than the acceleration limit. Take the
     /// encoder's noise plus backlash (peak); the hard bound itself stays at the limit.
-    /// Default 0.008: MBot's Dynamixel MX joints, about 2σ of their 3 mrad encoder noise
-    /// plus half their 5.8 mrad backlash — the smallest value with which no
-    /// real-robot-like trial broke the acceleration limits over six seeds (0.005 did on
-    /// some); more takes reach from the joint limits' edges (0.012: arm-realistic 100 →
-    /// 96 %).
-    pub joint_braking_margin: f64,
+    /// Default 0.008 for every joint: MBot's Dynamixel MX joints, about 2σ of their
+    /// 3 mrad encoder noise plus half their 5.8 mrad backlash — the smallest value with
+    /// which no real-robot-like trial broke the acceleration limits over six seeds (0.005
+    /// did on some); more takes reach from the joint limits' edges (0.012: arm-realistic
+    /// 100 → 96 %). Per joint (chain order), at most 0.1.
+    pub joint_braking_margin: Vec<f64>,
     /// Self-collision avoidance between the robot's own links (needs collision geometry
     /// in the URDF). Default true.
     pub self_collision: bool,
@@ -290,6 +318,9 @@ pub struct ControlParams {
     /// URDF file (relative paths are resolved against the parameter file's folder).
     /// `None`: the caller provides the chain (ROS: `/robot_description`).
     pub urdf_file: Option<PathBuf>,
+    /// The MoveIt-style `joint_limits.yaml` the joint velocity and acceleration defaults
+    /// were read from (resolved like `urdf_file`), if any.
+    pub joint_limits_file: Option<PathBuf>,
     /// Chain root link; goals are given in this frame. Default `base_link`.
     pub base_frame: String,
     /// Chain tip link (the end effector). Default `left_arm_virtual_endeffector`.
@@ -309,25 +340,53 @@ impl ControlParams {
     /// Default joint acceleration limit per unit of velocity bound (1/s): full speed in 0.5 s.
     pub const DEFAULT_ACCELERATION_PER_VELOCITY: f64 = 2.0;
 
+    /// Default distance (m) of the repulsion start points from a prismatic joint's
+    /// limits (see [`Self::prismatic_joint_limit_margin`]).
+    pub const DEFAULT_PRISMATIC_LIMIT_MARGIN: f64 = 0.02;
+    /// Default distance (rad) of the repulsion start points from a revolute joint's limits.
+    pub const DEFAULT_LIMIT_MARGIN: f64 = 0.2;
+    /// Default room (rad or m) the joint-limit braking curve leaves before each limit.
+    pub const DEFAULT_BRAKING_MARGIN: f64 = 0.008;
+
     /// The defaults for `chain` (velocity bounds from the URDF, repulsion points a
     /// margin inside each limit) in `mode` with a `base` of that kind.
     pub fn default_for(chain: &Chain, mode: Mode, base: BaseKind) -> Self {
+        Self::default_with_joint_limits(chain, mode, base, None)
+    }
+
+    /// [`Self::default_for`], with the joint velocity bounds and acceleration limits of a
+    /// MoveIt-style `joint_limits.yaml`: a velocity limit there bounds the URDF's (the
+    /// tighter wins), an acceleration limit there replaces the default of twice the
+    /// velocity bound per second.
+    pub fn default_with_joint_limits(
+        chain: &Chain,
+        mode: Mode,
+        base: BaseKind,
+        joint_limits: Option<&JointLimitsFile>,
+    ) -> Self {
         let n = chain.dof();
-        let margin = 0.2;
         let limits = chain.position_limits();
+        let file = |name: &str| joint_limits.map(|f| f.limits(name)).unwrap_or_default();
         let vel: Vec<f64> = chain
             .joints()
             .iter()
-            .map(|j| j.velocity_limit().unwrap_or(DEFAULT_JOINT_VELOCITY_LIMIT))
+            .map(|j| {
+                let urdf = j.velocity_limit().unwrap_or(DEFAULT_JOINT_VELOCITY_LIMIT);
+                file(j.name()).velocity.map_or(urdf, |v| v.min(urdf))
+            })
             .collect();
-        let mut velocity_weights = vec![0.0; n];
-        velocity_weights.extend(if base == BaseKind::Differential {
-            Self::DIFFERENTIAL_BASE_WEIGHTS
-        } else {
-            Self::DEFAULT_BASE_WEIGHTS
-        });
+        let acceleration = chain
+            .joints()
+            .iter()
+            .zip(&vel)
+            .map(|(j, v)| {
+                file(j.name())
+                    .acceleration
+                    .unwrap_or(Self::DEFAULT_ACCELERATION_PER_VELOCITY * v)
+            })
+            .collect();
         let l = Self::MBOT_BASE_VELOCITY_LIMITS;
-        Self {
+        let mut p = Self {
             rate: 20.0,
             mode,
             base_kind: if base == BaseKind::None && mode == Mode::ArmBase {
@@ -335,7 +394,13 @@ impl ControlParams {
             } else {
                 base
             },
-            velocity_weights,
+            velocity_weights: vec![0.0; n],
+            base_velocity_weights: if base == BaseKind::Differential {
+                Self::DIFFERENTIAL_BASE_WEIGHTS
+            } else {
+                Self::DEFAULT_BASE_WEIGHTS
+            },
+            goal_axes: GoalAxes::ALL,
             position_error_weights: [1.0; 3],
             orientation_error_weights: [1.0; 3],
             orientation_error: OrientationErrorKind::Log,
@@ -357,15 +422,10 @@ impl ControlParams {
             joint_limit_lambda: 1e-4,
             joint_limit_beta: 0.0,
             joint_limit_barrier_smooth: true,
-            joint_limit_margin: margin,
-            joint_repulsion_low: limits
-                .iter()
-                .map(|l| repulsion_low(l.lower, l.upper, margin))
-                .collect(),
-            joint_repulsion_high: limits
-                .iter()
-                .map(|l| repulsion_high(l.lower, l.upper, margin))
-                .collect(),
+            joint_limit_margin: Self::DEFAULT_LIMIT_MARGIN,
+            prismatic_joint_limit_margin: Self::DEFAULT_PRISMATIC_LIMIT_MARGIN,
+            joint_repulsion_low: Vec::new(),
+            joint_repulsion_high: Vec::new(),
             barrier_inactive_lambda: 1e-9,
             heading_lambda: 1e-3,
             heading_beta: 0.0,
@@ -374,16 +434,13 @@ impl ControlParams {
             joint_velocity_max: vel.clone(),
             base_velocity_min: [-l[0], -l[1], -l[2]],
             base_velocity_max: l,
-            joint_acceleration_limits: vel
-                .iter()
-                .map(|v| Self::DEFAULT_ACCELERATION_PER_VELOCITY * v)
-                .collect(),
+            joint_acceleration_limits: acceleration,
             base_acceleration_limits: Self::MBOT_BASE_ACCELERATION_LIMITS,
             max_linear_acceleration: 1.0,
             max_angular_acceleration: 1.5,
             singularity_threshold: 0.04,
             singularity_damping: 0.05,
-            joint_braking_margin: 0.008,
+            joint_braking_margin: vec![Self::DEFAULT_BRAKING_MARGIN; n],
             self_collision: true,
             collision_safety_distance: 0.02,
             collision_detection_distance: 0.2,
@@ -400,9 +457,13 @@ impl ControlParams {
             solver_reuse: true,
             solver_fixed_structure: false,
             urdf_file: None,
+            joint_limits_file: joint_limits.map(|f| f.path().to_path_buf()),
             base_frame: chain.root().to_owned(),
             ee_frame: chain.tip().to_owned(),
-        }
+        };
+        let margins = p.joint_limit_margins(chain);
+        p.set_joint_limit_margins(chain, &margins);
+        p
     }
 
     /// The tick period `Δt = 1/rate` (s).
@@ -426,220 +487,275 @@ impl ControlParams {
         }
     }
 
-    /// Recomputes `joint_repulsion_low/high` from `joint_limit_margin` and the chain's limits.
+    /// The repulsion margin of each joint by its type: `joint_limit_margin` (rad) for
+    /// revolute and continuous joints, `prismatic_joint_limit_margin` (m) for prismatic
+    /// ones.
+    pub fn joint_limit_margins(&self, chain: &Chain) -> Vec<f64> {
+        chain
+            .joints()
+            .iter()
+            .map(|j| {
+                if j.kind().is_rotational() {
+                    self.joint_limit_margin
+                } else {
+                    self.prismatic_joint_limit_margin
+                }
+            })
+            .collect()
+    }
+
+    /// Sets the revolute joints' `joint_limit_margin` (rad) and recomputes
+    /// `joint_repulsion_low/high` from the margins by joint type and the chain's limits.
     pub fn set_joint_limit_margin(&mut self, chain: &Chain, margin: f64) {
         self.joint_limit_margin = margin;
+        let margins = self.joint_limit_margins(chain);
+        self.set_joint_limit_margins(chain, &margins);
+    }
+
+    /// Recomputes `joint_repulsion_low/high` from one margin per joint (rad or m, chain
+    /// order): `q_min + margin` and `q_max − margin`, both at the middle of the range
+    /// when the margin is half of it or more ([`margin_warnings`] says so).
+    pub fn set_joint_limit_margins(&mut self, chain: &Chain, margins: &[f64]) {
         let limits = chain.position_limits();
         self.joint_repulsion_low = limits
             .iter()
-            .map(|l| repulsion_low(l.lower, l.upper, margin))
+            .zip(margins)
+            .map(|(l, m)| repulsion_low(l.lower, l.upper, *m))
             .collect();
         self.joint_repulsion_high = limits
             .iter()
-            .map(|l| repulsion_high(l.lower, l.upper, margin))
+            .zip(margins)
+            .map(|(l, m)| repulsion_high(l.lower, l.upper, *m))
             .collect();
     }
 
-    /// Checks every parameter against its rule and the chain's size and limits.
+    /// Whether the program moves the base along base axis `k` (0 = x, 1 = y, 2 = θ).
+    pub fn moves_base_axis(&self, k: usize) -> bool {
+        match (self.mode, self.base_kind) {
+            (Mode::Arm, _) | (_, BaseKind::None) => false,
+            (Mode::ArmBase, BaseKind::Omnidirectional) => k < 3,
+            (Mode::ArmBase, BaseKind::Differential) => k == 0 || k == 2,
+        }
+    }
+
+    /// Checks the base these parameters drive against the robot config's `base`
+    /// (`robot_config` names its file): in `arm_base` mode `base_kind` must be the
+    /// robot's (a differential base commanded as an omnidirectional one is asked to
+    /// strafe and does not move), and the robot must have a mobile base.
+    ///
+    /// # Errors
+    /// [`ControlError::RobotConfigConflict`] naming `base_kind` or `mode`.
+    pub fn check_robot_base(
+        &self,
+        robot_base: BaseKind,
+        robot_config: &std::path::Path,
+    ) -> Result<(), ControlError> {
+        if self.mode != Mode::ArmBase || self.base_kind == robot_base {
+            return Ok(());
+        }
+        let conflict = |name: &str, reason: String| ControlError::RobotConfigConflict {
+            name: name.to_owned(),
+            robot_config: robot_config.to_path_buf(),
+            reason,
+        };
+        if robot_base == BaseKind::None {
+            return Err(conflict(
+                "mode",
+                "mode arm_base drives a mobile base, but the robot config says base: none \
+                 (use mode: arm)"
+                    .to_owned(),
+            ));
+        }
+        Err(conflict(
+            "base_kind",
+            format!(
+                "base_kind is {}, but the robot config says base: {} (set base_kind: {})",
+                self.base_kind.as_str(),
+                robot_base.as_str(),
+                robot_base.as_str()
+            ),
+        ))
+    }
+
+    /// Checks every parameter against its rule and the chain's size and limits; the
+    /// first problem [`Self::problems`] finds.
     pub fn validate(&self, chain: &Chain) -> Result<(), ControlError> {
+        match self.problems(chain).into_iter().next() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// Every parameter that breaks its rule (or does not fit the chain's size and
+    /// limits), in the order of the fields: all of them, not only the first.
+    pub fn problems(&self, chain: &Chain) -> Vec<ControlError> {
+        let mut c = Checks::default();
         let n = chain.dof();
-        positive("rate", self.rate)?;
-        if !(MIN_RATE..=MAX_RATE).contains(&self.rate) {
-            return Err(ControlError::invalid(
+        c.add(positive("rate", self.rate));
+        if self.rate.is_finite() && !(MIN_RATE..=MAX_RATE).contains(&self.rate) {
+            c.push(ControlError::invalid(
                 "rate",
                 format!("{} Hz is outside [{MIN_RATE}, {MAX_RATE}] Hz", self.rate),
             ));
         }
         if self.mode == Mode::ArmBase && self.base_kind == BaseKind::None {
-            return Err(ControlError::invalid(
+            c.push(ControlError::invalid(
                 "base_kind",
                 "mode arm_base needs a mobile base (omnidirectional or differential)",
             ));
         }
-        length(
+        if c.add(length(
             "velocity_weights",
             self.velocity_weights.len(),
-            n + 3,
-            "one per arm joint, then ḃx, ḃy, ḃθ",
-        )?;
-        for (i, &w) in self.velocity_weights.iter().enumerate() {
-            non_negative(&format!("velocity_weights[{i}]"), w)?;
+            n,
+            "one per arm joint",
+        )) {
+            for (joint, &w) in chain.joints().iter().zip(&self.velocity_weights) {
+                c.add(non_negative(
+                    &format!("velocity_weights ({})", joint.name()),
+                    w,
+                ));
+            }
+        }
+        for (k, &w) in self.base_velocity_weights.iter().enumerate() {
+            c.add(non_negative(
+                &format!("base_velocity_weights[{k}] ({})", BASE_AXES[k]),
+                w,
+            ));
         }
         for (i, &w) in self.position_error_weights.iter().enumerate() {
-            non_negative(&format!("position_error_weights[{i}]"), w)?;
+            c.add(non_negative(&format!("position_error_weights[{i}]"), w));
         }
         for (i, &w) in self.orientation_error_weights.iter().enumerate() {
-            non_negative(&format!("orientation_error_weights[{i}]"), w)?;
+            c.add(non_negative(&format!("orientation_error_weights[{i}]"), w));
         }
-        positive("max_linear_speed", self.max_linear_speed)?;
-        positive("max_angular_speed", self.max_angular_speed)?;
-        non_negative("damping", self.damping)?;
-        non_negative("posture_weight", self.posture_weight)?;
-        non_negative("ik_posture_weight", self.ik_posture_weight)?;
+        c.add(positive("max_linear_speed", self.max_linear_speed));
+        c.add(positive("max_angular_speed", self.max_angular_speed));
+        c.add(non_negative("damping", self.damping));
+        c.add(non_negative("posture_weight", self.posture_weight));
+        c.add(non_negative("ik_posture_weight", self.ik_posture_weight));
         if !(self.twist_tracking_weight.is_finite() && self.twist_tracking_weight > 0.0) {
-            return Err(ControlError::invalid(
+            c.push(ControlError::invalid(
                 "twist_tracking_weight",
                 format!("{} must be a finite number > 0", self.twist_tracking_weight),
             ));
         }
-        positive("ik_replan_distance", self.ik_replan_distance)?;
-        positive("ik_replan_angle", self.ik_replan_angle)?;
-        positive("ik_stall_time", self.ik_stall_time)?;
-        non_negative("ik_limit_margin", self.ik_limit_margin)?;
+        c.add(positive("ik_replan_distance", self.ik_replan_distance));
+        c.add(positive("ik_replan_angle", self.ik_replan_angle));
+        c.add(positive("ik_stall_time", self.ik_stall_time));
+        c.add(non_negative("ik_limit_margin", self.ik_limit_margin));
         if !(0.0..1.0).contains(&self.ik_partial_gain) {
-            return Err(ControlError::invalid(
+            c.push(ControlError::invalid(
                 "ik_partial_gain",
                 format!("{} must be in [0, 1)", self.ik_partial_gain),
             ));
         }
-        length("posture", self.posture.len(), n, "one per arm joint")?;
-        for (i, &q) in self.posture.iter().enumerate() {
-            finite(&format!("posture[{i}]"), q)?;
-        }
-        non_negative("joint_limit_lambda", self.joint_limit_lambda)?;
-        finite("joint_limit_beta", self.joint_limit_beta)?;
-        non_negative("joint_limit_margin", self.joint_limit_margin)?;
-        positive("barrier_inactive_lambda", self.barrier_inactive_lambda)?;
-        non_negative("heading_lambda", self.heading_lambda)?;
-        finite("heading_beta", self.heading_beta)?;
-        positive("heading_min_distance", self.heading_min_distance)?;
-        length(
-            "joint_repulsion_low",
-            self.joint_repulsion_low.len(),
+        if c.add(length(
+            "posture",
+            self.posture.len(),
             n,
             "one per arm joint",
-        )?;
-        length(
-            "joint_repulsion_high",
-            self.joint_repulsion_high.len(),
-            n,
-            "one per arm joint",
-        )?;
-        length(
-            "joint_velocity_min",
-            self.joint_velocity_min.len(),
-            n,
-            "one per arm joint",
-        )?;
-        length(
-            "joint_velocity_max",
-            self.joint_velocity_max.len(),
-            n,
-            "one per arm joint",
-        )?;
-        for (i, (joint, lim)) in chain
-            .joints()
-            .iter()
-            .zip(chain.position_limits())
-            .enumerate()
-        {
-            let (lo, hi) = (self.joint_repulsion_low[i], self.joint_repulsion_high[i]);
-            let name = joint.name();
-            finite_or_inf(&format!("joint_repulsion_low[{i}] ({name})"), lo)?;
-            finite_or_inf(&format!("joint_repulsion_high[{i}] ({name})"), hi)?;
-            if lim.lower.is_finite() && lim.upper.is_finite() {
-                if lim.upper - lim.lower <= 2.0 * super::problem::LIMIT_CLEARANCE {
-                    return Err(ControlError::invalid(
-                        &format!("joint '{name}'"),
-                        format!(
-                            "position limits [{}, {}] leave no room to move",
-                            lim.lower, lim.upper
-                        ),
-                    ));
-                }
-                if !(lo > lim.lower && lo < lim.upper) {
-                    return Err(ControlError::invalid(
-                        &format!("joint_repulsion_low[{i}] ({name})"),
-                        format!(
-                            "{lo} is not strictly inside the limits [{}, {}]",
-                            lim.lower, lim.upper
-                        ),
-                    ));
-                }
-                if !(hi > lim.lower && hi < lim.upper) {
-                    return Err(ControlError::invalid(
-                        &format!("joint_repulsion_high[{i}] ({name})"),
-                        format!(
-                            "{hi} is not strictly inside the limits [{}, {}]",
-                            lim.lower, lim.upper
-                        ),
-                    ));
-                }
-                if lo > hi {
-                    return Err(ControlError::invalid(
-                        &format!("joint_repulsion_low[{i}] ({name})"),
-                        format!("low repulsion point {lo} is above the high one {hi}"),
-                    ));
-                }
+        )) {
+            for (joint, &q) in chain.joints().iter().zip(&self.posture) {
+                c.add(finite(&format!("posture ({})", joint.name()), q));
             }
-            bounds(
-                &format!("joint_velocity_min/max[{i}] ({name})"),
-                self.joint_velocity_min[i],
-                self.joint_velocity_max[i],
-            )?;
         }
-        for (k, axis) in ["x", "y", "theta"].iter().enumerate() {
-            bounds(
-                &format!("base_velocity_min/max[{k}] ({axis})"),
-                self.base_velocity_min[k],
-                self.base_velocity_max[k],
-            )?;
+        c.add(non_negative("joint_limit_lambda", self.joint_limit_lambda));
+        c.add(finite("joint_limit_beta", self.joint_limit_beta));
+        c.add(non_negative("joint_limit_margin", self.joint_limit_margin));
+        c.add(non_negative(
+            "prismatic_joint_limit_margin",
+            self.prismatic_joint_limit_margin,
+        ));
+        c.add(positive(
+            "barrier_inactive_lambda",
+            self.barrier_inactive_lambda,
+        ));
+        c.add(non_negative("heading_lambda", self.heading_lambda));
+        c.add(finite("heading_beta", self.heading_beta));
+        c.add(positive("heading_min_distance", self.heading_min_distance));
+        let per_joint = [
+            ("joint_repulsion_low", self.joint_repulsion_low.len()),
+            ("joint_repulsion_high", self.joint_repulsion_high.len()),
+            ("joint_velocity_min", self.joint_velocity_min.len()),
+            ("joint_velocity_max", self.joint_velocity_max.len()),
+            (
+                "joint_acceleration_limits",
+                self.joint_acceleration_limits.len(),
+            ),
+            ("joint_braking_margin", self.joint_braking_margin.len()),
+        ];
+        let mut sizes_ok = true;
+        for (name, len) in per_joint {
+            sizes_ok &= c.add(length(name, len, n, "one per arm joint"));
         }
-        length(
-            "joint_acceleration_limits",
-            self.joint_acceleration_limits.len(),
-            n,
-            "one per arm joint (rad/s²)",
-        )?;
-        for (i, (joint, &a)) in chain
-            .joints()
-            .iter()
-            .zip(&self.joint_acceleration_limits)
-            .enumerate()
-        {
-            positive_or_inf(
-                &format!("joint_acceleration_limits[{i}] ({})", joint.name()),
-                a,
-            )?;
+        if sizes_ok {
+            self.check_joints(chain, &mut c);
         }
-        for (k, axis) in ["x", "y", "theta"].iter().enumerate() {
-            positive_or_inf(
+        for (k, axis) in BASE_AXES.iter().enumerate() {
+            let (lo, hi) = (self.base_velocity_min[k], self.base_velocity_max[k]);
+            let name = format!("base_velocity_min/max[{k}] ({axis})");
+            if !self.moves_base_axis(k) {
+                // Unused (arm mode, a differential base's y): any finite pair.
+                c.add(finite(&name, lo));
+                c.add(finite(&name, hi));
+            } else if lo == 0.0 && hi == 0.0 {
+                c.push(ControlError::invalid(
+                    &name,
+                    format!(
+                        "mode arm_base moves the base along {axis}, but the bounds [0, 0] leave it \
+                         no velocity (mode: arm keeps the base still)"
+                    ),
+                ));
+            } else {
+                c.add(bounds(&name, lo, hi));
+            }
+        }
+        for (k, axis) in BASE_AXES.iter().enumerate() {
+            c.add(positive_or_inf(
                 &format!("base_acceleration_limits[{k}] ({axis})"),
                 self.base_acceleration_limits[k],
-            )?;
-        }
-        positive_or_inf("max_linear_acceleration", self.max_linear_acceleration)?;
-        positive_or_inf("max_angular_acceleration", self.max_angular_acceleration)?;
-        non_negative("singularity_threshold", self.singularity_threshold)?;
-        non_negative("singularity_damping", self.singularity_damping)?;
-        non_negative("joint_braking_margin", self.joint_braking_margin)?;
-        if self.joint_braking_margin > 0.1 {
-            return Err(ControlError::invalid(
-                "joint_braking_margin",
-                format!(
-                    "{} is more than 0.1 (rad or m): it is room for the encoder noise and backlash, not a limit of its own",
-                    self.joint_braking_margin
-                ),
             ));
         }
-        non_negative("collision_safety_distance", self.collision_safety_distance)?;
-        positive(
+        c.add(positive_or_inf(
+            "max_linear_acceleration",
+            self.max_linear_acceleration,
+        ));
+        c.add(positive_or_inf(
+            "max_angular_acceleration",
+            self.max_angular_acceleration,
+        ));
+        c.add(non_negative(
+            "singularity_threshold",
+            self.singularity_threshold,
+        ));
+        c.add(non_negative(
+            "singularity_damping",
+            self.singularity_damping,
+        ));
+        c.add(non_negative(
+            "collision_safety_distance",
+            self.collision_safety_distance,
+        ));
+        c.add(positive(
             "collision_detection_distance",
             self.collision_detection_distance,
-        )?;
-        positive("collision_damper_gain", self.collision_damper_gain)?;
+        ));
+        c.add(positive(
+            "collision_damper_gain",
+            self.collision_damper_gain,
+        ));
         let span = self.collision_detection_distance - self.collision_safety_distance;
         if span <= 0.0 {
-            return Err(ControlError::invalid(
+            c.push(ControlError::invalid(
                 "collision_detection_distance",
                 format!(
                     "{} must be larger than collision_safety_distance {}",
                     self.collision_detection_distance, self.collision_safety_distance
                 ),
             ));
-        }
-        if self.collision_damper_gain * self.dt() > span {
-            return Err(ControlError::invalid(
+        } else if self.collision_damper_gain * self.dt() > span {
+            c.push(ControlError::invalid(
                 "collision_damper_gain",
                 format!(
                     "{} m/s × Δt = {} m exceeds collision_detection_distance − collision_safety_distance = {span} m (a pair could pass d_safe in one tick)",
@@ -649,7 +765,7 @@ impl ControlParams {
             ));
         }
         if self.collision_max_pairs > 256 {
-            return Err(ControlError::invalid(
+            c.push(ControlError::invalid(
                 "collision_max_pairs",
                 format!(
                     "{} is more than 256 rows per tick",
@@ -657,25 +773,181 @@ impl ControlParams {
                 ),
             ));
         }
-        positive("position_tolerance", self.position_tolerance)?;
-        positive("orientation_tolerance", self.orientation_tolerance)?;
-        positive("timeout", self.timeout)?;
+        c.add(positive("position_tolerance", self.position_tolerance));
+        c.add(positive(
+            "orientation_tolerance",
+            self.orientation_tolerance,
+        ));
+        c.add(positive("timeout", self.timeout));
         if self.solver_max_iter == 0 {
-            return Err(ControlError::invalid(
+            c.push(ControlError::invalid(
                 "solver_max_iter",
                 "must be at least 1",
             ));
         }
-        positive("solver_time_limit", self.solver_time_limit)?;
-        positive("solver_tolerance", self.solver_tolerance)?;
-        if self.solver_tolerance >= 1e-2 {
-            return Err(ControlError::invalid(
+        c.add(positive("solver_time_limit", self.solver_time_limit));
+        if c.add(positive("solver_tolerance", self.solver_tolerance))
+            && self.solver_tolerance >= 1e-2
+        {
+            c.push(ControlError::invalid(
                 "solver_tolerance",
                 format!("{} is too loose (< 1e-2)", self.solver_tolerance),
             ));
         }
-        Ok(())
+        c.0
     }
+
+    /// The per-joint checks (every per-joint list has one entry per joint).
+    fn check_joints(&self, chain: &Chain, c: &mut Checks) {
+        for (i, (joint, lim)) in chain
+            .joints()
+            .iter()
+            .zip(chain.position_limits())
+            .enumerate()
+        {
+            let (lo, hi) = (self.joint_repulsion_low[i], self.joint_repulsion_high[i]);
+            let name = joint.name();
+            let unit = joint.kind().position_unit();
+            c.add(finite_or_inf(
+                &format!("joint_repulsion_low[{i}] ({name})"),
+                lo,
+            ));
+            c.add(finite_or_inf(
+                &format!("joint_repulsion_high[{i}] ({name})"),
+                hi,
+            ));
+            if lim.lower.is_finite() && lim.upper.is_finite() {
+                if lim.upper - lim.lower <= 2.0 * super::problem::LIMIT_CLEARANCE {
+                    c.push(ControlError::invalid(
+                        &format!("joint '{name}'"),
+                        format!(
+                            "position limits [{}, {}] {unit} leave no room to move",
+                            lim.lower, lim.upper
+                        ),
+                    ));
+                } else {
+                    for (key, v) in [("joint_repulsion_low", lo), ("joint_repulsion_high", hi)] {
+                        if !(v > lim.lower && v < lim.upper) {
+                            c.push(ControlError::invalid(
+                                &format!("{key}[{i}] ({name})"),
+                                format!(
+                                    "{v} {unit} is not strictly inside the limits [{}, {}]",
+                                    lim.lower, lim.upper
+                                ),
+                            ));
+                        }
+                    }
+                    if lo > hi {
+                        c.push(ControlError::invalid(
+                            &format!("joint_repulsion_low[{i}] ({name})"),
+                            format!("low repulsion point {lo} is above the high one {hi}"),
+                        ));
+                    }
+                }
+            }
+            c.add(bounds(
+                &format!("joint_velocity_min/max[{i}] ({name})"),
+                self.joint_velocity_min[i],
+                self.joint_velocity_max[i],
+            ));
+            c.add(positive_or_inf(
+                &format!("joint_acceleration_limits[{i}] ({name})"),
+                self.joint_acceleration_limits[i],
+            ));
+            let m = self.joint_braking_margin[i];
+            let key = format!("joint_braking_margin[{i}] ({name})");
+            if c.add(non_negative(&key, m)) && m > 0.1 {
+                c.push(ControlError::invalid(
+                    &key,
+                    format!(
+                        "{m} {unit} is more than 0.1: it is room for the encoder noise and backlash, not a limit of its own"
+                    ),
+                ));
+            }
+        }
+    }
+}
+
+/// The base axes' names, `[ḃx, ḃy, ḃθ]` order.
+const BASE_AXES: [&str; 3] = ["x", "y", "theta"];
+
+/// Collects the problems of [`ControlParams::problems`].
+#[derive(Default)]
+struct Checks(Vec<ControlError>);
+
+impl Checks {
+    /// Keeps `r`'s error; whether it was `Ok`.
+    fn add(&mut self, r: Result<(), ControlError>) -> bool {
+        match r {
+            Ok(()) => true,
+            Err(e) => {
+                self.0.push(e);
+                false
+            }
+        }
+    }
+
+    fn push(&mut self, e: ControlError) {
+        self.0.push(e);
+    }
+}
+
+/// Warnings about margins that leave a joint little room (`keys[i]`: the parameter
+/// each joint's margin came from): a margin of half the joint's range or more puts both
+/// repulsion points at the middle (the barrier acts over the whole range), one of a
+/// quarter or more leaves less than half the range free of it.
+/// Each warning comes with its joint's chain index.
+pub(crate) fn margin_warnings(
+    chain: &Chain,
+    margins: &[f64],
+    keys: &[&str],
+) -> Vec<(usize, ParamWarning)> {
+    let mut out = Vec::new();
+    for (i, ((joint, m), key)) in chain.joints().iter().zip(margins).zip(keys).enumerate() {
+        let Some(l) = joint.position_limits() else {
+            continue;
+        };
+        let range = l.upper - l.lower;
+        if !(range > 0.0 && range.is_finite() && m.is_finite()) {
+            continue;
+        }
+        let unit = joint.kind().position_unit();
+        let what = if joint.kind() == JointKind::Prismatic {
+            "prismatic"
+        } else {
+            "revolute"
+        };
+        let message = if 2.0 * m >= range {
+            format!(
+                "{m} {unit} is half or more of {what} joint '{}''s range [{}, {}] ({range:.4} {unit}): \
+                 both repulsion zones start at its middle, the barrier pushes it toward the \
+                 middle everywhere (give this joint a smaller margin, by name)",
+                joint.name(),
+                l.lower,
+                l.upper
+            )
+        } else if 4.0 * m > range {
+            format!(
+                "{m} {unit} leaves only {:.4} {unit} of {what} joint '{}''s range [{}, {}] \
+                 ({range:.4} {unit}) outside the repulsion zones (give this joint a smaller \
+                 margin, by name)",
+                range - 2.0 * m,
+                joint.name(),
+                l.lower,
+                l.upper
+            )
+        } else {
+            continue;
+        };
+        out.push((
+            i,
+            ParamWarning {
+                parameter: (*key).to_owned(),
+                message,
+            },
+        ));
+    }
+    out
 }
 
 fn repulsion_low(lower: f64, upper: f64, margin: f64) -> f64 {

@@ -240,8 +240,11 @@ impl std::fmt::Debug for ConicProblem {
 
 /// The data of one tick the program is filled from (all in the base frame).
 pub(crate) struct TickData<'a> {
-    /// `J_ext` (6 × nv).
+    /// `J_ext` (6 × nv), its angular rows in the frame of `error` (see
+    /// [`super::Controller::tracking_jacobian`]).
     pub jacobian: &'a Matrix6xX<f64>,
+    /// Weights of the six tracked components (pose error weights; 0 for free axes).
+    pub weights: [f64; 6],
     /// The (clamped) pose error tracked this tick.
     pub error: &'a [f64; 6],
     /// Joint positions.
@@ -497,7 +500,7 @@ impl ConicProblem {
         let dt = params.dt();
         let kappa = 1.0 / (dt * dt);
         let tracking = if d.braking { 0.0 } else { d.tracking_scale };
-        let w6 = params.pose_error_weights().map(|w| w * tracking);
+        let w6 = d.weights.map(|w| w * tracking);
         let j = d.jacobian;
 
         // P = 2 (Jᵀ W J + ρ I) on the v-block (κ·2Δt² = 2).
@@ -918,7 +921,7 @@ pub(crate) fn velocity_weight(layout: &Layout, params: &ControlParams, i: usize)
         params.velocity_weights[i]
     } else {
         let k = layout.base_axis(i).unwrap_or(0);
-        params.velocity_weights[layout.n + k]
+        params.base_velocity_weights[k]
     }
 }
 

@@ -288,7 +288,8 @@ impl NodeCore {
     /// is [`Self::new`].
     ///
     /// # Errors
-    /// The controller's validation error, or the collision geometry's (named).
+    /// The controller's validation error, the collision geometry's (named), or — in
+    /// `arm_base` mode — a `base_kind` that contradicts the robot config's `base`.
     pub fn with_robot_model(
         model: &crate::model::RobotModel,
         chain: Chain,
@@ -306,11 +307,17 @@ impl NodeCore {
         // (with `self_collision: false` only the robot-obstacle pairs are checked).
         let collision = {
             let options = match &settings.robot_config {
-                Some(path) => crate::model::RobotConfig::from_file(path)
-                    .and_then(|c| c.collision_options())
-                    .map_err(|e| {
+                Some(path) => {
+                    let config = crate::model::RobotConfig::from_file(path).map_err(|e| {
                         crate::control::ControlError::invalid("robot_config", e.to_string())
-                    })?,
+                    })?;
+                    // A base driven as another kind than the robot's does not move as
+                    // commanded (a differential base asked to strafe stands still).
+                    params.check_robot_base(config.base, std::path::Path::new(path))?;
+                    config.collision_options().map_err(|e| {
+                        crate::control::ControlError::invalid("robot_config", e.to_string())
+                    })?
+                }
                 None => crate::model::CollisionOptions::default(),
             };
             let collision =

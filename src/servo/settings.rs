@@ -9,6 +9,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use serde::Deserialize;
 
 use crate::control::ControlConfig;
+use crate::control::param_file::yaml_text;
 
 /// Where the end-effector pose comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
@@ -473,12 +474,6 @@ impl NodeSettings {
         }
         Ok(())
     }
-}
-
-fn yaml_text(value: &serde_norway::Value) -> String {
-    serde_norway::to_string(value)
-        .map(|s| s.trim().to_owned())
-        .unwrap_or_else(|_| format!("{value:?}"))
 }
 
 #[cfg(test)]

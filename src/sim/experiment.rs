@@ -86,15 +86,22 @@ pub struct ExperimentSetup {
 pub const CAMERA_FRAME: &str = "head_camera_optical_frame";
 
 impl ExperimentSetup {
-    /// Loads the robot config (`robots/mbot.yaml`) and the controller parameters (`config/mbot.yaml`).
+    /// Loads the robot config (`robots/mbot.yaml`) and the controller parameters
+    /// (`config/mbot.yaml`).
+    ///
+    /// # Errors
+    /// Either file's error; parameters whose base contradicts the robot config's
+    /// ([`ControlParams::check_robot_base`]).
     pub fn load(
         robot_config: impl Into<PathBuf>,
         control_config: impl Into<PathBuf>,
     ) -> Result<Self, ExperimentError> {
-        let robot = RobotConfig::from_file(robot_config.into())?;
+        let robot_config = robot_config.into();
+        let robot = RobotConfig::from_file(&robot_config)?;
         let (model, chain) = robot.load_chain()?;
         let camera = model.chain(&robot.base_link, CAMERA_FRAME).ok();
         let params = ControlConfig::from_yaml_file(control_config.into())?.params(&chain)?;
+        params.check_robot_base(robot.base, &robot_config)?;
         let pregrasp = robot.configuration("pregrasp", &chain)?;
         let mut ws = ChainWorkspace::new(&chain);
         let pose = compute_forward_kinematics(&chain, &mut ws, &pregrasp)
@@ -288,9 +295,13 @@ pub fn draw_goal(
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let rule = setup.orientation_rule(scenario.orientation);
     let start_view = StartView::new(setup, start, &scenario.faults, seed ^ NOISE_SEED_SALT);
+    let settings = IkSettings {
+        goal_axes: setup.params.goal_axes,
+        ..IkSettings::default()
+    };
     let mut ik = scenario
         .require_reachable
-        .then(|| IkSolver::new(&setup.chain, IkSettings::default()));
+        .then(|| IkSolver::new(&setup.chain, settings));
     let self_pairs = setup.params.self_collision;
     let mut clearance = setup
         .collision
@@ -442,6 +453,9 @@ pub fn trial_spec(
     params.mode = scenario.mode;
     if scenario.mode == Mode::ArmBase && params.base_kind == BaseKind::None {
         params.base_kind = setup.robot.base;
+    }
+    if let Some(path) = setup.robot.path() {
+        params.check_robot_base(setup.robot.base, path)?;
     }
     params.position_tolerance = scenario.position_tolerance;
     params.orientation_tolerance = scenario.orientation_tolerance;

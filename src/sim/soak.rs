@@ -9,6 +9,7 @@
 //! Each check is made on the applied command and the simulated state, not on the
 //! controller's own flags (those are only reported beside them).
 
+use std::f64::consts::PI;
 use std::time::Instant;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -254,14 +255,21 @@ fn run_episode(
     let limits = chain.position_limits();
     let n = chain.dof();
     // Start: random in the limits, some joints exactly at one of them, the robot clear
-    // of itself (a robot at rest is not in self-contact; up to 200 draws).
+    // of itself (a robot at rest is not in self-contact; up to 200 draws). A continuous
+    // joint (no limits) starts anywhere within two turns: measured beyond ±π, it must
+    // not unwind.
     let draw = |rng: &mut ChaCha8Rng| -> Vec<f64> {
         limits
             .iter()
-            .map(|l| match rng.random_range(0..4) {
-                0 => l.lower,
-                1 => l.upper,
-                _ => rng.random_range(l.lower..=l.upper),
+            .map(|l| {
+                if !(l.lower.is_finite() && l.upper.is_finite()) {
+                    return rng.random_range(-2.0 * PI..=2.0 * PI);
+                }
+                match rng.random_range(0..4) {
+                    0 => l.lower,
+                    1 => l.upper,
+                    _ => rng.random_range(l.lower..=l.upper),
+                }
             })
             .collect()
     };

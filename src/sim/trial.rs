@@ -235,10 +235,7 @@ pub struct TrialResult {
 
 /// Position distance (m) and rotation angle (rad) between two poses.
 pub fn pose_distance(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
-    (
-        (a.translation.vector - b.translation.vector).norm(),
-        a.rotation.angle_to(&b.rotation),
-    )
+    crate::kinematics::GoalAxes::ALL.distance(a, b)
 }
 
 fn to_matrix(p: &Isometry3<f64>) -> IsometryMatrix3<f64> {
@@ -455,7 +452,8 @@ pub fn run_trial_observed(
                     );
                 }
             };
-        let (p_err, r_err) = pose_distance(&base_t_goal, &base_t_ee);
+        // Judged on the components the controller tracks (`goal_axes`; all six by default).
+        let (p_err, r_err) = spec.params.goal_axes.distance(&base_t_goal, &base_t_ee);
         // Obstacles fixed in the world, seen from the base; true collisions.
         let base_t_odom = to_matrix(&odom_t_base.inverse());
         for (b, o) in base_obstacles.iter_mut().zip(&spec.obstacles) {

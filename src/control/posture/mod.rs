@@ -120,6 +120,7 @@ impl PosturePlanner {
             max_iterations: IK_ITERATIONS,
             limit_margin: params.ik_limit_margin,
             stall_iterations: IK_STALL_ITERATIONS,
+            goal_axes: params.goal_axes,
             ..IkSettings::default()
         };
         let motion = match (params.mode, params.base_kind) {

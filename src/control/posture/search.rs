@@ -363,12 +363,17 @@ impl Search {
         accept: &mut AcceptPlan<'_>,
     ) -> (bool, usize) {
         let seed: &[f64] = if index == 0 { &self.q } else { &[] };
+        // A start that ended is unwrapped toward the search's configuration: continuous
+        // joints then reach it the short way (IK solves them in [−π, π]).
         let (progress, mut cost, (arm, base)) = match (whole_body, self.whole_body.as_mut()) {
             (true, Some(wb)) => {
                 if !begun {
                     wb.begin(seed, &mut self.rng);
                 }
                 let (progress, cost) = wb.resume(&self.goal, budget);
+                if progress != IkProgress::Running {
+                    wb.unwrap_solution_toward(&self.q);
+                }
                 let (arm, base) = wb.solution();
                 (progress, cost, (arm, Some(base)))
             }
@@ -378,6 +383,7 @@ impl Search {
                 }
                 let (progress, mut cost) = self.ik.resume(&self.goal, budget);
                 if progress != IkProgress::Running {
+                    self.ik.unwrap_solution_toward(&self.q);
                     // Where tracking would end up: at the goal, or pinned short of it
                     // at joint limits. Refused there, it would creep along a damper.
                     cost += CHECK_COST;
@@ -390,6 +396,9 @@ impl Search {
                     self.ik.begin(seed, &mut self.rng);
                 }
                 let (progress, cost) = self.ik.resume(&self.goal, budget);
+                if progress != IkProgress::Running {
+                    self.ik.unwrap_solution_toward(&self.q);
+                }
                 (progress, cost, (self.ik.solution(), None))
             }
         };

@@ -260,10 +260,13 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     let private = private_params_as_yaml()?;
     let (settings, config) = NodeSettings::from_private_params(&private)?;
     let model = load_model(&settings)?;
-    let chain = model
-        .chain(config.base_frame(), config.ee_frame())
+    let chain = config
+        .chain_in(&model)
         .map_err(|e| NodeError::Model(e.to_string()))?;
-    let params = config.params(&chain)?;
+    let (params, warnings) = config.params_with_warnings(&chain)?;
+    for w in &warnings {
+        rosrust::ros_warn!("{w}");
+    }
     let core = NodeCore::with_robot_model(&model, chain, params, settings.clone(), now())?;
     if !core.avoids_collisions() {
         rosrust::ros_warn!(
