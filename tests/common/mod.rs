@@ -205,3 +205,53 @@ pub fn random_in_box(rng: &mut impl Rng, b: [[f64; 2]; 3]) -> Vector3<f64> {
         rng.random_range(b[2][0]..b[2][1]),
     )
 }
+
+/// `config/mbot.yaml` as a new user would copy it to another robot: its `urdf_file`,
+/// `base_frame`, `ee_frame` (and `base_kind`) replaced, every other line as shipped, and
+/// the `extra` lines replacing the keys they name.
+pub fn mbot_config_for(urdf: &str, base_frame: &str, ee_frame: &str, extra: &[&str]) -> String {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/mbot.yaml"))
+        .expect("config/mbot.yaml");
+    let key_of = |line: &str| line.split(':').next().unwrap_or_default().trim().to_owned();
+    let replaced: Vec<String> = extra.iter().map(|l| key_of(l)).collect();
+    let mut out: Vec<String> = text
+        .lines()
+        .filter(|l| !replaced.contains(&key_of(l)))
+        .map(|line| match key_of(line).as_str() {
+            "urdf_file" => format!("urdf_file: {urdf}"),
+            "base_frame" => format!("base_frame: {base_frame}"),
+            "ee_frame" => format!("ee_frame: {ee_frame}"),
+            _ => line.to_owned(),
+        })
+        .collect();
+    out.extend(extra.iter().map(|l| (*l).to_owned()));
+    out.join("\n")
+}
+
+/// The path of a test robot model (`tests/models/<file>`).
+pub fn test_model(file: &str) -> String {
+    format!("{}/tests/models/{file}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// PR2's right-arm chain joints, `base_footprint → r_gripper_tool_frame` (a prismatic
+/// torso, five revolute joints, the forearm and wrist rolls continuous).
+pub const PR2_JOINTS: [&str; 8] = [
+    "torso_lift_joint",
+    "r_shoulder_pan_joint",
+    "r_shoulder_lift_joint",
+    "r_upper_arm_roll_joint",
+    "r_elbow_flex_joint",
+    "r_forearm_roll_joint",
+    "r_wrist_flex_joint",
+    "r_wrist_roll_joint",
+];
+
+/// PR2's right arm, `base_footprint → r_gripper_tool_frame` (joints [`PR2_JOINTS`]).
+pub fn pr2() -> Chain {
+    let chain = whole_body_servo::model::RobotModel::from_urdf_file(test_model("pr2.urdf"))
+        .expect("tests/models/pr2.urdf")
+        .chain("base_footprint", "r_gripper_tool_frame")
+        .expect("PR2's right arm");
+    assert_eq!(chain.joint_names().collect::<Vec<_>>(), PR2_JOINTS);
+    chain
+}
