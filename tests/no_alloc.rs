@@ -3,6 +3,7 @@
 //! zero allocations over many calls.
 
 mod kinematics_support;
+mod long_chain_support;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -304,5 +305,47 @@ fn closed_loop_ticks_allocate_nothing_while_the_planner_searches() {
     assert!(
         allocating.is_empty(),
         "ticks that allocated (tick, allocations) of {ticks}: {allocating:?}"
+    );
+}
+
+/// A program of 20 decision variables (more than any fixed-size scratch would hold)
+/// allocates nothing either, on ticks whose damper rows conflict inside the acceleration
+/// box and yield (`long_chain_support`: a sphere braking into a corner).
+#[test]
+fn ticks_of_a_twenty_variable_program_at_a_row_conflict_allocate_nothing() {
+    use nalgebra::{Isometry3, Translation3};
+    use whole_body_servo::control::SolverKind;
+    let (chain, mut ctl) = long_chain_support::controller(SolverKind::Dense);
+    assert_eq!(ctl.decision_dof(), 20);
+    let dt = ctl.params().dt();
+    let goal = Isometry3::from_parts(
+        Translation3::new(1.0, 0.0, long_chain_support::HEIGHT),
+        Default::default(),
+    );
+    let mut q = vec![0.0; chain.dof()];
+    let mut counted = Vec::new();
+    let mut conflict_ticks = 0;
+    for tick in 0..20 {
+        let n = allocations_during(|| {
+            ctl.tick(&q, &goal, None);
+        });
+        let out = ctl.output();
+        assert!(out.status.is_ok(), "tick {tick}: {:?}", out.status);
+        // More yields than rows: the conflict stage yielded rows again.
+        conflict_ticks += usize::from(out.collision_rows_yielded > out.collision_rows);
+        if tick > 0 {
+            counted.push(n);
+        }
+        for (qi, v) in q.iter_mut().zip(&out.joint_velocities) {
+            *qi += v * dt;
+        }
+    }
+    assert!(
+        conflict_ticks >= 3,
+        "{conflict_ticks} ticks at a row conflict"
+    );
+    assert!(
+        counted.iter().all(|n| *n == 0),
+        "allocations per tick: {counted:?}"
     );
 }
