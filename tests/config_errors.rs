@@ -34,7 +34,7 @@ fn an_unknown_link_names_the_parameter_every_link_and_the_closest() {
     );
     assert!(m.contains("did you mean 'r_gripper_tool_frame'"), "{m}");
     assert!(
-        m.contains(&format!("the model's {} links", model.link_names().len())),
+        m.contains(&format!("the model has {} links", model.link_names().len())),
         "{m}"
     );
     for link in model.link_names() {
@@ -77,7 +77,7 @@ fn an_unknown_link_names_the_parameter_every_link_and_the_closest() {
         .unwrap_err()
         .to_string();
     assert!(
-        m.contains("ee_frame 'base_footprint' is not below base_frame"),
+        m.contains("ee_frame: link 'base_footprint' is not below base_frame link"),
         "{m}"
     );
 }

@@ -38,8 +38,8 @@ pub enum ModelError {
     },
     /// `tip` is not a descendant of `root` in the kinematic tree.
     #[error(
-        "{tip_setting} '{tip}' is not below {root_setting} '{root}' in the kinematic tree \
-         (the links from '{tip}' up to the tree's root: {path})"
+        "{tip_setting}: link '{tip}' is not below {root_setting} link '{root}' in the \
+         kinematic tree (the links from '{tip}' up to the tree's root: {path})"
     )]
     TipNotBelowRoot {
         /// Requested chain root.
