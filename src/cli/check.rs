@@ -4,11 +4,12 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use whole_body_servo::control::Mode;
+use whole_body_servo::control::{ControlConfig, Problem};
 use whole_body_servo::model::{
-    BaseKind, CollisionModel, CollisionOptions, JointKind, RobotConfig, RobotModel,
+    CollisionModel, CollisionOptions, JointKind, RobotConfig, RobotModel,
 };
 use whole_body_servo::servo::NodeSettings;
+use whole_body_servo::servo::settings::NODE_KEYS;
 use whole_body_servo::setup::inspect::RobotSummary;
 
 /// Arguments of `check`.
@@ -41,24 +42,51 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// Every problem of the two files, each a sentence naming the file and the key.
+/// Every problem of the two files, each a sentence naming the file and the key
+/// (warnings printed, not counted).
 fn check(args: &Args) -> Vec<String> {
     let mut problems = Vec::new();
+    let mut warnings = Vec::new();
     let robot_file = args.robot_config.display().to_string();
     let config_file = args.config.display().to_string();
 
-    // The controller file: node settings and controller keys, split as the node does.
+    // The controller file: node settings and controller keys, split as the node does;
+    // the controller's keys keep every problem (`ControlConfig::check`).
     let node = match std::fs::read_to_string(&args.config)
         .map_err(|e| e.to_string())
         .and_then(|t| serde_norway::from_str::<serde_norway::Value>(&t).map_err(|e| e.to_string()))
     {
-        Ok(value) => match NodeSettings::from_private_params(&value) {
-            Ok(split) => Some(split),
-            Err(e) => {
-                problems.push(format!("{config_file}: {e}"));
-                None
+        Ok(serde_norway::Value::Mapping(map)) => {
+            let (mut node, mut control) =
+                (serde_norway::Mapping::new(), serde_norway::Mapping::new());
+            for (k, v) in map {
+                if k.as_str().is_some_and(|k| NODE_KEYS.contains(&k)) {
+                    node.insert(k, v);
+                } else {
+                    control.insert(k, v);
+                }
             }
-        },
+            let settings = NodeSettings::from_private_params(&serde_norway::Value::Mapping(node))
+                .map(|(s, _)| s)
+                .map_err(|e| problems.push(format!("{config_file}: {e}")))
+                .ok();
+            let control = serde_norway::to_string(&serde_norway::Value::Mapping(control))
+                .map_err(|e| e.to_string())
+                .and_then(|text| ControlConfig::read_yaml_str(&text).map_err(|e| e.to_string()));
+            match control {
+                Ok(config) => settings.map(|s| (s, config)),
+                Err(e) => {
+                    problems.push(format!("{config_file}: {e}"));
+                    None
+                }
+            }
+        }
+        Ok(_) => {
+            problems.push(format!(
+                "{config_file}: not a mapping of parameter names to values"
+            ));
+            None
+        }
         Err(e) => {
             problems.push(format!("{config_file}: {e}"));
             None
@@ -147,21 +175,22 @@ fn check(args: &Args) -> Vec<String> {
                 ));
             }
         }
+        let mut control_ok = true;
+        for p in config.check(&chain) {
+            control_ok &= !matches!(p, Problem::Error(_));
+            match p {
+                Problem::Error(e) => problems.push(format!("{config_file}: {e}")),
+                Problem::Warning(w) => warnings.push(format!("{config_file}: {w}")),
+            }
+        }
         match config.params(&chain) {
             Ok(params) => {
-                if params.mode == Mode::ArmBase && robot.base != params.base_kind {
-                    problems.push(format!(
-                        "{config_file}: base_kind {} contradicts the robot config's base {} ({robot_file})",
-                        params.base_kind.as_str(),
-                        robot.base.as_str()
-                    ));
-                }
-                if params.mode == Mode::ArmBase && robot.base == BaseKind::None {
-                    problems.push(format!(
-                        "{config_file}: mode arm_base on a robot whose base is none ({robot_file}): use mode: arm"
-                    ));
+                if let Err(e) = params.check_robot_base(robot.base, &args.robot_config) {
+                    problems.push(format!("{config_file}: {e}"));
                 }
             }
+            // Already listed, with every other problem, by `check`.
+            Err(_) if !control_ok => {}
             Err(e) => problems.push(format!("{config_file}: {e}")),
         }
         if settings.gaze.enabled || !settings.gaze.head_joints.is_empty() {
@@ -178,5 +207,8 @@ fn check(args: &Args) -> Vec<String> {
 
     let summary = RobotSummary::new(&model, &chain, robot.base, collision.as_ref());
     print!("{summary}");
+    for w in &warnings {
+        println!("warning: {w}");
+    }
     problems
 }
