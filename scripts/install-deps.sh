@@ -18,6 +18,9 @@ PACKAGES=(
   python3-rosbag
   python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-tf2-msgs
   python3-visualization-msgs python3-nav-msgs python3-diagnostic-msgs
+  # trajectory_msgs: the .msg files vendored in msg/ and the Python classes of the
+  # md5 check and the trajectory-controller stand-in (tests/ros_position_outputs.rs)
+  python3-trajectory-msgs ros-trajectory-msgs
 )
 
 missing=()

@@ -8,7 +8,8 @@ use std::process::Command;
 
 use rosrust::Message;
 use whole_body_servo::msgs::{
-    diagnostic_msgs, geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
+    diagnostic_msgs, geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs, trajectory_msgs,
+    visualization_msgs,
 };
 
 /// `(type name, md5 sum)` of one generated type.
@@ -38,6 +39,8 @@ fn generated() -> Vec<(String, String)> {
         entry::<geometry_msgs::PoseWithCovariance>(),
         entry::<sensor_msgs::JointState>(),
         entry::<tf2_msgs::TFMessage>(),
+        entry::<trajectory_msgs::JointTrajectory>(),
+        entry::<trajectory_msgs::JointTrajectoryPoint>(),
         entry::<visualization_msgs::Marker>(),
         entry::<visualization_msgs::MarkerArray>(),
         entry::<nav_msgs::Odometry>(),

@@ -27,6 +27,8 @@ rosrust::rosmsg_include!(
     geometry_msgs / PoseWithCovariance,
     sensor_msgs / JointState,
     tf2_msgs / TFMessage,
+    trajectory_msgs / JointTrajectory,
+    trajectory_msgs / JointTrajectoryPoint,
     visualization_msgs / Marker,
     visualization_msgs / MarkerArray,
     nav_msgs / Odometry,
