@@ -13,6 +13,8 @@
 //! * [`gaze`]: active gaze, the head camera pointed at the goal (and the gripper);
 //! * [`jog`]: MoveIt Servo's teleoperation input, whole-body;
 //! * [`obstacles`]: scene obstacles (static and from markers) in the base frame;
+//! * [`position_output`]: joint position commands (a trajectory point, a position
+//!   group) integrated from the commanded positions;
 //! * [`settings`]: the node's parameters ([`NodeSettings`]);
 //! * [`tf`]: a tf buffer with tf2's semantics; [`joint_state_cache`]: joint states
 //!   merged per joint from several publishers; [`Stamp`]: ROS time as nanoseconds.
@@ -25,6 +27,7 @@ pub mod jog;
 pub mod joint_state_cache;
 pub mod node_core;
 pub mod obstacles;
+pub mod position_output;
 pub mod settings;
 mod stamp;
 pub mod supervisor;

@@ -9,6 +9,7 @@ use super::ee_marker::EeMarkerCorrection;
 use super::goal::{GoalTracker, GoalUnavailable, PoseGoal, ResolvedGoal};
 use super::jog::{JogCommand, JogInput};
 use super::obstacles::{ObstacleUpdate, SceneObstacles};
+use super::position_output::{PositionCommand, PositionOutput};
 use super::settings::{EeSourceSetting, NodeSettings};
 use super::supervisor::{CommandKind, EventOut, Phase, Supervisor, UnknownEvent};
 use crate::control::{ControlParams, Controller, TickOutput};
@@ -32,6 +33,21 @@ pub struct TickReport {
     pub joint_velocities: Vec<f64>,
     /// Base twist `[ẋ, ẏ, θ̇]` in the base frame (m/s, rad/s; zeros unless `Move`).
     pub base_velocity: [f64; 3],
+    /// What the position output (`joint_command: trajectory | position_group`)
+    /// publishes (see [`super::position_output`]); `Nothing` for velocity outputs.
+    pub position_command: PositionCommand,
+    /// The positions of `position_command` (chain order, rad or m): the point's, or
+    /// the positions `position_group` holds; empty otherwise.
+    pub joint_positions: Vec<f64>,
+    /// The measured joint positions of the tick when the controller ran on the
+    /// commanded ones instead (position outputs; `q` then holds the commanded
+    /// positions); empty otherwise.
+    pub q_measured: Vec<f64>,
+    /// The position output's largest `|commanded − measured|` this tick (rad or m).
+    pub position_lag: f64,
+    /// Ticks since start on which a measured position was beyond its
+    /// `~position_reseed_threshold` and the commanded positions were re-seeded.
+    pub position_reseeds: u64,
     /// The event to publish on `~event_out`.
     pub event: Option<EventOut>,
     /// Why the command is zero / the run ended; empty otherwise.
@@ -237,6 +253,8 @@ pub struct NodeCore {
     jog: JogInput,
     /// The head controller (`~gaze_enabled`).
     gaze: Option<super::gaze::Gaze>,
+    /// The commanded positions of a position output (`~joint_command`).
+    positions: Option<PositionOutput>,
     report: TickReport,
 }
 
@@ -348,6 +366,20 @@ impl NodeCore {
         if params.mode == crate::control::Mode::Arm {
             params.base_kind = crate::model::BaseKind::None;
         }
+        let positions = if settings.joint_command.is_position() {
+            let output = PositionOutput::new(
+                &chain,
+                settings.joint_command,
+                &settings.position_reseed_threshold,
+                params.dt(),
+            )
+            .map_err(|e| {
+                crate::control::ControlError::invalid("position_reseed_threshold", e.to_string())
+            })?;
+            Some(output)
+        } else {
+            None
+        };
         let supervisor = Supervisor::new(params.timeout, settings.error_timeout)
             .following(settings.follow)
             .success_hold(settings.success_hold_time)
@@ -404,12 +436,18 @@ impl NodeCore {
             placement_error: None,
             jog: JogInput::default(),
             gaze: None,
+            positions,
             report: TickReport {
                 now,
                 phase: Phase::Idle,
                 command: CommandKind::Nothing,
                 joint_velocities: vec![0.0; n],
                 base_velocity: [0.0; 3],
+                position_command: PositionCommand::Nothing,
+                joint_positions: Vec::with_capacity(n),
+                q_measured: Vec::with_capacity(n),
+                position_lag: 0.0,
+                position_reseeds: 0,
                 event: None,
                 reason: String::new(),
                 q: None,
@@ -571,11 +609,33 @@ impl NodeCore {
         self.supervisor.rebase(old_now, new_now);
         self.controller.reset_motion();
         self.v_published.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(positions) = self.positions.as_mut() {
+            positions.reset();
+        }
         self.report.time_jumps += 1;
         self.report.last_time_jump = old_now
             .checked_since(new_now)
             .unwrap_or_default()
             .as_secs_f64();
+    }
+
+    /// The zero command to publish at shutdown (SIGINT/SIGTERM, the master lost), in
+    /// the report's command fields: `command` zero, zero velocities, and for a position
+    /// output the stop of a zero tick (see [`super::position_output`]). The report's
+    /// other fields keep the last tick's values.
+    pub fn shutdown_command(&mut self) -> &TickReport {
+        let r = &mut self.report;
+        r.command = CommandKind::Zero;
+        r.joint_velocities.iter_mut().for_each(|v| *v = 0.0);
+        r.base_velocity = [0.0; 3];
+        r.position_command = match self.positions.as_mut() {
+            Some(positions) => positions.stop(&mut r.joint_positions),
+            None => {
+                r.joint_positions.clear();
+                PositionCommand::Nothing
+            }
+        };
+        &self.report
     }
 
     /// Places the scene in the base frame for this tick's controller.
@@ -648,6 +708,10 @@ impl NodeCore {
         r.head_command.clear();
         r.joint_velocities.iter_mut().for_each(|v| *v = 0.0);
         r.base_velocity = [0.0; 3];
+        r.position_command = PositionCommand::Nothing;
+        r.joint_positions.clear();
+        r.q_measured.clear();
+        r.position_lag = 0.0;
         self.q_fresh = false;
     }
 
@@ -670,6 +734,14 @@ impl NodeCore {
         if joint_result.is_ok() {
             if let Some((_, newest)) = stamps {
                 self.ee_marker.record_joints(newest, &self.q);
+            }
+            // A position output: the controller runs on the commanded positions while
+            // the measured ones are within the re-seed thresholds of them.
+            if let Some(positions) = self.positions.as_mut() {
+                self.report.q_measured.extend_from_slice(&self.q);
+                positions.observe(&mut self.q);
+                self.report.position_lag = positions.lag();
+                self.report.position_reseeds = positions.reseeds();
             }
         }
 
@@ -796,6 +868,15 @@ impl NodeCore {
                 r.base_velocity = [0.0; 3];
                 r.reason = "non-finite command suppressed".into();
             }
+        }
+        if let Some(positions) = self.positions.as_mut() {
+            r.position_command = positions.command(
+                r.command,
+                &self.q,
+                &r.joint_velocities,
+                self.q_fresh,
+                &mut r.joint_positions,
+            );
         }
         if matches!(r.phase, Phase::Succeeded | Phase::Failed) {
             self.pose_goal = None;

@@ -21,16 +21,70 @@ pub enum EeSourceSetting {
     Marker,
 }
 
-/// How arm joint velocities are published.
+/// How the arm's command is published (see [`super::position_output`] for the
+/// position outputs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum JointCommand {
-    /// One `std_msgs/Float64` per joint on `<joint>_velocity_controller/command`.
+    /// Velocities: one `std_msgs/Float64` per joint on `<joint>_velocity_controller/command`
+    /// (a ros_control `JointVelocityController` each).
     #[default]
     PerJoint,
-    /// One `std_msgs/Float64MultiArray` (chain order) on `~joint_group_command_topic`.
+    /// Velocities: one `std_msgs/Float64MultiArray` (chain order) on
+    /// `~joint_group_command_topic` (a `JointGroupVelocityController`).
     Group,
+    /// One `trajectory_msgs/JointTrajectory` point (positions and velocities, chain
+    /// order) on `~joint_trajectory_topic` (a `JointTrajectoryController`).
+    Trajectory,
+    /// Positions: one `std_msgs/Float64MultiArray` (chain order) on
+    /// `~joint_group_command_topic` (a `JointGroupPositionController`).
+    PositionGroup,
 }
+
+impl JointCommand {
+    /// Whether the output is joint positions (`trajectory`, `position_group`).
+    #[must_use]
+    pub fn is_position(self) -> bool {
+        matches!(self, Self::Trajectory | Self::PositionGroup)
+    }
+
+    /// snake_case name (the parameter's value).
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::PerJoint => "per_joint",
+            Self::Group => "group",
+            Self::Trajectory => "trajectory",
+            Self::PositionGroup => "position_group",
+        }
+    }
+}
+
+/// `~position_reseed_threshold`: how far (rad for revolute and continuous joints, m for
+/// prismatic ones) a joint's measured position may be from its commanded position
+/// before the position outputs re-seed the commanded positions from the measured ones
+/// (see [`super::position_output`]).
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(untagged)]
+pub enum ReseedThreshold {
+    /// [`DEFAULT_RESEED_THRESHOLD_ROTATIONAL`] rad, [`DEFAULT_RESEED_THRESHOLD_PRISMATIC`] m.
+    #[default]
+    ByJointType,
+    /// One value for every joint, in each joint's unit.
+    All(f64),
+    /// One value per joint, chain order (an empty list: [`Self::ByJointType`]).
+    PerJoint(Vec<f64>),
+}
+
+/// The default `~position_reseed_threshold` of revolute and continuous joints (rad): above
+/// the lag of a trajectory controller that follows within a few control periods at
+/// speed (1 rad/s × 0.15 s), far below a motion that could hurt when a blocked arm is
+/// released.
+pub const DEFAULT_RESEED_THRESHOLD_ROTATIONAL: f64 = 0.2;
+
+/// The default `~position_reseed_threshold` of prismatic joints (m): a torso lift's lag
+/// at its speed (0.1 m/s × 0.15 s) with margin.
+pub const DEFAULT_RESEED_THRESHOLD_PRISMATIC: f64 = 0.05;
 
 /// What starts a control tick.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
@@ -52,6 +106,10 @@ pub const DEFAULT_EE_MARKER_FILTER_TIME: f64 = 0.5;
 /// The default `~success_hold_time` (s): a few ticks at the paper's 20 Hz, enough that
 /// a single noisy detection under the tolerance does not end the run.
 pub const DEFAULT_SUCCESS_HOLD_TIME: f64 = 0.3;
+
+/// The default `~joint_trajectory_topic`: a `JointTrajectoryController` named
+/// `arm_controller` (as most ROS 1 arm configurations call it).
+pub const DEFAULT_JOINT_TRAJECTORY_TOPIC: &str = "arm_controller/command";
 
 /// Longest timeout accepted (`joint_state_timeout`, `goal_hold_timeout`,
 /// `error_timeout`): a day, in seconds.
@@ -82,8 +140,16 @@ pub struct NodeSettings {
     pub ee_marker_filter_time: f64,
     /// `~joint_command`.
     pub joint_command: JointCommand,
-    /// `~joint_group_command_topic`.
-    pub joint_group_command_topic: String,
+    /// `~joint_group_command_topic`; `None` (absent or empty): see
+    /// [`Self::group_command_topic`].
+    pub joint_group_command_topic: Option<String>,
+    /// `~joint_trajectory_topic`: where `joint_command: trajectory` publishes.
+    pub joint_trajectory_topic: String,
+    /// `~trajectory_time_from_start` (s): the trajectory point's `time_from_start`; 0:
+    /// one control period (see [`Self::trajectory_duration`]); in `[0, MAX_TIMEOUT]`.
+    pub trajectory_time_from_start: f64,
+    /// `~position_reseed_threshold`.
+    pub position_reseed_threshold: ReseedThreshold,
     /// `~autostart`: run at once instead of waiting for `e_start`.
     pub autostart: bool,
     /// `~follow`: after reaching the goal, say `e_success` once and keep servoing it
@@ -150,7 +216,10 @@ impl Default for NodeSettings {
             ee_marker_offset: Isometry3::identity(),
             ee_marker_filter_time: DEFAULT_EE_MARKER_FILTER_TIME,
             joint_command: JointCommand::PerJoint,
-            joint_group_command_topic: "joint_group_velocity_controller/command".into(),
+            joint_group_command_topic: None,
+            joint_trajectory_topic: DEFAULT_JOINT_TRAJECTORY_TOPIC.into(),
+            trajectory_time_from_start: 0.0,
+            position_reseed_threshold: ReseedThreshold::ByJointType,
             autostart: false,
             follow: false,
             joint_state_timeout: 0.25,
@@ -183,6 +252,9 @@ pub const NODE_KEYS: &[&str] = &[
     "ee_marker_filter_time",
     "joint_command",
     "joint_group_command_topic",
+    "joint_trajectory_topic",
+    "trajectory_time_from_start",
+    "position_reseed_threshold",
     "autostart",
     "follow",
     "joint_state_timeout",
@@ -220,6 +292,9 @@ struct RawNodeSettings {
     ee_marker_filter_time: Option<f64>,
     joint_command: Option<JointCommand>,
     joint_group_command_topic: Option<String>,
+    joint_trajectory_topic: Option<String>,
+    trajectory_time_from_start: Option<f64>,
+    position_reseed_threshold: Option<ReseedThreshold>,
     autostart: Option<bool>,
     follow: Option<bool>,
     joint_state_timeout: Option<f64>,
@@ -329,7 +404,9 @@ impl NodeSettings {
             ee_marker_frame,
             ee_marker_filter_time,
             joint_command,
-            joint_group_command_topic,
+            joint_trajectory_topic,
+            trajectory_time_from_start,
+            position_reseed_threshold,
             autostart,
             follow,
             joint_state_timeout,
@@ -386,6 +463,32 @@ impl NodeSettings {
         if let Some(v) = raw.robot_config {
             self.robot_config = (!v.is_empty()).then_some(v);
         }
+        if let Some(v) = raw.joint_group_command_topic {
+            self.joint_group_command_topic = (!v.trim().is_empty()).then_some(v);
+        }
+    }
+
+    /// Where `joint_command: group` and `position_group` publish: `~joint_group_command_topic`,
+    /// or by default `joint_group_velocity_controller/command` (velocities) and
+    /// `joint_group_position_controller/command` (positions).
+    #[must_use]
+    pub fn group_command_topic(&self) -> &str {
+        match (&self.joint_group_command_topic, self.joint_command) {
+            (Some(topic), _) => topic,
+            (None, JointCommand::PositionGroup) => "joint_group_position_controller/command",
+            (None, _) => "joint_group_velocity_controller/command",
+        }
+    }
+
+    /// The trajectory point's `time_from_start` (s): `~trajectory_time_from_start`, or
+    /// `dt` (one control period) when that is 0.
+    #[must_use]
+    pub fn trajectory_duration(&self, dt: f64) -> f64 {
+        if self.trajectory_time_from_start > 0.0 {
+            self.trajectory_time_from_start
+        } else {
+            dt
+        }
     }
 
     /// Checks ranges and names: the timeouts are in `[0, MAX_TIMEOUT]` s
@@ -409,6 +512,10 @@ impl NodeSettings {
             ("goal_filter_time", self.goal_filter.time),
             ("obstacle_tf_timeout", self.obstacle_tf_timeout),
             ("jog_timeout", self.jog.timeout),
+            (
+                "trajectory_time_from_start",
+                self.trajectory_time_from_start,
+            ),
         ] {
             // Bounded above so that every timeout converts to a `Duration`.
             if !(0.0..=MAX_TIMEOUT).contains(&value)
@@ -441,7 +548,7 @@ impl NodeSettings {
             ("goal_frame", &self.goal_frame),
             ("goal_pose_topic", &self.goal_pose_topic),
             ("ee_marker_frame", &self.ee_marker_frame),
-            ("joint_group_command_topic", &self.joint_group_command_topic),
+            ("joint_trajectory_topic", &self.joint_trajectory_topic),
         ] {
             if value.trim().is_empty() {
                 return invalid(key, "must not be empty".into());
@@ -454,6 +561,17 @@ impl NodeSettings {
             if !(value.is_finite() && value > 0.0) {
                 return invalid(key, format!("{value} must be a finite number > 0"));
             }
+        }
+        let thresholds: &[f64] = match &self.position_reseed_threshold {
+            ReseedThreshold::ByJointType => &[],
+            ReseedThreshold::All(value) => std::slice::from_ref(value),
+            ReseedThreshold::PerJoint(values) => values,
+        };
+        if let Some(bad) = thresholds.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+            return invalid(
+                "position_reseed_threshold",
+                format!("{bad} must be a finite number > 0 (rad or m by joint type)"),
+            );
         }
         for spec in &self.static_obstacles {
             spec.validate().map_err(|e| SettingsError::Invalid {
@@ -527,6 +645,72 @@ mod tests {
         // Controller keys go through the controller's loader: typos are caught there.
         let e = NodeSettings::from_private_params(&yaml("{rat: 20}")).unwrap_err();
         assert!(e.to_string().contains("'rat'"), "{e}");
+    }
+
+    #[test]
+    fn position_outputs_and_their_topics() {
+        let (d, _) = NodeSettings::from_private_params(&yaml("{}")).unwrap();
+        assert_eq!(
+            d.group_command_topic(),
+            "joint_group_velocity_controller/command"
+        );
+        assert_eq!(d.joint_trajectory_topic, "arm_controller/command");
+        assert!((d.trajectory_duration(0.05) - 0.05).abs() < 1e-15);
+        assert_eq!(d.position_reseed_threshold, ReseedThreshold::ByJointType);
+        let (t, _) = NodeSettings::from_private_params(&yaml(
+            "{joint_command: trajectory, joint_trajectory_topic: /scaled_pos_traj_controller/command, \
+             trajectory_time_from_start: 0.1, position_reseed_threshold: 0.3}",
+        ))
+        .unwrap();
+        assert_eq!(t.joint_command, JointCommand::Trajectory);
+        assert!(t.joint_command.is_position());
+        assert_eq!(
+            t.joint_trajectory_topic,
+            "/scaled_pos_traj_controller/command"
+        );
+        assert!((t.trajectory_duration(0.05) - 0.1).abs() < 1e-15);
+        assert_eq!(t.position_reseed_threshold, ReseedThreshold::All(0.3));
+        let (g, _) = NodeSettings::from_private_params(&yaml(
+            "{joint_command: position_group, joint_group_command_topic: '', \
+             position_reseed_threshold: [0.1, 0.02]}",
+        ))
+        .unwrap();
+        assert_eq!(
+            g.group_command_topic(),
+            "joint_group_position_controller/command"
+        );
+        assert_eq!(
+            g.position_reseed_threshold,
+            ReseedThreshold::PerJoint(vec![0.1, 0.02])
+        );
+        let (named, _) = NodeSettings::from_private_params(&yaml(
+            "{joint_command: position_group, joint_group_command_topic: arm/positions}",
+        ))
+        .unwrap();
+        assert_eq!(named.group_command_topic(), "arm/positions");
+        for (text, key) in [
+            (
+                "{position_reseed_threshold: -0.1}",
+                "position_reseed_threshold",
+            ),
+            (
+                "{position_reseed_threshold: [0.1, .nan]}",
+                "position_reseed_threshold",
+            ),
+            (
+                "{position_reseed_threshold: fast}",
+                "position_reseed_threshold",
+            ),
+            (
+                "{trajectory_time_from_start: -1}",
+                "trajectory_time_from_start",
+            ),
+            ("{joint_trajectory_topic: ' '}", "joint_trajectory_topic"),
+            ("{joint_command: positions}", "joint_command"),
+        ] {
+            let e = NodeSettings::from_private_params(&yaml(text)).unwrap_err();
+            assert!(e.to_string().contains(key), "{text}: {e}");
+        }
     }
 
     #[test]

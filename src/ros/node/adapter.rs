@@ -7,7 +7,9 @@ use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use super::messages::{diagnostics, group_command, markers, twist};
+use super::messages::{
+    StartWhenReceived, diagnostics, group_command, joint_trajectory, markers, twist,
+};
 use crate::control::{ControlError, Mode};
 use crate::model::RobotModel;
 use crate::msgs::obstacle_markers::{markers_from_obstacles, updates_from_markers};
@@ -22,6 +24,7 @@ use crate::servo::goal::PoseGoal;
 use crate::servo::jog::JogCommand;
 use crate::servo::joint_state_cache::JointStateCache;
 use crate::servo::node_core::{InputKind, NodeCore, TickReport};
+use crate::servo::position_output::PositionCommand;
 use crate::servo::settings::{JointCommand, NodeSettings, SettingsError, Trigger};
 use crate::servo::supervisor::{CommandKind, EventOut};
 use crate::servo::tf::TfBuffer;
@@ -69,19 +72,24 @@ impl NodeError {
 /// How often the watchdog asks the master for its state.
 const MASTER_CHECK_PERIOD: Duration = Duration::from_millis(250);
 /// How long the master may fail to answer before the node stops.
-const MASTER_TIMEOUT: Duration = Duration::from_millis(1000);
+pub(super) const MASTER_TIMEOUT: Duration = Duration::from_millis(1000);
 
 enum Wake {
     Event(String),
     Pose(PoseGoal),
 }
 
-fn now() -> Stamp {
+pub(super) fn now() -> Stamp {
     Stamp::from_ros(rosrust::now())
 }
 
-fn ros_err(what: &str, e: impl std::fmt::Display) -> NodeError {
+pub(super) fn ros_err(what: &str, e: impl std::fmt::Display) -> NodeError {
     NodeError::Ros(format!("{what}: {e}"))
+}
+
+/// A command publisher on `topic` (queue of one: only the latest command matters).
+fn publish_one<T: rosrust::Message>(topic: &str) -> Result<rosrust::Publisher<T>, NodeError> {
+    rosrust::publish(topic, 1).map_err(|e| ros_err(topic, e))
 }
 
 /// Logs the first few occurrences of a repeated problem, then every 100th.
@@ -119,26 +127,51 @@ fn load_model(settings: &NodeSettings) -> Result<RobotModel, NodeError> {
 struct Commands {
     cmd_vel: Option<rosrust::Publisher<geometry_msgs::Twist>>,
     per_joint: Vec<rosrust::Publisher<std_msgs::Float64>>,
+    /// `joint_command: group` (velocities).
     group: Option<rosrust::Publisher<std_msgs::Float64MultiArray>>,
+    /// `joint_command: trajectory` on `~joint_trajectory_topic`.
+    trajectory: Option<rosrust::Publisher<StartWhenReceived>>,
+    /// `joint_command: position_group` (positions).
+    positions: Option<rosrust::Publisher<std_msgs::Float64MultiArray>>,
+    /// The chain's joints (the trajectory's `joint_names`).
+    joint_names: Vec<String>,
+    /// The trajectory point's `time_from_start` (s).
+    time_from_start: f64,
     /// `~head_command_topics` (`~gaze_enabled`), `~head_joints` order.
     head: Vec<rosrust::Publisher<std_msgs::Float64>>,
 }
 
 impl Commands {
-    fn send(&self, joint_velocities: &[f64], base_velocity: [f64; 3]) {
-        if let Some(p) = &self.cmd_vel {
-            let _ = p.send(twist(base_velocity));
+    /// The arm and base command of `report` (velocities on a zero or moving tick; the
+    /// position output's point, stop or hold as [`NodeCore`] decided).
+    fn send(&self, report: &TickReport) {
+        if report.command != CommandKind::Nothing {
+            if let Some(p) = &self.cmd_vel {
+                let _ = p.send(twist(report.base_velocity));
+            }
+            for (p, v) in self.per_joint.iter().zip(&report.joint_velocities) {
+                let _ = p.send(std_msgs::Float64 { data: *v });
+            }
+            if let Some(p) = &self.group {
+                let _ = p.send(group_command(&report.joint_velocities));
+            }
         }
-        for (p, v) in self.per_joint.iter().zip(joint_velocities) {
-            let _ = p.send(std_msgs::Float64 { data: *v });
+        if let Some(p) = &self.trajectory {
+            if let Some(message) = joint_trajectory(
+                report.position_command,
+                &self.joint_names,
+                &report.joint_positions,
+                &report.joint_velocities,
+                self.time_from_start,
+            ) {
+                let _ = p.send(message);
+            }
         }
-        if let Some(p) = &self.group {
-            let _ = p.send(group_command(joint_velocities));
+        if let Some(p) = &self.positions {
+            if report.position_command != PositionCommand::Nothing {
+                let _ = p.send(group_command(&report.joint_positions));
+            }
         }
-    }
-
-    fn zero(&self, n: usize) {
-        self.send(&vec![0.0; n], [0.0; 3]);
     }
 }
 
@@ -156,13 +189,7 @@ struct Outputs {
 impl Outputs {
     /// Publishes a tick's commands first, then its event, then diagnostics and markers.
     fn publish(&self, report: &TickReport) {
-        match report.command {
-            CommandKind::Nothing => {}
-            CommandKind::Zero | CommandKind::Move => {
-                self.commands
-                    .send(&report.joint_velocities, report.base_velocity);
-            }
-        }
+        self.commands.send(report);
         for (p, q) in self.commands.head.iter().zip(&report.head_command) {
             let _ = p.send(std_msgs::Float64 { data: *q });
         }
@@ -250,21 +277,80 @@ impl Ticker {
     }
 }
 
+/// The publishers a node has in every state: `~event_out` and `~diagnostics`.
+pub(super) struct StatusPublishers {
+    pub(super) event_out: rosrust::Publisher<std_msgs::String>,
+    pub(super) diagnostics_out: rosrust::Publisher<diagnostic_msgs::DiagnosticArray>,
+}
+
 /// Runs the controller node until SIGINT/SIGTERM (rosrust's handler) and then sends
-/// a zero command. `default_name` is the node name unless `__name:=` is given.
+/// a zero command. `default_name` is the node name unless `__name:=` is given; it
+/// exits non-zero when the ROS master is lost (for a launch file's `respawn`).
 ///
 /// # Errors
-/// [`NodeError`]: no master, invalid parameters or model, ROS set-up failures.
+/// [`NodeError`]: no master, invalid parameters or model, ROS set-up failures, the
+/// master lost.
 pub fn run(default_name: &str) -> Result<(), NodeError> {
     rosrust::try_init(default_name).map_err(|e| NodeError::Init(e.to_string()))?;
+    let status = StatusPublishers {
+        event_out: rosrust::publish("~event_out", 10).map_err(|e| ros_err("~event_out", e))?,
+        diagnostics_out: rosrust::publish("~diagnostics", 10)
+            .map_err(|e| ros_err("~diagnostics", e))?,
+    };
+    let master_lost = start_master_watchdog()?;
     let private = private_params_as_yaml()?;
-    let (settings, config) = NodeSettings::from_private_params(&private)?;
+    let (settings, core) = configure(&private)?;
+    serve(&private, settings, core, &status, &master_lost)
+}
+
+/// The node settings and core from the private parameters and the robot model.
+fn configure(private: &serde_norway::Value) -> Result<(NodeSettings, NodeCore), NodeError> {
+    let (settings, config) = NodeSettings::from_private_params(private)?;
     let model = load_model(&settings)?;
     let chain = model
         .chain(config.base_frame(), config.ee_frame())
         .map_err(|e| NodeError::Model(e.to_string()))?;
     let params = config.params(&chain)?;
     let core = NodeCore::with_robot_model(&model, chain, params, settings.clone(), now())?;
+    Ok((settings, core))
+}
+
+/// The master watchdog: rosrust keeps running (and publishing peer to peer) when the
+/// master dies, but cannot re-register; the flag tells the node to stop.
+fn start_master_watchdog() -> Result<Arc<std::sync::atomic::AtomicBool>, NodeError> {
+    let master_lost = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = Arc::clone(&master_lost);
+    std::thread::Builder::new()
+        .name("master watchdog".into())
+        .spawn(move || {
+            let mut failing_since: Option<Instant> = None;
+            while rosrust::is_ok() {
+                std::thread::sleep(MASTER_CHECK_PERIOD);
+                match rosrust::state() {
+                    Ok(_) => failing_since = None,
+                    Err(_) => {
+                        let since = *failing_since.get_or_insert_with(Instant::now);
+                        if since.elapsed() >= MASTER_TIMEOUT {
+                            flag.store(true, std::sync::atomic::Ordering::SeqCst);
+                            break;
+                        }
+                    }
+                }
+            }
+        })
+        .map_err(|e| NodeError::Ros(format!("master watchdog thread: {e}")))?;
+    Ok(master_lost)
+}
+
+/// The configured node: subscribes, ticks and publishes until shutdown or the master
+/// is lost.
+fn serve(
+    private: &serde_norway::Value,
+    settings: NodeSettings,
+    core: NodeCore,
+    status: &StatusPublishers,
+    master_lost: &std::sync::atomic::AtomicBool,
+) -> Result<(), NodeError> {
     if !core.avoids_collisions() {
         rosrust::ros_warn!(
             "the robot model has no collision geometry: no self-collision or obstacle \
@@ -277,35 +363,37 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
 
     let commands = Commands {
         cmd_vel: match core.params().mode {
-            Mode::ArmBase => {
-                Some(rosrust::publish("cmd_vel", 1).map_err(|e| ros_err("cmd_vel", e))?)
-            }
+            Mode::ArmBase => Some(publish_one("cmd_vel")?),
             Mode::Arm => None,
         },
         per_joint: match settings.joint_command {
             JointCommand::PerJoint => core
                 .joint_names()
                 .iter()
-                .map(|j| {
-                    let topic = format!("{j}_velocity_controller/command");
-                    rosrust::publish(&topic, 1).map_err(|e| ros_err(&topic, e))
-                })
+                .map(|j| publish_one(&format!("{j}_velocity_controller/command")))
                 .collect::<Result<_, _>>()?,
-            JointCommand::Group => Vec::new(),
+            _ => Vec::new(),
         },
         group: match settings.joint_command {
-            JointCommand::Group => Some(
-                rosrust::publish(&settings.joint_group_command_topic, 1)
-                    .map_err(|e| ros_err(&settings.joint_group_command_topic, e))?,
-            ),
-            JointCommand::PerJoint => None,
+            JointCommand::Group => Some(publish_one(settings.group_command_topic())?),
+            _ => None,
         },
+        trajectory: match settings.joint_command {
+            JointCommand::Trajectory => Some(publish_one(&settings.joint_trajectory_topic)?),
+            _ => None,
+        },
+        positions: match settings.joint_command {
+            JointCommand::PositionGroup => Some(publish_one(settings.group_command_topic())?),
+            _ => None,
+        },
+        joint_names: core.joint_names().to_vec(),
+        time_from_start: settings.trajectory_duration(core.params().dt()),
         head: if settings.gaze.enabled {
             settings
                 .gaze
                 .command_topics()
                 .iter()
-                .map(|topic| rosrust::publish(topic, 1).map_err(|e| ros_err(topic, e)))
+                .map(|topic| publish_one(topic))
                 .collect::<Result<_, _>>()?
         } else {
             Vec::new()
@@ -313,9 +401,8 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     };
     let out = Arc::new(Outputs {
         commands,
-        event_out: rosrust::publish("~event_out", 10).map_err(|e| ros_err("~event_out", e))?,
-        diagnostics_out: rosrust::publish("~diagnostics", 10)
-            .map_err(|e| ros_err("~diagnostics", e))?,
+        event_out: status.event_out.clone(),
+        diagnostics_out: status.diagnostics_out.clone(),
         markers_out: rosrust::publish("~markers", 1).map_err(|e| ros_err("~markers", e))?,
         node_name,
         base_frame,
@@ -326,7 +413,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         .map_err(|e| ros_err("~parameters", e))?;
     parameters_out.set_latching(true);
     let _ = parameters_out.send(std_msgs::String {
-        data: serde_norway::to_string(&private).unwrap_or_default(),
+        data: serde_norway::to_string(private).unwrap_or_default(),
     });
 
     let cache = Arc::new(Mutex::new(JointStateCache::new()));
@@ -490,32 +577,6 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         );
     }
 
-    // The master watchdog: rosrust keeps running (and publishing peer to peer) when the
-    // master dies, but cannot re-register; the node stops instead.
-    let master_lost = Arc::new(std::sync::atomic::AtomicBool::new(false));
-    {
-        let master_lost = Arc::clone(&master_lost);
-        std::thread::Builder::new()
-            .name("master watchdog".into())
-            .spawn(move || {
-                let mut failing_since: Option<Instant> = None;
-                while rosrust::is_ok() {
-                    std::thread::sleep(MASTER_CHECK_PERIOD);
-                    match rosrust::state() {
-                        Ok(_) => failing_since = None,
-                        Err(_) => {
-                            let since = *failing_since.get_or_insert_with(Instant::now);
-                            if since.elapsed() >= MASTER_TIMEOUT {
-                                master_lost.store(true, std::sync::atomic::Ordering::SeqCst);
-                                break;
-                            }
-                        }
-                    }
-                }
-            })
-            .map_err(|e| NodeError::Ros(format!("master watchdog thread: {e}")))?;
-    }
-
     while rosrust::is_ok() {
         if master_lost.load(std::sync::atomic::Ordering::SeqCst) {
             break;
@@ -556,9 +617,13 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     }
     // Shutdown (SIGINT/SIGTERM, or the master lost): publishers still work; no tick
     // publishes any more; command zero a few times.
-    lock(&ticker).shut_down = true;
+    let stop = {
+        let mut ticker = lock(&ticker);
+        ticker.shut_down = true;
+        ticker.core.shutdown_command().clone()
+    };
     for _ in 0..3 {
-        out.commands.zero(n);
+        out.commands.send(&stop);
         std::thread::sleep(Duration::from_millis(30));
     }
     std::thread::sleep(Duration::from_millis(150));

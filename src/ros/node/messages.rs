@@ -1,6 +1,7 @@
 //! ROS messages built from a [`TickReport`]: commands (`geometry_msgs/Twist`,
-//! `std_msgs/Float64`, `std_msgs/Float64MultiArray`), `~diagnostics`
-//! (`diagnostic_msgs/DiagnosticArray`) and `~markers` (`visualization_msgs/MarkerArray`).
+//! `std_msgs/Float64`, `std_msgs/Float64MultiArray`, `trajectory_msgs/JointTrajectory`),
+//! `~diagnostics` (`diagnostic_msgs/DiagnosticArray`) and `~markers`
+//! (`visualization_msgs/MarkerArray`).
 //!
 //! ## Diagnostics
 //! One `DiagnosticStatus` named `whole_body_servo`, `hardware_id` = the node name,
@@ -33,6 +34,10 @@
 //! | `tick_time` / `solve_time` | controller tick / Clarabel solve (s) |
 //! | `iterations` | Clarabel iterations |
 //! | `input_status` | the supervisor branch the inputs took: not_used / joints_unavailable / goal_waiting / goal_lost / kinematics_failed / used |
+//! | `position_command` | position outputs: nothing / point / stop |
+//! | `joint_positions` | the positions published (point, or `position_group`'s hold), chain order (rad or m) |
+//! | `q_measured` | position outputs: the measured positions when `q` holds the commanded ones the controller ran on |
+//! | `position_lag` / `position_reseeds` | largest commanded − measured (rad or m) / re-seeds since start |
 //! | `input_reason` | why the inputs were not usable (before the supervisor's wording) |
 //! | `end_effector_source` | fk (forward kinematics on `q`) / marker, when `end_effector` is set |
 //! | `events_in` | the `~event_in` texts handled since the previous tick and when: JSON `[["e_start","sec.nanosec"],…]` |
@@ -42,9 +47,10 @@
 
 use nalgebra::Isometry3;
 
-use crate::msgs::{diagnostic_msgs, geometry_msgs, std_msgs, visualization_msgs};
+use crate::msgs::{diagnostic_msgs, geometry_msgs, std_msgs, trajectory_msgs, visualization_msgs};
 use crate::servo::Stamp;
 use crate::servo::node_core::TickReport;
+use crate::servo::position_output::PositionCommand;
 use crate::servo::supervisor::{CommandKind, EventOut};
 
 /// The base twist as `geometry_msgs/Twist` (base frame, REP 103).
@@ -79,6 +85,73 @@ pub fn group_command(joint_velocities: &[f64]) -> std_msgs::Float64MultiArray {
         },
         data: joint_velocities.to_vec(),
     }
+}
+
+/// `trajectory_msgs/JointTrajectory` as the node publishes it, with a zero
+/// `header.stamp` ("start when received", as MoveIt Servo sends it): rosrust's
+/// `Publisher::send` stamps every message whose header stamp is zero with the current
+/// time, so the message travels in this wrapper, which has the same type name, MD5 sum,
+/// definition and wire format and no header for rosrust to fill.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StartWhenReceived(pub trajectory_msgs::JointTrajectory);
+
+impl rosrust::RosMsg for StartWhenReceived {
+    fn encode<W: std::io::Write>(&self, w: W) -> std::io::Result<()> {
+        self.0.encode(w)
+    }
+
+    fn decode<R: std::io::Read>(r: R) -> std::io::Result<Self> {
+        trajectory_msgs::JointTrajectory::decode(r).map(Self)
+    }
+}
+
+impl rosrust::Message for StartWhenReceived {
+    fn msg_definition() -> String {
+        trajectory_msgs::JointTrajectory::msg_definition()
+    }
+
+    fn md5sum() -> String {
+        trajectory_msgs::JointTrajectory::md5sum()
+    }
+
+    fn msg_type() -> String {
+        trajectory_msgs::JointTrajectory::msg_type()
+    }
+}
+
+/// The `trajectory` output's message for a tick's position command (`None` for
+/// `Nothing`): the chain's joints (`joint_names`, chain order) and one point with the
+/// commanded positions, the velocities and `time_from_start` (s) for `Point`; no point
+/// for `Stop` (a `JointTrajectoryController` stops and holds its current position).
+/// Header stamp zero: start when received.
+#[must_use]
+pub fn joint_trajectory(
+    command: PositionCommand,
+    joint_names: &[String],
+    positions: &[f64],
+    velocities: &[f64],
+    time_from_start: f64,
+) -> Option<StartWhenReceived> {
+    let points = match command {
+        PositionCommand::Nothing => return None,
+        PositionCommand::Stop => Vec::new(),
+        PositionCommand::Point => vec![trajectory_msgs::JointTrajectoryPoint {
+            positions: positions.to_vec(),
+            velocities: velocities.to_vec(),
+            time_from_start: rosrust::Duration::from_nanos(
+                crate::servo::saturating_duration(time_from_start)
+                    .as_nanos()
+                    .try_into()
+                    .unwrap_or(i64::MAX),
+            ),
+            ..Default::default()
+        }],
+    };
+    Some(StartWhenReceived(trajectory_msgs::JointTrajectory {
+        header: std_msgs::Header::default(),
+        joint_names: joint_names.to_vec(),
+        points,
+    }))
 }
 
 fn list(values: &[f64]) -> String {
@@ -211,6 +284,11 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
         kv("joint_velocities", list(&report.joint_velocities)),
         kv("base_velocity", list(&report.base_velocity)),
         kv("input_status", report.input_status.as_str().into()),
+        kv("position_command", report.position_command.as_str().into()),
+        kv("joint_positions", list(&report.joint_positions)),
+        kv("q_measured", list(&report.q_measured)),
+        kv("position_lag", report.position_lag.to_string()),
+        kv("position_reseeds", report.position_reseeds.to_string()),
         kv("input_reason", report.input_reason.clone()),
         kv(
             "end_effector_source",
@@ -412,4 +490,57 @@ pub fn markers(report: &TickReport, base_frame: &str) -> visualization_msgs::Mar
         _ => out.push(delete(4)),
     }
     visualization_msgs::MarkerArray { markers: out }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rosrust::{Message, RosMsg};
+
+    #[test]
+    fn the_trajectory_has_one_point_or_none_and_a_zero_stamp() {
+        let names = vec!["a".to_owned(), "b".to_owned()];
+        let point = joint_trajectory(
+            PositionCommand::Point,
+            &names,
+            &[0.1, 0.2],
+            &[1.0, -1.0],
+            0.05,
+        )
+        .unwrap()
+        .0;
+        assert_eq!(point.joint_names, names);
+        assert_eq!(point.header.stamp.nanos(), 0);
+        assert_eq!(point.points.len(), 1);
+        let p = &point.points[0];
+        assert_eq!(
+            (p.positions.as_slice(), p.velocities.as_slice()),
+            (&[0.1, 0.2][..], &[1.0, -1.0][..])
+        );
+        assert!(p.accelerations.is_empty() && p.effort.is_empty());
+        assert_eq!(p.time_from_start.nanos(), 50_000_000);
+        let stop = joint_trajectory(PositionCommand::Stop, &names, &[], &[0.0, 0.0], 0.05)
+            .unwrap()
+            .0;
+        assert!(stop.points.is_empty());
+        assert_eq!(stop.joint_names, names);
+        assert!(joint_trajectory(PositionCommand::Nothing, &names, &[], &[0.0; 2], 0.05).is_none());
+    }
+
+    #[test]
+    fn the_unstamped_wrapper_is_a_joint_trajectory_on_the_wire() {
+        type Inner = trajectory_msgs::JointTrajectory;
+        assert_eq!(StartWhenReceived::md5sum(), Inner::md5sum());
+        assert_eq!(
+            StartWhenReceived::msg_type(),
+            "trajectory_msgs/JointTrajectory"
+        );
+        assert_eq!(StartWhenReceived::msg_definition(), Inner::msg_definition());
+        let names = vec!["a".to_owned()];
+        let message =
+            joint_trajectory(PositionCommand::Point, &names, &[0.5], &[0.1], 0.2).unwrap();
+        let bytes = message.encode_vec().unwrap();
+        assert_eq!(bytes, message.0.encode_vec().unwrap());
+        assert_eq!(StartWhenReceived::decode_slice(&bytes).unwrap(), message);
+    }
 }
