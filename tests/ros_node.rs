@@ -13,7 +13,7 @@ use std::time::Duration;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use serde_json::Value;
 use support::node_peers::*;
-use support::ros_harness::{Roscore, SystemState, first_echoed_message};
+use support::ros_harness::{Peer, Roscore, SystemState, first_echoed_message};
 
 #[test]
 fn e_start_moves_toward_the_goal_and_stale_joint_states_give_zero() {
@@ -240,54 +240,95 @@ fn missing_goal_frame_fails_after_the_hold_timeout_without_motion() {
     assert!(waited >= 0.4, "failed after {waited} s");
 }
 
-fn run_expecting_error(core: &Roscore, args: &[&str], expected: &[&str]) {
+/// Starts the node with `args` (and MBot's URDF unless given), for a configuration error.
+fn start_expecting_error(core: &Roscore, args: &[&str]) -> Peer {
     let mut command: Command = core.command(NODE);
     command.arg("node");
     if !args.iter().any(|a| a.starts_with("_urdf_file:=")) {
         command.arg(format!("_urdf_file:={}", repo("robots/mbot.urdf")));
     }
     command.args(args);
-    let done = core.run(command, TIMEOUT);
-    assert_eq!(done.status.code(), Some(2), "{args:?}: {done:?}");
-    for text in expected {
+    core.spawn(&format!("node {args:?}"), command)
+}
+
+/// Waits until `node` reported its configuration error, then checks it reported it once,
+/// naming each of `expected`, and is still up a second later.
+fn assert_reported_once_and_up(node: &mut Peer, expected: &[&str]) {
+    let deadline = std::time::Instant::now() + TIMEOUT;
+    while !node.stderr().contains("not commanding") {
         assert!(
-            done.stderr.contains(text),
-            "{args:?}: '{text}' not in:\n{}",
-            done.stderr
+            std::time::Instant::now() < deadline,
+            "no configuration error:\n{}",
+            node.output()
         );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    std::thread::sleep(Duration::from_secs(1));
+    assert!(
+        node.wait_timeout(Duration::ZERO).is_none(),
+        "exited:\n{}",
+        node.output()
+    );
+    let stderr = node.stderr();
+    assert_eq!(
+        stderr.matches("not commanding").count(),
+        1,
+        "not reported once:\n{stderr}"
+    );
+    for text in expected {
+        assert!(stderr.contains(text), "'{text}' not in:\n{stderr}");
     }
 }
 
 #[test]
-fn bad_parameters_are_rejected_at_start_up() {
+fn bad_parameters_are_reported_once_and_the_node_waits_without_commanding() {
     let core = Roscore::start();
-    run_expecting_error(&core, &["__name:=a", "_rate:=-1"], &["'rate'"]);
-    run_expecting_error(
-        &core,
-        &["__name:=b", "_ee_source:=camera"],
-        &["'~ee_source'", "camera"],
+    let cases: [(&[&str], &[&str]); 6] = [
+        (&["__name:=a", "_rate:=-1"], &["'rate'"]),
+        (
+            &["__name:=b", "_ee_source:=camera"],
+            &["'~ee_source'", "camera"],
+        ),
+        (
+            &["__name:=c", "_joint_state_timeout:=0"],
+            &["joint_state_timeout"],
+        ),
+        (
+            &["__name:=d", "_rat:=20"],
+            &["'rat'", "did you mean 'rate'"],
+        ),
+        (
+            &["__name:=e", "_urdf_file:=/nonexistent.urdf"],
+            &["/nonexistent.urdf"],
+        ),
+        // Without ~urdf_file and /robot_description: a clear message too.
+        (
+            &["__name:=f", "_urdf_file:=''"],
+            &["/robot_description is not readable"],
+        ),
+    ];
+    // All at once (each takes a few seconds to start), then each checked.
+    let mut nodes: Vec<(Peer, &[&str])> = cases
+        .iter()
+        .map(|(args, expected)| (start_expecting_error(&core, args), *expected))
+        .collect();
+    for (node, expected) in &mut nodes {
+        assert_reported_once_and_up(node, expected);
+    }
+    // None of them advertised a command topic.
+    let state = core.system_state().unwrap();
+    assert!(
+        !state
+            .publishers
+            .iter()
+            .any(|(t, _)| t.contains("command") || t == "/cmd_vel"),
+        "{:?}",
+        state.publishers
     );
-    run_expecting_error(
-        &core,
-        &["__name:=c", "_joint_state_timeout:=0"],
-        &["joint_state_timeout"],
-    );
-    run_expecting_error(
-        &core,
-        &["__name:=d", "_rat:=20"],
-        &["'rat'", "did you mean 'rate'"],
-    );
-    run_expecting_error(
-        &core,
-        &["__name:=e", "_urdf_file:=/nonexistent.urdf"],
-        &["/nonexistent.urdf"],
-    );
-    // Without ~urdf_file and /robot_description: a clear message too.
-    let mut command = core.command(NODE);
-    command.args(["node", "__name:=f"]);
-    let done = core.run(command, TIMEOUT);
-    assert_eq!(done.status.code(), Some(2), "{done:?}");
-    assert!(done.stderr.contains("robot_description"), "{}", done.stderr);
+    // SIGINT: exit code 2, the configuration's.
+    for (mut node, _) in nodes {
+        assert_eq!(node.stop(), "exit status: 2", "{}", node.output());
+    }
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! The rosrust adapter of the controller node: reads parameters and the robot model,
 //! subscribes the inputs into the [`JointStateCache`] / [`TfBuffer`], runs
 //! [`NodeCore::tick`] on a timer (or on each `/joint_states`), and publishes the
-//! report. All decisions are in [`NodeCore`]; this file only moves messages.
+//! report. All decisions are in [`NodeCore`]; this file only moves messages. A
+//! configuration error keeps the node up without commanding ([`super::failed_state`]).
 
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
@@ -59,13 +60,20 @@ pub enum NodeError {
          launch file's respawn=\"true\" starts the node again)"
     )]
     MasterLost(f64),
+    /// The node was shut down in its configuration-error state (see
+    /// [`super::failed_state`]); the error itself was reported once, when it was found.
+    #[error("shut down with the configuration error reported above")]
+    ShutDownUnconfigured,
 }
 
 impl NodeError {
     /// Whether the user's configuration is at fault (parameters, model): exit code 2.
     #[must_use]
     pub fn is_configuration_error(&self) -> bool {
-        matches!(self, Self::Settings(_) | Self::Control(_) | Self::Model(_))
+        matches!(
+            self,
+            Self::Settings(_) | Self::Control(_) | Self::Model(_) | Self::ShutDownUnconfigured
+        )
     }
 }
 
@@ -284,12 +292,15 @@ pub(super) struct StatusPublishers {
 }
 
 /// Runs the controller node until SIGINT/SIGTERM (rosrust's handler) and then sends
-/// a zero command. `default_name` is the node name unless `__name:=` is given; it
-/// exits non-zero when the ROS master is lost (for a launch file's `respawn`).
+/// a zero command. `default_name` is the node name unless `__name:=` is given. A
+/// configuration error (parameters, robot model) is reported once and the node stays
+/// up without commanding until its parameters change or it is shut down
+/// ([`super::failed_state`]); it exits non-zero when the ROS master is lost (for a
+/// launch file's `respawn`).
 ///
 /// # Errors
-/// [`NodeError`]: no master, invalid parameters or model, ROS set-up failures, the
-/// master lost.
+/// [`NodeError`]: no master, ROS set-up failures, the master lost, or
+/// [`NodeError::ShutDownUnconfigured`] after a configuration error.
 pub fn run(default_name: &str) -> Result<(), NodeError> {
     rosrust::try_init(default_name).map_err(|e| NodeError::Init(e.to_string()))?;
     let status = StatusPublishers {
@@ -298,9 +309,16 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             .map_err(|e| ros_err("~diagnostics", e))?,
     };
     let master_lost = start_master_watchdog()?;
-    let private = private_params_as_yaml()?;
-    let (settings, core) = configure(&private)?;
-    serve(&private, settings, core, &status, &master_lost)
+    loop {
+        let private = private_params_as_yaml()?;
+        match configure(&private) {
+            Ok((settings, core)) => return serve(&private, settings, core, &status, &master_lost),
+            Err(e) if e.is_configuration_error() => {
+                super::failed_state::hold(&e, &private, &status, &master_lost)?;
+            }
+            Err(e) => return Err(e),
+        }
+    }
 }
 
 /// The node settings and core from the private parameters and the robot model.

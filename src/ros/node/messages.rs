@@ -386,6 +386,40 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
     }
 }
 
+/// `~diagnostics` of a node in its configuration-error state (see
+/// [`super::failed_state`]): one `whole_body_servo` status at level ERROR whose
+/// message is the error, with `phase: configuration_error`, `command: nothing`,
+/// `reason` (the error) and `stamp`.
+#[must_use]
+pub fn configuration_error_diagnostics(
+    error: &str,
+    now: Stamp,
+    node_name: &str,
+) -> diagnostic_msgs::DiagnosticArray {
+    let kv = |key: &str, value: String| diagnostic_msgs::KeyValue {
+        key: key.into(),
+        value,
+    };
+    diagnostic_msgs::DiagnosticArray {
+        header: std_msgs::Header {
+            stamp: now.to_ros(),
+            ..Default::default()
+        },
+        status: vec![diagnostic_msgs::DiagnosticStatus {
+            level: 2,
+            name: "whole_body_servo".into(),
+            message: format!("configuration error: {error}"),
+            hardware_id: node_name.into(),
+            values: vec![
+                kv("phase", "configuration_error".into()),
+                kv("command", "nothing".into()),
+                kv("reason", error.to_owned()),
+                kv("stamp", now.to_string()),
+            ],
+        }],
+    }
+}
+
 fn point(v: &nalgebra::Vector3<f64>) -> geometry_msgs::Point {
     geometry_msgs::Point {
         x: v.x,
