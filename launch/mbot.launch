@@ -1,6 +1,7 @@
 <?xml version="1.0"?>
 <!-- whole_body_servo on the real MBot: the controller only (the robot's drivers publish
-     /joint_states, the marker detector publishes the goal frame on /tf).
+     /joint_states, the marker detector publishes the goal frame on /tf): servo.launch with
+     MBot's URDF, controller configuration and robot config.
      roslaunch whole_body_servo mbot.launch [goal_frame:=ar_marker_0] [mode:=arm_base] -->
 <launch>
   <arg name="goal_frame" default="ar_marker_0"/>
@@ -35,35 +36,43 @@
   <arg name="scene" default="$(find whole_body_servo)/config/scenes/none.yaml"/>
   <!-- restart the node when it exits with an error: after the ROS master was lost the
        node commands zero and exits non-zero (rosrust cannot re-register), and comes back
-       here once the master is up again -->
+       here once the master is up again (a configuration error does not exit the node) -->
   <arg name="respawn" default="true"/>
   <!-- false when the robot's bringup already loads /robot_description -->
   <arg name="load_robot_description" default="true"/>
+  <!-- the arm's command: per_joint (empty: config/mbot.yaml's, MBot's
+       JointVelocityControllers) | group | trajectory | position_group; empty topics: the
+       node's defaults -->
+  <arg name="joint_command" default=""/>
+  <arg name="joint_trajectory_topic" default=""/>
+  <arg name="joint_group_command_topic" default=""/>
+  <arg name="rviz" default="false"/>
 
-  <param if="$(arg load_robot_description)" name="robot_description"
-         textfile="$(find whole_body_servo)/robots/mbot.urdf"/>
-
-  <node pkg="whole_body_servo" type="whole_body_servo_node" name="whole_body_servo" output="screen"
-        respawn="$(arg respawn)" respawn_delay="1">
-    <rosparam command="load" file="$(find whole_body_servo)/config/mbot.yaml"/>
-    <rosparam command="load" file="$(arg scene)"/>
-    <!-- empty: the model comes from /robot_description -->
-    <param name="urdf_file" value=""/>
+  <include file="$(find whole_body_servo)/launch/servo.launch">
+    <arg name="urdf" value="$(find whole_body_servo)/robots/mbot.urdf"/>
+    <arg name="load_robot_description" value="$(arg load_robot_description)"/>
+    <arg name="config" value="$(find whole_body_servo)/config/mbot.yaml"/>
     <!-- collision settings (disabled self-collision pairs) of the URDF's <collision> geometry -->
-    <param name="robot_config" value="$(find whole_body_servo)/robots/mbot.yaml"/>
-    <param name="goal_frame" value="$(arg goal_frame)"/>
-    <param name="mode" value="$(arg mode)"/>
-    <param name="autostart" value="$(arg autostart)"/>
-    <param name="follow" value="$(arg follow)"/>
-    <param name="solver_time_limit" value="$(arg solver_time_limit)"/>
-    <param name="position_tolerance" value="$(arg position_tolerance)"/>
-    <param name="orientation_tolerance" value="$(arg orientation_tolerance)"/>
-    <param name="ee_source" value="$(arg ee_source)"/>
-    <param name="ee_marker_frame" value="$(arg ee_marker_frame)"/>
-    <param name="ee_marker_filter_time" value="$(arg ee_marker_filter_time)"/>
-    <param name="goal_filter" value="$(arg goal_filter)"/>
-    <param name="success_hold_time" value="$(arg success_hold_time)"/>
-    <param name="success_at_rest" value="$(arg success_at_rest)"/>
-    <param name="gaze_enabled" value="$(arg gaze)"/>
-  </node>
+    <arg name="robot_config" value="$(find whole_body_servo)/robots/mbot.yaml"/>
+    <arg name="scene" value="$(arg scene)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+    <arg name="goal_frame" value="$(arg goal_frame)"/>
+    <arg name="mode" value="$(arg mode)"/>
+    <arg name="autostart" value="$(arg autostart)"/>
+    <arg name="follow" value="$(arg follow)"/>
+    <arg name="solver_time_limit" value="$(arg solver_time_limit)"/>
+    <arg name="position_tolerance" value="$(arg position_tolerance)"/>
+    <arg name="orientation_tolerance" value="$(arg orientation_tolerance)"/>
+    <arg name="ee_source" value="$(arg ee_source)"/>
+    <arg name="ee_marker_frame" value="$(arg ee_marker_frame)"/>
+    <arg name="ee_marker_filter_time" value="$(arg ee_marker_filter_time)"/>
+    <arg name="goal_filter" value="$(arg goal_filter)"/>
+    <arg name="success_hold_time" value="$(arg success_hold_time)"/>
+    <arg name="success_at_rest" value="$(arg success_at_rest)"/>
+    <arg name="gaze" value="$(arg gaze)"/>
+    <arg name="joint_command" value="$(arg joint_command)"/>
+    <arg name="joint_trajectory_topic" value="$(arg joint_trajectory_topic)"/>
+    <arg name="joint_group_command_topic" value="$(arg joint_group_command_topic)"/>
+  </include>
 </launch>

@@ -1,6 +1,7 @@
 <?xml version="1.0"?>
 <!-- The whole loop in simulation: the kinematic simulator (in place of Gazebo),
-     robot_state_publisher, and the controller of mbot.launch.
+     robot_state_publisher, and the controller, on MBot: servo_sim.launch with MBot's
+     URDF, controller configuration and robot config.
      roslaunch whole_body_servo sim.launch, then:
      rostopic pub -1 /whole_body_servo/event_in std_msgs/String e_start -->
 <launch>
@@ -48,7 +49,13 @@
        node, and reports the robot's true clearance on /sim/clearance (m) -->
   <arg name="scene" default="$(find whole_body_servo)/config/scenes/none.yaml"/>
 
-  <include file="$(find whole_body_servo)/launch/mbot.launch">
+  <include file="$(find whole_body_servo)/launch/servo_sim.launch">
+    <arg name="urdf" value="$(find whole_body_servo)/robots/mbot.urdf"/>
+    <arg name="config" value="$(find whole_body_servo)/config/mbot.yaml"/>
+    <arg name="robot_config" value="$(find whole_body_servo)/robots/mbot.yaml"/>
+    <arg name="controller_scene" value="$(find whole_body_servo)/config/scenes/none.yaml"/>
+    <arg name="scene" value="$(arg scene)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
     <arg name="goal_frame" value="$(arg goal_frame)"/>
     <arg name="mode" value="$(arg mode)"/>
     <arg name="autostart" value="$(arg autostart)"/>
@@ -63,35 +70,22 @@
     <arg name="success_hold_time" value="$(arg success_hold_time)"/>
     <arg name="success_at_rest" value="$(arg success_at_rest)"/>
     <arg name="gaze" value="$(arg gaze)"/>
+    <arg name="start_configuration" value="$(arg start_configuration)"/>
+    <arg name="object_pose" value="$(arg object_pose)"/>
+    <arg name="object_velocity" value="$(arg object_velocity)"/>
+    <arg name="ee_marker" value="$(arg ee_marker)"/>
+    <arg name="camera_frame" value="$(arg camera_frame)"/>
+    <arg name="camera_fov" value="$(arg camera_fov)"/>
+    <arg name="camera_range" value="$(arg camera_range)"/>
+    <arg name="occlusion_radius" value="$(arg occlusion_radius)"/>
+    <arg name="marker_rate" value="$(arg marker_rate)"/>
+    <arg name="marker_latency" value="$(arg marker_latency)"/>
+    <arg name="marker_position_noise" value="$(arg marker_position_noise)"/>
+    <arg name="marker_orientation_noise" value="$(arg marker_orientation_noise)"/>
+    <arg name="marker_dropout" value="$(arg marker_dropout)"/>
+    <arg name="calibration_joint_offset" value="$(arg calibration_joint_offset)"/>
+    <arg name="calibration_camera_position" value="$(arg calibration_camera_position)"/>
+    <arg name="calibration_camera_orientation" value="$(arg calibration_camera_orientation)"/>
+    <arg name="seed" value="$(arg seed)"/>
   </include>
-
-  <node pkg="whole_body_servo" type="whole_body_servo_sim" name="sim" output="screen">
-    <param name="urdf_file" value=""/>
-    <param name="robot_config" value="$(find whole_body_servo)/robots/mbot.yaml"/>
-    <param name="start_configuration" value="$(arg start_configuration)"/>
-    <param name="marker_frame" value="$(arg goal_frame)"/>
-    <rosparam param="object_pose" subst_value="true">$(arg object_pose)</rosparam>
-    <rosparam param="object_velocity" subst_value="true">$(arg object_velocity)</rosparam>
-    <param name="ee_marker" value="$(arg ee_marker)"/>
-    <param name="ee_marker_frame" value="$(arg ee_marker_frame)"/>
-    <param name="camera_frame" value="$(arg camera_frame)"/>
-    <rosparam param="camera_fov" subst_value="true">$(arg camera_fov)</rosparam>
-    <param name="camera_range" value="$(arg camera_range)"/>
-    <param name="occlusion_radius" value="$(arg occlusion_radius)"/>
-    <param name="marker_rate" value="$(arg marker_rate)"/>
-    <param name="marker_latency" value="$(arg marker_latency)"/>
-    <param name="marker_position_noise" value="$(arg marker_position_noise)"/>
-    <param name="marker_orientation_noise" value="$(arg marker_orientation_noise)"/>
-    <rosparam param="marker_dropout" subst_value="true">$(arg marker_dropout)</rosparam>
-    <param name="calibration_joint_offset" value="$(arg calibration_joint_offset)"/>
-    <param name="calibration_camera_position" value="$(arg calibration_camera_position)"/>
-    <param name="calibration_camera_orientation" value="$(arg calibration_camera_orientation)"/>
-    <param name="seed" value="$(arg seed)"/>
-    <rosparam command="load" file="$(arg scene)"/>
-  </node>
-
-  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>
-
-  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
-        args="-d $(find whole_body_servo)/launch/whole_body_servo.rviz"/>
 </launch>

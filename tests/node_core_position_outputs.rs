@@ -333,12 +333,7 @@ fn run(
 /// of its range: reachable by the arm alone, out of the joint-limit zones, about
 /// 20 cm and 0.5 rad away.
 fn mbot_goal(chain: &Chain, q0: &[f64]) -> Isometry3<f64> {
-    let q: Vec<f64> = q0
-        .iter()
-        .zip(chain.position_limits())
-        .map(|(q, l)| q + (l.middle_or_zero() - q) / 3.0)
-        .collect();
-    let goal = fk(chain, &q);
+    let goal = fk(chain, &common::toward_middle(chain, q0, 1.0 / 3.0));
     let (distance, angle) = pose_distance(&goal, &fk(chain, q0));
     eprintln!("goal {distance} m, {angle} rad away");
     assert!(distance > 0.1 && angle > 0.2, "{distance} m, {angle} rad");

@@ -4,7 +4,11 @@
 //! run this build's binary (`WBS_BINARY`). `e_start` → `e_success` for a front and a
 //! side goal; a moving object is reached and then followed (`follow`); the end-effector marker bypasses a
 //! calibration error that FK cannot; an object outside the camera's field of view is
-//! not seen (the run fails after the hold timeout without motion).
+//! not seen (the run fails after the hold timeout without motion). Then
+//! `launch/servo.launch` for a robot that is not MBot (a UR5 from `tests/models/` with
+//! `tests/fixtures/ur5_servo.yaml`) driving a lagging trajectory-controller stand-in to a
+//! goal, and a configuration error under roslaunch's `respawn`: reported once, one
+//! process, no command, until the parameter is fixed.
 #![cfg(feature = "ros")]
 
 mod support;
@@ -13,7 +17,8 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde_json::Value;
-use support::ros_harness::{Peer, Roscore};
+use support::position_loop::{PositionLoop, package_path};
+use support::ros_harness::{Peer, Roscore, first_echoed_message};
 
 const TIMEOUT: Duration = Duration::from_secs(60);
 /// The controller's success tolerances in sim.launch (its defaults, the paper's
@@ -789,5 +794,202 @@ fn with_gaze_the_controller_aims_the_simulated_head() {
     assert!(
         (measured - pan).abs() < 1e-6,
         "the simulated head at {measured} rad, commanded {pan} rad"
+    );
+}
+
+/// The UR5 of `tests/models/` in its usual "up" pose (rad, chain order).
+const UR5_START: [f64; 6] = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0];
+
+/// `roslaunch whole_body_servo servo.launch` with the UR5 and `args` (the debug
+/// binary's solver time), the robot descriptions on `ROS_PACKAGE_PATH`.
+fn launch_ur5(core: &Roscore, args: &[&str]) -> Peer {
+    let mut command = core.command("roslaunch");
+    command
+        .args([
+            "whole_body_servo",
+            "servo.launch",
+            &format!("urdf:={}", repo("tests/models/ur5_robot.urdf")),
+            &format!("config:={}", repo("tests/fixtures/ur5_servo.yaml")),
+            "solver_time_limit:=0.5",
+        ])
+        .args(args)
+        .env("ROS_PACKAGE_PATH", package_path())
+        .env("WBS_BINARY", env!("CARGO_BIN_EXE_whole_body_servo"));
+    let peer = core.spawn("roslaunch servo.launch", command);
+    assert!(
+        core.wait_for_subscriber("/whole_body_servo/event_in", "/whole_body_servo", TIMEOUT),
+        "the node did not come up:\n{}",
+        peer.output()
+    );
+    peer
+}
+
+#[test]
+fn servo_launch_drives_a_ur5_through_its_trajectory_controller() {
+    let _one_at_a_time = one_at_a_time();
+    use whole_body_servo::model::RobotModel;
+    let model = RobotModel::from_urdf_file(repo("tests/models/ur5_robot.urdf")).unwrap();
+    let chain = model.chain("base_link", "tool0").unwrap();
+    let names: Vec<String> = chain.joint_names().map(str::to_owned).collect();
+    assert!(names.iter().all(|n| !n.contains("left_arm")), "{names:?}");
+    let target: Vec<f64> = UR5_START
+        .iter()
+        .zip([0.3, -0.2, 0.3, -0.2, 0.3, 0.2])
+        .map(|(q, d)| q + d)
+        .collect();
+    let goal = support::node_peers::ee_pose(&chain, &target);
+    let core = Roscore::start();
+    let topic = "/scaled_pos_joint_traj_controller/command";
+    let joints: Vec<(String, f64)> = names.iter().cloned().zip(UR5_START).collect();
+    let mut arm = PositionLoop::start(
+        &core,
+        "trajectory",
+        topic,
+        &repo("tests/models/ur5_robot.urdf"),
+        &joints,
+        ("base_link", "tool0"),
+        &goal,
+    );
+    let rec = support::node_peers::recorder(&core, "/whole_body_servo", "/cmd_vel", &chain);
+    let node = launch_ur5(&core, &[]);
+    arm.start_robot_state_publisher(&core);
+    let deadline = Instant::now() + TIMEOUT;
+    while arm.error().is_none() {
+        assert!(Instant::now() < deadline, "{}", arm.judge.output());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let start = arm.error().unwrap();
+    assert!(start.0 > 0.1, "the goal is {start:?} away at the start");
+    core.publish_once(
+        "/whole_body_servo/event_in",
+        "std_msgs/String",
+        "data: e_start",
+    );
+    support::position_loop::wait_for_success(&rec, &node);
+    let error = arm.assert_settled_at_goal(Duration::from_secs(2), (0.01, 0.05));
+    eprintln!("UR5 through servo.launch: from {start:?} to {error:?} (m, rad) by tf");
+    // The UR5's joints, in chain order, one point a tick of one control period.
+    let points: Vec<Value> = arm
+        .commands()
+        .into_iter()
+        .filter(|c| c["points"] == 1)
+        .collect();
+    assert!(
+        points.len() > 5,
+        "{} points:\n{}",
+        points.len(),
+        node.output()
+    );
+    // Nothing MBot's on the way: the node's parameters and topics are the UR5's.
+    let state = core.system_state().unwrap();
+    let published = state.published_by("/whole_body_servo");
+    assert!(published.contains(&topic), "{published:?}");
+    assert!(
+        !published
+            .iter()
+            .any(|t| t.contains("cmd_vel") || t.contains("left_arm") || t.contains("velocity")),
+        "{published:?}"
+    );
+    let mut echo = core.command("rostopic");
+    echo.args(["echo", "-n", "1", "/whole_body_servo/parameters"]);
+    let echoed = core.run(echo, TIMEOUT);
+    echoed.assert_success("rostopic echo ~parameters");
+    let message = first_echoed_message(&echoed.stdout);
+    let parameters = message["data"].as_str().unwrap();
+    assert!(
+        !parameters.contains("mbot") && !parameters.contains("left_arm"),
+        "{parameters}"
+    );
+}
+
+#[test]
+fn a_configuration_error_is_reported_once_and_not_respawned_into_a_loop() {
+    let _one_at_a_time = one_at_a_time();
+    let core = Roscore::start();
+    // An end-effector frame the URDF does not have; respawn is on (servo.launch's
+    // default, for the lost master).
+    let node = launch_ur5(&core, &["ee_frame:=tool9"]);
+    let reported = |text: &str| text.matches("not commanding").count();
+    let deadline = Instant::now() + TIMEOUT;
+    while reported(&node.output()) == 0 {
+        assert!(Instant::now() < deadline, "no error:\n{}", node.output());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // Several seconds later: still one report, one process, no restart, no command.
+    std::thread::sleep(Duration::from_secs(5));
+    let output = node.output();
+    assert_eq!(reported(&output), 1, "{output}");
+    assert!(
+        output.contains("tool9") && output.contains("tool0"),
+        "{output}"
+    );
+    assert_eq!(
+        output.matches("process[whole_body_servo-").count(),
+        1,
+        "{output}"
+    );
+    assert!(!output.contains("restarting process"), "{output}");
+    let state = core.system_state().unwrap();
+    let published = state.published_by("/whole_body_servo");
+    assert!(
+        !published
+            .iter()
+            .any(|t| t.contains("command") || t.contains("cmd_vel")),
+        "{published:?}"
+    );
+    // The error on ~diagnostics at level ERROR; e_start is answered with e_failure.
+    let mut echo = core.command("rostopic");
+    echo.args(["echo", "-n", "1", "/whole_body_servo/diagnostics"]);
+    let echoed = core.run(echo, TIMEOUT);
+    echoed.assert_success("rostopic echo ~diagnostics");
+    let status = &first_echoed_message(&echoed.stdout)["status"][0];
+    assert_eq!(status["level"].as_i64(), Some(2), "{status:?}");
+    assert!(
+        status["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("tool9"),
+        "{status:?}"
+    );
+    let mut event_out = core.command("rostopic");
+    event_out.args(["echo", "-n", "1", "/whole_body_servo/event_out"]);
+    let event_out = core.spawn("rostopic echo event_out", event_out);
+    assert!(
+        core.wait_for(TIMEOUT, |state| state.subscribers.iter().any(
+            |(t, nodes)| {
+                t == "/whole_body_servo/event_out"
+                    && nodes.iter().any(|n| n.starts_with("/rostopic"))
+            }
+        )),
+        "{}",
+        event_out.output()
+    );
+    core.publish_once(
+        "/whole_body_servo/event_in",
+        "std_msgs/String",
+        "data: e_start",
+    );
+    let echoed = event_out.wait_finished(TIMEOUT);
+    assert!(echoed.stdout.contains("e_failure"), "{echoed:?}");
+    // Fixed on the parameter server: the same process configures itself and serves.
+    let mut set = core.command("rosparam");
+    set.args(["set", "/whole_body_servo/ee_frame", "tool0"]);
+    core.run(set, TIMEOUT).assert_success("rosparam set");
+    assert!(
+        core.wait_for_publisher(
+            "/scaled_pos_joint_traj_controller/command",
+            "/whole_body_servo",
+            TIMEOUT
+        ),
+        "not configured after the fix:\n{}",
+        node.output()
+    );
+    let output = node.output();
+    assert!(output.contains("configuring again"), "{output}");
+    assert_eq!(reported(&output), 1, "{output}");
+    assert_eq!(
+        output.matches("process[whole_body_servo-").count(),
+        1,
+        "{output}"
     );
 }

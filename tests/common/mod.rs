@@ -54,6 +54,15 @@ pub fn fk(chain: &Chain, q: &[f64]) -> Isometry3<f64> {
     )
 }
 
+/// `q0` with every joint moved `share` of the way to the middle of its range (0 for
+/// a continuous joint): a reachable configuration away from the limit zones.
+pub fn toward_middle(chain: &Chain, q0: &[f64], share: f64) -> Vec<f64> {
+    q0.iter()
+        .zip(chain.position_limits())
+        .map(|(q, l)| q + share * (l.middle_or_zero() - q))
+        .collect()
+}
+
 /// One closed-loop run: ideal joints (`q += q̇Δt`, clamped to the limits) and base.
 pub struct Run {
     pub q: Vec<f64>,

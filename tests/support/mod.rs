@@ -4,4 +4,5 @@
 #![allow(dead_code)]
 
 pub mod node_peers;
+pub mod position_loop;
 pub mod ros_harness;

@@ -59,10 +59,15 @@ pub fn publish_joint_states(core: &Roscore, chain: &Chain, q: &[f64]) -> Peer {
 
 /// The goal marker `base_link -> ar_marker_0` on /tf at 20 Hz (rospy).
 pub fn publish_goal(core: &Roscore, goal: &Isometry3<f64>) -> Peer {
+    publish_goal_in(core, "base_link", goal)
+}
+
+/// The goal marker `parent -> ar_marker_0` on /tf at 20 Hz (rospy).
+pub fn publish_goal_in(core: &Roscore, parent: &str, goal: &Isometry3<f64>) -> Peer {
     let t = goal.translation.vector;
     let r = goal.rotation.coords;
     let mut command = core.python(repo("tests/scripts/node_goal_tf.py"));
-    command.args(["base_link", "ar_marker_0"]);
+    command.args([parent, "ar_marker_0"]);
     command.args([t.x, t.y, t.z, r.x, r.y, r.z, r.w].map(|v| v.to_string()));
     let peer = core.spawn("goal tf", command);
     // Publishing before it returns: a node started next with `autostart` gives the goal

@@ -402,6 +402,16 @@ impl SystemState {
             .any(|(t, nodes)| t == topic && nodes.iter().any(|n| n == node))
     }
 
+    /// The topics `node` publishes.
+    #[must_use]
+    pub fn published_by(&self, node: &str) -> Vec<&str> {
+        self.publishers
+            .iter()
+            .filter(|(_, nodes)| nodes.iter().any(|n| n == node))
+            .map(|(t, _)| t.as_str())
+            .collect()
+    }
+
     /// Whether `node` subscribes to `topic`.
     #[must_use]
     pub fn has_subscriber(&self, topic: &str, node: &str) -> bool {
