@@ -211,6 +211,7 @@ enum Output {
 }
 
 struct Run {
+    core: NodeCore,
     success_at: Option<f64>,
     /// The arm's true error (m, rad) 1.5 s after e_success (or at the end).
     settled_error: (f64, f64),
@@ -321,6 +322,7 @@ fn run(
         }
     }
     Run {
+        core,
         success_at,
         settled_error: pose_distance(goal, &fk(chain, &arm.actual)),
         worst_excess: arm.worst_excess,
@@ -563,5 +565,40 @@ fn a_prismatic_torso_lift_and_continuous_joints_work_in_every_output() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn shutdown_stops_the_trajectory_and_holds_the_position_group_of_a_run_in_progress() {
+    let (chain, q0) = mbot();
+    let goal = mbot_goal(&chain, &q0);
+    for kind in [JointCommand::Trajectory, JointCommand::PositionGroup] {
+        // Stopped 0.5 s into the motion: the joint states stop with the node.
+        let mut r = run(&chain, &q0, &goal, Output::Node(kind), 0.5, |_, _| true);
+        let last = r.reports.last().unwrap().clone();
+        assert_eq!(last.position_command, PositionCommand::Point, "{kind:?}");
+        let stop = r.core.shutdown_command();
+        assert_eq!(stop.command, CommandKind::Zero);
+        assert!(stop.joint_velocities.iter().all(|v| *v == 0.0));
+        assert_eq!(stop.position_command, PositionCommand::Stop, "{kind:?}");
+        match kind {
+            JointCommand::Trajectory => assert!(stop.joint_positions.is_empty()),
+            _ => assert_eq!(stop.joint_positions, last.joint_positions),
+        }
+    }
+    // After a run: the trajectory output still stops; position_group has nothing of
+    // this run to hold and publishes nothing.
+    for (kind, expected) in [
+        (JointCommand::Trajectory, PositionCommand::Stop),
+        (JointCommand::PositionGroup, PositionCommand::Nothing),
+    ] {
+        let mut r = run(&chain, &q0, &goal, Output::Node(kind), 30.0, |_, _| true);
+        assert!(r.success_at.is_some());
+        assert_eq!(r.reports.last().unwrap().command, CommandKind::Nothing);
+        assert_eq!(
+            r.core.shutdown_command().position_command,
+            expected,
+            "{kind:?}"
+        );
     }
 }

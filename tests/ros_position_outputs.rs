@@ -105,6 +105,15 @@ fn reach(mode: &str, topic: &str, args: &[&str]) -> (Roscore, PositionLoop, Peer
     (core, arm, node, rec)
 }
 
+/// Stops the node (SIGINT to roslaunch) and returns the commands the stand-in got from
+/// its shutdown: the three zero commands.
+fn shutdown_commands(arm: &PositionLoop, mut node: Peer) -> Vec<Value> {
+    let before = arm.commands().len();
+    node.stop();
+    std::thread::sleep(Duration::from_millis(500));
+    arm.commands()[before..].to_vec()
+}
+
 /// Checks the diagnostics of the moving ticks: positions published, no re-seed.
 fn check_diagnostics(all: &[Value]) {
     let moving: Vec<&Value> = all
@@ -151,11 +160,17 @@ fn the_trajectory_output_drives_a_lagging_trajectory_controller_to_the_goal() {
         "no empty trajectory after the last point: {:?}",
         &commands[last_point..]
     );
+    // Shutdown stops the same way.
+    let at_shutdown = shutdown_commands(&arm, node);
+    assert!(
+        !at_shutdown.is_empty() && at_shutdown.iter().all(|c| c["points"] == 0),
+        "{at_shutdown:?}"
+    );
 }
 
 #[test]
 fn the_position_group_output_drives_a_lagging_position_controller_to_the_goal() {
-    let (_core, arm, _node, rec) = reach(
+    let (_core, arm, node, rec) = reach(
         "group",
         "/arm_position_controller/command",
         &[
@@ -186,4 +201,8 @@ fn the_position_group_output_drives_a_lagging_position_controller_to_the_goal() 
         .map(|v| v.parse().unwrap())
         .collect();
     assert_eq!(held, commanded);
+    // The run is over: shutdown publishes no position (one from the last run could
+    // move an arm that another node has moved since).
+    let at_shutdown = shutdown_commands(&arm, node);
+    assert!(at_shutdown.is_empty(), "{at_shutdown:?}");
 }

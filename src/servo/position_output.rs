@@ -43,7 +43,10 @@
 //!   tick (a position controller has no "stop": it is told where to stay). Without
 //!   either, `position_group` publishes nothing (its controller holds its last
 //!   command);
-//! * no command (idle, a run over): `Nothing`.
+//! * no command (idle, a run over): `Nothing`, and the hold positions are forgotten:
+//!   a later zero command (shutdown when idle, the next run waiting for its goal)
+//!   never sends the arm back to where an earlier run left it, since another node may
+//!   have moved it since.
 
 use super::settings::{
     DEFAULT_RESEED_THRESHOLD_PRISMATIC, DEFAULT_RESEED_THRESHOLD_ROTATIONAL, JointCommand,
