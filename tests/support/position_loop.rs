@@ -22,19 +22,19 @@ pub const RUN_TIMEOUT: Duration = Duration::from_secs(120);
 /// The stand-in arm's lag behind its controller's desired state (s).
 pub const STANDIN_LAG: f64 = 0.1;
 
-/// The folder of the public robot descriptions (`scripts/robot-data.sh`): env
-/// `WBS_ROBOT_DATA_SHARE`, or `.cache/robot-data/share` of this checkout. Panics with
-/// how to install it when it is missing.
+/// The folder of the public robot descriptions (`scripts/robot-data.sh`): the entry of
+/// `ROS_PACKAGE_PATH` that holds `example-robot-data`, or `.cache/robot-data/share` of
+/// this checkout. Panics with how to install it when neither has it.
 #[must_use]
 pub fn robot_data_share() -> PathBuf {
-    let dir = std::env::var_os("WBS_ROBOT_DATA_SHARE").map_or_else(
-        || PathBuf::from(repo(".cache/robot-data/share")),
-        PathBuf::from,
-    );
+    let holds = |dir: &PathBuf| dir.join("example-robot-data/package.xml").is_file();
+    let from_env = std::env::var_os("ROS_PACKAGE_PATH")
+        .and_then(|paths| std::env::split_paths(&paths).find(holds));
+    let dir = from_env.unwrap_or_else(|| PathBuf::from(repo(".cache/robot-data/share")));
     assert!(
-        dir.join("example-robot-data/package.xml").is_file(),
-        "the public robot descriptions are not in {} (their meshes resolve through \
-         package://example-robot-data): run scripts/robot-data.sh",
+        holds(&dir),
+        "the public robot descriptions (package://example-robot-data, the UR5's meshes) \
+         are neither on ROS_PACKAGE_PATH nor in {}: run scripts/robot-data.sh",
         dir.display()
     );
     dir
