@@ -116,13 +116,11 @@ fn check(args: &Args) -> Vec<String> {
     };
 
     // Names the robot config uses.
-    for (key, link) in [("camera_frame", robot.camera_frame.as_deref())] {
-        if let Some(link) = link.filter(|l| !model.has_link(l)) {
-            problems.push(format!(
-                "{robot_file}: {key}: no link '{link}' in {}",
-                robot.urdf.display()
-            ));
-        }
+    if let Some(link) = robot.camera_frame.as_deref().filter(|l| !model.has_link(l)) {
+        problems.push(format!(
+            "{robot_file}: camera_frame: no link '{link}' in {}",
+            robot.urdf.display()
+        ));
     }
     for joint in &robot.head_joints {
         match model.movable_joints().find(|(name, _)| name == joint) {
@@ -159,7 +157,13 @@ fn check(args: &Args) -> Vec<String> {
     {
         Ok(c) => Some(c),
         Err(e) => {
-            problems.push(format!("{robot_file}: collision geometry: {e}"));
+            // An unknown link of a disabled pair is listed above already.
+            if !matches!(
+                e,
+                whole_body_servo::model::ModelError::UnknownCollisionLink { .. }
+            ) {
+                problems.push(format!("{robot_file}: collision geometry: {e}"));
+            }
             CollisionModel::new(&model, &chain, &CollisionOptions::default()).ok()
         }
     };
@@ -175,23 +179,16 @@ fn check(args: &Args) -> Vec<String> {
                 ));
             }
         }
-        let mut control_ok = true;
-        for p in config.check(&chain) {
-            control_ok &= !matches!(p, Problem::Error(_));
+        let (params, found) = config.resolve(&chain);
+        for p in found {
             match p {
                 Problem::Error(e) => problems.push(format!("{config_file}: {e}")),
                 Problem::Warning(w) => warnings.push(format!("{config_file}: {w}")),
             }
         }
-        match config.params(&chain) {
-            Ok(params) => {
-                if let Err(e) = params.check_robot_base(robot.base, &args.robot_config) {
-                    problems.push(format!("{config_file}: {e}"));
-                }
-            }
-            // Already listed, with every other problem, by `check`.
-            Err(_) if !control_ok => {}
-            Err(e) => problems.push(format!("{config_file}: {e}")),
+        // On the parameters as far as they could be read (bad keys at their defaults).
+        if let Err(e) = params.check_robot_base(robot.base, &args.robot_config) {
+            problems.push(format!("{config_file}: {e}"));
         }
         if settings.gaze.enabled || !settings.gaze.head_joints.is_empty() {
             for joint in &settings.gaze.head_joints {

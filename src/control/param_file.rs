@@ -503,8 +503,9 @@ impl ControlConfig {
     }
 
     /// The parameters (file values over the defaults; keys whose values could not be
-    /// used keep their defaults) and every problem found.
-    fn resolve(&self, chain: &Chain) -> (ControlParams, Vec<Problem>) {
+    /// used keep their defaults) and every problem found: what `check` reports beside
+    /// the checks that need the parameters as far as they could be read.
+    pub fn resolve(&self, chain: &Chain) -> (ControlParams, Vec<Problem>) {
         let mut errors: Vec<ControlError> = self.read.iter().map(|p| self.read_error(p)).collect();
         let r = &self.raw;
         let mode = r.mode.unwrap_or_default();
