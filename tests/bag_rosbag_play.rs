@@ -26,9 +26,8 @@ fn repo(path: &str) -> PathBuf {
 /// before it (the fresh node ticks on its own 20 Hz timer, out of step with the live
 /// one, on the 100 Hz `/clock` of `rosbag play`). Returns the RMS difference, the
 /// number compared, and how many fresh values lie outside the range the live command
-/// took over the surrounding ticks (four before to three after) widened by `MARGIN`: a
-/// fresh node lagging or leading by a few ticks stays inside it. (Two before to one
-/// after sufficed while each command depended on the tick's inputs alone; with the
+/// took over the surrounding ticks ([`BEFORE`] before to [`AFTER`] after) widened by
+/// `MARGIN`: a fresh node lagging or leading by a few ticks stays inside it. (With the
 /// acceleration limits a command also depends on the previous one, so where the fresh
 /// node's ticks fall at other instants its ramps run shifted, measured up to 3 ticks.)
 /// Also returns the largest distance of a fresh value beyond that widened range.
@@ -46,7 +45,7 @@ fn differences(
             continue;
         };
         compared += 1;
-        let around = &live[i.saturating_sub(4)..(i + 4).min(live.len())];
+        let around = &live[i.saturating_sub(BEFORE)..(i + AFTER + 1).min(live.len())];
         let mut inside = true;
         for (c, (a, b)) in values.iter().zip(ours).enumerate() {
             sum += (a - b) * (a - b);
@@ -69,8 +68,16 @@ fn differences(
     ((sum / n.max(1) as f64).sqrt(), compared, outside, excess)
 }
 
-/// Widening of the one-tick range (rad/s, m/s).
+/// Widening of the surrounding ticks' range (rad/s, m/s).
 const MARGIN: f64 = 0.02;
+/// The live ticks before and after a command whose range it is compared with.
+const BEFORE: usize = 4;
+/// See [`BEFORE`].
+const AFTER: usize = 3;
+/// The share of a bag's fresh commands (over the eight command series) allowed outside
+/// that range: measured 1–4 % on a quiet 2-core machine and up to 15 % with another
+/// build beside the test.
+const OUTSIDE_SHARE: f64 = 0.25;
 
 fn twists(bag: &BagFile) -> Vec<(Stamp, Vec<f64>)> {
     bag.decode_topic::<geometry_msgs::Twist>("/cmd_vel")
@@ -154,10 +161,11 @@ fn play_into_a_fresh_node(name: &str, position_tolerance: f64) {
     assert_eq!(events, ["e_success"], "{name}: fresh node's events");
     // Replayed open loop, the fresh node sees the live robot's joint states but its own
     // previous commands: with the acceleration limits a command depends on the previous
-    // one, so its ramps drift from the live ones (measured: up to 9 of 27 commands
-    // outside the surrounding live range, by up to 0.19 rad/s). Checked: no fresh
-    // command further than two acceleration steps 2·a·Δt beyond the range of the
-    // surrounding live ticks (widened by MARGIN), the RMS difference bounded, and —
+    // one, so its ramps drift from the live ones (measured: up to 8 of 31 commands of
+    // one series outside the surrounding live range, by up to 0.19 rad/s). Checked: no
+    // fresh command further than two acceleration steps 2·a·Δt beyond the range of the
+    // surrounding live ticks (widened by MARGIN), at most OUTSIDE_SHARE of a bag's
+    // commands outside that range, the RMS difference bounded, and —
     // independent of the live run — every fresh command within the acceleration limits
     // of the one before (config/mbot.yaml: 2 rad/s² per joint, 2.5 m/s² for the base,
     // at 20 Hz).
@@ -180,13 +188,16 @@ fn play_into_a_fresh_node(name: &str, position_tolerance: f64) {
             }
         }
     }
+    let (mut all_compared, mut all_outside) = (0, 0);
     for (label, live, fresh) in series {
         let (rms, n, outside, excess) = differences(&live, &fresh);
         eprintln!(
-            "{name} {label}: {n} compared, {outside} outside the one-tick range (at most \
-             {excess:.4} beyond it), RMS {rms:.4}"
+            "{name} {label}: {n} compared, {outside} outside the surrounding ticks' range (at \
+             most {excess:.4} beyond it), RMS {rms:.4}"
         );
         assert!(n > 10, "{name} {label}: {n} commands compared");
+        all_compared += n;
+        all_outside += outside;
         // A fresh command is never more than two acceleration steps (2·a·Δt: a ramp up
         // to two ticks early or late; measured up to 1.9 steps) beyond what the live
         // node commanded around that time…
@@ -195,12 +206,22 @@ fn play_into_a_fresh_node(name: &str, position_tolerance: f64) {
             excess <= 2.0 * step + 1e-6,
             "{name} {label}: a command {excess} beyond the live range ({outside} of {n} outside)"
         );
-        // …and the two runs stay close overall (measured RMS up to 0.24 rad/s).
+        // …and the two runs stay close overall (measured RMS up to 0.23 rad/s).
         assert!(
             rms <= 0.3,
             "{name} {label}: RMS {rms} ({outside} of {n} outside)"
         );
     }
+    // Most fresh commands lie within the range the live ones took around them.
+    let share = all_outside as f64 / all_compared as f64;
+    eprintln!(
+        "{name}: {all_outside} of {all_compared} commands outside ({:.1} %)",
+        100.0 * share
+    );
+    assert!(
+        share <= OUTSIDE_SHARE,
+        "{name}: {all_outside} of {all_compared} commands outside the surrounding live range"
+    );
 }
 
 /// One test, the bags in turn: three roscores at once would load the machine enough

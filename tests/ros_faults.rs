@@ -257,6 +257,11 @@ fn a_joint_states_flood_from_two_publishers_keeps_the_rate_and_the_tick_bounded(
     assert_eq!(numbers(diag(last, "q")).len(), 7);
 }
 
+/// How soon after the master dies the node has said so: its watchdog (a check every
+/// 0.25 s, 1 s without an answer), roscore's own shutdown and roslaunch's relay of the
+/// log (measured 1.7–1.9 s on the 2-core machine, loaded and not).
+const MASTER_LOST_WITHIN: f64 = 3.0;
+
 #[test]
 fn a_dead_master_gives_zero_and_an_exit_and_roslaunch_respawns_the_node() {
     let mut core = Roscore::start();
@@ -288,28 +293,51 @@ fn a_dead_master_gives_zero_and_an_exit_and_roslaunch_respawns_the_node() {
     core.run(save, TIMEOUT).assert_success("rosparam dump");
     let killed = Instant::now();
     core.stop();
-    // The recorder keeps its peer-to-peer connection: the node's last commands are zero.
+    // The node says why it stops, commands zero and exits; roslaunch reports the exit
+    // (with its code) before it respawns the node.
     let deadline = killed + Duration::from_secs(10);
-    let output = loop {
+    let mut waited = None;
+    let (output, exit) = loop {
         let output = node.output();
         if output.contains("stopped answering") {
-            break output;
+            waited.get_or_insert_with(|| killed.elapsed().as_secs_f64());
+        }
+        if let Some(line) = output.lines().find(|l| l.contains("process has died")) {
+            if waited.is_some() {
+                break (output.clone(), line.to_owned());
+            }
         }
         assert!(Instant::now() < deadline, "no master-lost exit:\n{output}");
         std::thread::sleep(Duration::from_millis(100));
     };
-    let waited = killed.elapsed().as_secs_f64();
-    assert!(waited < 5.0, "noticed after {waited:.1} s");
-    std::thread::sleep(Duration::from_millis(300));
-    let last = records(&rec)
-        .into_iter()
-        .rev()
-        .find(|r| r["topic"] == "cmd_vel")
-        .unwrap();
-    assert_eq!(
-        (last["x"].as_f64(), last["y"].as_f64()),
-        (Some(0.0), Some(0.0))
+    let waited = waited.unwrap_or_default();
+    let all = records(&rec);
+    eprintln!("master killed: the node said so after {waited:.2} s; {exit}");
+    // The watchdog asks the master every 0.25 s and gives up after 1 s without an
+    // answer; the log line reaches this test through roslaunch within a poll or two.
+    assert!(waited < MASTER_LOST_WITHIN, "noticed after {waited:.2} s");
+    assert!(
+        exit.contains("exit code 1"),
+        "exit not reported as code 1:\n{output}"
     );
+    // The recorder keeps its peer-to-peer connections: the node's last commands, the
+    // base twist and every joint's, are zero.
+    let last_twist = all.iter().rev().find(|r| r["topic"] == "cmd_vel").unwrap();
+    for axis in ["x", "y", "wz"] {
+        assert_eq!(
+            last_twist[axis].as_f64(),
+            Some(0.0),
+            "cmd_vel {axis}: {last_twist}"
+        );
+    }
+    for joint in chain.joint_names() {
+        let last = all
+            .iter()
+            .rev()
+            .find(|r| r["topic"] == "joint" && r["joint"] == joint)
+            .unwrap_or_else(|| panic!("no command for {joint}"));
+        assert_eq!(last["v"].as_f64(), Some(0.0), "{joint}: {last}");
+    }
     assert!(output.contains("respawn"), "{output}");
     // The master comes back. Its parameter server is empty (roslaunch does not upload
     // the parameters again): a bring-up restores them, as `rosparam load` of a dump

@@ -108,6 +108,13 @@ fn mean_velocity(track: &[(f64, Vector3<f64>, Value)], skip: f64) -> (Vector3<f6
     ((to.1 - from.1) / span, span)
 }
 
+/// How closely a twist is followed after the ramp: the achieved speed within this share
+/// of the commanded one, and its direction within [`DIRECTION_DEG`] (measured over
+/// runs on the 2-core machine, loaded and not: within 1.2 % and 0.9°).
+const SPEED_SHARE: f64 = 0.03;
+/// See [`SPEED_SHARE`].
+const DIRECTION_DEG: f64 = 2.0;
+
 fn check_follows(label: &str, achieved: &Vector3<f64>, commanded: &Vector3<f64>) {
     let ratio = achieved.norm() / commanded.norm();
     let angle = achieved.angle(commanded).to_degrees();
@@ -117,11 +124,11 @@ fn check_follows(label: &str, achieved: &Vector3<f64>, commanded: &Vector3<f64>)
         commanded.norm()
     );
     assert!(
-        (0.85..=1.15).contains(&ratio),
+        (ratio - 1.0).abs() <= SPEED_SHARE,
         "{label}: speed ratio {ratio} ({achieved} for {commanded})"
     );
     assert!(
-        angle <= 10.0,
+        angle <= DIRECTION_DEG,
         "{label}: direction {angle}° off ({achieved} for {commanded})"
     );
 }
