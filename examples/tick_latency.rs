@@ -2,11 +2,12 @@
 //! median, which the criterion benches do not give): MBot, arm + omnidirectional base,
 //! on the ideal kinematic robot, toward a new goal in front of it every 10 s (seed 1),
 //! 10⁵ ticks. With `--collision`: self-collision on and a table in reach (as
-//! `tick/arm_base_collision`). With `--dense`: `solver: dense`. Prints p50, p99, p99.9
+//! `tick/arm_base_collision`). The solver is `config/mbot.yaml`'s (`solver: dense`);
+//! `--clarabel` runs the reference solver instead. Prints p50, p99, p99.9
 //! and max of `TickOutput::tick_time`, the p50 of the solver's share (`solve_time`), and
 //! the ticks on which the dense solver fell back to Clarabel.
 //!
-//! `cargo run --release --example tick_latency [-- --collision] [--dense]`
+//! `cargo run --release --example tick_latency [-- --collision] [--clarabel]`
 
 use nalgebra::{Isometry3, IsometryMatrix3, Translation3, UnitQuaternion};
 use rand::{RngExt, SeedableRng};
@@ -25,8 +26,8 @@ fn main() {
     let mut params =
         ControlParams::from_yaml_file(format!("{repo}/config/mbot.yaml"), &chain).expect("params");
     params.mode = Mode::ArmBase;
-    if std::env::args().any(|a| a == "--dense") {
-        params.solver = SolverKind::Dense;
+    if std::env::args().any(|a| a == "--clarabel") {
+        params.solver = SolverKind::Clarabel;
     }
     let collision = std::env::args().any(|a| a == "--collision");
     let mut ctl = if collision {
