@@ -5,6 +5,11 @@ urdf: mbot.urdf
 base_link: base_link
 tip_link: left_arm_virtual_endeffector
 base: omnidirectional
+# The simulator's head camera and the joint that aims it (the pan joint turns toward
+# the goal; `head_pan_joint` is not in the arm chain: a passive joint of the collision
+# model, its head body placed where the camera turned it).
+camera_frame: head_camera_optical_frame
+head_joints: [head_pan_joint]
 configurations:
   # Arm straight up: joint0 turns the tilted shoulder so that joint1 is horizontal,
   # joint1 raises the arm vertically (end effector at about (0.06, 0.30, 1.28) m).

@@ -661,7 +661,7 @@ fn is_clear_agrees_with_the_exact_clearance_pass() {
         };
         let moved: Vec<Obstacle> = scene
             .iter()
-            .map(|o| Obstacle::new(o.name(), *o.shape(), moved_t_base * o.pose()).unwrap())
+            .map(|o| Obstacle::new(o.name(), o.shape().clone(), moved_t_base * o.pose()).unwrap())
             .collect();
         let clearance = [0.0, 0.01, 0.05][k % 3];
         let self_pairs = k % 5 != 0;

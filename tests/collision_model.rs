@@ -46,7 +46,7 @@ fn pair_names(model: &CollisionModel) -> Vec<(String, String)> {
 fn every_primitive_is_read_with_its_origin_and_attachment() {
     let collision = rig_collision(&CollisionOptions::default()).unwrap();
     let links: Vec<_> = collision.bodies().iter().map(|b| b.link()).collect();
-    // The camera's mesh is skipped: every other link has one body, in URDF order.
+    // Every link has one body, in URDF order (the camera's is its mesh's hull).
     assert_eq!(
         links,
         [
@@ -57,7 +57,8 @@ fn every_primitive_is_read_with_its_origin_and_attachment() {
             "upper",
             "fore",
             "tool",
-            "sensor"
+            "sensor",
+            "camera"
         ]
     );
     let t = |x, y, z| IsometryMatrix3::from_parts(Translation3::new(x, y, z), Default::default());
@@ -66,7 +67,7 @@ fn every_primitive_is_read_with_its_origin_and_attachment() {
     let world = body(&collision, "world");
     assert_eq!(world.attachment(), Attachment::Root);
     assert_eq!(
-        *world.shape(),
+        world.shape().clone(),
         CollisionShape::Box {
             size: [1.0, 1.0, 0.1]
         }
@@ -76,7 +77,7 @@ fn every_primitive_is_read_with_its_origin_and_attachment() {
     let base = body(&collision, "base");
     assert_eq!(base.attachment(), Attachment::Root);
     assert_eq!(
-        *base.shape(),
+        base.shape().clone(),
         CollisionShape::Cylinder {
             radius: 0.2,
             length: 0.2
@@ -90,7 +91,7 @@ fn every_primitive_is_read_with_its_origin_and_attachment() {
         Attachment::Segment(0)
     );
     assert_eq!(
-        *body(&collision, "lift_link").shape(),
+        body(&collision, "lift_link").shape().clone(),
         CollisionShape::Sphere { radius: 0.05 }
     );
     let cover = body(&collision, "lift_cover");
@@ -112,31 +113,59 @@ fn every_primitive_is_read_with_its_origin_and_attachment() {
     assert_eq!(tool.attachment(), Attachment::Segment(2));
     assert!(close(tool.placement(), &t(0.0, 0.0, 0.3)));
 
-    // Below a joint that is not in the chain: on the root, that joint at 0.
+    // Below a joint that is not in the chain: on the root, moved by that passive
+    // joint (its placement is the one at 0).
     let sensor = body(&collision, "sensor");
     assert_eq!(sensor.attachment(), Attachment::Root);
+    assert!(sensor.below_passive_joint());
     assert!(close(sensor.placement(), &t(0.2, 0.0, 0.2)));
+    let passive: Vec<_> = collision
+        .passive_joints()
+        .iter()
+        .map(|j| j.name())
+        .collect();
+    assert_eq!(passive, ["sensor_pan"]);
     assert!(
-        collision
-            .warnings()
-            .iter()
-            .any(|w| w.contains("'sensor_pan'") && w.contains("position 0")),
+        collision.warnings().is_empty(),
         "{:?}",
         collision.warnings()
     );
+    let camera = body(&collision, "camera");
+    assert_eq!(camera.attachment(), Attachment::Segment(2));
+    assert!(matches!(camera.shape(), CollisionShape::ConvexMesh(_)));
+    assert!(close(camera.placement(), &t(0.03, 0.0, 0.2)));
 }
 
 #[test]
-fn a_mesh_is_skipped_with_a_warning_naming_its_link() {
-    let collision = rig_collision(&CollisionOptions::default()).unwrap();
+fn a_missing_mesh_is_an_error_or_with_the_flag_a_warning_naming_its_link() {
+    let missing =
+        r#"<collision><geometry><mesh filename="meshes/nowhere.stl"/></geometry></collision>"#;
+    let mut model = RobotModel::from_urdf_str(&rig_urdf(missing)).unwrap();
+    model.set_source_dir(Some("/robots/rig".into()));
+    let chain = model.chain("base", "tool").unwrap();
+    let err = CollisionModel::new(&model, &chain, &CollisionOptions::default()).unwrap_err();
+    assert!(matches!(&err, ModelError::Mesh { link, uri, .. }
+        if link == "camera" && uri == "meshes/nowhere.stl"));
+    let msg = err.to_string();
+    // The resolved path (relative to the URDF's folder) and the ways out.
+    assert!(msg.contains("/robots/rig/meshes/nowhere.stl"), "{msg}");
+    assert!(msg.contains("collision_skip_missing_meshes"), "{msg}");
+    assert!(msg.contains("collision_replacements"), "{msg}");
+
+    let options = CollisionOptions {
+        skip_missing_meshes: true,
+        ..Default::default()
+    };
+    let collision = CollisionModel::new(&model, &chain, &options).unwrap();
     assert!(collision.bodies().iter().all(|b| b.link() != "camera"));
+    assert_eq!(collision.summary().skipped_links, ["camera"]);
     let warning = collision
         .warnings()
         .iter()
         .find(|w| w.contains("mesh"))
         .expect("a warning about the mesh");
     assert!(warning.contains("link 'camera'"), "{warning}");
-    assert!(warning.contains("collision_replacements"), "{warning}");
+    assert!(warning.contains("meshes/nowhere.stl"), "{warning}");
 }
 
 fn camera_replacement(shape: ShapeKind, size: Vec<f64>) -> CollisionOptions {
@@ -170,7 +199,7 @@ fn a_mesh_is_replaced_by_the_configured_primitive_in_the_link_frame() {
     let collision = rig_collision(&options).unwrap();
     let camera = body(&collision, "camera");
     assert_eq!(
-        *camera.shape(),
+        camera.shape().clone(),
         CollisionShape::Box {
             size: [0.02, 0.08, 0.03]
         }
@@ -181,6 +210,9 @@ fn a_mesh_is_replaced_by_the_configured_primitive_in_the_link_frame() {
         IsometryMatrix3::from_parts(Translation3::new(0.03, 0.01, 0.22), Default::default());
     assert!(close(camera.placement(), &expected));
     assert!(collision.warnings().iter().all(|w| !w.contains("mesh")));
+    // The replacement wins over the (readable) mesh file.
+    assert_eq!(collision.summary().replaced_links, ["camera"]);
+    assert_eq!(collision.summary().counts.mesh_hulls, 0);
 
     // A replacement for a link without a mesh is reported as unused.
     let mut options = options;
@@ -305,6 +337,12 @@ fn pairs_are_all_relatively_moving_bodies_minus_adjacent_and_disabled() {
         ("upper", "sensor"),
         ("fore", "sensor"),
         ("tool", "sensor"),
+        ("world", "camera"),
+        ("base", "camera"),
+        ("lift_link", "camera"),
+        ("lift_cover", "camera"),
+        ("upper", "camera"),
+        ("sensor", "camera"),
     ];
     let owned = |pairs: &[(&str, &str)]| -> Vec<(String, String)> {
         pairs
@@ -313,11 +351,13 @@ fn pairs_are_all_relatively_moving_bodies_minus_adjacent_and_disabled() {
             .collect()
     };
     // Excluded: root–root (world/base/sensor), same segment (lift_link/lift_cover,
-    // fore/tool), adjacent links (base–lift_link, lift_link–upper, upper–fore).
-    assert_eq!(
-        pair_names(&rig_collision(&CollisionOptions::default()).unwrap()),
-        owned(&all)
-    );
+    // fore/tool/camera), adjacent links (base–lift_link, lift_link–upper, upper–fore,
+    // fore–camera).
+    let mut expected = owned(&all);
+    let mut found = pair_names(&rig_collision(&CollisionOptions::default()).unwrap());
+    expected.sort();
+    found.sort();
+    assert_eq!(found, expected);
 
     // Disabled in either order, from the config and from an SRDF.
     let options = CollisionOptions {
@@ -345,7 +385,11 @@ fn pairs_are_all_relatively_moving_bodies_minus_adjacent_and_disabled() {
             .contains(p)
         })
         .collect();
-    assert_eq!(pair_names(&rig_collision(&options).unwrap()), owned(&kept));
+    let mut expected = owned(&kept);
+    let mut found = pair_names(&rig_collision(&options).unwrap());
+    expected.sort();
+    found.sort();
+    assert_eq!(found, expected);
 }
 
 #[test]
@@ -384,7 +428,12 @@ fn body_poses_match_forward_kinematics_to_each_link() {
     let (_, mbot_model, mbot_chain, mbot_collision) = mbot();
     let mbot_urdf = urdf_rs::read_file(collision_support::MBOT_URDF).unwrap();
     let (rig_model, rig_chain) = rig();
-    let rig_urdf = urdf_rs::read_from_string(&rig_urdf("")).unwrap();
+    // The camera's element as the rig has it (its mesh's hull sits at the element's origin).
+    let camera = format!(
+        r#"<collision><geometry><mesh filename="file://{}"/></geometry></collision>"#,
+        collision_support::RIG_CAMERA_STL
+    );
+    let rig_urdf = urdf_rs::read_from_string(&rig_urdf(&camera)).unwrap();
     let rig_collision =
         CollisionModel::new(&rig_model, &rig_chain, &CollisionOptions::default()).unwrap();
     let cases = [
@@ -466,10 +515,20 @@ fn mbot_has_primitives_for_base_torso_head_and_every_arm_link() {
     for link in arm {
         body(&collision, link);
     }
-    // Nothing skipped; the only note is the head pan joint held at 0 (the head's
-    // sphere is symmetric about the pan axis, so its position does not matter).
-    assert_eq!(collision.warnings().len(), 1, "{:?}", collision.warnings());
-    assert!(collision.warnings()[0].contains("'head_pan_joint'"));
+    // Nothing skipped; the head pan joint is the one passive joint (the head's sphere
+    // sits on the pan axis, so its turn does not move it).
+    assert!(
+        collision.warnings().is_empty(),
+        "{:?}",
+        collision.warnings()
+    );
+    let passive: Vec<_> = collision
+        .passive_joints()
+        .iter()
+        .map(|j| j.name())
+        .collect();
+    assert_eq!(passive, ["head_pan_joint"]);
+    assert!(body(&collision, "head_link").below_passive_joint());
     let head = body(&collision, "head_link");
     assert!(matches!(head.shape(), CollisionShape::Sphere { .. }));
     assert!(head.placement().translation.x == 0.05 && head.placement().translation.y == 0.0);
@@ -494,7 +553,7 @@ fn obstacle_specs_parse_and_validate_naming_the_obstacle_and_field() {
     let pole = specs[1].to_obstacle(&base_t_map).unwrap();
     assert_eq!(pole.name(), "pole");
     assert_eq!(
-        *pole.shape(),
+        pole.shape().clone(),
         CollisionShape::Cylinder {
             radius: 0.05,
             length: 2.0

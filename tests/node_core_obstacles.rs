@@ -323,7 +323,7 @@ fn markers_add_and_delete_obstacles_an_unplaceable_frame_is_a_fault_and_replay_i
     let add = |name: &str, frame: &str| ObstacleUpdate::Add {
         name: name.into(),
         frame: frame.into(),
-        shape: *table.shape(),
+        shape: table.shape().clone(),
         frame_t_obstacle: *table.pose(),
         lifetime: None,
     };

@@ -262,6 +262,7 @@ fn a_start_configuration_that_does_not_fit_the_chain_is_an_error() {
     let start = cfg.configuration("candle", &chain).unwrap();
     let spec = |start: Vec<f64>| TrialSpec {
         start,
+        passive_start: Vec::new(),
         goal: Isometry3::translation(0.5, 0.0, 0.8),
         goal_velocity: Vector3::zeros(),
         params: ControlParams::default_for(&chain, Mode::Arm, BaseKind::None),

@@ -11,12 +11,13 @@ use whole_body_servo::model::{BaseKind, Chain, RobotConfig};
 use whole_body_servo::servo::goal_filter::GoalFilterKind;
 use whole_body_servo::sim::faults::PerceptionFaults;
 use whole_body_servo::sim::{
-    EeSource, FailureCause, Faults, SuccessJudge, TrialResult, TrialSpec, pose_distance, run_trial,
+    Camera, EeSource, FailureCause, Faults, SuccessJudge, TrialResult, TrialSpec, pose_distance,
+    run_trial,
 };
 
 struct Setup {
     chain: Chain,
-    camera: Chain,
+    camera: Camera,
     start: Vec<f64>,
     goal: Isometry3<f64>,
 }
@@ -29,6 +30,7 @@ fn setup() -> Setup {
     let camera = model
         .chain("base_link", "head_camera_optical_frame")
         .unwrap();
+    let camera = Camera::new(camera, &cfg.head_joints).unwrap();
     let start = cfg.configuration("pregrasp", &chain).unwrap();
     let near: Vec<f64> = start
         .iter()
@@ -52,6 +54,7 @@ fn setup() -> Setup {
 fn trial(s: &Setup, latency: Option<f64>, hold: f64) -> TrialResult {
     let spec = TrialSpec {
         start: s.start.clone(),
+        passive_start: Vec::new(),
         goal: s.goal,
         goal_velocity: Vector3::zeros(),
         params: ControlParams::default_for(&s.chain, Mode::Arm, BaseKind::None),

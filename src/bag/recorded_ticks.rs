@@ -204,6 +204,11 @@ impl RecordedTick {
                     Err(_) => None,
                     Ok(text) => Some(parse_obstacles(text).map_err(|e| format!("obstacles: {e}"))?),
                 },
+                // Absent in bags recorded before passive joints: each at its default.
+                passive_q: match get("passive_q") {
+                    Err(_) | Ok("") => None,
+                    Ok(text) => Some(numbers("passive_q", text)?),
+                },
             },
             joint_stamp: optional_stamp("joint_states_stamp_newest")?,
             phase: get("phase")?.to_owned(),

@@ -17,10 +17,10 @@ use super::{
     ControlError, ControlParams, CostTerms, Mode, SolverKind, TickInput, TickOutput, TickStatus,
 };
 use crate::kinematics::{
-    ChainWorkspace, CollisionWorkspace, ExtendedJacobian, PairKind, compute_forward_kinematics,
-    compute_jacobian, planar_pose, to_isometry,
+    ChainWorkspace, CollisionWorkspace, ExtendedJacobian, KinematicsError, PairKind,
+    compute_forward_kinematics, compute_jacobian, planar_pose, to_isometry,
 };
-use crate::model::{BaseKind, Chain, CollisionModel, Obstacle, PositionLimits};
+use crate::model::{BaseKind, Chain, CollisionModel, Obstacle, PassiveJoint, PositionLimits};
 
 /// Obstacles the collision workspace is sized for at set-up (more are accepted; the
 /// first pass with more allocates once).
@@ -1224,6 +1224,37 @@ impl Controller {
     /// The collision model, when the controller avoids collisions.
     pub fn collision_model(&self) -> Option<&CollisionModel> {
         self.collision.as_ref().map(|c| &c.model)
+    }
+
+    /// The passive joints the collision model places bodies by (a head, fingers past
+    /// the tip, a second arm: [`CollisionModel::passive_joints`]); empty without one.
+    pub fn passive_joints(&self) -> &[PassiveJoint] {
+        self.collision
+            .as_ref()
+            .map_or(&[], |c| c.model.passive_joints())
+    }
+
+    /// The passive joints' positions (rad or m, [`Self::passive_joints`] order) for the
+    /// ticks from now on, e.g. as measured on `joint_states` before each tick: their
+    /// bodies are placed there (clamped into the limits), and move with the robot, not
+    /// by the command. Call it before [`Self::tick`]; until then each joint is at its
+    /// default (0 clamped into its limits). Allocates nothing. Errors, keeping the
+    /// positions, for a wrong length or a non-finite value; without a collision model
+    /// only an empty slice is accepted.
+    pub fn set_passive_positions(&mut self, positions: &[f64]) -> Result<(), KinematicsError> {
+        let Some(c) = self.collision.as_mut() else {
+            return if positions.is_empty() {
+                Ok(())
+            } else {
+                Err(KinematicsError::SizeMismatch {
+                    what: "passive joint positions",
+                    given: positions.len(),
+                    required: 0,
+                })
+            };
+        };
+        c.ws.set_passive_positions(&c.model, positions)?;
+        c.ahead_ws.set_passive_positions(&c.model, positions)
     }
 
     /// The names of a pair reported in [`TickOutput::closest_pair`] or

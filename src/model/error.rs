@@ -126,6 +126,21 @@ pub enum ModelError {
         /// The unknown link name.
         link: String,
     },
+    /// A `<mesh>` collision element whose file cannot be found or read, or whose
+    /// vertices make no convex hull.
+    #[error(
+        "link '{link}': collision mesh '{uri}': {reason} (robot config: give the link a \
+         primitive in collision_replacements, or set collision_skip_missing_meshes: true)"
+    )]
+    Mesh {
+        /// The link the mesh belongs to.
+        link: String,
+        /// The `<mesh filename>` as written.
+        uri: String,
+        /// What was tried and why it failed: the resolved path, or the
+        /// `ROS_PACKAGE_PATH` folders searched for the package.
+        reason: String,
+    },
     /// An SRDF document that cannot be read.
     #[error("SRDF: {0}")]
     Srdf(String),

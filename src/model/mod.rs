@@ -13,10 +13,14 @@ mod urdf;
 
 pub use base::BaseKind;
 pub use chain::Chain;
+/// Mesh loading and its limits (see [`collision::mesh`]).
+pub use collision::mesh;
 pub use collision::{
-    Attachment, CollisionBody, CollisionModel, CollisionOptions, CollisionReplacement,
-    CollisionShape, Obstacle, ObstacleSpec, PoseSpec, ShapeKind,
+    Attachment, BodyCounts, CollisionBody, CollisionModel, CollisionOptions, CollisionReplacement,
+    CollisionShape, CollisionSummary, ConvexMesh, ExactMesh, LocalBounds, MeshMode, Mimic,
+    Obstacle, ObstacleSpec, PassiveJoint, PoseSpec, ShapeKind,
 };
+pub(crate) use collision::{FrameParent, MimicSource};
 pub use error::ModelError;
 pub use joint::{Joint, JointKind, PositionLimits};
 pub use robot_config::RobotConfig;

@@ -8,7 +8,7 @@ use serde::Deserialize;
 
 use super::base::BaseKind;
 use super::chain::Chain;
-use super::collision::{CollisionOptions, CollisionReplacement};
+use super::collision::{CollisionModel, CollisionOptions, CollisionReplacement, MeshMode};
 use super::error::ModelError;
 use super::urdf::RobotModel;
 
@@ -22,11 +22,17 @@ use super::urdf::RobotModel;
 /// base: omnidirectional                # none | omnidirectional | differential
 /// configurations:
 ///   candle: {left_arm_joint0: 1.05, ...}   # radians / metres, every chain joint
+///                                        # (and optionally passive joints: head, fingers)
 /// collision_replacements:              # optional: primitives for <mesh> collisions
 ///   some_link: {shape: box, size: [0.1, 0.1, 0.2], origin: {xyz: [0, 0, 0.1], rpy: [0, 0, 0]}}
+/// collision_mesh_mode: hull            # optional: hull (default) | decomposition
+/// collision_decomposition_links: [gripper_link]   # optional: decomposed anyway
+/// collision_skip_missing_meshes: false # optional: skip unreadable meshes (warning)
 /// disabled_collision_pairs:            # optional: link pairs never checked
 ///   - [left_arm_shoulder_roll, torso_link]
 /// srdf: mbot.srdf                      # optional: its <disable_collisions> too
+/// camera_frame: head_camera_optical_frame   # optional: the simulator's camera
+/// head_joints: [head_pan_joint]        # optional: the joints that aim it
 /// ```
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -48,6 +54,17 @@ pub struct RobotConfig {
     /// Primitives replacing links' `<mesh>` collision geometry, by link name.
     #[serde(default)]
     pub collision_replacements: BTreeMap<String, CollisionReplacement>,
+    /// How `<mesh>` collision elements become bodies (see [`MeshMode`]).
+    #[serde(default)]
+    pub collision_mesh_mode: MeshMode,
+    /// Links whose meshes are decomposed into convex parts whatever
+    /// `collision_mesh_mode` says.
+    #[serde(default)]
+    pub collision_decomposition_links: std::collections::BTreeSet<String>,
+    /// Skip, with a warning naming the link, a mesh that cannot be found or read
+    /// (default: such a mesh is an error).
+    #[serde(default)]
+    pub collision_skip_missing_meshes: bool,
     /// Link pairs never checked for self-collision, `[link_a, link_b]`.
     #[serde(default)]
     pub disabled_collision_pairs: Vec<[String; 2]>,
@@ -55,6 +72,15 @@ pub struct RobotConfig {
     /// resolved against the config file's folder on load.
     #[serde(default)]
     pub srdf: Option<PathBuf>,
+    /// The head camera's optical frame (z forward) the simulator looks through;
+    /// `None`: `head_camera_optical_frame` when the URDF has it.
+    #[serde(default)]
+    pub camera_frame: Option<String>,
+    /// The joints that aim the head camera in the simulator (the first turns toward
+    /// the goal, e.g. `[head_pan_joint]`); any other joint on the way to the camera is
+    /// where the robot has it. Empty: the camera is fixed.
+    #[serde(default)]
+    pub head_joints: Vec<String>,
 }
 
 impl RobotConfig {
@@ -109,13 +135,57 @@ impl RobotConfig {
             replacements: self.collision_replacements.clone(),
             disabled_pairs: self.disabled_collision_pairs.clone(),
             srdf,
+            mesh_mode: self.collision_mesh_mode,
+            decomposition_links: self.collision_decomposition_links.clone(),
+            skip_missing_meshes: self.collision_skip_missing_meshes,
+            package_path: None,
         })
+    }
+
+    /// The passive joints' positions (rad or m, in [`CollisionModel::passive_joints`]
+    /// order) of the named configuration: those it lists, the others at their default
+    /// (0 clamped into the limits). A listed value must be finite and inside the
+    /// joint's limits; listing a mimic joint is refused (it follows its joint).
+    pub fn passive_configuration(
+        &self,
+        name: &str,
+        collision: &CollisionModel,
+    ) -> Result<Vec<f64>, ModelError> {
+        let err = |reason: String| ModelError::Config {
+            path: self.urdf.clone(),
+            reason,
+        };
+        let values = self.configurations.get(name);
+        collision
+            .passive_joints()
+            .iter()
+            .map(|j| match values.and_then(|v| v.get(j.name())) {
+                None => Ok(j.default_position()),
+                Some(_) if j.mimic().is_some() => Err(err(format!(
+                    "configuration '{name}' lists joint '{}', which mimics '{}' (list that one)",
+                    j.name(),
+                    j.mimic().map_or("", |m| m.joint.as_str())
+                ))),
+                Some(&q)
+                    if !q.is_finite()
+                        || j.joint().position_limits().is_some_and(|l| !l.contains(q)) =>
+                {
+                    Err(err(format!(
+                        "configuration '{name}': passive joint '{}' = {q} is not finite or \
+                         outside its limits",
+                        j.name()
+                    )))
+                }
+                Some(&q) => Ok(q),
+            })
+            .collect()
     }
 
     /// The named configuration as a vector in `chain`'s joint order.
     ///
-    /// Every chain joint must be listed, no unknown joint may be, and values must
-    /// be finite and inside the joint limits.
+    /// Every chain joint must be listed, every other name must be a movable joint of
+    /// the URDF (a passive joint, read by [`Self::passive_configuration`]), and values
+    /// must be finite and inside the joint limits.
     pub fn configuration(&self, name: &str, chain: &Chain) -> Result<Vec<f64>, ModelError> {
         let err = |reason: String| ModelError::Config {
             path: self.urdf.clone(),
@@ -131,12 +201,26 @@ impl RobotConfig {
                     .join(", ")
             ))
         })?;
-        if let Some(unknown) = values.keys().find(|k| chain.joint_index(k).is_none()) {
-            return Err(err(format!(
-                "configuration '{name}' names joint '{unknown}', which is not in the chain {} → {}",
-                chain.root(),
-                chain.tip()
-            )));
+        // Joints outside the chain are passive joints (see `passive_configuration`): they
+        // must be movable joints of the URDF.
+        let outside: Vec<&String> = values
+            .keys()
+            .filter(|k| chain.joint_index(k).is_none())
+            .collect();
+        if !outside.is_empty() {
+            let urdf = RobotModel::from_urdf_file(&self.urdf).ok();
+            let movable = |j: &str| {
+                urdf.as_ref()
+                    .is_some_and(|m| m.movable_joint_names().any(|n| n == j))
+            };
+            if let Some(unknown) = outside.into_iter().find(|k| !movable(k)) {
+                return Err(err(format!(
+                    "configuration '{name}' names joint '{unknown}', which is neither in the \
+                     chain {} → {} nor a movable joint of the URDF",
+                    chain.root(),
+                    chain.tip()
+                )));
+            }
         }
         chain
             .joints()

@@ -32,6 +32,9 @@ pub struct RobotModel {
     limited: HashSet<String>,
     /// Each link's `<collision>` elements, in the order of `links`.
     collisions: Vec<Vec<urdf_rs::Collision>>,
+    /// The URDF file's folder (relative mesh paths start there); `None` for text
+    /// without a file.
+    source_dir: Option<std::path::PathBuf>,
 }
 
 impl RobotModel {
@@ -42,7 +45,12 @@ impl RobotModel {
             path: path.to_path_buf(),
             source,
         })?;
-        Self::from_urdf_str(&text)
+        let mut model = Self::from_urdf_str(&text)?;
+        model.source_dir = Some(
+            path.parent()
+                .map_or_else(|| Path::new(".").to_path_buf(), Path::to_path_buf),
+        );
+        Ok(model)
     }
 
     /// Parses a URDF document held in a string (e.g. ROS's `/robot_description`).
@@ -95,7 +103,55 @@ impl RobotModel {
             parent_joint,
             limited,
             collisions,
+            source_dir: None,
         })
+    }
+
+    /// The folder relative `<mesh filename>` paths are taken from: the URDF file's
+    /// ([`Self::from_urdf_file`]); `None` for text without a file (e.g.
+    /// `/robot_description`), whose relative mesh paths start at the current directory.
+    pub fn source_dir(&self) -> Option<&Path> {
+        self.source_dir.as_deref()
+    }
+
+    /// Sets the folder relative mesh paths are taken from (see [`Self::source_dir`]).
+    pub fn set_source_dir(&mut self, dir: Option<std::path::PathBuf>) {
+        self.source_dir = dir;
+    }
+
+    /// The link name closest to `name` (fewest edits, at most half its length), for
+    /// "did you mean" hints; `None` when none is close.
+    pub fn closest_link(&self, name: &str) -> Option<&str> {
+        closest_name(name, self.links.iter().map(String::as_str))
+    }
+
+    /// The movable joint names (revolute, continuous, prismatic), in document order.
+    pub fn movable_joint_names(&self) -> impl Iterator<Item = &str> + '_ {
+        self.joints
+            .iter()
+            .filter(|j| {
+                matches!(
+                    j.joint_type,
+                    urdf_rs::JointType::Revolute
+                        | urdf_rs::JointType::Continuous
+                        | urdf_rs::JointType::Prismatic
+                )
+            })
+            .map(|j| j.name.as_str())
+    }
+
+    /// The URDF joint `index` (into [`Self::urdf_joints`]) as a movable [`Joint`] with
+    /// validated axis and limits (placement: its `<origin>`); `None` for fixed, floating
+    /// and planar joints.
+    pub(super) fn movable_joint_at(&self, index: usize) -> Result<Option<Joint>, ModelError> {
+        let uj = &self.joints[index];
+        let kind = match uj.joint_type {
+            urdf_rs::JointType::Revolute => JointKind::Revolute,
+            urdf_rs::JointType::Continuous => JointKind::Continuous,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            _ => return Ok(None),
+        };
+        self.movable_joint(uj, kind, origin_of(uj)?).map(Some)
     }
 
     /// The `<robot name>`.
@@ -278,6 +334,19 @@ impl RobotModel {
             effort_limit: (effort > 0.0 && effort.is_finite()).then_some(effort),
         })
     }
+}
+
+/// The candidate closest to `name` by edit distance, if within half of `name`'s length.
+pub(crate) fn closest_name<'a>(
+    name: &str,
+    candidates: impl Iterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let most = (name.chars().count() / 2).max(1);
+    candidates
+        .map(|c| (strsim::levenshtein(name, c), c))
+        .filter(|(d, _)| *d <= most)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
 }
 
 pub(super) fn origin_of(j: &urdf_rs::Joint) -> Result<IsometryMatrix3<f64>, ModelError> {

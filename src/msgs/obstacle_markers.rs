@@ -183,6 +183,8 @@ pub fn markers_from_obstacles(
                 0.0,
             ),
             CollisionShape::Plane => (visualization_msgs::Marker::CUBE, [4.0, 4.0, 0.01], -0.005),
+            // `Obstacle::new` refuses meshes.
+            CollisionShape::ConvexMesh(_) | CollisionShape::ExactMesh(_) => continue,
         };
         let pose = o.pose() * Translation3::new(0.0, 0.0, offset);
         let q = UnitQuaternion::from_rotation_matrix(&pose.rotation);

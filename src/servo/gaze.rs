@@ -342,6 +342,28 @@ impl Gaze {
         Some(&self.command)
     }
 
+    /// The head joints (`~head_joints` order, rad or m) pointing the camera at
+    /// `base_p_target` (base frame, m), at once: no velocity limit, no command kept
+    /// (warm-started from the last aim). `measured(name)` gives the other movable
+    /// joints' positions (0 when unknown). What a head moved by hand would be set to.
+    pub fn aim(
+        &mut self,
+        base_p_target: &Vector3<f64>,
+        measured: impl Fn(&str) -> Option<f64>,
+    ) -> &[f64] {
+        for (i, joint) in self.chain.joints().iter().enumerate() {
+            if !self.head.contains(&i) {
+                self.q[i] = measured(joint.name())
+                    .filter(|v| v.is_finite())
+                    .unwrap_or(0.0);
+            }
+        }
+        if base_p_target.iter().all(|v| v.is_finite()) {
+            self.aim_at(base_p_target);
+        }
+        &self.aim
+    }
+
     /// Sets `self.aim` to the head joints minimising the pointing error at `target`,
     /// starting from the last aim.
     fn aim_at(&mut self, target: &Vector3<f64>) {

@@ -96,6 +96,19 @@ pub struct TickReport {
     /// published on `~head_command_topics`; empty when the gaze is off, the run is not
     /// running or no head position is known yet (see [`super::gaze`]).
     pub head_command: Vec<f64>,
+    /// The passive joints' positions the collision bodies were placed at this tick (rad
+    /// or m, [`crate::control::Controller::passive_joints`] order; diagnostics
+    /// `passive_q`, for exact replay); empty without passive joints.
+    pub passive_q: Vec<f64>,
+    /// How many passive joints (not mimics) `joint_states` has not given a finite
+    /// position yet: they are at their default (0 clamped into the limits). Not a fault:
+    /// the robot still has those links, and until a first position arrives the default
+    /// is the best estimate — as a held last position is after one (diagnostics
+    /// `passive_joints_unknown`).
+    pub passive_joints_unknown: usize,
+    /// The collision model's bodies by kind (diagnostics `collision_bodies`); `None`
+    /// without collision geometry.
+    pub collision_bodies: Option<crate::model::BodyCounts>,
 }
 
 /// Counts of rejected input messages, with the last reason (each names what was wrong).
@@ -207,6 +220,9 @@ pub struct RecordedInputs {
     pub obstacles: Option<Vec<Obstacle>>,
     /// The jogged twist (base frame) for `Jogging`.
     pub jog_twist: Option<[f64; 6]>,
+    /// The passive joints' positions the live tick used (see [`TickReport::passive_q`]);
+    /// `None` for a recording without them (each joint at its default then).
+    pub passive_q: Option<Vec<f64>>,
 }
 
 /// The node's decision logic and controller.
@@ -237,6 +253,11 @@ pub struct NodeCore {
     jog: JogInput,
     /// The head controller (`~gaze_enabled`).
     gaze: Option<super::gaze::Gaze>,
+    /// The passive joints' names, whether each is a mimic (not read), and their
+    /// defaults (see [`TickReport::passive_q`]).
+    passive_names: Vec<String>,
+    passive_mimic: Vec<bool>,
+    passive_defaults: Vec<f64>,
     report: TickReport,
 }
 
@@ -386,6 +407,14 @@ impl NodeCore {
         let n = chain.dof();
         let nv = controller.decision_dof();
         let joint_names = chain.joint_names().map(str::to_owned).collect();
+        let passive = controller.passive_joints();
+        let passive_names = passive.iter().map(|j| j.name().to_owned()).collect();
+        let passive_mimic = passive.iter().map(|j| j.mimic().is_some()).collect();
+        let passive_defaults: Vec<f64> = passive
+            .iter()
+            .map(crate::model::PassiveJoint::default_position)
+            .collect();
+        let collision_bodies = controller.collision_model().map(|m| m.summary().counts);
         let mut core = Self {
             ws: ChainWorkspace::new(&chain),
             chain,
@@ -404,6 +433,8 @@ impl NodeCore {
             placement_error: None,
             jog: JogInput::default(),
             gaze: None,
+            passive_names,
+            passive_mimic,
             report: TickReport {
                 now,
                 phase: Phase::Idle,
@@ -435,7 +466,11 @@ impl NodeCore {
                 jog_rejected: 0,
                 jog_limited_by: String::new(),
                 head_command: Vec::new(),
+                passive_q: passive_defaults.clone(),
+                passive_joints_unknown: 0,
+                collision_bodies,
             },
+            passive_defaults,
             settings,
         };
         if core.settings.autostart {
@@ -497,6 +532,12 @@ impl NodeCore {
     #[must_use]
     pub fn scene(&self) -> &SceneObstacles {
         &self.scene
+    }
+
+    /// The controller's collision model, if the robot has collision geometry.
+    #[must_use]
+    pub fn collision_model(&self) -> Option<&crate::model::CollisionModel> {
+        self.controller.collision_model()
     }
 
     /// Whether the controller avoids collisions (the robot model has collision
@@ -673,6 +714,7 @@ impl NodeCore {
             }
         }
 
+        self.place_passive_joints(joints);
         self.place_obstacles(now, tf);
         let decision = match self.supervisor.check_running(now) {
             Some(decision) if self.jogging(now, &decision) => {
@@ -688,6 +730,31 @@ impl NodeCore {
         };
         self.aim_head(joints);
         self.finish_tick(decision)
+    }
+
+    /// The passive joints' positions from `joints` by name (see
+    /// [`TickReport::passive_q`]): the newest finite position whatever its age, else the
+    /// default (counted in [`TickReport::passive_joints_unknown`]).
+    fn place_passive_joints(&mut self, joints: &JointStateCache) {
+        let r = &mut self.report;
+        r.passive_joints_unknown = 0;
+        for (((q, name), mimic), default) in r
+            .passive_q
+            .iter_mut()
+            .zip(&self.passive_names)
+            .zip(&self.passive_mimic)
+            .zip(&self.passive_defaults)
+        {
+            match joints.get(name).map(|s| s.position) {
+                Some(p) if p.is_finite() => *q = p,
+                _ => {
+                    *q = *default;
+                    r.passive_joints_unknown += usize::from(!mimic);
+                }
+            }
+        }
+        // Finite by construction: the length is the controller's own.
+        let _ = self.controller.set_passive_positions(&r.passive_q);
     }
 
     /// The head controller, if any (`~gaze_enabled`).
@@ -736,6 +803,16 @@ impl NodeCore {
     pub fn tick_recorded(&mut self, now: Stamp, inputs: &RecordedInputs) -> &TickReport {
         self.begin_tick(now);
         self.placement_error = None;
+        let r = &mut self.report;
+        match &inputs.passive_q {
+            Some(q) if q.len() == r.passive_q.len() => r.passive_q.copy_from_slice(q),
+            _ => r.passive_q.copy_from_slice(&self.passive_defaults),
+        }
+        r.passive_joints_unknown = 0;
+        if self.controller.set_passive_positions(&r.passive_q).is_err() {
+            r.passive_q.copy_from_slice(&self.passive_defaults);
+            let _ = self.controller.set_passive_positions(&r.passive_q);
+        }
         if let Some(recorded) = &inputs.obstacles {
             match self.controller.obstacles_mut() {
                 Some(obstacles) => obstacles.clone_from(recorded),

@@ -267,7 +267,7 @@ impl SceneObstacles {
             let base_t_frame = to_matrix(&found.target_t_source);
             let pose = base_t_frame * e.frame_t_obstacle;
             if rebuild {
-                let obstacle = Obstacle::new(e.name.clone(), e.shape, pose)
+                let obstacle = Obstacle::new(e.name.clone(), e.shape.clone(), pose)
                     .map_err(|err| fail(err.to_string()))?;
                 out.push(obstacle);
             } else {

@@ -29,10 +29,13 @@ use nalgebra::{Isometry3, IsometryMatrix3, Point3, Vector3};
 use rand::RngExt;
 use serde::Serialize;
 
-use super::camera::{Camera, in_field_of_view, line_of_sight_blocked, segment_hits_shape};
+use super::camera::{
+    Camera, CameraJoints, in_field_of_view, line_of_sight_blocked, segment_hits_shape,
+};
 use super::faults::{Occlusion, PerceptionFaults, noisy_pose};
 use super::marker_tracker::MarkerTracker;
-use crate::model::{Attachment, Chain, CollisionModel, CollisionShape};
+use crate::model::{Attachment, CollisionModel, CollisionShape};
+use crate::servo::gaze::MAX_HEAD_JOINTS;
 
 /// What the detector model needs beyond the camera chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,7 +109,7 @@ pub enum RobotPart {
 
 /// A solid primitive that can hide a marker: `shape` (its own frame as in
 /// [`CollisionShape`]) at `base_t_shape`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Occluder {
     /// The primitive.
     pub shape: CollisionShape,
@@ -168,10 +171,11 @@ impl OccluderSet {
         out: &mut Vec<Occluder>,
     ) {
         out.clear();
-        out.extend(self.bodies.iter().filter_map(|&(i, part, shape)| {
+        out.extend(self.bodies.iter().filter_map(|(i, part, shape)| {
+            let (i, part) = (*i, *part);
             model.bodies().get(i)?;
             Some(Occluder {
-                shape,
+                shape: shape.clone(),
                 base_t_shape: *body_poses.get(i)?,
                 part,
             })
@@ -179,8 +183,8 @@ impl OccluderSet {
     }
 }
 
-/// `shape` with `margin` (m) taken off every side (each extent kept ≥ 1 mm; a plane
-/// unchanged).
+/// `shape` with `margin` (m) taken off every side (each extent kept ≥ 1 mm; a plane and
+/// a mesh unchanged).
 #[must_use]
 pub fn shrunk(shape: &CollisionShape, margin: f64) -> CollisionShape {
     let m = margin.max(0.0);
@@ -196,7 +200,10 @@ pub fn shrunk(shape: &CollisionShape, margin: f64) -> CollisionShape {
         CollisionShape::Sphere { radius } => CollisionShape::Sphere {
             radius: cut(radius, m),
         },
-        CollisionShape::Plane => CollisionShape::Plane,
+        // A mesh is its part's own surface: kept as it is.
+        CollisionShape::Plane | CollisionShape::ConvexMesh(_) | CollisionShape::ExactMesh(_) => {
+            shape.clone()
+        }
     }
 }
 
@@ -256,17 +263,18 @@ pub struct Detector {
     goal_returned: Option<f64>,
     ee_returned: Option<f64>,
     goal_miss: Option<Miss>,
-    /// The pan joint's position command (the node's gaze), `None`: the operator aims.
-    head_command: Option<f64>,
+    /// The head joints' position command (the node's gaze), when `commanded`; otherwise
+    /// the operator aims.
+    head_command: Vec<f64>,
+    commanded: bool,
 }
 
 impl Detector {
-    /// A detector on the camera at the tip of `camera_chain` (`base → optical frame` of
-    /// the model; with one movable joint it is a pan joint), whose true camera sits at
-    /// `mount_error` (`camera_model_T_camera_true`) in the model's camera frame.
+    /// A detector on `camera` (the model's camera, its head joints aimed), whose true
+    /// camera sits at `mount_error` (`camera_model_T_camera_true`) in the model's camera
+    /// frame.
     #[must_use]
-    pub fn new(camera_chain: Chain, mount_error: Isometry3<f64>, config: DetectorConfig) -> Self {
-        let camera = Camera::new(camera_chain);
+    pub fn new(camera: Camera, mount_error: Isometry3<f64>, config: DetectorConfig) -> Self {
         let camera = match config.pan_limits {
             Some(l) => camera.with_pan_limits(l),
             None => camera,
@@ -283,15 +291,39 @@ impl Detector {
             goal_returned: None,
             ee_returned: None,
             goal_miss: None,
-            head_command: None,
+            head_command: Vec::with_capacity(MAX_HEAD_JOINTS),
+            commanded: false,
         }
     }
 
-    /// The pan joint follows `pan` (rad; the node's `head_command`, as a position
-    /// controller would) from the next step instead of being aimed by the operator;
-    /// `None` hands it back to the operator.
-    pub fn command_head(&mut self, pan: Option<f64>) {
-        self.head_command = pan;
+    /// The head joints follow `command` (rad or m, the camera's head-joint order; the
+    /// node's `head_command`, as position controllers would) from the next step instead
+    /// of being aimed by the operator; `None` (or an empty command) hands them back to
+    /// the operator.
+    pub fn command_head(&mut self, command: Option<&[f64]>) {
+        self.head_command.clear();
+        if let Some(c) = command {
+            self.head_command.extend(c.iter().take(MAX_HEAD_JOINTS));
+        }
+        self.commanded = !self.head_command.is_empty();
+    }
+
+    /// The camera (its chain, head joints and their positions).
+    #[must_use]
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// Sets a joint on the camera's chain that is not a head joint (e.g. a torso lift)
+    /// to where the robot has it (rad or m); see [`Camera::set_joint_position`].
+    pub fn set_joint_position(&mut self, joint: &str, q: f64) -> bool {
+        self.camera.set_joint_position(joint, q)
+    }
+
+    /// Sets the camera chain's non-head joints from the robot's chain positions `q` and
+    /// passive positions `passive` (rad or m), as `joints` maps them.
+    pub fn place_camera_joints(&mut self, joints: &CameraJoints, q: &[f64], passive: &[f64]) {
+        joints.apply(&mut self.camera, q, passive);
     }
 
     /// Why the latest image that did not show the goal marker missed it; `None` before
@@ -325,9 +357,10 @@ impl Detector {
                     .coords
             })
             .unwrap_or(scene.base_t_goal.translation.vector);
-        match self.head_command {
-            Some(pan) => self.camera.set_pan(pan),
-            None => self.camera.aim_at(&aim),
+        if self.commanded {
+            self.camera.set_head(&self.head_command);
+        } else {
+            self.camera.aim_at(&aim);
         }
         let base_t_model = self.camera.base_t_camera();
         let base_t_true = base_t_model * self.mount_error;
@@ -465,14 +498,15 @@ mod tests {
     use crate::model::RobotConfig;
     use crate::sim::camera::Camera;
 
-    /// MBot's head camera chain (`base_link → head_camera_optical_frame`, one pan joint).
-    fn camera_chain() -> Chain {
+    /// MBot's head camera (`base_link → head_camera_optical_frame`, its pan joint aimed).
+    fn camera_chain() -> Camera {
         let cfg = RobotConfig::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.yaml"))
             .unwrap();
         let (model, _) = cfg.load_chain().unwrap();
-        model
+        let chain = model
             .chain("base_link", "head_camera_optical_frame")
-            .unwrap()
+            .unwrap();
+        Camera::new(chain, &["head_pan_joint".to_owned()]).unwrap()
     }
 
     /// A scene with both markers at `goal` and nothing in the way.
@@ -487,7 +521,7 @@ mod tests {
     }
 
     /// Where the camera of `chain` is when its head is aimed at `scene`'s goal.
-    fn camera_eye(chain: &Chain, scene: &Scene<'_>) -> Vector3<f64> {
+    fn camera_eye(chain: &Camera, scene: &Scene<'_>) -> Vector3<f64> {
         let mut probe = Detector::new(
             chain.clone(),
             Isometry3::identity(),
@@ -710,7 +744,7 @@ mod tests {
         assert!((limited.pan() - 0.5).abs() < 1e-12);
         assert_eq!(limited.goal_miss(), Some(Miss::OutOfView));
         // Limits wider than the URDF's do not widen them.
-        let wide = Camera::new(camera_chain()).with_pan_limits([-3.0, 3.0]);
+        let wide = camera_chain().with_pan_limits([-3.0, 3.0]);
         let l = wide.pan_limits().unwrap();
         assert!((l.upper - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
     }

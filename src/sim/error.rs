@@ -30,4 +30,29 @@ pub enum SimError {
         /// Its upper limit.
         upper: f64,
     },
+    /// A head joint that is not a movable joint of the camera's chain.
+    #[error(
+        "head joint '{joint}' is not a movable joint between the base and the camera frame \
+         '{camera}' (movable joints there: {found})"
+    )]
+    HeadJoint {
+        /// The joint named.
+        joint: String,
+        /// The camera frame.
+        camera: String,
+        /// The chain's movable joints.
+        found: String,
+    },
+    /// A camera frame the URDF does not have.
+    #[error("camera frame '{frame}' is not a link of the URDF{hint}")]
+    UnknownCameraFrame {
+        /// The frame named.
+        frame: String,
+        /// ` (did you mean '…'?)` or empty.
+        hint: String,
+    },
+    /// The collision model's meshes cannot be made exact triangle meshes (the ground
+    /// truth of [`crate::sim::run_trial_with_collision`]).
+    #[error("ground truth: {0}")]
+    ExactMeshes(String),
 }

@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::camera::Camera;
 use super::detector::{Detector, Miss, OccluderSet, Scene};
 use super::error::SimError;
 use super::faults::{Occlusion, PerceptionFaults};
@@ -24,7 +25,9 @@ use crate::kinematics::{
     ChainWorkspace, CollisionWorkspace, IkSettings, IkSolver, PairKind, compute_forward_kinematics,
     compute_joint_frames,
 };
-use crate::model::{BaseKind, Chain, CollisionModel, ModelError, Obstacle, RobotConfig};
+use crate::model::{
+    BaseKind, Chain, CollisionModel, ModelError, Obstacle, RobotConfig, RobotModel,
+};
 
 /// What can stop an experiment before it runs.
 #[derive(Debug, thiserror::Error)]
@@ -69,8 +72,9 @@ pub struct ExperimentSetup {
     pub robot: RobotConfig,
     /// The controller's chain, `base_link → end effector`.
     pub chain: Chain,
-    /// The head camera chain, `base_link → optical frame`, for perception faults.
-    pub camera: Option<Chain>,
+    /// The head camera (`base_link → optical frame`, aimed by the robot config's
+    /// `head_joints`), for perception faults; `None` when the URDF has no camera frame.
+    pub camera: Option<Camera>,
     /// Controller parameters from the config file (mode, tolerances and timeout are set per scenario).
     pub params: ControlParams,
     /// The nominal grasp orientation: the end effector's orientation at `pregrasp`
@@ -80,10 +84,36 @@ pub struct ExperimentSetup {
     /// collision settings), for the controller's dampers and the true-collision check;
     /// `None` when the URDF has none.
     pub collision: Option<CollisionModel>,
+    /// The same with meshes as their exact triangles (the simulator's view of the
+    /// robot's parts, [`CollisionModel::with_exact_meshes`]).
+    pub exact_collision: Option<CollisionModel>,
 }
 
-/// The camera frame the simulator looks through.
+/// The camera frame the simulator looks through when the robot config names none.
 pub const CAMERA_FRAME: &str = "head_camera_optical_frame";
+
+/// The head camera of `robot`: its `camera_frame` (or [`CAMERA_FRAME`] when the URDF has
+/// it) aimed by its `head_joints`. Errors when the named frame is not a link (the
+/// closest link named) or a head joint is not on the way to it.
+fn head_camera(robot: &RobotConfig, model: &RobotModel) -> Result<Option<Camera>, ExperimentError> {
+    let frame = match &robot.camera_frame {
+        Some(frame) => frame.as_str(),
+        None if model.has_link(CAMERA_FRAME) => CAMERA_FRAME,
+        None => return Ok(None),
+    };
+    if !model.has_link(frame) {
+        return Err(SimError::UnknownCameraFrame {
+            frame: frame.to_owned(),
+            hint: model
+                .closest_link(frame)
+                .map(|c| format!(" (did you mean '{c}'?)"))
+                .unwrap_or_default(),
+        }
+        .into());
+    }
+    let chain = model.chain(&robot.base_link, frame)?;
+    Ok(Some(Camera::new(chain, &robot.head_joints)?))
+}
 
 impl ExperimentSetup {
     /// Loads the robot config (`robots/mbot.yaml`) and the controller parameters (`config/mbot.yaml`).
@@ -93,7 +123,7 @@ impl ExperimentSetup {
     ) -> Result<Self, ExperimentError> {
         let robot = RobotConfig::from_file(robot_config.into())?;
         let (model, chain) = robot.load_chain()?;
-        let camera = model.chain(&robot.base_link, CAMERA_FRAME).ok();
+        let camera = head_camera(&robot, &model)?;
         let params = ControlConfig::from_yaml_file(control_config.into())?.params(&chain)?;
         let pregrasp = robot.configuration("pregrasp", &chain)?;
         let mut ws = ChainWorkspace::new(&chain);
@@ -102,6 +132,13 @@ impl ExperimentSetup {
         let nominal_orientation = UnitQuaternion::from_rotation_matrix(&pose.rotation);
         let collision = CollisionModel::new(&model, &chain, &robot.collision_options()?)?;
         let collision = (!collision.bodies().is_empty()).then_some(collision);
+        let exact_collision = match &collision {
+            Some(m) => Some(
+                m.with_exact_meshes()
+                    .map_err(|e| SimError::ExactMeshes(e.to_string()))?,
+            ),
+            None => None,
+        };
         Ok(Self {
             robot,
             chain,
@@ -109,7 +146,14 @@ impl ExperimentSetup {
             params,
             nominal_orientation,
             collision,
+            exact_collision,
         })
+    }
+
+    /// The robot's collision geometry, if any.
+    #[must_use]
+    pub fn collision_model(&self) -> Option<&CollisionModel> {
+        self.collision.as_ref()
     }
 
     fn orientation_rule(&self, spec: OrientationSpec) -> OrientationRule {
@@ -348,7 +392,9 @@ pub fn draw_goal(
 /// error drawn as the trial draws it): the operator puts the object where the real
 /// camera sees it.
 struct StartView {
-    camera: Chain,
+    camera: Camera,
+    /// The chain's joints at the start, for the camera's chain (a torso lift).
+    start: Vec<(String, f64)>,
     mount_error: Isometry3<f64>,
     config: super::detector::DetectorConfig,
     arm: Vec<Vector3<f64>>,
@@ -386,7 +432,7 @@ impl StartView {
             arm.push(tip.translation.vector);
         }
         let mut occluders = Vec::new();
-        if let Some(model) = setup.collision.as_ref() {
+        if let Some(model) = setup.exact_collision.as_ref() {
             // The model's chain at q + offsets is the true robot at q.
             let q_true: Vec<f64> = start
                 .iter()
@@ -405,6 +451,11 @@ impl StartView {
         }
         Some(Self {
             camera,
+            start: chain
+                .joint_names()
+                .zip(start)
+                .map(|(n, q)| (n.to_owned(), *q))
+                .collect(),
             mount_error: calib.camera_offset,
             config: detector_config(exact, &faults.view),
             arm,
@@ -415,6 +466,9 @@ impl StartView {
     /// Whether the camera, aimed at `goal`, sees it.
     fn sees(&self, goal: &Isometry3<f64>) -> bool {
         let mut detector = Detector::new(self.camera.clone(), self.mount_error, self.config);
+        for (name, q) in &self.start {
+            detector.set_joint_position(name, *q);
+        }
         let odom_t_base = Isometry3::identity();
         let scene = Scene {
             odom_t_base: &odom_t_base,
@@ -462,8 +516,13 @@ pub fn trial_spec(
     } else {
         Vector3::zeros()
     };
+    let passive_start = match &setup.collision {
+        Some(m) => setup.robot.passive_configuration(scenario.start, m)?,
+        None => Vec::new(),
+    };
     Ok(TrialSpec {
         start,
+        passive_start,
         goal,
         goal_velocity,
         follow_time: scenario.follow_time,

@@ -25,6 +25,7 @@ pub mod scenario;
 pub mod soak;
 mod trial;
 
+pub use camera::{Camera, CameraJoints};
 pub use error::SimError;
 pub use robot_state::{BasePose, SimRobot, wrap_angle};
 pub use trial::{

@@ -66,6 +66,9 @@ pub struct SimRobot {
     motor: Vec<f64>,
     output: Vec<f64>,
     base: BasePose,
+    /// Joints outside the chain (a head, fingers): held where set.
+    passive_names: Vec<String>,
+    passive: Vec<f64>,
 }
 
 impl SimRobot {
@@ -119,7 +122,60 @@ impl SimRobot {
             motor: q.clone(),
             output: q,
             base: BasePose::default(),
+            passive_names: Vec::new(),
+            passive: Vec::new(),
         })
+    }
+
+    /// The robot with joints outside the chain (rad or m): `names` held at `positions`
+    /// (no command moves them; [`Self::set_passive_position`] does, as a head turned by
+    /// its own controller), published with the chain's on `joint_states`.
+    ///
+    /// # Errors
+    /// [`SimError::StartLength`] when the lengths differ, [`SimError::NonFiniteStart`]
+    /// for a NaN or infinite position (its index counted after the chain's).
+    pub fn with_passive_joints(
+        mut self,
+        names: Vec<String>,
+        positions: Vec<f64>,
+    ) -> Result<Self, SimError> {
+        if names.len() != positions.len() {
+            return Err(SimError::StartLength {
+                given: positions.len(),
+                required: names.len(),
+            });
+        }
+        if let Some((i, &value)) = positions.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(SimError::NonFiniteStart {
+                index: self.limits.len() + i,
+                value,
+            });
+        }
+        self.passive_names = names;
+        self.passive = positions;
+        Ok(self)
+    }
+
+    /// The joints outside the chain ([`Self::with_passive_joints`]).
+    pub fn passive_joint_names(&self) -> &[String] {
+        &self.passive_names
+    }
+
+    /// Their positions (rad or m), in that order.
+    pub fn passive_positions(&self) -> &[f64] {
+        &self.passive
+    }
+
+    /// Moves the passive joint `name` to `q` (rad or m); `false` for another name or a
+    /// non-finite value (nothing changes).
+    pub fn set_passive_position(&mut self, name: &str, q: f64) -> bool {
+        match self.passive_names.iter().position(|n| n == name) {
+            Some(i) if q.is_finite() => {
+                self.passive[i] = q;
+                true
+            }
+            _ => false,
+        }
     }
 
     /// Applies joint velocities (rad/s, chain order) and a base twist for `dt` s.

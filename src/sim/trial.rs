@@ -10,6 +10,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use super::camera::{Camera, CameraJoints};
 use super::detector::{Detector, DetectorConfig, Miss, Occluder, OccluderSet, Scene};
 use super::error::SimError;
 use super::faults::{CalibrationFaults, CameraView, JointFaults, PerceptionFaults, gaussian};
@@ -132,6 +133,10 @@ impl SuccessJudge {
 pub struct TrialSpec {
     /// Start joint positions (rad, chain order).
     pub start: Vec<f64>,
+    /// Start positions of the collision model's passive joints (rad or m,
+    /// [`CollisionModel::passive_joints`] order), where the simulator holds them (the
+    /// head's joints follow the camera's aim); empty: each at its default.
+    pub passive_start: Vec<f64>,
     /// The goal in the odometry frame (= the base frame at the start), m.
     pub goal: Isometry3<f64>,
     /// Linear velocity of the goal in odom (m/s): a moving object.
@@ -258,13 +263,13 @@ const PROGRESS_ORIENTATION: f64 = 5e-3;
 const AT_LIMIT: f64 = 0.02;
 
 /// Runs one trial. `chain` is the nominal model (the controller's); `camera` the
-/// head camera chain, needed only with perception faults.
+/// head camera, needed only with perception faults.
 ///
 /// # Errors
 /// [`SimError`] when `spec.start` does not fit the chain (length, non-finite value).
 pub fn run_trial(
     chain: &Chain,
-    camera: Option<&Chain>,
+    camera: Option<&Camera>,
     spec: &TrialSpec,
 ) -> Result<TrialResult, SimError> {
     run_trial_with_collision(chain, camera, None, spec)
@@ -272,14 +277,18 @@ pub fn run_trial(
 
 /// [`run_trial`] with the robot's collision geometry: the controller avoids
 /// self-collisions and the spec's obstacles with its damper rows, and the simulator
-/// checks the true distances of every pair at every step (exact, the same geometry on
-/// the true joint positions); a contact ends the trial with [`FailureCause::Collision`].
+/// checks the true distances of every pair at every step (exact: the same bodies on the
+/// true joint positions, with meshes as their exact triangles,
+/// [`CollisionModel::with_exact_meshes`]); a contact ends the trial with
+/// [`FailureCause::Collision`]. The passive joints (head, fingers) are held at
+/// [`TrialSpec::passive_start`], the head's following the camera, and published on the
+/// simulated `joint_states` as the robot would.
 ///
 /// # Errors
 /// As [`run_trial`].
 pub fn run_trial_with_collision(
     chain: &Chain,
-    camera: Option<&Chain>,
+    camera: Option<&Camera>,
     collision: Option<&CollisionModel>,
     spec: &TrialSpec,
 ) -> Result<TrialResult, SimError> {
@@ -295,7 +304,7 @@ pub fn run_trial_with_collision(
 /// As [`run_trial`].
 pub fn run_trial_observed(
     chain: &Chain,
-    camera: Option<&Chain>,
+    camera: Option<&Camera>,
     collision: Option<&CollisionModel>,
     spec: &TrialSpec,
     observe: &mut dyn FnMut(&mut Controller),
@@ -308,11 +317,30 @@ pub fn run_trial_observed(
         .with_joint_offsets(&calib.joint_offsets)
         .unwrap_or_else(|| chain.clone());
     let mut true_ws = ChainWorkspace::new(&true_chain);
+    // The ground truth: the controller's bodies with meshes as their exact triangles.
+    let exact = match collision {
+        Some(m) => Some(
+            m.with_exact_meshes()
+                .map_err(|e| SimError::ExactMeshes(e.to_string()))?,
+        ),
+        None => None,
+    };
+    let exact = exact.as_ref();
+    let passive_joints = collision.map_or(&[][..], CollisionModel::passive_joints);
+    let passive_start = if spec.passive_start.len() == passive_joints.len() {
+        spec.passive_start.clone()
+    } else {
+        collision.map_or_else(Vec::new, CollisionModel::default_passive_positions)
+    };
     let mut robot = SimRobot::new(
         chain.position_limits(),
         spec.params.base_kind,
         &spec.start,
         spec.faults.joints.backlash,
+    )?
+    .with_passive_joints(
+        passive_joints.iter().map(|j| j.name().to_owned()).collect(),
+        passive_start,
     )?;
     // The head camera's detector (the `sim` node's model): only with perception faults.
     let mut detector = match (spec.faults.perception, camera) {
@@ -325,7 +353,7 @@ pub fn run_trial_observed(
     };
     // The robot's parts that hide the marker, placed on the true robot each step (with
     // the collision model only).
-    let occluder_set = collision.map(|m| {
+    let occluder_set = exact.map(|m| {
         let view = &spec.faults.view;
         OccluderSet::new(m, &view.occluding_links, view.occluder_margin)
     });
@@ -366,14 +394,22 @@ pub fn run_trial_observed(
     };
     // The node's head controller (`gaze_enabled`), on the detector's camera chain: the
     // detector's pan joint then follows its commands.
-    let head_names: Vec<String> = match (spec.gaze, camera, &detector) {
-        (true, Some(c), Some(_)) if c.dof() == 1 => {
-            let names = vec![c.joints()[0].name().to_owned()];
-            core.set_gaze(crate::servo::gaze::Gaze::from_chain(c.clone(), &names).ok());
-            names
+    let head_names: Vec<String> = camera
+        .map(|c| c.head_joint_states().map(|(n, _)| n.to_owned()).collect())
+        .unwrap_or_default();
+    let gaze_on = match (spec.gaze, camera, &detector) {
+        (true, Some(c), Some(_)) if !head_names.is_empty() => {
+            core.set_gaze(
+                crate::servo::gaze::Gaze::from_chain(c.chain().clone(), &head_names).ok(),
+            );
+            true
         }
-        _ => Vec::new(),
+        _ => false,
     };
+    // The camera chain's other joints (a torso lift), where the robot has them.
+    let camera_joints = camera
+        .map(|c| CameraJoints::new(c, chain, robot.passive_joint_names()))
+        .unwrap_or_default();
     let mut inputs = NodeInputs::new(
         &spec.params.base_frame,
         chain.joint_names().map(str::to_owned).collect(),
@@ -384,7 +420,7 @@ pub fn run_trial_observed(
         spec.obstacles.iter().map(|o| ObstacleUpdate::Add {
             name: o.name().to_owned(),
             frame: FIXED_FRAME.to_owned(),
-            shape: *o.shape(),
+            shape: o.shape().clone(),
             frame_t_obstacle: *o.pose(),
             lifetime: None,
         }),
@@ -403,7 +439,7 @@ pub fn run_trial_observed(
     let mut accel = AccelerationMeter::new(&spec.params);
     // The truth check: the same geometry at the true joint positions (the model's
     // chain at q + the calibration offsets is the true chain at q).
-    let mut truth = collision.map(|m| {
+    let mut truth = exact.map(|m| {
         (
             m,
             CollisionWorkspace::new(m, truth_base, spec.obstacles.len()),
@@ -471,6 +507,7 @@ pub fn run_trial_observed(
             {
                 *t = q + off;
             }
+            let _ = ws.set_passive_positions(model, robot.passive_positions());
             if let Ok(c) = ws.compute_clearance(model, &q_true, &base_obstacles) {
                 if let Some(set) = &occluder_set {
                     set.place(model, ws.body_poses(), &mut occluders);
@@ -551,9 +588,14 @@ pub fn run_trial_observed(
                     arm: &arm_points,
                     occluders: &occluders,
                 };
+                det.place_camera_joints(
+                    &camera_joints,
+                    robot.joint_positions(),
+                    robot.passive_positions(),
+                );
                 let seen = det.perceive(t, &scene, &mut rng);
-                if !head_names.is_empty() {
-                    inputs.publish_other_joints(t, &head_names, &[det.pan()]);
+                for (name, q) in det.camera().head_joint_states() {
+                    robot.set_passive_position(name, q);
                 }
                 inputs.publish_camera(t, &det.base_t_camera_model());
                 if let Some((stamp, camera_t_marker)) = seen.goal {
@@ -566,10 +608,16 @@ pub fn run_trial_observed(
             None => inputs.publish_exact_goal(t, &base_t_goal),
         }
 
+        // The passive joints (the head where the camera turned), as a joint state
+        // publisher would send them.
+        if !robot.passive_joint_names().is_empty() {
+            inputs.publish_other_joints(t, robot.passive_joint_names(), robot.passive_positions());
+        }
+
         // The node's tick.
         let report = core.tick(stamp_at(t), inputs.joints(), inputs.tf());
-        if let (Some(det), false) = (detector.as_mut(), head_names.is_empty()) {
-            det.command_head(report.head_command.first().copied());
+        if let (Some(det), true) = (detector.as_mut(), gaze_on) {
+            det.command_head(Some(&report.head_command));
         }
         let moved = report.command == CommandKind::Move;
         let (ok, conflict) = report.controller.as_ref().map_or((false, false), |o| {

@@ -12,8 +12,8 @@ pub const MBOT_CONFIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.
 
 /// A rig whose chain root (`base`) is not the URDF root (`world`): a prismatic
 /// lift, then a shoulder and an elbow about y; a tool fixed below the chain tip's
-/// parent; a sensor on a pan joint that is not in the chain; a camera whose
-/// collision is a mesh. `{camera}` is replaced by the camera's collision element.
+/// parent; a sensor on a pan joint that is not in the chain (a passive joint); a
+/// camera whose collision is a mesh. `{camera}` is replaced by the camera's collision element.
 pub fn rig_urdf(camera: &str) -> String {
     format!(
         r#"<?xml version="1.0"?>
@@ -39,11 +39,17 @@ pub fn rig_urdf(camera: &str) -> String {
     )
 }
 
-/// The rig with a mesh camera, its `base → tool` chain.
+/// The rig camera's mesh: a box 0.02 × 0.08 × 0.03 m centred on its origin (ASCII STL).
+pub const RIG_CAMERA_STL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/collision_support/rig_camera.stl"
+);
+
+/// The rig with a mesh camera (a box-shaped STL by `file://`), its `base → tool` chain.
 pub fn rig() -> (RobotModel, Chain) {
-    let text = rig_urdf(
-        r#"<collision><geometry><mesh filename="package://rig/camera.stl"/></geometry></collision>"#,
-    );
+    let text = rig_urdf(&format!(
+        r#"<collision><geometry><mesh filename="file://{RIG_CAMERA_STL}"/></geometry></collision>"#
+    ));
     let model = RobotModel::from_urdf_str(&text).unwrap();
     let chain = model.chain("base", "tool").unwrap();
     (model, chain)

@@ -26,20 +26,33 @@ pub(super) struct OrientedBox {
 impl OrientedBox {
     /// The box around `shape` whose own (URDF-convention) frame is at `base_t_shape`:
     /// the box itself, a cylinder's box (its axis along the frame's `z`), a sphere's
-    /// cube. `None` for a plane (unbounded).
+    /// cube, a mesh's box along its frame's axes. `None` for a plane (unbounded).
     pub(super) fn around(
         shape: &CollisionShape,
         base_t_shape: &IsometryMatrix3<f64>,
     ) -> Option<Self> {
-        let half = match *shape {
-            CollisionShape::Box { size: [x, y, z] } => [0.5 * x, 0.5 * y, 0.5 * z],
-            CollisionShape::Cylinder { radius, length } => [radius, radius, 0.5 * length],
-            CollisionShape::Sphere { radius } => [radius; 3],
+        let (half, offset) = match *shape {
+            CollisionShape::Box { size: [x, y, z] } => ([0.5 * x, 0.5 * y, 0.5 * z], None),
+            CollisionShape::Cylinder { radius, length } => ([radius, radius, 0.5 * length], None),
+            CollisionShape::Sphere { radius } => ([radius; 3], None),
             CollisionShape::Plane => return None,
+            // A mesh's box in its own frame, computed once when it was loaded.
+            CollisionShape::ConvexMesh(ref m) => {
+                let b = m.local_bounds();
+                (b.half_extents, Some(b.centre))
+            }
+            CollisionShape::ExactMesh(ref m) => {
+                let b = m.local_bounds();
+                (b.half_extents, Some(b.centre))
+            }
         };
         let r = base_t_shape.rotation.matrix();
+        let centre = match offset {
+            Some(c) => base_t_shape.translation.vector + base_t_shape.rotation * c,
+            None => base_t_shape.translation.vector,
+        };
         Some(Self {
-            centre: base_t_shape.translation.vector,
+            centre,
             axes: [
                 r.column(0).into_owned(),
                 r.column(1).into_owned(),

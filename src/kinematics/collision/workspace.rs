@@ -10,14 +10,17 @@ use super::primitive::{Primitive, contact, farther_than, to_vector3};
 use super::proximity::{Clearance, PairKind, Proximity};
 use crate::kinematics::forward::{joint_motion, update_frames};
 use crate::kinematics::{ChainWorkspace, KinematicsError};
-use crate::model::{Attachment, BaseKind, CollisionModel, JointKind, Obstacle};
+use crate::model::{
+    Attachment, BaseKind, CollisionModel, FrameParent, JointKind, MimicSource, Obstacle,
+};
 
 /// A robot body placed at the current `q`.
 #[derive(Debug, Clone, Copy)]
 struct PlacedBody {
     /// `base_T_shape` in parry's convention.
     pose: Pose,
-    /// The shape's centre (the origin of its frame), base frame (m).
+    /// The centre of the shape's bounding sphere, base frame (m): the origin of its frame
+    /// for a primitive.
     centre: Vector3<f64>,
     /// The box around the shape, base frame (every body is bounded).
     bounds: Option<OrientedBox>,
@@ -35,6 +38,12 @@ struct PlacedBody {
 /// distance, leaving witness points up to ~1e-5 m off along a curved rim and the
 /// rows good to ~1e-4 (m/s per unit of `v`), a little worse where a box edge lies
 /// along a cylinder's side.
+///
+/// Bodies below passive joints ([`CollisionModel::passive_joints`]) are placed at the
+/// positions last given to [`Self::set_passive_positions`] (each joint's default until
+/// then); mimic joints follow their joint, a chain joint's at the pass's `q`. The decision
+/// variables do not move a passive joint: such a body moves with the segment it hangs
+/// from, and its rows act through that segment's joints only.
 ///
 /// Decision velocities, the columns of every damper row, are
 /// `v = [q̇ (chain order, rad/s or m/s); base]` with `base` = `[ḃx, ḃy, ḃθ]`
@@ -61,6 +70,14 @@ pub struct CollisionWorkspace {
     segment_frames: Vec<IsometryMatrix3<f64>>,
     primitives: Vec<Primitive>,
     bounding_radii: Vec<f64>,
+    /// The centre of each body's bounding sphere in its own frame, when not its origin.
+    sphere_offsets: Vec<Option<Vector3<f64>>>,
+    /// Each passive joint's position (rad or m; mimic joints filled at each pass).
+    passive_q: Vec<f64>,
+    /// `root_T_frame` of each passive frame at the last pass, and whether a joint at
+    /// a position other than 0 lies on its way (otherwise a body's placement at 0 is used).
+    frame_poses: Vec<IsometryMatrix3<f64>>,
+    frame_moved: Vec<bool>,
     body_poses: Vec<IsometryMatrix3<f64>>,
     placed: Vec<PlacedBody>,
     proximities: Vec<Proximity>,
@@ -129,7 +146,17 @@ impl CollisionWorkspace {
             chain_ws: ChainWorkspace::new(chain),
             segment_frames: vec![IsometryMatrix3::identity(); chain.dof()],
             primitives: bodies.iter().map(|b| Primitive::of(b.shape())).collect(),
-            bounding_radii: bodies.iter().map(|b| b.shape().bounding_radius()).collect(),
+            bounding_radii: bodies
+                .iter()
+                .map(|b| b.shape().bounding_sphere().1)
+                .collect(),
+            sphere_offsets: bodies
+                .iter()
+                .map(|b| Some(b.shape().bounding_sphere().0).filter(|c| *c != Vector3::zeros()))
+                .collect(),
+            passive_q: model.default_passive_positions(),
+            frame_poses: vec![IsometryMatrix3::identity(); model.passive_frames().len()],
+            frame_moved: vec![false; model.passive_frames().len()],
             body_poses: vec![IsometryMatrix3::identity(); bodies.len()],
             placed: vec![
                 PlacedBody {
@@ -142,6 +169,62 @@ impl CollisionWorkspace {
             proximities: Vec::with_capacity(capacity),
             rows: Vec::with_capacity(capacity * columns),
         }
+    }
+
+    /// Sets the passive joints' positions (rad or m, one per
+    /// [`CollisionModel::passive_joints`] entry, in that order), used by every pass from
+    /// now on; each is clamped into its joint's limits, and a mimic joint's entry is
+    /// ignored (it follows its joint). Errors, leaving the positions unchanged, when the
+    /// length is wrong, a value is not finite, or the workspace was made for another model.
+    /// Allocates nothing.
+    pub fn set_passive_positions(
+        &mut self,
+        model: &CollisionModel,
+        positions: &[f64],
+    ) -> Result<(), KinematicsError> {
+        self.check_model(model)?;
+        let joints = model.passive_joints();
+        if positions.len() != joints.len() {
+            return Err(KinematicsError::SizeMismatch {
+                what: "passive joint positions",
+                given: positions.len(),
+                required: joints.len(),
+            });
+        }
+        if let Some((j, &value)) = joints
+            .iter()
+            .zip(positions)
+            .find(|(j, q)| j.mimic().is_none() && !q.is_finite())
+        {
+            return Err(KinematicsError::NonFinite {
+                joint: j.name().to_owned(),
+                value,
+            });
+        }
+        for ((slot, j), &q) in self.passive_q.iter_mut().zip(joints).zip(positions) {
+            if j.mimic().is_none() {
+                *slot = j.clamp(q);
+            }
+        }
+        Ok(())
+    }
+
+    /// An error unless the workspace was made for `model`.
+    fn check_model(&self, model: &CollisionModel) -> Result<(), KinematicsError> {
+        if self.model_id == model.id() {
+            Ok(())
+        } else {
+            Err(KinematicsError::CollisionModelMismatch {
+                expected: model.id(),
+                found: self.model_id,
+            })
+        }
+    }
+
+    /// The passive joints' positions the passes use (after clamping; mimic joints as of
+    /// the last pass), rad or m.
+    pub fn passive_positions(&self) -> &[f64] {
+        &self.passive_q
     }
 
     /// The base kind the rows' base columns are laid out for.
@@ -233,12 +316,7 @@ impl CollisionWorkspace {
                 value: clearance,
             });
         }
-        if self.model_id != model.id() {
-            return Err(KinematicsError::CollisionModelMismatch {
-                expected: model.id(),
-                found: self.model_id,
-            });
-        }
+        self.check_model(model)?;
         self.chain_ws.check(model.chain(), q)?;
         self.place_bodies(model, q);
         self.proximities.clear();
@@ -313,12 +391,7 @@ impl CollisionWorkspace {
         obstacles: &[Obstacle],
         reach: Reach,
     ) -> Result<(), KinematicsError> {
-        if self.model_id != model.id() {
-            return Err(KinematicsError::CollisionModelMismatch {
-                expected: model.id(),
-                found: self.model_id,
-            });
-        }
+        self.check_model(model)?;
         let chain = model.chain();
         self.chain_ws.check(chain, q)?;
         self.place_bodies(model, q);
@@ -382,17 +455,51 @@ impl CollisionWorkspace {
             self.segment_frames[k] =
                 self.chain_ws.joint_frames[k] * joint_motion(joint.kind(), joint.axis(), qk);
         }
+        self.place_passive_frames(model, q);
         for (i, body) in model.bodies().iter().enumerate() {
-            let pose = match body.attachment() {
-                Attachment::Root => *body.placement(),
-                Attachment::Segment(k) => self.segment_frames[k] * body.placement(),
+            let pose = match body.frame() {
+                Some(f) if self.frame_moved[f] => self.frame_poses[f] * body.carrier_t_shape(),
+                // Every passive joint on the way at 0: the placement computed at 0.
+                _ => match body.attachment() {
+                    Attachment::Root => *body.placement(),
+                    Attachment::Segment(k) => self.segment_frames[k] * body.placement(),
+                },
             };
             self.body_poses[i] = pose;
             self.placed[i] = PlacedBody {
                 pose: self.primitives[i].parry_pose(&pose),
-                centre: pose.translation.vector,
+                centre: match self.sphere_offsets[i] {
+                    Some(c) => pose.translation.vector + pose.rotation * c,
+                    None => pose.translation.vector,
+                },
                 bounds: OrientedBox::around(body.shape(), &pose),
             };
+        }
+    }
+
+    /// The mimic joints' positions at `q`, then every passive frame (parents first).
+    fn place_passive_frames(&mut self, model: &CollisionModel, q: &[f64]) {
+        let joints = model.passive_joints();
+        for (i, j) in joints.iter().enumerate() {
+            if let Some((source, multiplier, offset)) = j.follows {
+                let master = match source {
+                    MimicSource::Chain(k) => q[k],
+                    MimicSource::Passive(s) => self.passive_q[s],
+                };
+                self.passive_q[i] = j.clamp(multiplier * master + offset);
+            }
+        }
+        for (f, frame) in model.passive_frames().iter().enumerate() {
+            let (parent, parent_moved) = match frame.parent {
+                FrameParent::Attachment(Attachment::Root) => (IsometryMatrix3::identity(), false),
+                FrameParent::Attachment(Attachment::Segment(k)) => (self.segment_frames[k], false),
+                FrameParent::Frame(p) => (self.frame_poses[p], self.frame_moved[p]),
+            };
+            let j = joints[frame.joint].joint();
+            let qj = self.passive_q[frame.joint];
+            self.frame_moved[f] = parent_moved || qj != 0.0;
+            self.frame_poses[f] =
+                parent * frame.pre * joint_motion(j.kind(), j.axis(), frame.sign * qj) * frame.post;
         }
     }
 

@@ -8,7 +8,7 @@ use super::shape::{CollisionShape, ShapeKind};
 use super::spec::{PoseSpec, shape_and_pose};
 use crate::model::error::ModelError;
 
-/// A scene obstacle: a primitive with its pose `base_T_obstacle` in the robot's
+/// A scene obstacle: a primitive (not a mesh) with its pose `base_T_obstacle` in the robot's
 /// base frame (the chain root, REP 103; metres).
 ///
 /// Obstacles are taken as fixed in the world: when the base drives, the caller
@@ -28,14 +28,14 @@ impl Clone for Obstacle {
     fn clone(&self) -> Self {
         Self {
             name: self.name.clone(),
-            shape: self.shape,
+            shape: self.shape.clone(),
             pose: self.pose,
         }
     }
 
     fn clone_from(&mut self, source: &Self) {
         self.name.clone_from(&source.name);
-        self.shape = source.shape;
+        self.shape.clone_from(&source.shape);
         self.pose = source.pose;
     }
 }
@@ -57,6 +57,12 @@ impl Obstacle {
         };
         if name.trim().is_empty() {
             return Err(invalid("name", "is empty".into()));
+        }
+        if shape.is_mesh() {
+            return Err(invalid(
+                "shape",
+                "a mesh cannot be an obstacle (use box, cylinder, sphere or plane)".into(),
+            ));
         }
         shape.check().map_err(|r| invalid("size", r))?;
         check_pose(&base_t_obstacle).map_err(|r| invalid("pose", r))?;

@@ -1,13 +1,19 @@
-//! Convex collision primitives, each in its own frame (metres).
+//! Collision shapes, each in its own frame (metres): convex primitives, mesh hulls, and
+//! (for the simulator's ground truth) exact triangle meshes.
 
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-/// A convex collision primitive, centred on the origin of its own frame.
+use super::mesh::{ConvexMesh, ExactMesh, LocalBounds};
+
+/// A collision shape in its own frame: a convex primitive centred on the origin, a
+/// mesh's convex hull, or an exact triangle mesh.
 ///
 /// Sizes are in metres. The frame is the one URDF uses for the same geometry:
 /// a box's edges and a cylinder's axis are along the frame's axes, the
-/// cylinder's axis is its local `z`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// cylinder's axis is its local `z`; a mesh's frame is its `<collision><origin>`.
+/// Cheap to clone (a mesh's data are shared).
+#[derive(Debug, Clone, PartialEq)]
 pub enum CollisionShape {
     /// A box with full extents `size = [x, y, z]` (m), centred on the origin.
     Box {
@@ -30,9 +36,17 @@ pub enum CollisionShape {
     /// A half-space (obstacles only, e.g. a floor): the solid is `z ≤ 0` of its
     /// frame and the free side is above it, along the frame's `+z`.
     Plane,
+    /// The convex hull of a URDF `<mesh>`, or one part of its convex decomposition
+    /// (robot bodies only).
+    ConvexMesh(ConvexMesh),
+    /// The exact triangle mesh of a URDF `<mesh>` (robot bodies of an exact model only,
+    /// [`crate::model::CollisionModel::with_exact_meshes`]: the simulator's ground truth).
+    ExactMesh(ExactMesh),
 }
 
-/// The primitive kinds, as spelled in YAML (`box`, `cylinder`, `sphere`, `plane`).
+/// The shape kinds, as spelled in YAML (`box`, `cylinder`, `sphere`, `plane`; `mesh`
+/// names the two mesh shapes, which come from URDF `<mesh>` elements and have no YAML
+/// size).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ShapeKind {
@@ -44,6 +58,8 @@ pub enum ShapeKind {
     Sphere,
     /// See [`CollisionShape::Plane`]; size `[]`.
     Plane,
+    /// [`CollisionShape::ConvexMesh`] or [`CollisionShape::ExactMesh`]; no YAML form.
+    Mesh,
 }
 
 impl ShapeKind {
@@ -54,6 +70,7 @@ impl ShapeKind {
             Self::Cylinder => "cylinder",
             Self::Sphere => "sphere",
             Self::Plane => "plane",
+            Self::Mesh => "mesh",
         }
     }
 
@@ -64,6 +81,7 @@ impl ShapeKind {
             Self::Cylinder => "[radius, length] (m)",
             Self::Sphere => "[radius] (m)",
             Self::Plane => "[] (a plane has no size)",
+            Self::Mesh => "nothing: meshes come from URDF <mesh> elements",
         }
     }
 }
@@ -79,6 +97,9 @@ impl CollisionShape {
             ShapeKind::Cylinder => 2,
             ShapeKind::Sphere => 1,
             ShapeKind::Plane => 0,
+            ShapeKind::Mesh => {
+                return Err(format!("a mesh takes {}", kind.size_layout()));
+            }
         };
         if size.len() != expected {
             return Err(format!(
@@ -98,7 +119,7 @@ impl CollisionShape {
                 length: size[1],
             },
             ShapeKind::Sphere => Self::Sphere { radius: size[0] },
-            ShapeKind::Plane => Self::Plane,
+            ShapeKind::Plane | ShapeKind::Mesh => Self::Plane,
         };
         shape.check()?;
         Ok(shape)
@@ -111,6 +132,7 @@ impl CollisionShape {
             Self::Cylinder { .. } => ShapeKind::Cylinder,
             Self::Sphere { .. } => ShapeKind::Sphere,
             Self::Plane => ShapeKind::Plane,
+            Self::ConvexMesh(_) | Self::ExactMesh(_) => ShapeKind::Mesh,
         }
     }
 
@@ -133,7 +155,7 @@ impl CollisionShape {
                 bad("radius", radius).or_else(|| bad("length", length))
             }
             Self::Sphere { radius } => bad("radius", radius),
-            Self::Plane => None,
+            Self::Plane | Self::ConvexMesh(_) | Self::ExactMesh(_) => None,
         };
         problem.map_or(Ok(()), Err)
     }
@@ -146,6 +168,29 @@ impl CollisionShape {
             Self::Cylinder { radius, length } => radius.hypot(0.5 * length),
             Self::Sphere { radius } => radius,
             Self::Plane => f64::INFINITY,
+            Self::ConvexMesh(ref m) => bound_about_origin(m.local_bounds()),
+            Self::ExactMesh(ref m) => bound_about_origin(m.local_bounds()),
         }
     }
+
+    /// A sphere holding the shape: its centre in the shape's frame and its radius (m).
+    /// The origin and [`Self::bounding_radius`] for the primitives; for a mesh, the
+    /// centre of its box (tighter for a mesh whose vertices lie away from its origin).
+    pub fn bounding_sphere(&self) -> (Vector3<f64>, f64) {
+        match self {
+            Self::ConvexMesh(m) => (m.local_bounds().centre, m.local_bounds().radius),
+            Self::ExactMesh(m) => (m.local_bounds().centre, m.local_bounds().radius),
+            _ => (Vector3::zeros(), self.bounding_radius()),
+        }
+    }
+
+    /// Whether it is a mesh shape ([`Self::ConvexMesh`], [`Self::ExactMesh`]).
+    pub fn is_mesh(&self) -> bool {
+        matches!(self, Self::ConvexMesh(_) | Self::ExactMesh(_))
+    }
+}
+
+/// The radius about the frame's origin of a sphere holding `b`'s sphere.
+fn bound_about_origin(b: &LocalBounds) -> f64 {
+    b.centre.norm() + b.radius
 }

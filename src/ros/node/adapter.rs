@@ -488,6 +488,20 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
                 "idle until e_start"
             }
         );
+        match ticker.core.collision_model() {
+            Some(model) => {
+                rosrust::ros_info!("{}: collision model: {}", out.node_name, model.summary());
+                for w in model.warnings() {
+                    rosrust::ros_warn!("{}: collision model: {w}", out.node_name);
+                }
+            }
+            None => {
+                rosrust::ros_info!(
+                    "{}: no collision geometry (the URDF has no <collision> elements)",
+                    out.node_name
+                );
+            }
+        }
     }
 
     // The master watchdog: rosrust keeps running (and publishing peer to peer) when the

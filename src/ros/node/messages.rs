@@ -36,8 +36,12 @@
 //! | `input_reason` | why the inputs were not usable (before the supervisor's wording) |
 //! | `end_effector_source` | fk (forward kinematics on `q`) / marker, when `end_effector` is set |
 //! | `events_in` | the `~event_in` texts handled since the previous tick and when: JSON `[["e_start","sec.nanosec"],…]` |
+//! | `passive_q` | the passive joints' positions the collision bodies were placed at (rad or m, the controller's passive-joint order) |
+//! | `passive_joints_unknown` | passive joints with no position on `joint_states` yet (at their default) |
+//! | `collision_bodies` | the collision bodies by kind: `box n, cylinder n, sphere n, mesh hull n, decomposition part n` |
 //!
-//! With `stamp`, `input_status`, `q`, `goal`, `end_effector(_source)` and `events_in`,
+//! With `stamp`, `input_status`, `q`, `goal`, `end_effector(_source)`, `events_in` and
+//! `passive_q`,
 //! a bag of the diagnostics replays the node's ticks exactly (`bag::replay`).
 
 use nalgebra::Isometry3;
@@ -117,7 +121,10 @@ pub fn obstacles_text(obstacles: &[crate::model::Obstacle]) -> String {
                 crate::model::CollisionShape::Box { size } => size.to_vec(),
                 crate::model::CollisionShape::Cylinder { radius, length } => vec![radius, length],
                 crate::model::CollisionShape::Sphere { radius } => vec![radius],
-                crate::model::CollisionShape::Plane => Vec::new(),
+                // `Obstacle::new` refuses meshes: no sizes to write.
+                crate::model::CollisionShape::Plane
+                | crate::model::CollisionShape::ConvexMesh(_)
+                | crate::model::CollisionShape::ExactMesh(_) => Vec::new(),
             };
             let p = o.pose();
             let r = p.rotation.matrix();
@@ -244,6 +251,18 @@ pub fn diagnostics(report: &TickReport, node_name: &str) -> diagnostic_msgs::Dia
         kv("jog_rejected", report.jog_rejected.to_string()),
         kv("jog_limited_by", report.jog_limited_by.clone()),
         kv("head_command", list(&report.head_command)),
+        kv("passive_q", list(&report.passive_q)),
+        kv(
+            "passive_joints_unknown",
+            report.passive_joints_unknown.to_string(),
+        ),
+        kv(
+            "collision_bodies",
+            report
+                .collision_bodies
+                .map(|c| c.to_string())
+                .unwrap_or_default(),
+        ),
     ];
     if let Some(out) = &report.controller {
         values.extend([

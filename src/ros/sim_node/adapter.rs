@@ -50,9 +50,15 @@ pub struct SimSettings {
     pub start_configuration: String,
     /// Robot config file with the named configurations (`robots/mbot.yaml`).
     pub robot_config: String,
-    /// Other joints published at 0 on `joint_states` (e.g. a tilt joint); the camera
-    /// chain's joints are published with their simulated positions anyway.
+    /// Joints the URDF does not have, published at 0 on `joint_states` as well (every
+    /// movable URDF joint is published anyway, at its simulated position).
     pub extra_joints: Vec<String>,
+    /// The joints that aim the head camera (movable joints between `base_frame` and
+    /// `camera_frame`; the first turns toward the object): each follows
+    /// `<joint>_position_controller/command` once commanded, the operator's aim before.
+    /// Every other joint on the way to the camera (a torso lift) is where the simulator
+    /// has it. Empty: a fixed camera.
+    pub head_joints: Vec<String>,
     /// Commands older than this are zero (s), as MBot's base controller.
     pub command_timeout: f64,
     /// The head camera's (optical) frame in the URDF: the markers are published in it.
@@ -121,6 +127,7 @@ impl Default for SimSettings {
             start_configuration: String::new(),
             robot_config: String::new(),
             extra_joints: Vec::new(),
+            head_joints: vec!["head_pan_joint".into()],
             command_timeout: 0.25,
             camera_frame: "head_camera_optical_frame".into(),
             camera_fov: Vec::new(),
@@ -377,18 +384,49 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
     } else {
         vec![0.0; chain.dof()]
     };
+    if !model.has_link(&s.camera_frame) {
+        return Err(SettingsError::Invalid {
+            key: "camera_frame".into(),
+            reason: crate::sim::SimError::UnknownCameraFrame {
+                frame: s.camera_frame.clone(),
+                hint: model
+                    .closest_link(&s.camera_frame)
+                    .map(|c| format!(" (did you mean '{c}'?)"))
+                    .unwrap_or_default(),
+            }
+            .to_string(),
+        }
+        .into());
+    }
     let camera_chain = model.chain(&s.base_frame, &s.camera_frame).map_err(|e| {
         NodeError::Model(format!(
             "~camera_frame '{}' from ~base_frame '{}': {e}",
             s.camera_frame, s.base_frame
         ))
     })?;
-    let world = SimWorld::new(&chain, camera_chain, &s.world_config(start)).map_err(|e| {
+    let camera = crate::sim::Camera::new(camera_chain, &s.head_joints).map_err(|e| {
         SettingsError::Invalid {
-            key: "start_positions".into(),
+            key: "head_joints".into(),
             reason: e.to_string(),
         }
     })?;
+    // Every movable URDF joint outside the chain, at 0 clamped into its limits (the
+    // head's follow the camera).
+    let other_joints: Vec<(String, f64)> = model
+        .movable_joint_names()
+        .filter(|n| chain.joint_index(n).is_none())
+        .map(|n| {
+            let q = model.joint_position_limits(n).map_or(0.0, |l| l.clamp(0.0));
+            (n.to_owned(), q)
+        })
+        .collect();
+    let world =
+        SimWorld::new(&chain, camera, other_joints, &s.world_config(start)).map_err(|e| {
+            SettingsError::Invalid {
+                key: "start_positions".into(),
+                reason: e.to_string(),
+            }
+        })?;
     let world = Arc::new(Mutex::new(world));
     let mut scene = SimScene::new(&model, &chain, &s)?;
     let started = now();
@@ -440,22 +478,20 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             .map_err(|e| ros_err(&topic, e))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    // The head's position controller: the controller node's gaze (`gaze_enabled`)
-    // commands the pan joint here; without commands the operator aims the head.
-    let pan_joint = lock(&world).pan_joint().map(str::to_owned);
-    let _head_command = match pan_joint {
-        Some(joint) => {
+    // The head's position controllers: the controller node's gaze (`gaze_enabled`)
+    // commands the head joints here; without commands the operator aims the head.
+    let head_joints: Vec<String> = lock(&world).head_joints().map(str::to_owned).collect();
+    let _head_commands = head_joints
+        .into_iter()
+        .map(|joint| {
             let world = Arc::clone(&world);
             let topic = crate::servo::gaze::position_command_topic(&joint);
-            Some(
-                rosrust::subscribe(&topic, 10, move |m: std_msgs::Float64| {
-                    lock(&world).command_head(m.data);
-                })
-                .map_err(|e| ros_err(&topic, e))?,
-            )
-        }
-        None => None,
-    };
+            rosrust::subscribe(&topic, 10, move |m: std_msgs::Float64| {
+                lock(&world).command_head(&joint, m.data);
+            })
+            .map_err(|e| ros_err(&topic, e))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let _object = {
         let world = Arc::clone(&world);
         let (odom, base) = (s.odom_frame.clone(), s.base_frame.clone());
@@ -479,18 +515,14 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
         .map_err(|e| ros_err("~object_pose", e))?
     };
     let mut names: Vec<String> = chain.joint_names().map(str::to_owned).collect();
-    let camera_joints: Vec<String> = lock(&world)
-        .camera_joint_states()
-        .map(|(n, _)| n.to_owned())
+    names.extend(lock(&world).other_joint_states().map(|(n, _)| n.to_owned()));
+    let extra: Vec<String> = s
+        .extra_joints
+        .iter()
         .filter(|n| !names.contains(n))
+        .cloned()
         .collect();
-    names.extend(camera_joints.iter().cloned());
-    names.extend(
-        s.extra_joints
-            .iter()
-            .filter(|n| !camera_joints.contains(n) && !chain.joint_names().any(|c| c == *n))
-            .cloned(),
-    );
+    names.extend(extra);
     let marker_parent = if s.marker_parent.is_empty() {
         s.camera_frame.clone()
     } else {
@@ -520,7 +552,7 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             w.step(t, (t - last).max(0.0));
             let seen = w.perceive(t);
             let mut positions = w.joint_positions().to_vec();
-            positions.extend(w.camera_joint_states().map(|(_, q)| q));
+            positions.extend(w.other_joint_states().map(|(_, q)| q));
             let odom_t_ee = w.base().odom_t_base() * w.true_end_effector();
             let true_error = pose_distance(&odom_t_ee, &w.object());
             (
@@ -535,7 +567,10 @@ pub fn run(default_name: &str) -> Result<(), NodeError> {
             data: vec![true_error.0, true_error.1],
             ..Default::default()
         });
-        if let Some(clearance) = scene.clearance(&positions[..chain.dof()], &base.odom_t_base()) {
+        let passive = &positions[chain.dof()..];
+        if let Some(clearance) =
+            scene.clearance(&positions[..chain.dof()], passive, &base.odom_t_base())
+        {
             let _ = clearance_out.send(std_msgs::Float64 { data: clearance });
         }
         if let Some(p) = &mut obstacles_out {
@@ -633,6 +668,9 @@ struct SimScene {
     )>,
     /// Whether self-collision pairs count (only with a robot config's disabled pairs).
     self_pairs: bool,
+    /// Where each passive joint of the model is among the published other joints.
+    passive_index: Vec<Option<usize>>,
+    passive_q: Vec<f64>,
     contact_reported: bool,
 }
 
@@ -649,8 +687,20 @@ impl SimScene {
                 .and_then(|c| c.collision_options())
                 .map_err(|e| NodeError::Model(format!("~robot_config '{}': {e}", s.robot_config)))?
         };
+        // The truth: meshes as their exact triangles.
         let collision = crate::model::CollisionModel::new(model, chain, &options)
+            .and_then(|c| c.with_exact_meshes())
             .map_err(|e| NodeError::Model(format!("collision geometry: {e}")))?;
+        // Each passive joint's place among the published other joints.
+        let others: Vec<&str> = model
+            .movable_joint_names()
+            .filter(|n| chain.joint_index(n).is_none())
+            .collect();
+        let passive_index: Vec<Option<usize>> = collision
+            .passive_joints()
+            .iter()
+            .map(|j| others.iter().position(|n| *n == j.name()))
+            .collect();
         let collision = (!collision.bodies().is_empty()).then(|| {
             let ws = crate::kinematics::CollisionWorkspace::new(
                 &collision,
@@ -672,17 +722,29 @@ impl SimScene {
         Ok(Self {
             entries,
             obstacles,
+            passive_q: vec![0.0; passive_index.len()],
+            passive_index,
             collision,
             self_pairs: !s.robot_config.is_empty(),
             contact_reported: false,
         })
     }
 
-    /// The smallest true distance (m) between the robot's bodies and the obstacles
-    /// (and between its own bodies, with a robot config) at `q`; `None` without
+    /// The smallest true distance (m) between the robot's bodies (meshes exact) and the
+    /// obstacles (and between its own bodies, with a robot config) at `q`, with the
+    /// other movable joints at `others` (the published order); `None` without
     /// collision geometry. Warns once per contact spell.
-    fn clearance(&mut self, q: &[f64], odom_t_base: &Isometry3<f64>) -> Option<f64> {
+    fn clearance(
+        &mut self,
+        q: &[f64],
+        others: &[f64],
+        odom_t_base: &Isometry3<f64>,
+    ) -> Option<f64> {
         let (model, ws) = self.collision.as_mut()?;
+        for (slot, index) in self.passive_q.iter_mut().zip(&self.passive_index) {
+            *slot = index.and_then(|i| others.get(i).copied()).unwrap_or(0.0);
+        }
+        let _ = ws.set_passive_positions(model, &self.passive_q);
         let base_t_odom = odom_t_base.inverse();
         let base_t_odom = nalgebra::IsometryMatrix3::from_parts(
             base_t_odom.translation,

@@ -12,6 +12,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::kinematics::{ChainWorkspace, compute_joint_frames, to_isometry};
 use crate::model::{BaseKind, Chain};
+use crate::sim::camera::{Camera, CameraJoints};
 use crate::sim::detector::{Detector, DetectorConfig, Scene};
 use crate::sim::faults::{CalibrationFaults, PerceptionFaults};
 use crate::sim::{BasePose, SimError, SimRobot};
@@ -108,7 +109,10 @@ pub struct SimWorld {
     ws: ChainWorkspace,
     arm_points: Vec<Vector3<f64>>,
     detector: Detector,
-    camera_joint_names: Vec<String>,
+    /// The head joints' position command (the controller's gaze), once one came.
+    head_command: Option<Vec<f64>>,
+    /// Where the camera chain's other joints come from.
+    camera_joints: CameraJoints,
     joint_commands: Vec<(f64, f64)>,
     base_command: ([f64; 3], f64),
     command_timeout: f64,
@@ -120,13 +124,20 @@ pub struct SimWorld {
 
 impl SimWorld {
     /// The robot of `chain` (the model: what `/joint_states` report is its joint
-    /// positions) with its base at the odom origin, and the head camera at the tip of
-    /// `camera_chain` (`base → camera frame` of the same model), set up by `config`.
+    /// positions) with its base at the odom origin, its other movable joints
+    /// (`other_joints`: name and position, rad or m; a head, fingers) held where given
+    /// but for the head's, and the head `camera` (its chain `base → camera frame` of the
+    /// same model, its head joints aimed), set up by `config`.
     ///
     /// # Errors
     /// [`SimError`] for a non-finite start position (`config.start` is padded with
     /// zeros or cut to the chain's joints).
-    pub fn new(chain: &Chain, camera_chain: Chain, config: &WorldConfig) -> Result<Self, SimError> {
+    pub fn new(
+        chain: &Chain,
+        camera: Camera,
+        other_joints: Vec<(String, f64)>,
+        config: &WorldConfig,
+    ) -> Result<Self, SimError> {
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         let calib = config.calibration.draw(chain.dof(), &mut rng);
         let true_chain = chain
@@ -145,14 +156,18 @@ impl SimWorld {
             occlude_ee_marker: true,
             pan_limits: None,
         };
-        let camera_joint_names = camera_chain.joint_names().map(str::to_owned).collect();
+        let (names, positions) = other_joints.into_iter().unzip();
+        let robot = SimRobot::new(chain.position_limits(), config.base_kind, &start, 0.0)?
+            .with_passive_joints(names, positions)?;
+        let camera_joints = CameraJoints::new(&camera, chain, robot.passive_joint_names());
         Ok(Self {
-            robot: SimRobot::new(chain.position_limits(), config.base_kind, &start, 0.0)?,
+            robot,
+            head_command: None,
+            camera_joints,
             ws: ChainWorkspace::new(&true_chain),
             true_chain,
             arm_points: Vec::with_capacity(chain.dof() + 1),
-            detector: Detector::new(camera_chain, calib.camera_offset, detector),
-            camera_joint_names,
+            detector: Detector::new(camera, calib.camera_offset, detector),
             joint_commands: vec![(0.0, f64::NEG_INFINITY); chain.dof()],
             base_command: ([0.0; 3], f64::NEG_INFINITY),
             command_timeout: config.command_timeout,
@@ -205,32 +220,42 @@ impl SimWorld {
         self.robot.joint_positions()
     }
 
-    /// A position command for the head's pan joint (rad; the controller's gaze, on
-    /// `<pan joint>_position_controller/command`): from the next camera step the head
-    /// holds it, within its limits, as a position controller would, instead of being
-    /// aimed by the operator. A non-finite command is ignored.
-    pub fn command_head(&mut self, pan: f64) {
-        if pan.is_finite() {
-            self.detector.command_head(Some(pan));
+    /// A position command for head joint `joint` (rad or m; the controller's gaze, on
+    /// `<joint>_position_controller/command`): from the next camera step the head holds
+    /// it, within its limits, as a position controller would, instead of being aimed by
+    /// the operator (a head joint not commanded yet holds where it is). A non-finite
+    /// command or another joint is ignored.
+    pub fn command_head(&mut self, joint: &str, q: f64) {
+        let head: Vec<(&str, f64)> = self.detector.camera().head_joint_states().collect();
+        let Some(k) = head.iter().position(|(n, _)| *n == joint) else {
+            return;
+        };
+        if !q.is_finite() {
+            return;
         }
+        let command = self
+            .head_command
+            .get_or_insert_with(|| head.iter().map(|(_, q)| *q).collect());
+        command[k] = q;
+        self.detector.command_head(Some(command));
     }
 
-    /// The head's pan joint, if the camera chain has one (the joint `command_head` moves).
-    #[must_use]
-    pub fn pan_joint(&self) -> Option<&str> {
-        self.camera_joint_names.first().map(String::as_str)
+    /// The head joints (the ones `command_head` moves), in the camera's order.
+    pub fn head_joints(&self) -> impl Iterator<Item = &str> {
+        self.detector.camera().head_joint_states().map(|(n, _)| n)
     }
 
-    /// The camera chain's movable joints and positions (rad), to publish with the arm's.
-    pub fn camera_joint_states(&self) -> impl Iterator<Item = (&str, f64)> {
-        let pan = self.detector.pan();
-        self.camera_joint_names
+    /// Every movable joint outside the chain and its position (rad or m; the head's as
+    /// the camera is turned), to publish with the chain's.
+    pub fn other_joint_states(&self) -> impl Iterator<Item = (&str, f64)> {
+        self.robot
+            .passive_joint_names()
             .iter()
-            .enumerate()
-            .map(move |(i, n)| (n.as_str(), if i == 0 { pan } else { 0.0 }))
+            .map(String::as_str)
+            .zip(self.robot.passive_positions().iter().copied())
     }
 
-    /// `base_T_camera` as the model (URDF, tf) has it at the current pan.
+    /// `base_T_camera` as the model (URDF, tf) has it at the current joint positions.
     pub fn base_t_camera_model(&mut self) -> Isometry3<f64> {
         self.detector.base_t_camera_model()
     }
@@ -282,7 +307,15 @@ impl SimWorld {
             arm: &self.arm_points,
             occluders: &[],
         };
+        self.detector.place_camera_joints(
+            &self.camera_joints,
+            self.robot.joint_positions(),
+            self.robot.passive_positions(),
+        );
         let seen = self.detector.perceive(t, &scene, &mut self.rng);
+        for (name, q) in self.detector.camera().head_joint_states() {
+            self.robot.set_passive_position(name, q);
+        }
         Sightings {
             object: seen.goal,
             ee_marker: seen.ee_marker,
@@ -326,16 +359,29 @@ mod tests {
             ..WorldConfig::default()
         };
         tweak(&mut config);
+        let head = Camera::new(camera.clone(), &["head_pan_joint".to_owned()]).unwrap();
+        let others = vec![("head_pan_joint".to_owned(), 0.0)];
         (
-            SimWorld::new(&chain, camera.clone(), &config).unwrap(),
+            SimWorld::new(&chain, head, others, &config).unwrap(),
             camera,
         )
     }
 
-    /// `base_T_camera` composed independently: FK of the camera chain at the pan
-    /// angle the world publishes on `/joint_states`.
+    /// The pan angle the world publishes on `/joint_states`.
+    fn pan(w: &SimWorld) -> f64 {
+        w.other_joint_states()
+            .find(|(n, _)| *n == "head_pan_joint")
+            .unwrap()
+            .1
+    }
+
+    /// `base_T_camera` composed independently: FK of the camera chain at the joint
+    /// positions the world publishes on `/joint_states`.
     fn base_t_camera_from_joint_states(w: &SimWorld, camera: &Chain) -> Isometry3<f64> {
-        let q: Vec<f64> = w.camera_joint_states().map(|(_, q)| q).collect();
+        let q: Vec<f64> = camera
+            .joint_names()
+            .map(|n| w.other_joint_states().find(|(o, _)| *o == n).unwrap().1)
+            .collect();
         assert_eq!(q.len(), camera.dof());
         let mut ws = ChainWorkspace::new(camera);
         to_isometry(compute_forward_kinematics(camera, &mut ws, &q).unwrap())
@@ -378,7 +424,7 @@ mod tests {
         let odom_t_base = w.base().odom_t_base();
         let base_t_cam = base_t_camera_from_joint_states(&w, &camera);
         // The pan turned toward the object (it is on the left).
-        let pan = w.camera_joint_states().next().unwrap().1;
+        let pan = pan(&w);
         assert!(pan > 0.1, "pan {pan}");
         let (stamp, cam_t_object) = seen.object.expect("object in view");
         assert_eq!(stamp, 0.1);
@@ -405,9 +451,7 @@ mod tests {
         // Behind the robot: the pan stops at its limit (π/2), 90° away from the object.
         let (mut w, _) = world(at(-1.0, 0.0, 0.7), fov);
         assert_eq!(w.perceive(0.0).object, None);
-        assert!(
-            (w.camera_joint_states().next().unwrap().1 - std::f64::consts::FRAC_PI_2).abs() < 1e-12
-        );
+        assert!((pan(&w) - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
         // Unlimited field of view: seen.
         let (mut w, _) = world(at(-1.0, 0.0, 0.7), |_| {});
         assert!(w.perceive(0.0).object.is_some());
