@@ -30,6 +30,8 @@
   <arg name="gaze" default="false"/>
   <!-- the head camera and its perception faults; the defaults are ideal perception -->
   <arg name="camera_frame" default="head_camera_optical_frame"/>
+  <!-- The joints that aim the simulated head camera (MBot: its pan joint). -->
+  <arg name="head_joints" default="[head_pan_joint]"/>
   <arg name="camera_fov" default="[]"/>             <!-- [h, v] full angles (rad), e.g. [1.012, 0.785] -->
   <arg name="camera_range" default="0.0"/>          <!-- m; 0: unlimited -->
   <arg name="occlusion_radius" default="0.0"/>      <!-- m; arm links hide markers; 0: off -->
@@ -75,6 +77,7 @@
     <param name="ee_marker" value="$(arg ee_marker)"/>
     <param name="ee_marker_frame" value="$(arg ee_marker_frame)"/>
     <param name="camera_frame" value="$(arg camera_frame)"/>
+    <rosparam param="head_joints" subst_value="true">$(arg head_joints)</rosparam>
     <rosparam param="camera_fov" subst_value="true">$(arg camera_fov)</rosparam>
     <param name="camera_range" value="$(arg camera_range)"/>
     <param name="occlusion_radius" value="$(arg occlusion_radius)"/>

@@ -445,6 +445,37 @@ fn mbot_damper_rows_match_finite_differences_differential_and_arm_only() {
     }
 }
 
+/// TIAGo: mesh hulls (STL and COLLADA) and primitives, the prismatic torso lift, a
+/// differential base, against a table and a post.
+#[test]
+fn tiago_hull_damper_rows_match_finite_differences() {
+    let collision = collision_support::tiago_collision();
+    let scene = vec![
+        Obstacle::new(
+            "table",
+            CollisionShape::Box {
+                size: [0.8, 1.2, 0.04],
+            },
+            pose(0.75, 0.0, 0.7, 0.0, 0.0, 0.1),
+        )
+        .unwrap(),
+        Obstacle::new(
+            "post",
+            CollisionShape::Box {
+                size: [0.1, 0.1, 1.5],
+            },
+            pose(0.3, -0.5, 0.75, 0.0, 0.0, 0.4),
+        )
+        .unwrap(),
+    ];
+    let (self_rows, obstacle_rows) =
+        check_rows_by_finite_differences(&collision, BaseKind::Differential, &scene, 20, 4);
+    assert!(
+        self_rows > 20 && obstacle_rows > 20,
+        "{self_rows} self, {obstacle_rows} obstacle rows"
+    );
+}
+
 /// The rig: a prismatic joint, cylinders and spheres on the arm, a body above the root.
 #[test]
 fn rig_damper_rows_match_finite_differences() {

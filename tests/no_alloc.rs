@@ -2,6 +2,7 @@
 //! collision distance pass allocate nothing: a counting global allocator sees
 //! zero allocations over many calls.
 
+mod collision_support;
 mod kinematics_support;
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -163,6 +164,61 @@ fn the_collision_distance_pass_allocates_nothing() {
     });
     assert_eq!(n, 0, "{n} allocations in {} distance passes", 5 * qs.len());
     assert!(pairs > 5 * qs.len(), "only {pairs} close pairs");
+    assert!(checksum.is_finite());
+}
+
+/// TIAGo: mesh hulls beside primitives, bodies below passive joints (the head turned, a
+/// finger closed between passes), a table in reach.
+#[test]
+fn the_collision_distance_pass_allocates_nothing_with_meshes_and_passive_joints() {
+    let collision = collision_support::tiago_collision();
+    let chain = collision.chain().clone();
+    let obstacles = [Obstacle::new(
+        "table",
+        CollisionShape::Box {
+            size: [0.8, 1.2, 0.04],
+        },
+        nalgebra::IsometryMatrix3::translation(0.75, 0.0, 0.7),
+    )
+    .unwrap()];
+    let mut ws = CollisionWorkspace::new(&collision, BaseKind::Differential, obstacles.len());
+    let qs: Vec<Vec<f64>> = configurations(&chain, 400, 7)
+        .into_iter()
+        .filter(|q| {
+            ws.compute_clearance(&collision, q, &obstacles)
+                .unwrap()
+                .min_distance
+                > 0.0
+        })
+        .take(100)
+        .collect();
+    assert!(qs.len() >= 50, "{} collision-free configurations", qs.len());
+    let index = |name: &str| {
+        collision
+            .passive_joints()
+            .iter()
+            .position(|j| j.name() == name)
+            .unwrap()
+    };
+    let mut passive = collision.default_passive_positions();
+    let (head, finger) = (index("head_1_joint"), index("hand_index_flex_1_joint"));
+    let (mut pairs, mut checksum) = (0, 0.0);
+    let n = allocations_during(|| {
+        for (k, q) in qs.iter().enumerate() {
+            passive[head] = 0.01 * k as f64 - 0.5;
+            passive[finger] = 0.005 * k as f64;
+            ws.set_passive_positions(&collision, &passive).unwrap();
+            let found = ws
+                .compute_proximities(&collision, q, &obstacles, 0.1)
+                .unwrap();
+            pairs += found.len();
+            for (p, row) in ws.damper_rows() {
+                checksum += p.distance + row[0];
+            }
+        }
+    });
+    assert_eq!(n, 0, "{n} allocations in {} distance passes", qs.len());
+    assert!(pairs > qs.len(), "only {pairs} close pairs");
     assert!(checksum.is_finite());
 }
 

@@ -77,3 +77,79 @@ pub fn message<T: std::fmt::Debug>(result: Result<T, ModelError>) -> String {
         Err(e) => e.to_string(),
     }
 }
+
+/// The folder holding example-robot-data's `package.xml` parent (a `ROS_PACKAGE_PATH`
+/// entry): the environment's `ROS_PACKAGE_PATH` entry that has it, or the worktree's
+/// `.cache/robot-data/share`. Panics, naming the script that installs it, when neither
+/// has it.
+pub fn robot_data_share() -> String {
+    let has_it = |dir: &str| {
+        std::path::Path::new(dir)
+            .join("example-robot-data/robots/tiago_description")
+            .is_dir()
+    };
+    let from_env = std::env::var("ROS_PACKAGE_PATH").unwrap_or_default();
+    if let Some(dir) = from_env.split(':').find(|d| !d.is_empty() && has_it(d)) {
+        return dir.to_owned();
+    }
+    let local = concat!(env!("CARGO_MANIFEST_DIR"), "/.cache/robot-data/share");
+    assert!(
+        has_it(local),
+        "example-robot-data (TIAGo's URDF and meshes) is not installed: run \
+         scripts/robot-data.sh (it fills {local}), or put its share folder on ROS_PACKAGE_PATH"
+    );
+    local.to_owned()
+}
+
+/// TIAGo's URDF file (example-robot-data).
+pub fn tiago_urdf() -> String {
+    format!(
+        "{}/example-robot-data/robots/tiago_description/robots/tiago.urdf",
+        robot_data_share()
+    )
+}
+
+/// TIAGo's model and its `base_footprint → arm_tool_link` chain (torso lift and 7 arm joints).
+pub fn tiago() -> (RobotModel, Chain) {
+    let model = RobotModel::from_urdf_file(tiago_urdf()).unwrap();
+    let chain = model.chain("base_footprint", "arm_tool_link").unwrap();
+    (model, chain)
+}
+
+/// Collision options finding TIAGo's `package://example-robot-data/` meshes.
+pub fn tiago_options() -> CollisionOptions {
+    CollisionOptions {
+        package_path: Some(robot_data_share()),
+        ..Default::default()
+    }
+}
+
+/// TIAGo's collision model (mesh hulls) with the pairs closer than 1 cm at the zero
+/// configuration disabled: links mounted on each other (the torso's column in its
+/// lift, the wrist's sensor in its flange), which touch by construction — what a robot
+/// config's disabled pairs would hold.
+pub fn tiago_collision() -> CollisionModel {
+    use whole_body_servo::kinematics::{CollisionWorkspace, PairKind};
+    use whole_body_servo::model::BaseKind;
+    let (model, chain) = tiago();
+    let all = CollisionModel::new(&model, &chain, &tiago_options()).unwrap();
+    let mut ws = CollisionWorkspace::new(&all, BaseKind::None, 0);
+    ws.compute_proximities(&all, &vec![0.0; chain.dof()], &[], 0.01)
+        .unwrap();
+    let disabled_pairs = ws
+        .proximities()
+        .iter()
+        .filter_map(|p| match p.pair {
+            PairKind::SelfCollision { body_a, body_b } => Some([
+                all.bodies()[body_a].link().to_owned(),
+                all.bodies()[body_b].link().to_owned(),
+            ]),
+            PairKind::Obstacle { .. } => None,
+        })
+        .collect();
+    let options = CollisionOptions {
+        disabled_pairs,
+        ..tiago_options()
+    };
+    CollisionModel::new(&model, &chain, &options).unwrap()
+}

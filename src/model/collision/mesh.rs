@@ -8,8 +8,8 @@
 //! per experiment trial or per test, share the same data).
 //!
 //! COLLADA files are read as ROS reads them (RViz, MoveIt's `geometric_shapes`): node
-//! transforms and `<unit meter>` applied, `<up_axis>` ignored (vertices stay in the
-//! file's own axes, which URDF meshes are drawn in).
+//! transforms and `<unit meter>` applied to the whole scene, `<up_axis>` ignored
+//! (vertices stay in the file's own axes, which URDF meshes are drawn in).
 
 use std::collections::HashMap;
 use std::fmt;
@@ -354,9 +354,17 @@ fn read_mesh(path: &Path, scale: [f64; 3]) -> Result<MeshData, String> {
             "scale {scale:?} must be three non-zero finite numbers"
         ));
     }
-    let scene = mesh_loader::Loader::default()
-        .load(path)
-        .map_err(|e| format!("cannot read {show}: {e}"))?;
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {show}: {e}"))?;
+    let loader = mesh_loader::Loader::default();
+    let is_collada = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("dae"));
+    let (scene, unit) = match is_collada.then(|| collada_without_unit(&bytes)).flatten() {
+        Some((text, unit)) => (loader.load_collada_from_slice(text.as_bytes(), path), unit),
+        None => (loader.load_from_slice(&bytes, path), 1.0),
+    };
+    let scene = scene.map_err(|e| format!("cannot read {show}: {e}"))?;
+    let factor = scale.map(|s| s * unit);
     let mut vertices = Vec::new();
     let mut indices = Vec::new();
     let mirrored = scale[0] * scale[1] * scale[2] < 0.0;
@@ -365,9 +373,9 @@ fn read_mesh(path: &Path, scale: [f64; 3]) -> Result<MeshData, String> {
             u32::try_from(vertices.len()).map_err(|_| format!("{show}: too many vertices"))?;
         vertices.extend(mesh.vertices.iter().map(|v| {
             Vector::new(
-                f64::from(v[0]) * scale[0],
-                f64::from(v[1]) * scale[1],
-                f64::from(v[2]) * scale[2],
+                f64::from(v[0]) * factor[0],
+                f64::from(v[1]) * factor[1],
+                f64::from(v[2]) * factor[2],
             )
         }));
         let n = mesh.vertices.len();
@@ -397,6 +405,34 @@ fn read_mesh(path: &Path, scale: [f64; 3]) -> Result<MeshData, String> {
         indices,
         exact: OnceLock::new(),
     })
+}
+
+/// A COLLADA document's text with its `<asset><unit meter>` set to 1, and that unit
+/// (m); `None` when it has no other unit (or is not UTF-8 XML: read as it is then).
+/// Written here because mesh-loader 0.1.13 applies the unit after the node transforms,
+/// leaving their translations unscaled; COLLADA (and assimp, which RViz and MoveIt
+/// read meshes with) scales the whole scene, so the unit is applied to the vertices
+/// once mesh-loader has placed them in file units.
+fn collada_without_unit(bytes: &[u8]) -> Option<(String, f64)> {
+    let text = std::str::from_utf8(bytes).ok()?;
+    let doc = roxmltree::Document::parse(text).ok()?;
+    let unit = doc
+        .root_element()
+        .children()
+        .find(|n| n.has_tag_name("asset"))?
+        .children()
+        .find(|n| n.has_tag_name("unit"))?
+        .attribute_node("meter")?;
+    let meter: f64 = unit.value().trim().parse().ok()?;
+    if meter == 1.0 || !meter.is_finite() || meter <= 0.0 {
+        return None;
+    }
+    let range = unit.range_value();
+    let mut fixed = String::with_capacity(text.len());
+    fixed.push_str(&text[..range.start]);
+    fixed.push('1');
+    fixed.push_str(&text[range.end..]);
+    Some((fixed, meter))
 }
 
 fn convex_part(mesh: &Arc<MeshData>, points: &[Vector], part: Option<usize>) -> Option<ConvexMesh> {
