@@ -14,7 +14,15 @@
 //! 10 s, as `examples/tick_latency.rs`): each tick's program differs from the last, as in
 //! the node. Only the tick is timed, not the simulator's step.
 //!
-//! `cargo bench --bench control`
+//! `tick/tiago_collision` is such a closed loop on TIAGo (example-robot-data: every
+//! collision mesh a convex hull, the head and hand passive), arm + differential base with
+//! the default solver (dense), self-collision on (the pairs touching at the zero
+//! configuration and those touching in none of 2000 seeded samples disabled: MoveIt's
+//! sampled matrix, as a robot config would hold it) and a table within reach fixed in
+//! the world; a new seeded goal every 10 s, the tool's pose at a configuration drawn
+//! around the start.
+//!
+//! `cargo bench --bench control` (TIAGo's files: `scripts/robot-data.sh`)
 
 use std::time::{Duration, Instant};
 
@@ -25,8 +33,11 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use whole_body_servo::control::{ControlParams, Controller, Mode, SolverKind};
 use whole_body_servo::kinematics::{ChainWorkspace, compute_forward_kinematics};
-use whole_body_servo::model::{CollisionModel, CollisionShape, Obstacle, RobotConfig};
+use whole_body_servo::model::{BaseKind, CollisionModel, CollisionShape, Obstacle, RobotConfig};
 use whole_body_servo::sim::robot_state::SimRobot;
+
+#[path = "../tests/collision_support/mod.rs"]
+mod collision_support;
 
 fn setup(
     mode: Mode,
@@ -76,27 +87,54 @@ fn setup_collision(solver: SolverKind) -> (Controller, Vec<f64>, Isometry3<f64>)
     (ctl, q, goal)
 }
 
-/// A closed loop of `ctl` on the ideal kinematic robot from pregrasp, toward a new goal
-/// in front of the robot (base frame) every 10 s.
+/// Draws the next goal (in the odometry frame, where the robot started).
+type GoalDraw = Box<dyn FnMut(&mut ChaCha8Rng) -> Isometry3<f64>>;
+
+/// A closed loop of `ctl` on the ideal kinematic robot from `q0`, toward a new goal
+/// every 10 s: in the base frame (MBot's ids), or fixed in the world with the
+/// controller's obstacles (given to it in its base frame each tick).
 struct ClosedLoop {
     ctl: Controller,
     robot: SimRobot,
     q: Vec<f64>,
+    /// The goal in the base frame, or `odom_T_goal` with `world_obstacles`.
     goal: Isometry3<f64>,
+    draw: GoalDraw,
+    /// The obstacles' poses in odom, when the goal and they are fixed in the world.
+    world_obstacles: Option<Vec<IsometryMatrix3<f64>>>,
     rng: ChaCha8Rng,
     tick: usize,
 }
 
 impl ClosedLoop {
+    /// MBot's loop: goals in front of the robot.
     fn new(ctl: Controller, q0: Vec<f64>) -> Self {
+        let draw: GoalDraw = Box::new(|rng| {
+            Isometry3::from_parts(
+                Translation3::new(
+                    rng.random_range(0.45..0.75),
+                    rng.random_range(-0.3..0.3),
+                    rng.random_range(0.75..1.0),
+                ),
+                UnitQuaternion::from_euler_angles(0.0, 1.4, 0.0),
+            )
+        });
+        Self::with_goals(ctl, q0, draw, false)
+    }
+
+    /// The loop with goals from `draw`, fixed in the world with the obstacles when `world`.
+    fn with_goals(ctl: Controller, q0: Vec<f64>, draw: GoalDraw, world: bool) -> Self {
         let params = ctl.params();
         let robot = SimRobot::new(ctl.chain().position_limits(), params.base_kind, &q0, 0.0)
             .expect("simulated robot");
+        let world_obstacles = world.then(|| ctl.obstacles().iter().map(|o| *o.pose()).collect());
         Self {
             ctl,
             robot,
             q: q0,
             goal: Isometry3::identity(),
+            draw,
+            world_obstacles,
             rng: ChaCha8Rng::seed_from_u64(1),
             tick: 0,
         }
@@ -106,26 +144,74 @@ impl ClosedLoop {
     fn step(&mut self) -> Duration {
         let dt = self.ctl.params().dt();
         if self.tick % (10.0 / dt) as usize == 0 {
-            self.goal = Isometry3::from_parts(
-                Translation3::new(
-                    self.rng.random_range(0.45..0.75),
-                    self.rng.random_range(-0.3..0.3),
-                    self.rng.random_range(0.75..1.0),
-                ),
-                UnitQuaternion::from_euler_angles(0.0, 1.4, 0.0),
-            );
+            self.goal = (self.draw)(&mut self.rng);
         }
         self.tick += 1;
         self.q.copy_from_slice(self.robot.joint_positions());
+        let goal = match (&self.world_obstacles, self.ctl.obstacles_mut()) {
+            (Some(world), obstacles) => {
+                let base_t_odom = self.robot.base().odom_t_base().inverse();
+                let matrix = IsometryMatrix3::from_parts(
+                    base_t_odom.translation,
+                    base_t_odom.rotation.to_rotation_matrix(),
+                );
+                for (o, w) in obstacles.into_iter().flatten().zip(world) {
+                    let _ = o.set_pose(matrix * w);
+                }
+                base_t_odom * self.goal
+            }
+            (None, _) => self.goal,
+        };
         let start = Instant::now();
-        let out = self
-            .ctl
-            .tick(std::hint::black_box(&self.q), &self.goal, None);
+        let out = self.ctl.tick(std::hint::black_box(&self.q), &goal, None);
         let time = start.elapsed();
         self.robot
             .apply(&out.joint_velocities, out.base_velocity, dt);
         time
     }
+}
+
+/// TIAGo's loop (see the module docs): arm + differential base, dense solver,
+/// self-collision on, a table 0.72 m high in front.
+fn tiago_loop() -> ClosedLoop {
+    let collision = collision_support::tiago_collision_sampled(2000, 3);
+    let chain = collision.chain().clone();
+    let params = ControlParams::default_for(&chain, Mode::ArmBase, BaseKind::Differential);
+    assert_eq!(params.solver, SolverKind::Dense);
+    assert!(params.self_collision);
+    // TIAGo's arm bent in front of it (torso 20 cm up), 6 cm from its body.
+    let q0 = vec![0.2, 0.6, -0.8, -0.3, 1.8, -1.4, 0.8, 0.0];
+    let mut ctl = Controller::with_collision_model(chain.clone(), params, collision).unwrap();
+    let table = Obstacle::new(
+        "table",
+        CollisionShape::Box {
+            size: [0.8, 1.2, 0.04],
+        },
+        IsometryMatrix3::translation(0.85, 0.0, 0.7),
+    )
+    .unwrap();
+    ctl.obstacles_mut().unwrap().push(table);
+    let limits = chain.position_limits();
+    let start = q0.clone();
+    let mut ws = ChainWorkspace::new(&chain);
+    let draw: GoalDraw = Box::new(move |rng| {
+        let q: Vec<f64> = start
+            .iter()
+            .zip(&limits)
+            .map(|(q, l)| l.clamp(q + rng.random_range(-0.5..0.5)))
+            .collect();
+        let pose = *compute_forward_kinematics(&chain, &mut ws, &q).unwrap();
+        Isometry3::from_parts(
+            pose.translation,
+            UnitQuaternion::from_rotation_matrix(&pose.rotation),
+        )
+    });
+    let mut closed_loop = ClosedLoop::with_goals(ctl, q0, draw, true);
+    let out = closed_loop
+        .ctl
+        .tick(&closed_loop.q, &Isometry3::identity(), None);
+    assert!(out.status.is_ok(), "{out:?}");
+    closed_loop
 }
 
 fn bench_tick(c: &mut Criterion) {
@@ -187,6 +273,10 @@ fn bench_closed_loop(c: &mut Criterion) {
             b.iter_custom(|iters| (0..iters).map(|_| closed_loop.step()).sum())
         });
     }
+    let mut tiago = tiago_loop();
+    c.bench_function("tick/tiago_collision", |b| {
+        b.iter_custom(|iters| (0..iters).map(|_| tiago.step()).sum())
+    });
 }
 
 criterion_group!(benches, bench_tick, bench_closed_loop);

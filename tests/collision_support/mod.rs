@@ -153,3 +153,91 @@ pub fn tiago_collision() -> CollisionModel {
     };
     CollisionModel::new(&model, &chain, &options).unwrap()
 }
+
+/// [`tiago_collision`] with MoveIt's "never in collision" pairs disabled too: the pairs
+/// that touch in none of `samples` seeded configurations (chain and passive joints drawn
+/// uniformly within their limits, continuous ones within ±π) — what a sampled
+/// self-collision matrix would hold (MoveIt's setup assistant samples the same way).
+pub fn tiago_collision_sampled(samples: usize, seed: u64) -> CollisionModel {
+    use rand::{RngExt, SeedableRng};
+    use whole_body_servo::kinematics::{CollisionWorkspace, PairKind};
+    use whole_body_servo::model::BaseKind;
+    let touching = tiago_collision();
+    let (model, chain) = tiago();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut ws = CollisionWorkspace::new(&touching, BaseKind::None, 0);
+    let mut ever = vec![false; touching.self_collision_pairs().len()];
+    let range = |l: Option<whole_body_servo::model::PositionLimits>| {
+        l.map_or((-std::f64::consts::PI, std::f64::consts::PI), |l| {
+            (l.lower, l.upper)
+        })
+    };
+    for _ in 0..samples {
+        let q: Vec<f64> = chain
+            .joints()
+            .iter()
+            .map(|j| {
+                let (lo, hi) = range(j.position_limits());
+                rng.random_range(lo..=hi)
+            })
+            .collect();
+        let passive: Vec<f64> = touching
+            .passive_joints()
+            .iter()
+            .map(|j| {
+                let (lo, hi) = range(j.joint().position_limits());
+                rng.random_range(lo..=hi)
+            })
+            .collect();
+        ws.set_passive_positions(&touching, &passive).unwrap();
+        ws.compute_proximities(&touching, &q, &[], 0.0).unwrap();
+        for p in ws.proximities() {
+            if let PairKind::SelfCollision { body_a, body_b } = p.pair {
+                if let Some(k) = touching
+                    .self_collision_pairs()
+                    .iter()
+                    .position(|&pair| pair == [body_a, body_b])
+                {
+                    ever[k] = true;
+                }
+            }
+        }
+    }
+    let bodies = touching.bodies();
+    let mut disabled_pairs: Vec<[String; 2]> = Vec::new();
+    // The pairs of links none of whose bodies ever touched.
+    let link_pair = |[a, b]: [usize; 2]| [bodies[a].link().to_owned(), bodies[b].link().to_owned()];
+    let touched: std::collections::HashSet<[String; 2]> = touching
+        .self_collision_pairs()
+        .iter()
+        .zip(&ever)
+        .filter(|(_, e)| **e)
+        .map(|(p, _)| link_pair(*p))
+        .collect();
+    for &p in touching.self_collision_pairs() {
+        let names = link_pair(p);
+        if !touched.contains(&names) && !disabled_pairs.contains(&names) {
+            disabled_pairs.push(names);
+        }
+    }
+    // And those disabled already (touching at zero).
+    let zero = CollisionModel::new(&model, &chain, &tiago_options()).unwrap();
+    for &[a, b] in zero.self_collision_pairs() {
+        let names = [
+            zero.bodies()[a].link().to_owned(),
+            zero.bodies()[b].link().to_owned(),
+        ];
+        let kept = touching
+            .self_collision_pairs()
+            .iter()
+            .any(|&p| link_pair(p) == names);
+        if !kept && !disabled_pairs.contains(&names) {
+            disabled_pairs.push(names);
+        }
+    }
+    let options = CollisionOptions {
+        disabled_pairs,
+        ..tiago_options()
+    };
+    CollisionModel::new(&model, &chain, &options).unwrap()
+}
