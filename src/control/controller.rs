@@ -1234,6 +1234,15 @@ impl Controller {
             .map_or(&[], |c| c.model.passive_joints())
     }
 
+    /// The passive joints' positions the collision bodies are placed at (rad or m,
+    /// [`Self::passive_joints`] order, clamped; mimic joints as of the last tick); empty
+    /// without a collision model.
+    pub fn passive_positions(&self) -> &[f64] {
+        self.collision
+            .as_ref()
+            .map_or(&[], |c| c.ws.passive_positions())
+    }
+
     /// The passive joints' positions (rad or m, [`Self::passive_joints`] order) for the
     /// ticks from now on, e.g. as measured on `joint_states` before each tick: their
     /// bodies are placed there (clamped into the limits), and move with the robot, not
