@@ -21,7 +21,7 @@ use whole_body_servo::model::{
 };
 use whole_body_servo::servo::joint_state_cache::JointStateCache;
 use whole_body_servo::servo::tf::TfBuffer;
-use whole_body_servo::servo::{NodeCore, NodeSettings, Stamp};
+use whole_body_servo::servo::{InputStatus, NodeCore, NodeSettings, RecordedInputs, Stamp};
 
 #[test]
 fn every_mesh_is_a_hull_and_the_head_and_hand_are_passive() {
@@ -339,6 +339,23 @@ fn the_node_reads_the_passive_joints_from_joint_states_by_name() {
     assert_eq!(report.passive_q[head], 0.4);
     // Beyond the limits: clamped where the bodies are placed, the report says what came.
     assert_eq!(report.passive_q.len(), n_passive);
+    // Replay: the recorded positions when the recording has them, else the defaults.
+    let mut recorded = RecordedInputs {
+        status: InputStatus::NotUsed,
+        reason: String::new(),
+        q: vec![0.1; names.len()],
+        goal: None,
+        end_effector_override: None,
+        obstacles: None,
+        jog_twist: None,
+        passive_q: Some(vec![0.2; n_passive]),
+    };
+    let report = core.tick_recorded(later, &recorded);
+    assert_eq!(report.passive_q, vec![0.2; n_passive]);
+    assert_eq!(core.controller_mut().passive_positions()[head], 0.2);
+    recorded.passive_q = None;
+    let report = core.tick_recorded(later, &recorded);
+    assert_eq!(report.passive_q, collision.default_passive_positions());
     // The controller refuses a wrong length and a NaN.
     let ctl = core.controller_mut();
     assert!(ctl.set_passive_positions(&[0.0; 3]).is_err());

@@ -120,3 +120,53 @@ fn the_trial_publishes_the_head_where_the_camera_turned_it() {
     let turned = seen.iter().fold(0.0_f64, |m, p| m.max(p.abs()));
     assert!(turned > 0.5, "the head turned at most {turned} rad");
 }
+
+#[test]
+fn a_named_configuration_may_list_passive_joints() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = std::fs::read_to_string(sim_support::ROBOT)
+        .unwrap()
+        .replace(
+            "urdf: mbot.urdf",
+            &format!("urdf: {}/robots/mbot.urdf", env!("CARGO_MANIFEST_DIR")),
+        )
+        .replace("  candle:\n", "  candle:\n    head_pan_joint: 0.4\n")
+        .replace("  low:\n", "  low:\n    head_pan_joint: 2.0\n")
+        .replace("  pregrasp:\n", "  pregrasp:\n    head_pann_joint: 0.1\n");
+    let path = dir.path().join("robot.yaml");
+    std::fs::write(&path, robot).unwrap();
+    let config = whole_body_servo::model::RobotConfig::from_file(&path).unwrap();
+    let (model, chain) = config.load_chain().unwrap();
+    let collision = whole_body_servo::model::CollisionModel::new(
+        &model,
+        &chain,
+        &config.collision_options().unwrap(),
+    )
+    .unwrap();
+    // The chain's part as before; the passive part listed, or each joint's default.
+    assert_eq!(config.configuration("candle", &chain).unwrap().len(), 7);
+    assert_eq!(
+        config.passive_configuration("candle", &collision).unwrap(),
+        [0.4]
+    );
+    assert_eq!(
+        config
+            .passive_configuration("pregrasp_low", &collision)
+            .unwrap(),
+        [0.0]
+    );
+    // Outside the limits (±π/2), or not a joint of the URDF: errors naming it.
+    let msg = config
+        .passive_configuration("low", &collision)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("'head_pan_joint'") && msg.contains("limits"),
+        "{msg}"
+    );
+    let msg = config
+        .configuration("pregrasp", &chain)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("'head_pann_joint'"), "{msg}");
+}
