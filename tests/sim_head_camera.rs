@@ -72,21 +72,32 @@ fn tiagos_camera_rides_the_torso_lift_and_its_head_joints_aim_it() {
     );
 }
 
-#[test]
-fn a_camera_frame_the_urdf_lacks_is_an_error_naming_the_closest_link() {
-    let dir = tempfile::tempdir().unwrap();
+/// `robots/mbot.yaml` with its URDF path made absolute and `edit` applied, written into
+/// `dir` (the path returned).
+fn edited_mbot_config(
+    dir: &std::path::Path,
+    edit: impl Fn(String) -> String,
+) -> std::path::PathBuf {
     let robot = std::fs::read_to_string(sim_support::ROBOT)
         .unwrap()
         .replace(
             "urdf: mbot.urdf",
             &format!("urdf: {}/robots/mbot.urdf", env!("CARGO_MANIFEST_DIR")),
-        )
-        .replace(
+        );
+    let path = dir.join("robot.yaml");
+    std::fs::write(&path, edit(robot)).unwrap();
+    path
+}
+
+#[test]
+fn a_camera_frame_the_urdf_lacks_is_an_error_naming_the_closest_link() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = edited_mbot_config(dir.path(), |r| {
+        r.replace(
             "camera_frame: head_camera_optical_frame",
             "camera_frame: head_camera_optcal_frame",
-        );
-    let path = dir.path().join("robot.yaml");
-    std::fs::write(&path, robot).unwrap();
+        )
+    });
     let err = ExperimentSetup::load(&path, sim_support::CONFIG).unwrap_err();
     let msg = err.to_string();
     assert!(
@@ -124,17 +135,11 @@ fn the_trial_publishes_the_head_where_the_camera_turned_it() {
 #[test]
 fn a_named_configuration_may_list_passive_joints() {
     let dir = tempfile::tempdir().unwrap();
-    let robot = std::fs::read_to_string(sim_support::ROBOT)
-        .unwrap()
-        .replace(
-            "urdf: mbot.urdf",
-            &format!("urdf: {}/robots/mbot.urdf", env!("CARGO_MANIFEST_DIR")),
-        )
-        .replace("  candle:\n", "  candle:\n    head_pan_joint: 0.4\n")
-        .replace("  low:\n", "  low:\n    head_pan_joint: 2.0\n")
-        .replace("  pregrasp:\n", "  pregrasp:\n    head_pann_joint: 0.1\n");
-    let path = dir.path().join("robot.yaml");
-    std::fs::write(&path, robot).unwrap();
+    let path = edited_mbot_config(dir.path(), |r| {
+        r.replace("  candle:\n", "  candle:\n    head_pan_joint: 0.4\n")
+            .replace("  low:\n", "  low:\n    head_pan_joint: 2.0\n")
+            .replace("  pregrasp:\n", "  pregrasp:\n    head_pann_joint: 0.1\n")
+    });
     let config = whole_body_servo::model::RobotConfig::from_file(&path).unwrap();
     let (model, chain) = config.load_chain().unwrap();
     let collision = whole_body_servo::model::CollisionModel::new(
