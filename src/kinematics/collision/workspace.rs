@@ -34,7 +34,7 @@ struct PlacedBody {
 /// such a penetration, allocates).
 ///
 /// Accuracy: distances and witness points are exact to rounding between boxes,
-/// spheres and planes; with a cylinder, parry's GJK stops within ~1e-8 m of the
+/// spheres, planes and mesh hulls (polytopes, as boxes); with a cylinder, parry's GJK stops within ~1e-8 m of the
 /// distance, leaving witness points up to ~1e-5 m off along a curved rim and the
 /// rows good to ~1e-4 (m/s per unit of `v`), a little worse where a box edge lies
 /// along a cylinder's side.
@@ -265,9 +265,12 @@ impl CollisionWorkspace {
 
     /// The exact signed distance of every checked pair (self-collision pairs and
     /// every body against every obstacle), with no detection cut-off: the
-    /// simulator's ground truth. The pairs are left in
-    /// [`CollisionWorkspace::proximities`] (with their rows). Errors as
-    /// [`CollisionWorkspace::compute_proximities`].
+    /// simulator's ground truth — on a model whose meshes are exact
+    /// ([`CollisionModel::with_exact_meshes`]), the distance to a mesh's triangles, and
+    /// a shape wholly inside a closed mesh negative (as deep as its distance to the
+    /// surface). The pairs are left in [`CollisionWorkspace::proximities`] (with their
+    /// rows). Allocates when an exact mesh is in the model (parry's tree walks). Errors
+    /// as [`CollisionWorkspace::compute_proximities`].
     pub fn compute_clearance(
         &mut self,
         model: &CollisionModel,
