@@ -62,6 +62,8 @@
   <arg name="ee_marker" default=""/>
   <!-- the camera and its perception faults -->
   <arg name="camera_frame" default=""/>
+  <!-- the joints that aim the simulated camera, e.g. [head_pan_joint, head_tilt_joint] -->
+  <arg name="head_joints" default=""/>
   <arg name="camera_fov" default=""/>                <!-- [h, v] full angles (rad) -->
   <arg name="camera_range" default=""/>              <!-- m; 0: unlimited -->
   <arg name="occlusion_radius" default=""/>          <!-- m; arm links hide markers; 0: off -->
@@ -123,6 +125,8 @@
     <param if="$(eval arg('ee_marker') != '')" name="ee_marker" value="$(arg ee_marker)"/>
     <param name="ee_marker_frame" value="$(arg ee_marker_frame)"/>
     <param if="$(eval arg('camera_frame') != '')" name="camera_frame" value="$(arg camera_frame)"/>
+    <rosparam if="$(eval arg('head_joints') != '')" param="head_joints"
+              subst_value="true">$(arg head_joints)</rosparam>
     <rosparam if="$(eval arg('camera_fov') != '')" param="camera_fov"
               subst_value="true">$(arg camera_fov)</rosparam>
     <param if="$(eval arg('camera_range') != '')" name="camera_range" value="$(arg camera_range)"/>

@@ -247,19 +247,52 @@ fn check_lists_every_problem_of_both_files_at_once() {
 
 /// The controller parameters and robot configs the repository ships, each pair as a
 /// launch file loads them.
-const SHIPPED: &[(&str, &str)] = &[("config/mbot.yaml", "robots/mbot.yaml")];
+const SHIPPED: &[(&str, &str)] = &[
+    ("config/mbot.yaml", "robots/mbot.yaml"),
+    ("robots/tiago/controller.yaml", "robots/tiago/robot.yaml"),
+    (
+        "robots/mobile_ur5/controller.yaml",
+        "robots/mobile_ur5/robot.yaml",
+    ),
+];
+
+/// `ROS_PACKAGE_PATH` with the robot data of `scripts/robot-data.sh` (TIAGo's URDF and
+/// the UR5's meshes): the environment's when it has them, else the repository's
+/// `.cache/robot-data/share`; a test that needs them fails naming the script.
+fn robot_data_path() -> String {
+    let env = std::env::var("ROS_PACKAGE_PATH").unwrap_or_default();
+    let cache = concat!(env!("CARGO_MANIFEST_DIR"), "/.cache/robot-data/share");
+    let has = |dir: &str| {
+        Path::new(dir)
+            .join("example-robot-data/package.xml")
+            .is_file()
+    };
+    if env.split(':').any(has) {
+        return env;
+    }
+    assert!(
+        has(cache),
+        "the example robots' descriptions are missing: run scripts/robot-data.sh"
+    );
+    format!("{cache}:{env}")
+}
 
 #[test]
 fn the_repository_configs_pass_check() {
+    let package_path = robot_data_path();
     for (config, robot) in SHIPPED {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        let out = run(&[
-            "check",
-            "--config",
-            root.join(config).to_str().unwrap(),
-            "--robot-config",
-            root.join(robot).to_str().unwrap(),
-        ]);
+        let out = Command::new(BIN)
+            .args([
+                "check",
+                "--config",
+                root.join(config).to_str().unwrap(),
+                "--robot-config",
+                root.join(robot).to_str().unwrap(),
+            ])
+            .env("ROS_PACKAGE_PATH", &package_path)
+            .output()
+            .expect("run binary");
         assert!(out.status.success(), "{config} + {robot}: {}", text(&out));
     }
     // The loader the node uses reads the same file.

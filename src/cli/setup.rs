@@ -15,6 +15,10 @@ use whole_body_servo::setup::self_collision::{
 
 use super::UsageError;
 
+/// The controller's default `collision_safety_distance` (m): the home pose keeps it,
+/// and pairs closer than it almost always are not checked.
+const SAFETY_DISTANCE: f64 = 0.02;
+
 /// `--base`.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub(crate) enum BaseArg {
@@ -97,6 +101,7 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
         samples: args.samples,
         seed: args.seed,
         margin: args.margin,
+        safety_distance: SAFETY_DISTANCE,
     };
     eprintln!(
         "sampling {} configurations for the self-collision matrix ({} pairs)…",
@@ -106,13 +111,19 @@ pub(crate) fn run(args: Args) -> anyhow::Result<ExitCode> {
     let sampling =
         PairSampling::new(&model, &collision, &options).map_err(|e| UsageError(e.to_string()))?;
     let always = sampling.always_in_collision();
-    let home = find_home(&sampling, &chain, &always, 0.02, args.seed)?;
+    let home = find_home(&sampling, &chain, &always, SAFETY_DISTANCE, args.seed)?;
     let matrix = sampling.matrix(&home.q)?;
 
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let name = args.name.clone().unwrap_or_else(|| model.name().to_owned());
-    let urdf = relative_to(&args.urdf, &args.out);
+    // Inside a ROS package on ROS_PACKAGE_PATH: its package:// URI, which moves with the
+    // package; else a path from the output folder.
+    let urdf = whole_body_servo::model::resource_uri::package_uri_of(
+        &args.urdf,
+        std::env::var("ROS_PACKAGE_PATH").ok().as_deref(),
+    )
+    .unwrap_or_else(|| relative_to(&args.urdf, &args.out));
     let command = format!(
         "whole_body_servo setup --urdf {} --tip {} --root {root} --base {}{} --out {}",
         args.urdf.display(),

@@ -5,21 +5,9 @@
 //! what "closest" means and how a long list is laid out.
 
 /// The Levenshtein distance between `a` and `b` (insertions, deletions and
-/// substitutions of one character each cost 1). Written out: the dozen lines are
-/// cheaper than a dependency for one function.
+/// substitutions of one character each cost 1), by `strsim`.
 pub fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let cur = row[j + 1];
-            row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(cur + 1);
-            prev = cur;
-        }
-    }
-    row[b.len()]
+    strsim::levenshtein(a, b)
 }
 
 /// The candidate nearest to `name`, if one is near enough to be a likely meant one:

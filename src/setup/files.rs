@@ -78,14 +78,13 @@ impl SetupFiles<'_> {
         );
         let _ = writeln!(out, "configurations:");
         let origin = if self.home.is_zero_pose {
-            "every joint at 0 (clamped into its limits)".to_owned()
+            "every joint at 0 (clamped into its limits)"
         } else {
-            "the zero pose touched the robot's own body: the nearest clear configuration found"
-                .to_owned()
+            "the zero pose is too close to the robot's own body,\n  # so a clear pose near it"
         };
         let _ = writeln!(
             out,
-            "  # The start of the simulator and the experiments: {origin};\n  \
+            "  # The start of the simulator and the experiments: {origin},\n  \
              # {:.1} cm from the robot's own body. REVIEW: add your own (a tucked arm, a\n  \
              # pregrasp) and name the one to start from in the launch file.",
             100.0 * self.home.clearance.min(9.99)
@@ -107,11 +106,13 @@ impl SetupFiles<'_> {
             out,
             "# Self-collision pairs never checked, sampled as MoveIt Setup Assistant does\n\
              # ({} random configurations of every movable joint, seed {}): adjacent (joined by\n\
-             # one joint), always (in collision in >= 95 % of the samples), default (in\n\
-             # collision at home), never (never closer than {} m). min_distance (m) and\n\
-             # collision_share are what the samples showed. {} link pairs stay checked.",
+             # one joint), always (closer than {} m, the safety distance, in >= 95 % of the\n\
+             # samples), default (in collision at home), never (never closer than {} m).\n\
+             # min_distance (m) and close_share are what the samples showed. {} link pairs\n\
+             # stay checked.",
             self.matrix.options.samples,
             self.matrix.options.seed,
+            self.matrix.options.safety_distance,
             self.matrix.options.margin,
             self.matrix.checked()
         );
@@ -130,8 +131,8 @@ impl SetupFiles<'_> {
             if let Some(d) = p.min_distance {
                 let _ = write!(line, ", min_distance: {}", yaml_f64(d));
             }
-            if let Some(c) = p.collision_share {
-                let _ = write!(line, ", collision_share: {c}");
+            if let Some(c) = p.close_share {
+                let _ = write!(line, ", close_share: {c}");
             }
             line.push('}');
             let _ = writeln!(out, "{line}");
@@ -184,7 +185,11 @@ impl SetupFiles<'_> {
             kind => {
                 let _ = writeln!(
                     out,
-                    "mode: arm_base                # arm and base together (arm: the base stays still)"
+                    "{}",
+                    commented(
+                        "mode: arm_base",
+                        "arm and base together (arm: the base stays still)"
+                    )
                 );
                 let _ = writeln!(
                     out,
@@ -200,8 +205,9 @@ impl SetupFiles<'_> {
                 );
                 let _ = writeln!(
                     out,
-                    "# REVIEW: the base's limits (the defaults are MBot's base controller's):\n\
-                     # x, y (m/s, m/s²), yaw (rad/s, rad/s²); ẏ is unused on a differential base.\n\
+                    "# REVIEW: the base's limits, cautious values (the built-in defaults are MBot's\n\
+                     # base controller's, 1.1 m/s and 2 rad/s): x, y (m/s, m/s²), yaw (rad/s,\n\
+                     # rad/s²); y is unused on a differential base.\n\
                      base_velocity_min: [-0.5, -0.5, -1.0]\n\
                      base_velocity_max: [0.5, 0.5, 1.0]\n\
                      base_acceleration_limits: [1.0, 1.0, 1.0]"
@@ -213,9 +219,13 @@ impl SetupFiles<'_> {
             out,
             "# Velocity bounds come from the URDF's <limit velocity>; acceleration limits\n\
              # default to twice them per second (full speed in 0.5 s). REVIEW: set\n\
-             # joint_limits_file to your MoveIt joint_limits.yaml, or give values by name:\n\
-             # joint_acceleration_limits: {{{}: 2.0}}",
-            s.joints.first().map_or("joint", |j| j.name.as_str())
+             # joint_limits_file to your MoveIt joint_limits.yaml, or give values by name\n\
+             # (units by joint type), e.g. joint_acceleration_limits: {{{}: {}}}",
+            s.joints.last().map_or("joint", |j| j.name.as_str()),
+            s.joints
+                .last()
+                .and_then(|j| j.velocity)
+                .map_or("2.0".to_owned(), |v| round(2.0 * v, 3))
         );
         let _ = writeln!(out, "\n# --- commands ---");
         let _ = writeln!(
@@ -224,12 +234,17 @@ impl SetupFiles<'_> {
              # group: Float64MultiArray velocities; trajectory: trajectory_msgs/JointTrajectory\n\
              # (a JointTrajectoryController); position_group: Float64MultiArray positions.\n\
              joint_command: trajectory\n\
-             joint_trajectory_topic: arm_controller/command   # REVIEW"
+             {}",
+            commented("joint_trajectory_topic: arm_controller/command", "REVIEW")
         );
         let _ = writeln!(out, "\n# --- goal ---");
         let _ = writeln!(
             out,
-            "goal_frame: ar_marker_0       # REVIEW: the tf frame perception publishes the target as"
+            "{}",
+            commented(
+                "goal_frame: ar_marker_0",
+                "REVIEW: the tf frame perception publishes the target as"
+            )
         );
         if !s.head_joints.is_empty() {
             if let Some(camera) = s.camera_frames.first() {

@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use super::self_collision::{PairSampling, SetupError};
 use crate::model::Chain;
 
-/// Random configurations tried around the zero pose before giving up on a clear home.
+/// Steps of the search for a clear home before giving up.
 const SEARCH_SAMPLES: usize = 4000;
 
 /// The home configuration and how clear of the robot's own body it is.
@@ -32,10 +32,10 @@ pub fn zero_pose(chain: &Chain) -> Vec<f64> {
 }
 
 /// The zero pose if every link pair that stays checked (not in `ignored`, the pairs
-/// always in collision) is at least `clearance` (m) apart there; else the seeded random
-/// configuration nearest to it (in the joints' ranges, normalised) that is, searching
-/// outward from the zero pose. Without any such configuration among the samples the
-/// zero pose is returned with its (too small) clearance, for the caller to report.
+/// always in collision) is at least `clearance` (m) apart there; else the first pose
+/// that is, found by a seeded hill climb from the zero pose on the smallest clearance.
+/// Without one within the search's steps, the zero pose is returned with its (too
+/// small) clearance, for the caller to report.
 ///
 /// # Errors
 /// A distance pass failing on the chain (not on a valid configuration).
@@ -71,7 +71,10 @@ pub fn find_home(
             is_zero_pose: true,
         });
     }
-    // Search outward: radius growing from 2 % to the whole range of each joint.
+    // A seeded hill climb on the smallest clearance from the zero pose: a random step of
+    // one joint at a time (up to a tenth of its range, shrinking as steps fail) is kept
+    // when it leaves the robot no less clear, so the pose found stays near zero. A uniform
+    // search rarely finds a clear pose of a many-jointed arm beside its torso.
     let spans: Vec<f64> = chain
         .joints()
         .iter()
@@ -81,23 +84,33 @@ pub fn find_home(
         })
         .collect();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut best, mut best_clearance) = (zero.clone(), zero_clearance);
     let mut q = zero.clone();
-    for k in 0..SEARCH_SAMPLES {
-        let radius = 0.02 + 0.98 * (k as f64 / SEARCH_SAMPLES as f64);
-        for (i, j) in chain.joints().iter().enumerate() {
-            let step = radius * spans[i] * rng.random_range(-0.5..=0.5);
-            q[i] = match j.position_limits() {
-                Some(l) => l.clamp(zero[i] + step),
-                None => zero[i] + step,
-            };
-        }
+    let mut radius = 0.1;
+    let joints = chain.joints();
+    for _ in 0..SEARCH_SAMPLES {
+        q.copy_from_slice(&best);
+        let i = rng.random_range(0..joints.len());
+        let step = radius * spans[i] * rng.random_range(-1.0..=1.0);
+        q[i] = match joints[i].position_limits() {
+            Some(l) => l.clamp(best[i] + step),
+            None => best[i] + step,
+        };
         let c = clearance_at(&q)?;
-        if c >= clearance {
-            return Ok(Home {
-                q,
-                clearance: c,
-                is_zero_pose: false,
-            });
+        // Steps that keep the clearance are taken too: a penetration that rising does
+        // not change (an arm beside a column) is a plateau to walk across.
+        if c >= best_clearance {
+            best.copy_from_slice(&q);
+            best_clearance = c;
+            if c >= clearance {
+                return Ok(Home {
+                    q: best,
+                    clearance: c,
+                    is_zero_pose: false,
+                });
+            }
+        } else {
+            radius = (radius * 0.995).max(0.01);
         }
     }
     Ok(Home {

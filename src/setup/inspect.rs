@@ -102,13 +102,26 @@ impl RobotSummary {
         let mut bodies_by_kind = BTreeMap::new();
         let (mut self_pairs, mut warnings) = (0, Vec::new());
         if let Some(c) = collision {
-            for b in c.bodies() {
-                *bodies_by_kind
-                    .entry(b.shape().kind().as_str().to_owned())
-                    .or_insert(0) += 1;
+            let n = c.summary().counts;
+            for (kind, count) in [
+                ("box", n.boxes),
+                ("cylinder", n.cylinders),
+                ("sphere", n.spheres),
+                ("mesh hull", n.mesh_hulls),
+                ("decomposition part", n.decomposition_parts),
+                ("exact mesh", n.exact_meshes),
+            ] {
+                if count > 0 {
+                    bodies_by_kind.insert(kind.to_owned(), count);
+                }
             }
             self_pairs = c.self_collision_pairs().len();
             warnings = c.warnings().to_vec();
+            for link in &c.summary().skipped_links {
+                warnings.push(format!(
+                    "link '{link}': its mesh was skipped (collision_skip_missing_meshes)"
+                ));
+            }
         }
         let in_chain = |name: &str| chain.joint_index(name).is_some();
         let passive_joints = model

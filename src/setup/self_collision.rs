@@ -1,14 +1,17 @@
 //! The self-collision matrix by sampling, as MoveIt Setup Assistant builds it: which
 //! link pairs never need a damper row, each with its reason.
 //!
-//! Every movable joint is drawn uniformly inside its limits (continuous joints in
-//! `[−π, π]`) in `samples` seeded configurations, and the distance of every pair of
+//! Every movable joint — the chain's and the passive ones outside it (head, fingers,
+//! a torso not in the chain; mimic joints follow theirs) — is drawn uniformly inside its
+//! limits (continuous joints in `[−π, π]`) in `samples` seeded configurations, and the distance of every pair of
 //! collision bodies the controller checks is measured on the controller's own geometry
 //! (primitives and mesh hulls). A link pair is disabled when it is
 //!
 //! * `adjacent`: its links are joined by one joint (the controller never checks those);
-//! * `always`: in collision (distance ≤ 0) in at least [`ALWAYS_SHARE`] of the samples —
-//!   parts that overlap by construction, which a damper could only fight;
+//! * `always`: closer than the controller's safety distance (`collision_safety_distance`,
+//!   in collision included) in at least [`ALWAYS_SHARE`] of the samples — parts that
+//!   overlap or sit that close by construction (a wrist's links two joints apart), which
+//!   a damper could only fight;
 //! * `default`: in collision at the default configuration (the robot config's `home`),
 //!   where the robot starts: a pair touching there would hold the arm still;
 //! * `never`: never closer than `margin` in any sample, so its row could never bind.
@@ -19,7 +22,9 @@
 
 use std::collections::BTreeMap;
 
-use rand::SeedableRng;
+use std::f64::consts::PI;
+
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -27,7 +32,8 @@ use serde::Serialize;
 use crate::kinematics::{CollisionWorkspace, KinematicsError, PairKind};
 use crate::model::{BaseKind, CollisionModel, DisableReason, DisabledPair, RobotModel};
 
-/// Share of samples in collision from which a pair counts as always in collision.
+/// Share of samples closer than the safety distance from which a pair counts as always
+/// in collision.
 pub const ALWAYS_SHARE: f64 = 0.95;
 
 /// Samples drawn with one generator (the unit of parallel work and of seeding).
@@ -42,6 +48,9 @@ pub struct SamplingOptions {
     pub seed: u64,
     /// A pair never closer than this (m) in any sample is disabled as `never`.
     pub margin: f64,
+    /// The controller's `collision_safety_distance` (m): a pair closer than this in
+    /// almost every sample is disabled as `always`.
+    pub safety_distance: f64,
 }
 
 impl Default for SamplingOptions {
@@ -50,6 +59,7 @@ impl Default for SamplingOptions {
             samples: 10_000,
             seed: 1,
             margin: DEFAULT_NEVER_MARGIN,
+            safety_distance: 0.02,
         }
     }
 }
@@ -68,8 +78,8 @@ pub struct PairStatistics {
     pub links: [String; 2],
     /// Smallest signed distance over every sample (m; negative: penetration).
     pub min_distance: f64,
-    /// Samples in collision (distance ≤ 0).
-    pub collisions: usize,
+    /// Samples closer than the safety distance (in collision included).
+    pub close: usize,
     /// Signed distance at the default configuration (m).
     pub at_default: f64,
 }
@@ -140,6 +150,12 @@ impl<'a> PairSampling<'a> {
                 options.margin
             )));
         }
+        if !(options.safety_distance.is_finite() && options.safety_distance >= 0.0) {
+            return Err(SetupError::Invalid(format!(
+                "the safety distance {} m must be a finite number ≥ 0",
+                options.safety_distance
+            )));
+        }
         if options.samples == 0 {
             return Err(SetupError::Invalid("at least one sample is needed".into()));
         }
@@ -183,11 +199,19 @@ impl<'a> PairSampling<'a> {
         let options = self.options;
         let blocks = options.samples.div_ceil(BLOCK);
         let this = &*self;
+        let passive = self.collision.passive_joints();
         let partial: Vec<(Vec<f64>, Vec<usize>)> = (0..blocks)
             .into_par_iter()
             .map_init(
-                || (ws.clone(), vec![0.0; chain.dof()], vec![0.0; n_groups]),
-                |(ws, q, d), block| {
+                || {
+                    (
+                        ws.clone(),
+                        vec![0.0; chain.dof()],
+                        vec![0.0; passive.len()],
+                        vec![0.0; n_groups],
+                    )
+                },
+                |(ws, q, p, d), block| {
                     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
                     rng.set_stream(block as u64);
                     let mut min = vec![f64::INFINITY; n_groups];
@@ -200,14 +224,24 @@ impl<'a> PairSampling<'a> {
                             &mut rng,
                             q,
                         );
+                        // Every movable joint outside the chain too (mimic joints follow
+                        // theirs in the workspace): a head turned, fingers closed.
+                        for (pi, j) in p.iter_mut().zip(passive) {
+                            *pi = match j.joint().position_limits() {
+                                Some(l) => rng.random_range(l.lower..=l.upper),
+                                None => rng.random_range(-PI..=PI),
+                            };
+                        }
                         // A sampled configuration is inside the limits and finite: the
                         // pass cannot fail on it.
-                        if this.fill_distances(ws, q, d).is_err() {
+                        if ws.set_passive_positions(this.collision, p).is_err()
+                            || this.fill_distances(ws, q, d).is_err()
+                        {
                             continue;
                         }
                         for g in 0..n_groups {
                             min[g] = min[g].min(d[g]);
-                            hits[g] += usize::from(d[g] <= 0.0);
+                            hits[g] += usize::from(d[g] <= options.safety_distance);
                         }
                     }
                     (min, hits)
@@ -254,6 +288,7 @@ impl<'a> PairSampling<'a> {
     /// # Errors
     /// `q` does not fit the chain.
     pub fn distances_at(&self, q: &[f64]) -> Result<Vec<f64>, SetupError> {
+        // The passive joints at their defaults (0 clamped into their limits).
         let mut ws = CollisionWorkspace::new(self.collision, BaseKind::None, 0);
         let mut out = vec![0.0; self.groups.len()];
         self.fill_distances(&mut ws, q, &mut out)?;
@@ -268,7 +303,8 @@ impl<'a> PairSampling<'a> {
             .map(|&(a, b)| [links[a].as_str(), links[b].as_str()])
     }
 
-    /// The pairs in collision in at least [`ALWAYS_SHARE`] of the samples.
+    /// The pairs closer than the safety distance in at least [`ALWAYS_SHARE`] of the
+    /// samples.
     #[must_use]
     pub fn always_in_collision(&self) -> Vec<[String; 2]> {
         self.link_pairs()
@@ -294,10 +330,10 @@ impl<'a> PairSampling<'a> {
             let stats = PairStatistics {
                 links: [a.to_owned(), b.to_owned()],
                 min_distance: self.min[g],
-                collisions: self.hits[g],
+                close: self.hits[g],
                 at_default: at_default[g],
             };
-            let share = self.share(stats.collisions);
+            let share = self.share(stats.close);
             let reason = if share >= ALWAYS_SHARE {
                 Some(DisableReason::Always)
             } else if stats.at_default <= 0.0 {
@@ -317,7 +353,7 @@ impl<'a> PairSampling<'a> {
                     links: stats.links.clone(),
                     reason,
                     min_distance: Some(round_mm(stats.min_distance)),
-                    collision_share: Some((share * 1000.0).round() / 1000.0),
+                    close_share: Some((share * 1000.0).round() / 1000.0),
                 });
             }
             pairs.push(stats);
@@ -350,7 +386,7 @@ fn adjacent_pairs(model: &RobotModel, collision: &CollisionModel) -> Vec<Disable
                     links: [p.to_owned(), link.clone()],
                     reason: DisableReason::Adjacent,
                     min_distance: None,
-                    collision_share: None,
+                    close_share: None,
                 });
                 break;
             }

@@ -1,0 +1,435 @@
+# Robot config of tiago, written by `whole_body_servo setup --urdf .cache/robot-data/share/example-robot-data/robots/tiago_description/robots/tiago.urdf --tip hand_grasping_frame --root base_footprint --base differential --name tiago --out robots/tiago`.
+# Read by the node (~robot_config), the simulator and `experiment --robot`;
+# `whole_body_servo check` validates it. Lines marked REVIEW are guesses.
+robot: tiago
+urdf: "package://example_robot_descriptions/robots/tiago_description/robots/tiago.urdf"
+base_link: base_footprint               # chain root: the frame goals are given in
+tip_link: hand_grasping_frame           # chain tip: the end effector
+base: differential                      # none | omnidirectional | differential
+configurations:
+  # The start of the simulator and the experiments: the zero pose is too close to the robot's own body,
+  # so a clear pose near it,
+  # 2.1 cm from the robot's own body. REVIEW: add your own (a tucked arm, a
+  # pregrasp) and name the one to start from in the launch file.
+  home:
+    torso_lift_joint: 0.1519
+    arm_1_joint: 1.1059
+    arm_2_joint: -0.682
+    arm_3_joint: -1.1395
+    arm_4_joint: 0.1888
+    arm_5_joint: -0.1316
+    arm_6_joint: -0.1529
+    arm_7_joint: 1.3401
+# The head camera (the simulator's detector, `experiment`'s real-like rows) and
+# the joints that aim it. REVIEW: found by name (*optical_frame) and by the tree.
+camera_frame: xtion_rgb_optical_frame
+head_joints: [head_1_joint, head_2_joint]
+# Self-collision pairs never checked, sampled as MoveIt Setup Assistant does
+# (10000 random configurations of every movable joint, seed 1): adjacent (joined by
+# one joint), always (closer than 0.02 m, the safety distance, in >= 95 % of the
+# samples), default (in collision at home), never (never closer than 0.05 m).
+# min_distance (m) and close_share are what the samples showed. 602 link pairs
+# stay checked.
+disabled_collision_pairs:
+  - {links: [base_link, base_antenna_left_link], reason: adjacent}
+  - {links: [base_link, base_antenna_right_link], reason: adjacent}
+  - {links: [base_link, wheel_right_link], reason: adjacent}
+  - {links: [base_link, wheel_left_link], reason: adjacent}
+  - {links: [base_link, caster_front_right_2_link], reason: adjacent}
+  - {links: [base_link, caster_front_left_2_link], reason: adjacent}
+  - {links: [base_link, caster_back_right_2_link], reason: adjacent}
+  - {links: [base_link, caster_back_left_2_link], reason: adjacent}
+  - {links: [base_link, torso_fixed_link], reason: adjacent}
+  - {links: [base_link, torso_fixed_column_link], reason: adjacent}
+  - {links: [torso_fixed_link, torso_lift_link], reason: adjacent}
+  - {links: [torso_lift_link, head_1_link], reason: adjacent}
+  - {links: [head_1_link, head_2_link], reason: adjacent}
+  - {links: [torso_lift_link, arm_1_link], reason: adjacent}
+  - {links: [arm_1_link, arm_2_link], reason: adjacent}
+  - {links: [arm_2_link, arm_3_link], reason: adjacent}
+  - {links: [arm_3_link, arm_4_link], reason: adjacent}
+  - {links: [arm_4_link, arm_5_link], reason: adjacent}
+  - {links: [arm_5_link, arm_6_link], reason: adjacent}
+  - {links: [arm_6_link, arm_tool_link], reason: adjacent}
+  - {links: [wrist_ft_tool_link, hand_palm_link], reason: adjacent}
+  - {links: [hand_palm_link, hand_thumb_link], reason: adjacent}
+  - {links: [hand_palm_link, hand_index_link], reason: adjacent}
+  - {links: [hand_palm_link, hand_mrl_link], reason: adjacent}
+  - {links: [hand_palm_link, hand_thumb_abd_link], reason: adjacent}
+  - {links: [hand_thumb_abd_link, hand_thumb_virtual_1_link], reason: adjacent}
+  - {links: [hand_thumb_virtual_1_link, hand_thumb_flex_1_link], reason: adjacent}
+  - {links: [hand_thumb_flex_1_link, hand_thumb_virtual_2_link], reason: adjacent}
+  - {links: [hand_thumb_virtual_2_link, hand_thumb_flex_2_link], reason: adjacent}
+  - {links: [hand_palm_link, hand_index_abd_link], reason: adjacent}
+  - {links: [hand_index_abd_link, hand_index_virtual_1_link], reason: adjacent}
+  - {links: [hand_index_virtual_1_link, hand_index_flex_1_link], reason: adjacent}
+  - {links: [hand_index_flex_1_link, hand_index_virtual_2_link], reason: adjacent}
+  - {links: [hand_index_virtual_2_link, hand_index_flex_2_link], reason: adjacent}
+  - {links: [hand_index_flex_2_link, hand_index_virtual_3_link], reason: adjacent}
+  - {links: [hand_index_virtual_3_link, hand_index_flex_3_link], reason: adjacent}
+  - {links: [hand_palm_link, hand_middle_abd_link], reason: adjacent}
+  - {links: [hand_middle_abd_link, hand_middle_virtual_1_link], reason: adjacent}
+  - {links: [hand_middle_virtual_1_link, hand_middle_flex_1_link], reason: adjacent}
+  - {links: [hand_middle_flex_1_link, hand_middle_virtual_2_link], reason: adjacent}
+  - {links: [hand_middle_virtual_2_link, hand_middle_flex_2_link], reason: adjacent}
+  - {links: [hand_middle_flex_2_link, hand_middle_virtual_3_link], reason: adjacent}
+  - {links: [hand_middle_virtual_3_link, hand_middle_flex_3_link], reason: adjacent}
+  - {links: [hand_palm_link, hand_ring_abd_link], reason: adjacent}
+  - {links: [hand_ring_abd_link, hand_ring_virtual_1_link], reason: adjacent}
+  - {links: [hand_ring_virtual_1_link, hand_ring_flex_1_link], reason: adjacent}
+  - {links: [hand_ring_flex_1_link, hand_ring_virtual_2_link], reason: adjacent}
+  - {links: [hand_ring_virtual_2_link, hand_ring_flex_2_link], reason: adjacent}
+  - {links: [hand_ring_flex_2_link, hand_ring_virtual_3_link], reason: adjacent}
+  - {links: [hand_ring_virtual_3_link, hand_ring_flex_3_link], reason: adjacent}
+  - {links: [hand_palm_link, hand_little_abd_link], reason: adjacent}
+  - {links: [hand_little_abd_link, hand_little_virtual_1_link], reason: adjacent}
+  - {links: [hand_little_virtual_1_link, hand_little_flex_1_link], reason: adjacent}
+  - {links: [hand_little_flex_1_link, hand_little_virtual_2_link], reason: adjacent}
+  - {links: [hand_little_virtual_2_link, hand_little_flex_2_link], reason: adjacent}
+  - {links: [hand_little_flex_2_link, hand_little_virtual_3_link], reason: adjacent}
+  - {links: [hand_little_virtual_3_link, hand_little_flex_3_link], reason: adjacent}
+  - {links: [wrist_ft_tool_link, hand_safety_box], reason: adjacent}
+  - {links: [arm_tool_link, wrist_ft_link], reason: adjacent}
+  - {links: [wrist_ft_link, wrist_ft_tool_link], reason: adjacent}
+  - {links: [base_link, torso_lift_link], reason: never, min_distance: 0.122, close_share: 0}
+  - {links: [base_link, head_1_link], reason: never, min_distance: 0.593, close_share: 0}
+  - {links: [base_link, head_2_link], reason: never, min_distance: 0.611, close_share: 0}
+  - {links: [base_link, arm_1_link], reason: never, min_distance: 0.355, close_share: 0}
+  - {links: [base_link, arm_2_link], reason: never, min_distance: 0.314, close_share: 0}
+  - {links: [base_antenna_left_link, head_1_link], reason: never, min_distance: 0.505, close_share: 0}
+  - {links: [base_antenna_left_link, head_2_link], reason: never, min_distance: 0.514, close_share: 0}
+  - {links: [base_antenna_left_link, arm_1_link], reason: never, min_distance: 0.329, close_share: 0}
+  - {links: [base_antenna_left_link, arm_2_link], reason: never, min_distance: 0.325, close_share: 0}
+  - {links: [base_antenna_left_link, arm_3_link], reason: never, min_distance: 0.257, close_share: 0}
+  - {links: [base_antenna_left_link, arm_4_link], reason: never, min_distance: 0.113, close_share: 0}
+  - {links: [base_antenna_left_link, arm_tool_link], reason: never, min_distance: 0.074, close_share: 0}
+  - {links: [base_antenna_left_link, hand_thumb_link], reason: never, min_distance: 0.066, close_share: 0}
+  - {links: [base_antenna_left_link, hand_index_link], reason: never, min_distance: 0.066, close_share: 0}
+  - {links: [base_antenna_left_link, hand_mrl_link], reason: never, min_distance: 0.066, close_share: 0}
+  - {links: [base_antenna_left_link, wrist_ft_link], reason: never, min_distance: 0.054, close_share: 0}
+  - {links: [base_antenna_left_link, wrist_ft_tool_link], reason: never, min_distance: 0.051, close_share: 0}
+  - {links: [base_antenna_right_link, head_1_link], reason: never, min_distance: 0.504, close_share: 0}
+  - {links: [base_antenna_right_link, head_2_link], reason: never, min_distance: 0.51, close_share: 0}
+  - {links: [base_antenna_right_link, arm_1_link], reason: never, min_distance: 0.348, close_share: 0}
+  - {links: [base_antenna_right_link, arm_2_link], reason: never, min_distance: 0.314, close_share: 0}
+  - {links: [base_antenna_right_link, arm_3_link], reason: never, min_distance: 0.255, close_share: 0}
+  - {links: [base_antenna_right_link, arm_4_link], reason: never, min_distance: 0.138, close_share: 0}
+  - {links: [wheel_right_link, torso_lift_link], reason: never, min_distance: 0.232, close_share: 0}
+  - {links: [wheel_right_link, head_1_link], reason: never, min_distance: 0.711, close_share: 0}
+  - {links: [wheel_right_link, head_2_link], reason: never, min_distance: 0.721, close_share: 0}
+  - {links: [wheel_right_link, arm_1_link], reason: never, min_distance: 0.477, close_share: 0}
+  - {links: [wheel_right_link, arm_2_link], reason: never, min_distance: 0.434, close_share: 0}
+  - {links: [wheel_right_link, arm_3_link], reason: never, min_distance: 0.175, close_share: 0}
+  - {links: [wheel_left_link, torso_lift_link], reason: never, min_distance: 0.232, close_share: 0}
+  - {links: [wheel_left_link, head_1_link], reason: never, min_distance: 0.711, close_share: 0}
+  - {links: [wheel_left_link, head_2_link], reason: never, min_distance: 0.725, close_share: 0}
+  - {links: [wheel_left_link, arm_1_link], reason: never, min_distance: 0.465, close_share: 0}
+  - {links: [wheel_left_link, arm_2_link], reason: never, min_distance: 0.437, close_share: 0}
+  - {links: [wheel_left_link, arm_3_link], reason: never, min_distance: 0.18, close_share: 0}
+  - {links: [wheel_left_link, arm_4_link], reason: never, min_distance: 0.071, close_share: 0}
+  - {links: [caster_front_right_2_link, torso_lift_link], reason: never, min_distance: 0.384, close_share: 0}
+  - {links: [caster_front_right_2_link, head_1_link], reason: never, min_distance: 0.843, close_share: 0}
+  - {links: [caster_front_right_2_link, head_2_link], reason: never, min_distance: 0.862, close_share: 0}
+  - {links: [caster_front_right_2_link, arm_1_link], reason: never, min_distance: 0.605, close_share: 0}
+  - {links: [caster_front_right_2_link, arm_2_link], reason: never, min_distance: 0.565, close_share: 0}
+  - {links: [caster_front_right_2_link, arm_3_link], reason: never, min_distance: 0.294, close_share: 0}
+  - {links: [caster_front_right_2_link, arm_4_link], reason: never, min_distance: 0.15, close_share: 0}
+  - {links: [caster_front_left_2_link, torso_lift_link], reason: never, min_distance: 0.384, close_share: 0}
+  - {links: [caster_front_left_2_link, head_1_link], reason: never, min_distance: 0.843, close_share: 0}
+  - {links: [caster_front_left_2_link, head_2_link], reason: never, min_distance: 0.864, close_share: 0}
+  - {links: [caster_front_left_2_link, arm_1_link], reason: never, min_distance: 0.605, close_share: 0}
+  - {links: [caster_front_left_2_link, arm_2_link], reason: never, min_distance: 0.566, close_share: 0}
+  - {links: [caster_front_left_2_link, arm_3_link], reason: never, min_distance: 0.293, close_share: 0}
+  - {links: [caster_front_left_2_link, arm_4_link], reason: never, min_distance: 0.163, close_share: 0}
+  - {links: [caster_front_left_2_link, arm_tool_link], reason: never, min_distance: 0.056, close_share: 0}
+  - {links: [caster_back_right_2_link, torso_lift_link], reason: never, min_distance: 0.372, close_share: 0}
+  - {links: [caster_back_right_2_link, head_1_link], reason: never, min_distance: 0.88, close_share: 0}
+  - {links: [caster_back_right_2_link, head_2_link], reason: never, min_distance: 0.898, close_share: 0}
+  - {links: [caster_back_right_2_link, arm_1_link], reason: never, min_distance: 0.675, close_share: 0}
+  - {links: [caster_back_right_2_link, arm_2_link], reason: never, min_distance: 0.63, close_share: 0}
+  - {links: [caster_back_right_2_link, arm_3_link], reason: never, min_distance: 0.412, close_share: 0}
+  - {links: [caster_back_right_2_link, arm_4_link], reason: never, min_distance: 0.279, close_share: 0}
+  - {links: [caster_back_right_2_link, arm_5_link], reason: never, min_distance: 0.127, close_share: 0}
+  - {links: [caster_back_right_2_link, arm_6_link], reason: never, min_distance: 0.118, close_share: 0}
+  - {links: [caster_back_right_2_link, arm_tool_link], reason: never, min_distance: 0.127, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_thumb_link], reason: never, min_distance: 0.117, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_index_link], reason: never, min_distance: 0.117, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_mrl_link], reason: never, min_distance: 0.117, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_thumb_abd_link], reason: never, min_distance: 0.06, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_thumb_virtual_1_link], reason: never, min_distance: 0.061, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_thumb_flex_1_link], reason: never, min_distance: 0.066, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_thumb_virtual_2_link], reason: never, min_distance: 0.071, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_thumb_flex_2_link], reason: never, min_distance: 0.06, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_index_abd_link], reason: never, min_distance: 0.056, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_index_virtual_1_link], reason: never, min_distance: 0.061, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_index_virtual_2_link], reason: never, min_distance: 0.051, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_middle_abd_link], reason: never, min_distance: 0.065, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_middle_virtual_1_link], reason: never, min_distance: 0.068, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_middle_virtual_2_link], reason: never, min_distance: 0.052, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_ring_virtual_1_link], reason: never, min_distance: 0.053, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_ring_virtual_3_link], reason: never, min_distance: 0.051, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_ring_flex_3_link], reason: never, min_distance: 0.05, close_share: 0}
+  - {links: [caster_back_right_2_link, hand_little_flex_3_link], reason: never, min_distance: 0.058, close_share: 0}
+  - {links: [caster_back_right_2_link, wrist_ft_link], reason: never, min_distance: 0.107, close_share: 0}
+  - {links: [caster_back_right_2_link, wrist_ft_tool_link], reason: never, min_distance: 0.098, close_share: 0}
+  - {links: [caster_back_left_2_link, torso_lift_link], reason: never, min_distance: 0.372, close_share: 0}
+  - {links: [caster_back_left_2_link, head_1_link], reason: never, min_distance: 0.88, close_share: 0}
+  - {links: [caster_back_left_2_link, head_2_link], reason: never, min_distance: 0.897, close_share: 0}
+  - {links: [caster_back_left_2_link, arm_1_link], reason: never, min_distance: 0.662, close_share: 0}
+  - {links: [caster_back_left_2_link, arm_2_link], reason: never, min_distance: 0.641, close_share: 0}
+  - {links: [caster_back_left_2_link, arm_3_link], reason: never, min_distance: 0.41, close_share: 0}
+  - {links: [caster_back_left_2_link, arm_4_link], reason: never, min_distance: 0.295, close_share: 0}
+  - {links: [caster_back_left_2_link, arm_5_link], reason: never, min_distance: 0.164, close_share: 0}
+  - {links: [caster_back_left_2_link, arm_6_link], reason: never, min_distance: 0.153, close_share: 0}
+  - {links: [caster_back_left_2_link, arm_tool_link], reason: never, min_distance: 0.16, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_thumb_link], reason: never, min_distance: 0.149, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_index_link], reason: never, min_distance: 0.149, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_mrl_link], reason: never, min_distance: 0.149, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_thumb_abd_link], reason: never, min_distance: 0.084, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_thumb_virtual_1_link], reason: never, min_distance: 0.102, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_thumb_flex_1_link], reason: never, min_distance: 0.088, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_thumb_virtual_2_link], reason: never, min_distance: 0.089, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_thumb_flex_2_link], reason: never, min_distance: 0.063, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_index_abd_link], reason: never, min_distance: 0.066, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_index_virtual_1_link], reason: never, min_distance: 0.069, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_index_flex_1_link], reason: never, min_distance: 0.061, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_index_virtual_2_link], reason: never, min_distance: 0.061, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_middle_abd_link], reason: never, min_distance: 0.074, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_middle_virtual_1_link], reason: never, min_distance: 0.077, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_middle_flex_1_link], reason: never, min_distance: 0.071, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_middle_virtual_2_link], reason: never, min_distance: 0.074, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_middle_flex_2_link], reason: never, min_distance: 0.062, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_middle_virtual_3_link], reason: never, min_distance: 0.063, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_ring_abd_link], reason: never, min_distance: 0.086, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_ring_virtual_1_link], reason: never, min_distance: 0.091, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_ring_flex_1_link], reason: never, min_distance: 0.081, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_ring_virtual_2_link], reason: never, min_distance: 0.081, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_ring_flex_2_link], reason: never, min_distance: 0.059, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_ring_virtual_3_link], reason: never, min_distance: 0.061, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_little_abd_link], reason: never, min_distance: 0.1, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_little_virtual_1_link], reason: never, min_distance: 0.102, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_little_flex_1_link], reason: never, min_distance: 0.098, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_little_virtual_2_link], reason: never, min_distance: 0.099, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_little_flex_2_link], reason: never, min_distance: 0.085, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_little_virtual_3_link], reason: never, min_distance: 0.09, close_share: 0}
+  - {links: [caster_back_left_2_link, hand_little_flex_3_link], reason: never, min_distance: 0.085, close_share: 0}
+  - {links: [caster_back_left_2_link, wrist_ft_link], reason: never, min_distance: 0.141, close_share: 0}
+  - {links: [caster_back_left_2_link, wrist_ft_tool_link], reason: never, min_distance: 0.131, close_share: 0}
+  - {links: [torso_fixed_link, head_1_link], reason: never, min_distance: 0.501, close_share: 0}
+  - {links: [torso_fixed_link, head_2_link], reason: never, min_distance: 0.522, close_share: 0}
+  - {links: [torso_fixed_link, arm_1_link], reason: never, min_distance: 0.267, close_share: 0}
+  - {links: [torso_fixed_link, arm_2_link], reason: never, min_distance: 0.228, close_share: 0}
+  - {links: [torso_fixed_column_link, torso_lift_link], reason: always, min_distance: -0.232, close_share: 1}
+  - {links: [torso_fixed_column_link, head_2_link], reason: never, min_distance: 0.071, close_share: 0}
+  - {links: [torso_lift_link, arm_2_link], reason: always, min_distance: -0.001, close_share: 0.988}
+  - {links: [head_1_link, arm_1_link], reason: never, min_distance: 0.117, close_share: 0}
+  - {links: [head_1_link, arm_2_link], reason: never, min_distance: 0.098, close_share: 0}
+  - {links: [head_2_link, arm_1_link], reason: never, min_distance: 0.135, close_share: 0}
+  - {links: [head_2_link, arm_2_link], reason: never, min_distance: 0.109, close_share: 0}
+  - {links: [arm_1_link, arm_4_link], reason: never, min_distance: 0.128, close_share: 0}
+  - {links: [arm_1_link, arm_5_link], reason: never, min_distance: 0.114, close_share: 0}
+  - {links: [arm_1_link, arm_6_link], reason: never, min_distance: 0.134, close_share: 0}
+  - {links: [arm_1_link, arm_tool_link], reason: never, min_distance: 0.151, close_share: 0}
+  - {links: [arm_1_link, hand_thumb_link], reason: never, min_distance: 0.136, close_share: 0}
+  - {links: [arm_1_link, hand_index_link], reason: never, min_distance: 0.136, close_share: 0}
+  - {links: [arm_1_link, hand_mrl_link], reason: never, min_distance: 0.136, close_share: 0}
+  - {links: [arm_1_link, hand_little_virtual_3_link], reason: never, min_distance: 0.051, close_share: 0}
+  - {links: [arm_1_link, wrist_ft_link], reason: never, min_distance: 0.13, close_share: 0}
+  - {links: [arm_1_link, wrist_ft_tool_link], reason: never, min_distance: 0.121, close_share: 0}
+  - {links: [arm_2_link, arm_4_link], reason: never, min_distance: 0.111, close_share: 0}
+  - {links: [arm_2_link, arm_5_link], reason: never, min_distance: 0.098, close_share: 0}
+  - {links: [arm_2_link, arm_6_link], reason: never, min_distance: 0.157, close_share: 0}
+  - {links: [arm_2_link, arm_tool_link], reason: never, min_distance: 0.168, close_share: 0}
+  - {links: [arm_2_link, hand_palm_link], reason: never, min_distance: 0.081, close_share: 0}
+  - {links: [arm_2_link, hand_thumb_link], reason: never, min_distance: 0.161, close_share: 0}
+  - {links: [arm_2_link, hand_index_link], reason: never, min_distance: 0.161, close_share: 0}
+  - {links: [arm_2_link, hand_mrl_link], reason: never, min_distance: 0.161, close_share: 0}
+  - {links: [arm_2_link, hand_thumb_abd_link], reason: never, min_distance: 0.068, close_share: 0}
+  - {links: [arm_2_link, hand_thumb_virtual_1_link], reason: never, min_distance: 0.068, close_share: 0}
+  - {links: [arm_2_link, hand_index_abd_link], reason: never, min_distance: 0.083, close_share: 0}
+  - {links: [arm_2_link, hand_index_virtual_1_link], reason: never, min_distance: 0.084, close_share: 0}
+  - {links: [arm_2_link, hand_index_flex_1_link], reason: never, min_distance: 0.071, close_share: 0}
+  - {links: [arm_2_link, hand_index_virtual_2_link], reason: never, min_distance: 0.072, close_share: 0}
+  - {links: [arm_2_link, hand_index_flex_2_link], reason: never, min_distance: 0.066, close_share: 0}
+  - {links: [arm_2_link, hand_index_virtual_3_link], reason: never, min_distance: 0.069, close_share: 0}
+  - {links: [arm_2_link, hand_index_flex_3_link], reason: never, min_distance: 0.061, close_share: 0}
+  - {links: [arm_2_link, hand_middle_abd_link], reason: never, min_distance: 0.088, close_share: 0}
+  - {links: [arm_2_link, hand_middle_virtual_1_link], reason: never, min_distance: 0.093, close_share: 0}
+  - {links: [arm_2_link, hand_middle_flex_1_link], reason: never, min_distance: 0.077, close_share: 0}
+  - {links: [arm_2_link, hand_middle_virtual_2_link], reason: never, min_distance: 0.078, close_share: 0}
+  - {links: [arm_2_link, hand_middle_flex_2_link], reason: never, min_distance: 0.066, close_share: 0}
+  - {links: [arm_2_link, hand_middle_virtual_3_link], reason: never, min_distance: 0.069, close_share: 0}
+  - {links: [arm_2_link, hand_middle_flex_3_link], reason: never, min_distance: 0.071, close_share: 0}
+  - {links: [arm_2_link, hand_ring_abd_link], reason: never, min_distance: 0.084, close_share: 0}
+  - {links: [arm_2_link, hand_ring_virtual_1_link], reason: never, min_distance: 0.09, close_share: 0}
+  - {links: [arm_2_link, hand_ring_flex_1_link], reason: never, min_distance: 0.077, close_share: 0}
+  - {links: [arm_2_link, hand_ring_virtual_2_link], reason: never, min_distance: 0.082, close_share: 0}
+  - {links: [arm_2_link, hand_ring_flex_2_link], reason: never, min_distance: 0.069, close_share: 0}
+  - {links: [arm_2_link, hand_ring_virtual_3_link], reason: never, min_distance: 0.071, close_share: 0}
+  - {links: [arm_2_link, hand_little_abd_link], reason: never, min_distance: 0.083, close_share: 0}
+  - {links: [arm_2_link, hand_little_virtual_1_link], reason: never, min_distance: 0.086, close_share: 0}
+  - {links: [arm_2_link, hand_little_flex_1_link], reason: never, min_distance: 0.073, close_share: 0}
+  - {links: [arm_2_link, hand_little_virtual_2_link], reason: never, min_distance: 0.074, close_share: 0}
+  - {links: [arm_2_link, hand_little_flex_2_link], reason: never, min_distance: 0.054, close_share: 0}
+  - {links: [arm_2_link, hand_little_virtual_3_link], reason: never, min_distance: 0.055, close_share: 0}
+  - {links: [arm_2_link, wrist_ft_link], reason: never, min_distance: 0.147, close_share: 0}
+  - {links: [arm_2_link, wrist_ft_tool_link], reason: never, min_distance: 0.139, close_share: 0}
+  - {links: [arm_3_link, arm_5_link], reason: never, min_distance: 0.058, close_share: 0}
+  - {links: [arm_3_link, arm_6_link], reason: never, min_distance: 0.159, close_share: 0}
+  - {links: [arm_3_link, arm_tool_link], reason: never, min_distance: 0.177, close_share: 0}
+  - {links: [arm_3_link, hand_palm_link], reason: never, min_distance: 0.116, close_share: 0}
+  - {links: [arm_3_link, hand_thumb_link], reason: never, min_distance: 0.174, close_share: 0}
+  - {links: [arm_3_link, hand_index_link], reason: never, min_distance: 0.174, close_share: 0}
+  - {links: [arm_3_link, hand_mrl_link], reason: never, min_distance: 0.174, close_share: 0}
+  - {links: [arm_3_link, hand_thumb_abd_link], reason: never, min_distance: 0.104, close_share: 0}
+  - {links: [arm_3_link, hand_thumb_virtual_1_link], reason: never, min_distance: 0.11, close_share: 0}
+  - {links: [arm_3_link, hand_thumb_flex_1_link], reason: never, min_distance: 0.102, close_share: 0}
+  - {links: [arm_3_link, hand_thumb_virtual_2_link], reason: never, min_distance: 0.107, close_share: 0}
+  - {links: [arm_3_link, hand_thumb_flex_2_link], reason: never, min_distance: 0.101, close_share: 0}
+  - {links: [arm_3_link, hand_index_abd_link], reason: never, min_distance: 0.135, close_share: 0}
+  - {links: [arm_3_link, hand_index_virtual_1_link], reason: never, min_distance: 0.136, close_share: 0}
+  - {links: [arm_3_link, hand_index_flex_1_link], reason: never, min_distance: 0.125, close_share: 0}
+  - {links: [arm_3_link, hand_index_virtual_2_link], reason: never, min_distance: 0.129, close_share: 0}
+  - {links: [arm_3_link, hand_index_flex_2_link], reason: never, min_distance: 0.127, close_share: 0}
+  - {links: [arm_3_link, hand_index_virtual_3_link], reason: never, min_distance: 0.131, close_share: 0}
+  - {links: [arm_3_link, hand_index_flex_3_link], reason: never, min_distance: 0.122, close_share: 0}
+  - {links: [arm_3_link, hand_middle_abd_link], reason: never, min_distance: 0.161, close_share: 0}
+  - {links: [arm_3_link, hand_middle_virtual_1_link], reason: never, min_distance: 0.167, close_share: 0}
+  - {links: [arm_3_link, hand_middle_flex_1_link], reason: never, min_distance: 0.158, close_share: 0}
+  - {links: [arm_3_link, hand_middle_virtual_2_link], reason: never, min_distance: 0.159, close_share: 0}
+  - {links: [arm_3_link, hand_middle_flex_2_link], reason: never, min_distance: 0.137, close_share: 0}
+  - {links: [arm_3_link, hand_middle_virtual_3_link], reason: never, min_distance: 0.143, close_share: 0}
+  - {links: [arm_3_link, hand_middle_flex_3_link], reason: never, min_distance: 0.136, close_share: 0}
+  - {links: [arm_3_link, hand_ring_abd_link], reason: never, min_distance: 0.151, close_share: 0}
+  - {links: [arm_3_link, hand_ring_virtual_1_link], reason: never, min_distance: 0.156, close_share: 0}
+  - {links: [arm_3_link, hand_ring_flex_1_link], reason: never, min_distance: 0.149, close_share: 0}
+  - {links: [arm_3_link, hand_ring_virtual_2_link], reason: never, min_distance: 0.151, close_share: 0}
+  - {links: [arm_3_link, hand_ring_flex_2_link], reason: never, min_distance: 0.137, close_share: 0}
+  - {links: [arm_3_link, hand_ring_virtual_3_link], reason: never, min_distance: 0.137, close_share: 0}
+  - {links: [arm_3_link, hand_ring_flex_3_link], reason: never, min_distance: 0.125, close_share: 0}
+  - {links: [arm_3_link, hand_little_abd_link], reason: never, min_distance: 0.135, close_share: 0}
+  - {links: [arm_3_link, hand_little_virtual_1_link], reason: never, min_distance: 0.138, close_share: 0}
+  - {links: [arm_3_link, hand_little_flex_1_link], reason: never, min_distance: 0.137, close_share: 0}
+  - {links: [arm_3_link, hand_little_virtual_2_link], reason: never, min_distance: 0.14, close_share: 0}
+  - {links: [arm_3_link, hand_little_flex_2_link], reason: never, min_distance: 0.129, close_share: 0}
+  - {links: [arm_3_link, hand_little_virtual_3_link], reason: never, min_distance: 0.13, close_share: 0}
+  - {links: [arm_3_link, hand_little_flex_3_link], reason: never, min_distance: 0.104, close_share: 0}
+  - {links: [arm_3_link, hand_safety_box], reason: never, min_distance: 0.051, close_share: 0}
+  - {links: [arm_3_link, wrist_ft_link], reason: never, min_distance: 0.156, close_share: 0}
+  - {links: [arm_3_link, wrist_ft_tool_link], reason: never, min_distance: 0.15, close_share: 0}
+  - {links: [arm_4_link, arm_6_link], reason: never, min_distance: 0.077, close_share: 0}
+  - {links: [arm_4_link, arm_tool_link], reason: never, min_distance: 0.123, close_share: 0}
+  - {links: [arm_4_link, hand_palm_link], reason: never, min_distance: 0.104, close_share: 0}
+  - {links: [arm_4_link, hand_thumb_link], reason: never, min_distance: 0.131, close_share: 0}
+  - {links: [arm_4_link, hand_index_link], reason: never, min_distance: 0.131, close_share: 0}
+  - {links: [arm_4_link, hand_mrl_link], reason: never, min_distance: 0.131, close_share: 0}
+  - {links: [arm_4_link, hand_thumb_abd_link], reason: never, min_distance: 0.139, close_share: 0}
+  - {links: [arm_4_link, hand_thumb_virtual_1_link], reason: never, min_distance: 0.143, close_share: 0}
+  - {links: [arm_4_link, hand_thumb_flex_1_link], reason: never, min_distance: 0.137, close_share: 0}
+  - {links: [arm_4_link, hand_thumb_virtual_2_link], reason: never, min_distance: 0.14, close_share: 0}
+  - {links: [arm_4_link, hand_thumb_flex_2_link], reason: never, min_distance: 0.144, close_share: 0}
+  - {links: [arm_4_link, hand_index_abd_link], reason: never, min_distance: 0.184, close_share: 0}
+  - {links: [arm_4_link, hand_index_virtual_1_link], reason: never, min_distance: 0.187, close_share: 0}
+  - {links: [arm_4_link, hand_index_flex_1_link], reason: never, min_distance: 0.185, close_share: 0}
+  - {links: [arm_4_link, hand_index_virtual_2_link], reason: never, min_distance: 0.187, close_share: 0}
+  - {links: [arm_4_link, hand_index_flex_2_link], reason: never, min_distance: 0.181, close_share: 0}
+  - {links: [arm_4_link, hand_index_virtual_3_link], reason: never, min_distance: 0.182, close_share: 0}
+  - {links: [arm_4_link, hand_index_flex_3_link], reason: never, min_distance: 0.161, close_share: 0}
+  - {links: [arm_4_link, hand_middle_abd_link], reason: never, min_distance: 0.199, close_share: 0}
+  - {links: [arm_4_link, hand_middle_virtual_1_link], reason: never, min_distance: 0.206, close_share: 0}
+  - {links: [arm_4_link, hand_middle_flex_1_link], reason: never, min_distance: 0.204, close_share: 0}
+  - {links: [arm_4_link, hand_middle_virtual_2_link], reason: never, min_distance: 0.208, close_share: 0}
+  - {links: [arm_4_link, hand_middle_flex_2_link], reason: never, min_distance: 0.193, close_share: 0}
+  - {links: [arm_4_link, hand_middle_virtual_3_link], reason: never, min_distance: 0.193, close_share: 0}
+  - {links: [arm_4_link, hand_middle_flex_3_link], reason: never, min_distance: 0.167, close_share: 0}
+  - {links: [arm_4_link, hand_ring_abd_link], reason: never, min_distance: 0.191, close_share: 0}
+  - {links: [arm_4_link, hand_ring_virtual_1_link], reason: never, min_distance: 0.195, close_share: 0}
+  - {links: [arm_4_link, hand_ring_flex_1_link], reason: never, min_distance: 0.196, close_share: 0}
+  - {links: [arm_4_link, hand_ring_virtual_2_link], reason: never, min_distance: 0.199, close_share: 0}
+  - {links: [arm_4_link, hand_ring_flex_2_link], reason: never, min_distance: 0.187, close_share: 0}
+  - {links: [arm_4_link, hand_ring_virtual_3_link], reason: never, min_distance: 0.187, close_share: 0}
+  - {links: [arm_4_link, hand_ring_flex_3_link], reason: never, min_distance: 0.159, close_share: 0}
+  - {links: [arm_4_link, hand_little_abd_link], reason: never, min_distance: 0.172, close_share: 0}
+  - {links: [arm_4_link, hand_little_virtual_1_link], reason: never, min_distance: 0.176, close_share: 0}
+  - {links: [arm_4_link, hand_little_flex_1_link], reason: never, min_distance: 0.177, close_share: 0}
+  - {links: [arm_4_link, hand_little_virtual_2_link], reason: never, min_distance: 0.18, close_share: 0}
+  - {links: [arm_4_link, hand_little_flex_2_link], reason: never, min_distance: 0.173, close_share: 0}
+  - {links: [arm_4_link, hand_little_virtual_3_link], reason: never, min_distance: 0.174, close_share: 0}
+  - {links: [arm_4_link, hand_little_flex_3_link], reason: never, min_distance: 0.154, close_share: 0}
+  - {links: [arm_4_link, wrist_ft_link], reason: never, min_distance: 0.105, close_share: 0}
+  - {links: [arm_4_link, wrist_ft_tool_link], reason: never, min_distance: 0.107, close_share: 0}
+  - {links: [arm_5_link, arm_tool_link], reason: always, min_distance: 0.004, close_share: 1}
+  - {links: [arm_5_link, hand_thumb_abd_link], reason: never, min_distance: 0.105, close_share: 0}
+  - {links: [arm_5_link, hand_thumb_virtual_1_link], reason: never, min_distance: 0.109, close_share: 0}
+  - {links: [arm_5_link, hand_thumb_flex_1_link], reason: never, min_distance: 0.109, close_share: 0}
+  - {links: [arm_5_link, hand_thumb_virtual_2_link], reason: never, min_distance: 0.113, close_share: 0}
+  - {links: [arm_5_link, hand_thumb_flex_2_link], reason: never, min_distance: 0.117, close_share: 0}
+  - {links: [arm_5_link, hand_index_abd_link], reason: never, min_distance: 0.142, close_share: 0}
+  - {links: [arm_5_link, hand_index_virtual_1_link], reason: never, min_distance: 0.148, close_share: 0}
+  - {links: [arm_5_link, hand_index_flex_1_link], reason: never, min_distance: 0.151, close_share: 0}
+  - {links: [arm_5_link, hand_index_virtual_2_link], reason: never, min_distance: 0.157, close_share: 0}
+  - {links: [arm_5_link, hand_index_flex_2_link], reason: never, min_distance: 0.146, close_share: 0}
+  - {links: [arm_5_link, hand_index_virtual_3_link], reason: never, min_distance: 0.147, close_share: 0}
+  - {links: [arm_5_link, hand_index_flex_3_link], reason: never, min_distance: 0.122, close_share: 0}
+  - {links: [arm_5_link, hand_middle_abd_link], reason: never, min_distance: 0.151, close_share: 0}
+  - {links: [arm_5_link, hand_middle_virtual_1_link], reason: never, min_distance: 0.159, close_share: 0}
+  - {links: [arm_5_link, hand_middle_flex_1_link], reason: never, min_distance: 0.164, close_share: 0}
+  - {links: [arm_5_link, hand_middle_virtual_2_link], reason: never, min_distance: 0.171, close_share: 0}
+  - {links: [arm_5_link, hand_middle_flex_2_link], reason: never, min_distance: 0.154, close_share: 0}
+  - {links: [arm_5_link, hand_middle_virtual_3_link], reason: never, min_distance: 0.154, close_share: 0}
+  - {links: [arm_5_link, hand_middle_flex_3_link], reason: never, min_distance: 0.126, close_share: 0}
+  - {links: [arm_5_link, hand_ring_abd_link], reason: never, min_distance: 0.143, close_share: 0}
+  - {links: [arm_5_link, hand_ring_virtual_1_link], reason: never, min_distance: 0.149, close_share: 0}
+  - {links: [arm_5_link, hand_ring_flex_1_link], reason: never, min_distance: 0.155, close_share: 0}
+  - {links: [arm_5_link, hand_ring_virtual_2_link], reason: never, min_distance: 0.161, close_share: 0}
+  - {links: [arm_5_link, hand_ring_flex_2_link], reason: never, min_distance: 0.146, close_share: 0}
+  - {links: [arm_5_link, hand_ring_virtual_3_link], reason: never, min_distance: 0.147, close_share: 0}
+  - {links: [arm_5_link, hand_ring_flex_3_link], reason: never, min_distance: 0.119, close_share: 0}
+  - {links: [arm_5_link, hand_little_abd_link], reason: never, min_distance: 0.132, close_share: 0}
+  - {links: [arm_5_link, hand_little_virtual_1_link], reason: never, min_distance: 0.138, close_share: 0}
+  - {links: [arm_5_link, hand_little_flex_1_link], reason: never, min_distance: 0.143, close_share: 0}
+  - {links: [arm_5_link, hand_little_virtual_2_link], reason: never, min_distance: 0.149, close_share: 0}
+  - {links: [arm_5_link, hand_little_flex_2_link], reason: never, min_distance: 0.138, close_share: 0}
+  - {links: [arm_5_link, hand_little_virtual_3_link], reason: never, min_distance: 0.138, close_share: 0}
+  - {links: [arm_5_link, hand_little_flex_3_link], reason: never, min_distance: 0.11, close_share: 0}
+  - {links: [arm_5_link, wrist_ft_link], reason: always, min_distance: 0.005, close_share: 1}
+  - {links: [arm_6_link, hand_palm_link], reason: always, min_distance: 0.019, close_share: 1}
+  - {links: [arm_6_link, hand_thumb_link], reason: always, min_distance: 0.018, close_share: 1}
+  - {links: [arm_6_link, hand_index_link], reason: always, min_distance: 0.018, close_share: 1}
+  - {links: [arm_6_link, hand_mrl_link], reason: always, min_distance: 0.018, close_share: 1}
+  - {links: [arm_6_link, hand_thumb_abd_link], reason: never, min_distance: 0.1, close_share: 0}
+  - {links: [arm_6_link, hand_thumb_virtual_1_link], reason: never, min_distance: 0.103, close_share: 0}
+  - {links: [arm_6_link, hand_thumb_flex_1_link], reason: never, min_distance: 0.105, close_share: 0}
+  - {links: [arm_6_link, hand_thumb_virtual_2_link], reason: never, min_distance: 0.109, close_share: 0}
+  - {links: [arm_6_link, hand_thumb_flex_2_link], reason: never, min_distance: 0.114, close_share: 0}
+  - {links: [arm_6_link, hand_index_abd_link], reason: never, min_distance: 0.136, close_share: 0}
+  - {links: [arm_6_link, hand_index_virtual_1_link], reason: never, min_distance: 0.142, close_share: 0}
+  - {links: [arm_6_link, hand_index_flex_1_link], reason: never, min_distance: 0.145, close_share: 0}
+  - {links: [arm_6_link, hand_index_virtual_2_link], reason: never, min_distance: 0.15, close_share: 0}
+  - {links: [arm_6_link, hand_index_flex_2_link], reason: never, min_distance: 0.139, close_share: 0}
+  - {links: [arm_6_link, hand_index_virtual_3_link], reason: never, min_distance: 0.139, close_share: 0}
+  - {links: [arm_6_link, hand_index_flex_3_link], reason: never, min_distance: 0.113, close_share: 0}
+  - {links: [arm_6_link, hand_middle_abd_link], reason: never, min_distance: 0.144, close_share: 0}
+  - {links: [arm_6_link, hand_middle_virtual_1_link], reason: never, min_distance: 0.152, close_share: 0}
+  - {links: [arm_6_link, hand_middle_flex_1_link], reason: never, min_distance: 0.157, close_share: 0}
+  - {links: [arm_6_link, hand_middle_virtual_2_link], reason: never, min_distance: 0.162, close_share: 0}
+  - {links: [arm_6_link, hand_middle_flex_2_link], reason: never, min_distance: 0.146, close_share: 0}
+  - {links: [arm_6_link, hand_middle_virtual_3_link], reason: never, min_distance: 0.146, close_share: 0}
+  - {links: [arm_6_link, hand_middle_flex_3_link], reason: never, min_distance: 0.118, close_share: 0}
+  - {links: [arm_6_link, hand_ring_abd_link], reason: never, min_distance: 0.136, close_share: 0}
+  - {links: [arm_6_link, hand_ring_virtual_1_link], reason: never, min_distance: 0.143, close_share: 0}
+  - {links: [arm_6_link, hand_ring_flex_1_link], reason: never, min_distance: 0.147, close_share: 0}
+  - {links: [arm_6_link, hand_ring_virtual_2_link], reason: never, min_distance: 0.153, close_share: 0}
+  - {links: [arm_6_link, hand_ring_flex_2_link], reason: never, min_distance: 0.139, close_share: 0}
+  - {links: [arm_6_link, hand_ring_virtual_3_link], reason: never, min_distance: 0.14, close_share: 0}
+  - {links: [arm_6_link, hand_ring_flex_3_link], reason: never, min_distance: 0.11, close_share: 0}
+  - {links: [arm_6_link, hand_little_abd_link], reason: never, min_distance: 0.126, close_share: 0}
+  - {links: [arm_6_link, hand_little_virtual_1_link], reason: never, min_distance: 0.132, close_share: 0}
+  - {links: [arm_6_link, hand_little_flex_1_link], reason: never, min_distance: 0.136, close_share: 0}
+  - {links: [arm_6_link, hand_little_virtual_2_link], reason: never, min_distance: 0.142, close_share: 0}
+  - {links: [arm_6_link, hand_little_flex_2_link], reason: never, min_distance: 0.131, close_share: 0}
+  - {links: [arm_6_link, hand_little_virtual_3_link], reason: never, min_distance: 0.131, close_share: 0}
+  - {links: [arm_6_link, hand_little_flex_3_link], reason: never, min_distance: 0.103, close_share: 0}
+  - {links: [arm_6_link, hand_safety_box], reason: always, min_distance: 0.019, close_share: 1}
+  - {links: [arm_6_link, wrist_ft_link], reason: always, min_distance: -0.001, close_share: 1}
+  - {links: [arm_6_link, wrist_ft_tool_link], reason: always, min_distance: 0.014, close_share: 1}
