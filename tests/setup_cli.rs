@@ -13,8 +13,13 @@ const BIN: &str = env!("CARGO_BIN_EXE_whole_body_servo");
 const MBOT_URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/mbot.urdf");
 const UR5_URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/models/ur5_robot.urdf");
 
+/// The binary with `args`, the example robots' meshes on `ROS_PACKAGE_PATH`.
 fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("run binary")
+    Command::new(BIN)
+        .args(args)
+        .env("ROS_PACKAGE_PATH", robot_data_path())
+        .output()
+        .expect("run binary")
 }
 
 fn text(out: &Output) -> String {
@@ -279,20 +284,15 @@ fn robot_data_path() -> String {
 
 #[test]
 fn the_repository_configs_pass_check() {
-    let package_path = robot_data_path();
     for (config, robot) in SHIPPED {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        let out = Command::new(BIN)
-            .args([
-                "check",
-                "--config",
-                root.join(config).to_str().unwrap(),
-                "--robot-config",
-                root.join(robot).to_str().unwrap(),
-            ])
-            .env("ROS_PACKAGE_PATH", &package_path)
-            .output()
-            .expect("run binary");
+        let out = run(&[
+            "check",
+            "--config",
+            root.join(config).to_str().unwrap(),
+            "--robot-config",
+            root.join(robot).to_str().unwrap(),
+        ]);
         assert!(out.status.success(), "{config} + {robot}: {}", text(&out));
     }
     // The loader the node uses reads the same file.
