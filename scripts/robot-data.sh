@@ -3,7 +3,8 @@
 # `example-robot-data` wheel (pinned version and SHA-256), into an ignored folder:
 #
 #   .cache/robot-data/share/example-robot-data/{package.xml, robots/tiago_description,
-#                                               robots/ur_description, robots/z1_description}
+#       robots/ur_description, robots/z1_description, robots/pr2_description,
+#       robots/panda_description}
 #
 # so that `package://example-robot-data/...` resolves with
 #   ROS_PACKAGE_PATH=$PWD/.cache/robot-data/share
@@ -21,8 +22,10 @@ SHA256=424092a8093411ac2cd4ccc0572382bfc6b5eb4833aa984ef5e671dd67cd0a6e
 ROOT=${WBS_ROBOT_DATA:-$PWD/.cache/robot-data}
 SHARE=$ROOT/share
 PREFIX=cmeel.prefix/share/example-robot-data
-PARTS=(package.xml robots/tiago_description robots/ur_description robots/z1_description)
-STAMP=$SHARE/example-robot-data/.installed-$VERSION
+PARTS=(package.xml robots/tiago_description robots/ur_description robots/z1_description
+       robots/pr2_description robots/panda_description)
+# The stamp names the version and the parts: a new part installs again.
+STAMP=$SHARE/example-robot-data/.installed-$VERSION-$(echo "${PARTS[*]}" | sha256sum | cut -c1-12)
 
 if [ -f "$STAMP" ]; then
   echo "$SHARE"
